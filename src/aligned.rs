@@ -1,0 +1,84 @@
+//! [`AlignedVec`]: an owned array whose data start on a 64-byte boundary.
+
+use bytemuck::{Pod, Zeroable};
+use std::marker::PhantomData;
+use std::ops::Deref;
+
+/// The alignment of every packed array, in memory and in the file.
+pub const ALIGN: usize = 64;
+
+#[repr(C, align(64))]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct Block([u8; ALIGN]);
+
+/// An immutable array of plain-old-data `T` whose first element is 64-byte aligned,
+/// so that an array never straddles more cache lines than it must.
+#[derive(Clone)]
+pub struct AlignedVec<T: Pod> {
+    blocks: Vec<Block>,
+    len: usize,
+    _t: PhantomData<T>,
+}
+
+impl<T: Pod> AlignedVec<T> {
+    /// An empty array.
+    pub fn new() -> Self {
+        Self::from(&[][..])
+    }
+}
+
+impl<T: Pod> Default for AlignedVec<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<T: Pod> From<&[T]> for AlignedVec<T> {
+    fn from(items: &[T]) -> Self {
+        let bytes: &[u8] = bytemuck::cast_slice(items);
+        let mut blocks = vec![Block([0; ALIGN]); bytes.len().div_ceil(ALIGN)];
+        bytemuck::cast_slice_mut::<Block, u8>(&mut blocks)[..bytes.len()].copy_from_slice(bytes);
+        AlignedVec { blocks, len: items.len(), _t: PhantomData }
+    }
+}
+
+impl<T: Pod> From<Vec<T>> for AlignedVec<T> {
+    fn from(items: Vec<T>) -> Self {
+        Self::from(&items[..])
+    }
+}
+
+impl<T: Pod> FromIterator<T> for AlignedVec<T> {
+    fn from_iter<I: IntoIterator<Item = T>>(iter: I) -> Self {
+        Self::from(iter.into_iter().collect::<Vec<T>>())
+    }
+}
+
+impl<T: Pod> Deref for AlignedVec<T> {
+    type Target = [T];
+    fn deref(&self) -> &[T] {
+        let bytes: &[u8] = bytemuck::cast_slice(&self.blocks);
+        bytemuck::cast_slice(&bytes[..self.len * size_of::<T>()])
+    }
+}
+
+impl<T: Pod + std::fmt::Debug> std::fmt::Debug for AlignedVec<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn data_start_on_64_byte_boundaries() {
+        for n in [0usize, 1, 7, 100] {
+            let v: AlignedVec<[f32; 9]> = (0..n).map(|i| [i as f32; 9]).collect();
+            assert_eq!(v.len(), n);
+            assert_eq!(v.as_ptr() as usize % ALIGN, 0);
+            assert!(v.iter().enumerate().all(|(i, x)| x[8] == i as f32));
+        }
+    }
+}

@@ -1,0 +1,137 @@
+use super::Ray;
+use crate::layout::PackedAabb;
+use glam::Vec3;
+
+/// An axis-aligned box, closed on all sides. The empty box has `min > max`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    /// Minimum corner.
+    pub min: Vec3,
+    /// Maximum corner.
+    pub max: Vec3,
+}
+
+impl Aabb {
+    /// The empty box: the identity of [`Aabb::union`].
+    pub const EMPTY: Aabb = Aabb { min: Vec3::INFINITY, max: Vec3::NEG_INFINITY };
+
+    /// The box from `min` to `max`.
+    pub fn new(min: Vec3, max: Vec3) -> Aabb {
+        Aabb { min, max }
+    }
+
+    /// The smallest box holding all `points`.
+    pub fn from_points(points: impl IntoIterator<Item = Vec3>) -> Aabb {
+        points.into_iter().fold(Aabb::EMPTY, |b, p| b.grow(p))
+    }
+
+    /// The box grown to hold `p`.
+    pub fn grow(self, p: Vec3) -> Aabb {
+        Aabb { min: self.min.min(p), max: self.max.max(p) }
+    }
+
+    /// The smallest box holding both.
+    pub fn union(self, o: Aabb) -> Aabb {
+        Aabb { min: self.min.min(o.min), max: self.max.max(o.max) }
+    }
+
+    /// The common part of both (empty if they do not overlap).
+    pub fn intersection(self, o: Aabb) -> Aabb {
+        Aabb { min: self.min.max(o.min), max: self.max.min(o.max) }
+    }
+
+    /// Is the box empty?
+    pub fn is_empty(&self) -> bool {
+        !(self.min.cmple(self.max).all())
+    }
+
+    /// Side lengths (zero for an empty box).
+    pub fn extent(&self) -> Vec3 {
+        (self.max - self.min).max(Vec3::ZERO)
+    }
+
+    /// Centre.
+    pub fn center(&self) -> Vec3 {
+        (self.min + self.max) * 0.5
+    }
+
+    /// Surface area `2(xy + xz + yz)`, formula 1 of the paper.
+    pub fn surface_area(&self) -> f32 {
+        let e = self.extent();
+        2.0 * (e.x * e.y + e.x * e.z + e.y * e.z)
+    }
+
+    /// Volume.
+    pub fn volume(&self) -> f32 {
+        let e = self.extent();
+        e.x * e.y * e.z
+    }
+
+    /// Does the closed box hold `p`?
+    pub fn contains(&self, p: Vec3) -> bool {
+        p.cmpge(self.min).all() && p.cmple(self.max).all()
+    }
+
+    /// The parameter interval `[t0, t1]` of the ray inside the closed box, clipped
+    /// to `[ray.t_min, ray.t_max]`, or `None` when it is empty.
+    ///
+    /// Slab test: a zero direction component gives ±∞ per slab; NaN (`0 · ∞`, an
+    /// origin in a face plane moving parallel to it) leaves that slab unbounded,
+    /// which is right because such a ray lies in the closed slab.
+    #[inline(always)]
+    pub fn clip(&self, ray: &Ray) -> Option<(f32, f32)> {
+        let mut t0 = ray.t_min;
+        let mut t1 = ray.t_max;
+        for a in 0..3 {
+            let lo = (self.min[a] - ray.origin[a]) * ray.inv_dir[a];
+            let hi = (self.max[a] - ray.origin[a]) * ray.inv_dir[a];
+            if !(lo.is_nan() || hi.is_nan()) {
+                t0 = t0.max(lo.min(hi));
+                t1 = t1.min(lo.max(hi));
+            }
+        }
+        (t0 <= t1).then_some((t0, t1))
+    }
+}
+
+impl From<PackedAabb> for Aabb {
+    fn from(b: PackedAabb) -> Aabb {
+        Aabb { min: Vec3::from_array(b.min), max: Vec3::from_array(b.max) }
+    }
+}
+
+impl From<Aabb> for PackedAabb {
+    fn from(b: Aabb) -> PackedAabb {
+        PackedAabb { min: b.min.to_array(), max: b.max.to_array() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clip_handles_zero_direction_components() {
+        let b = Aabb::new(Vec3::ZERO, Vec3::ONE);
+        for zero in [0.0f32, -0.0] {
+            // Inside the x slab, moving along y only.
+            let r = Ray::new(Vec3::new(0.5, -1.0, 0.5), Vec3::new(zero, 1.0, zero));
+            assert_eq!(b.clip(&r), Some((1.0, 2.0)));
+            // Outside the x slab: never enters.
+            let r = Ray::new(Vec3::new(1.5, -1.0, 0.5), Vec3::new(zero, 1.0, zero));
+            assert_eq!(b.clip(&r), None);
+            // In the face plane x = 0: the closed box holds it.
+            let r = Ray::new(Vec3::new(0.0, -1.0, 0.5), Vec3::new(zero, 1.0, zero));
+            assert_eq!(b.clip(&r), Some((1.0, 2.0)));
+        }
+    }
+
+    #[test]
+    fn surface_area_and_volume() {
+        let b = Aabb::new(Vec3::ZERO, Vec3::new(1.0, 2.0, 3.0));
+        assert_eq!(b.surface_area(), 22.0);
+        assert_eq!(b.volume(), 6.0);
+        assert!(Aabb::EMPTY.is_empty());
+        assert_eq!(Aabb::EMPTY.surface_area(), 0.0);
+    }
+}

@@ -1,0 +1,119 @@
+use super::{Aabb, Ray, v3};
+use crate::layout::Cone;
+use glam::Vec3;
+
+/// The ray parameter of the nearer hit on an open truncated cone or cylinder
+/// (no caps, two-sided) that lies in the ray's interval.
+///
+/// With the unit axis `w` from base `b` to apex, height `z = (p − b)·w` in `[0, h]`
+/// and radius `r(z) = r_b + k z`, `k = (r_a − r_b) / h`, a surface point satisfies
+/// `|(p − b)⊥|² = r(z)²`; along the ray this is a quadratic in `t`.
+#[inline]
+pub fn intersect_cone(c: &Cone, ray: &Ray) -> Option<f32> {
+    let base = v3(c.base);
+    let axis = v3(c.apex) - base;
+    let h = axis.length();
+    let w = axis / h;
+    let k = (c.apex_radius - c.base_radius) / h;
+    let oc = ray.origin - base;
+    let (zo, zd) = (oc.dot(w), ray.dir.dot(w));
+    let (op, dp) = (oc - w * zo, ray.dir - w * zd);
+    let ro = c.base_radius + k * zo;
+    let a = dp.length_squared() - k * k * zd * zd;
+    let b = op.dot(dp) - k * ro * zd;
+    let cc = op.length_squared() - ro * ro;
+    let on_surface = |t: f32| {
+        let z = zo + t * zd;
+        ray.accepts(t) && (0.0..=h).contains(&z)
+    };
+    if a == 0.0 {
+        // One root: the ray is parallel to a generating line (or to a cylinder's axis).
+        if b == 0.0 {
+            return None;
+        }
+        let t = -cc / (2.0 * b);
+        return on_surface(t).then_some(t);
+    }
+    let disc = b * b - a * cc;
+    if !(disc >= 0.0) {
+        return None;
+    }
+    let root = disc.sqrt();
+    let (t1, t2) = ((-b - root) / a, (-b + root) / a);
+    let (near, far) = if t1 <= t2 { (t1, t2) } else { (t2, t1) };
+    if on_surface(near) {
+        Some(near)
+    } else {
+        on_surface(far).then_some(far)
+    }
+}
+
+/// The exact bounding box of an open cone: the union of the boxes of its two end
+/// circles, which on axis `i` reach `center_i ± r √(1 − w_i²)`.
+pub fn cone_bounds(c: &Cone) -> Aabb {
+    let (base, apex) = (v3(c.base), v3(c.apex));
+    let w = (apex - base).normalize();
+    let spread = (Vec3::ONE - w * w).max(Vec3::ZERO);
+    let s = Vec3::new(spread.x.sqrt(), spread.y.sqrt(), spread.z.sqrt());
+    let circle = |p: Vec3, r: f32| Aabb::new(p - s * r, p + s * r);
+    circle(base, c.base_radius).union(circle(apex, c.apex_radius))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cylinder() -> Cone {
+        Cone { base: [0.0, 0.0, 0.0], base_radius: 1.0, apex: [0.0, 0.0, 2.0], apex_radius: 1.0 }
+    }
+
+    fn cone() -> Cone {
+        Cone { base: [0.0, 0.0, 0.0], base_radius: 2.0, apex: [0.0, 0.0, 2.0], apex_radius: 1.0 }
+    }
+
+    #[test]
+    fn cylinder_side_hits_and_open_ends() {
+        let side = Ray::new(Vec3::new(-3.0, 0.0, 1.0), Vec3::X);
+        assert_eq!(intersect_cone(&cylinder(), &side), Some(2.0));
+        // Through the open end, along the axis: no cap, no wall.
+        let axial = Ray::new(Vec3::new(0.0, 0.0, -1.0), Vec3::Z);
+        assert_eq!(intersect_cone(&cylinder(), &axial), None);
+        // Parallel to the axis inside the wall: never meets it.
+        let inner = Ray::new(Vec3::new(0.5, 0.0, -1.0), Vec3::Z);
+        assert_eq!(intersect_cone(&cylinder(), &inner), None);
+        // Above the apex end: misses the finite cylinder.
+        let above = Ray::new(Vec3::new(-3.0, 0.0, 2.5), Vec3::X);
+        assert_eq!(intersect_cone(&cylinder(), &above), None);
+        // From inside, the far wall.
+        let from_inside = Ray::new(Vec3::new(0.0, 0.0, 1.0), Vec3::X);
+        assert_eq!(intersect_cone(&cylinder(), &from_inside), Some(1.0));
+    }
+
+    #[test]
+    fn cone_radius_varies_with_height() {
+        // At z = 1 the radius is 1.5.
+        let r = Ray::new(Vec3::new(-3.0, 0.0, 1.0), Vec3::X);
+        assert!((intersect_cone(&cone(), &r).unwrap() - 1.5).abs() < 1e-6);
+        // Parallel to the axis, at x = 1.75: meets the wall where r(z) = 1.75, z = 0.5.
+        let r = Ray::new(Vec3::new(1.75, 0.0, -1.0), Vec3::Z);
+        assert!((intersect_cone(&cone(), &r).unwrap() - 1.5).abs() < 1e-6);
+        // Parallel to the axis outside the base radius: miss.
+        let r = Ray::new(Vec3::new(2.5, 0.0, -1.0), Vec3::Z);
+        assert_eq!(intersect_cone(&cone(), &r), None);
+    }
+
+    #[test]
+    fn tangent_to_cylinder() {
+        let r = Ray::new(Vec3::new(-3.0, 1.0, 1.0), Vec3::X);
+        assert_eq!(intersect_cone(&cylinder(), &r), Some(3.0));
+    }
+
+    #[test]
+    fn bounds_are_exact_for_tilted_cones() {
+        let b = cone_bounds(&cone());
+        assert_eq!(b, Aabb::new(Vec3::new(-2.0, -2.0, 0.0), Vec3::new(2.0, 2.0, 2.0)));
+        let tilted = Cone { base: [0.0; 3], base_radius: 1.0, apex: [1.0, 0.0, 0.0], apex_radius: 1.0 };
+        let b = cone_bounds(&tilted);
+        assert_eq!(b, Aabb::new(Vec3::new(0.0, -1.0, -1.0), Vec3::new(1.0, 1.0, 1.0)));
+    }
+}

@@ -1,0 +1,153 @@
+use super::{
+    Aabb, Ray, cone_bounds, intersect_cone, intersect_polygon, intersect_sphere,
+    intersect_triangle, polygon_bounds, sphere_bounds, triangle_bounds, v3,
+};
+use crate::aligned::AlignedVec;
+use crate::layout::{Cone, Polygon, Sphere, Triangle};
+use glam::Vec3;
+
+/// The kind of a primitive, told by the range its global index falls in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum PrimKind {
+    /// A triangle.
+    Triangle,
+    /// A planar polygon with more than three vertices.
+    Polygon,
+    /// A sphere.
+    Sphere,
+    /// An open cone or cylinder.
+    Cone,
+}
+
+/// The primitives of a scene in flat per-kind arrays, each 64-byte aligned.
+#[derive(Clone, Debug, Default)]
+pub struct Geometry {
+    /// Triangles: global indices `0 .. T`.
+    pub triangles: AlignedVec<Triangle>,
+    /// Polygons: global indices `T .. T + P`.
+    pub polygons: AlignedVec<Polygon>,
+    /// The vertices of all polygons, each polygon a consecutive run.
+    pub polygon_vertices: AlignedVec<[f32; 3]>,
+    /// Spheres: the next `S` global indices.
+    pub spheres: AlignedVec<Sphere>,
+    /// Cones and cylinders: the last `C` global indices.
+    pub cones: AlignedVec<Cone>,
+}
+
+impl Geometry {
+    /// The borrowed view that traversal uses.
+    pub fn view(&self) -> GeometryView<'_> {
+        GeometryView::new(&self.triangles, &self.polygons, &self.polygon_vertices, &self.spheres, &self.cones)
+    }
+}
+
+/// Borrowed primitive arrays (of a [`Geometry`] or of a mapped file) with the
+/// global index ranges precomputed.
+#[derive(Clone, Copy, Debug)]
+pub struct GeometryView<'a> {
+    /// Triangles.
+    pub triangles: &'a [Triangle],
+    /// Polygons.
+    pub polygons: &'a [Polygon],
+    /// Polygon vertices.
+    pub polygon_vertices: &'a [[f32; 3]],
+    /// Spheres.
+    pub spheres: &'a [Sphere],
+    /// Cones.
+    pub cones: &'a [Cone],
+    /// End of the triangle range, and of the polygon and sphere ranges.
+    ends: [u32; 3],
+}
+
+impl<'a> GeometryView<'a> {
+    /// A view over the given arrays. Each polygon's vertex run must lie inside
+    /// `polygon_vertices` (the file loader checks this before it builds a view).
+    pub fn new(
+        triangles: &'a [Triangle],
+        polygons: &'a [Polygon],
+        polygon_vertices: &'a [[f32; 3]],
+        spheres: &'a [Sphere],
+        cones: &'a [Cone],
+    ) -> Self {
+        let t = triangles.len() as u32;
+        let p = t + polygons.len() as u32;
+        let s = p + spheres.len() as u32;
+        GeometryView { triangles, polygons, polygon_vertices, spheres, cones, ends: [t, p, s] }
+    }
+
+    /// The number of primitives.
+    pub fn len(&self) -> usize {
+        self.ends[2] as usize + self.cones.len()
+    }
+
+    /// Is there no primitive at all?
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The kind of primitive `id` and its index in its own array.
+    #[inline(always)]
+    pub fn locate(&self, id: u32) -> (PrimKind, usize) {
+        let [t, p, s] = self.ends;
+        if id < t {
+            (PrimKind::Triangle, id as usize)
+        } else if id < p {
+            (PrimKind::Polygon, (id - t) as usize)
+        } else if id < s {
+            (PrimKind::Sphere, (id - p) as usize)
+        } else {
+            (PrimKind::Cone, (id - s) as usize)
+        }
+    }
+
+    /// The ray parameter of the closest hit of `ray` on primitive `id`.
+    #[inline(always)]
+    pub fn intersect(&self, id: u32, ray: &Ray) -> Option<f32> {
+        match self.locate(id) {
+            (PrimKind::Triangle, i) => intersect_triangle(&self.triangles[i], ray),
+            (PrimKind::Polygon, i) => intersect_polygon(&self.polygons[i], self.polygon_vertices, ray),
+            (PrimKind::Sphere, i) => intersect_sphere(&self.spheres[i], ray),
+            (PrimKind::Cone, i) => intersect_cone(&self.cones[i], ray),
+        }
+    }
+
+    /// The bounding box of primitive `id`.
+    pub fn bounds(&self, id: u32) -> Aabb {
+        match self.locate(id) {
+            (PrimKind::Triangle, i) => triangle_bounds(&self.triangles[i]),
+            (PrimKind::Polygon, i) => polygon_bounds(&self.polygons[i], self.polygon_vertices),
+            (PrimKind::Sphere, i) => sphere_bounds(&self.spheres[i]),
+            (PrimKind::Cone, i) => cone_bounds(&self.cones[i]),
+        }
+    }
+
+    /// The unit geometric normal of primitive `id` at the surface point `p`
+    /// (for triangles and polygons, the front side's; for spheres and cones, outward).
+    pub fn normal(&self, id: u32, p: Vec3) -> Vec3 {
+        match self.locate(id) {
+            (PrimKind::Triangle, i) => {
+                let [a, b, c] = self.triangles[i].v.map(v3);
+                (b - a).cross(c - a).normalize_or_zero()
+            }
+            (PrimKind::Polygon, i) => v3(self.polygons[i].normal),
+            (PrimKind::Sphere, i) => (p - v3(self.spheres[i].center)).normalize_or_zero(),
+            (PrimKind::Cone, i) => {
+                let c = &self.cones[i];
+                let (base, apex) = (v3(c.base), v3(c.apex));
+                let h = (apex - base).length();
+                let w = (apex - base) / h;
+                let radial = {
+                    let d = p - base;
+                    (d - w * d.dot(w)).normalize_or_zero()
+                };
+                // The wall leans inward by the slope (r_b − r_a) / h along the axis.
+                (radial + w * ((c.base_radius - c.apex_radius) / h)).normalize_or_zero()
+            }
+        }
+    }
+
+    /// The bounding box of all primitives.
+    pub fn bounds_all(&self) -> Aabb {
+        (0..self.len() as u32).fold(Aabb::EMPTY, |b, id| b.union(self.bounds(id)))
+    }
+}

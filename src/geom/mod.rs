@@ -1,0 +1,28 @@
+//! Geometry: rays, boxes, and the four primitive kinds with their closest-hit
+//! intersection, geometric normal and bounding box.
+//!
+//! The primitives live in flat per-kind arrays ([`Geometry`]) that share one global
+//! index space: triangles first, then polygons, spheres and cones, so the range an
+//! index falls in tells its kind.
+
+mod aabb;
+mod cone;
+mod geometry;
+mod polygon;
+mod ray;
+mod sphere;
+mod triangle;
+
+pub use aabb::Aabb;
+pub use cone::{cone_bounds, intersect_cone};
+pub use geometry::{Geometry, GeometryView, PrimKind};
+pub use polygon::{intersect_polygon, polygon_bounds};
+pub use ray::{Hit, Ray};
+pub use sphere::{intersect_sphere, sphere_bounds};
+pub use triangle::{intersect_triangle, triangle_bounds};
+
+/// Converts a stored `[f32; 3]` to a vector.
+#[inline(always)]
+pub fn v3(a: [f32; 3]) -> glam::Vec3 {
+    glam::Vec3::from_array(a)
+}

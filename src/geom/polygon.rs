@@ -1,0 +1,87 @@
+use super::{Aabb, Ray, v3};
+use crate::layout::Polygon;
+
+/// The ray parameter of the hit on a planar polygon, convex or concave, if it lies
+/// in the ray's interval: the plane hit, then an even-odd crossing test in the
+/// projection that drops the normal's dominant axis (so the gears' concave
+/// 144-gons are exact, with no triangle fan).
+#[inline]
+pub fn intersect_polygon(poly: &Polygon, vertices: &[[f32; 3]], ray: &Ray) -> Option<f32> {
+    let n = v3(poly.normal);
+    let denom = n.dot(ray.dir);
+    if denom == 0.0 {
+        return None;
+    }
+    let t = (poly.offset - n.dot(ray.origin)) / denom;
+    if !ray.accepts(t) {
+        return None;
+    }
+    let p = ray.at(t);
+    let drop = n.abs().max_position();
+    let (i, j) = ((drop + 1) % 3, (drop + 2) % 3);
+    let (pi, pj) = (p[i], p[j]);
+    let verts = &vertices[poly.first as usize..][..poly.count as usize];
+    let mut inside = false;
+    let mut a = verts[verts.len() - 1];
+    for &b in verts {
+        if (a[j] > pj) != (b[j] > pj) && pi < (b[i] - a[i]) * (pj - a[j]) / (b[j] - a[j]) + a[i] {
+            inside = !inside;
+        }
+        a = b;
+    }
+    inside.then_some(t)
+}
+
+/// The polygon's bounding box.
+pub fn polygon_bounds(poly: &Polygon, vertices: &[[f32; 3]]) -> Aabb {
+    Aabb::from_points(vertices[poly.first as usize..][..poly.count as usize].iter().map(|&p| v3(p)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    /// A star-like concave polygon in z = 0.5: a square with a notch cut into
+    /// its top edge, down to y = 0.2.
+    fn notched() -> (Polygon, Vec<[f32; 3]>) {
+        let v = vec![
+            [0.0, 0.0, 0.5],
+            [1.0, 0.0, 0.5],
+            [1.0, 1.0, 0.5],
+            [0.6, 1.0, 0.5],
+            [0.5, 0.2, 0.5],
+            [0.4, 1.0, 0.5],
+            [0.0, 1.0, 0.5],
+        ];
+        (Polygon { normal: [0.0, 0.0, 1.0], offset: 0.5, first: 0, count: 7 }, v)
+    }
+
+    fn down(x: f32, y: f32) -> Ray {
+        Ray::new(Vec3::new(x, y, 2.0), Vec3::new(0.0, 0.0, -1.0))
+    }
+
+    #[test]
+    fn concave_notch_is_outside() {
+        let (p, v) = notched();
+        assert_eq!(intersect_polygon(&p, &v, &down(0.5, 0.9)), None, "inside the notch");
+        assert_eq!(intersect_polygon(&p, &v, &down(0.5, 0.1)), Some(1.5), "below the notch");
+        assert_eq!(intersect_polygon(&p, &v, &down(0.2, 0.9)), Some(1.5), "left prong");
+        assert_eq!(intersect_polygon(&p, &v, &down(0.8, 0.9)), Some(1.5), "right prong");
+        assert_eq!(intersect_polygon(&p, &v, &down(1.2, 0.5)), None, "outside");
+    }
+
+    #[test]
+    fn parallel_rays_miss() {
+        let (p, v) = notched();
+        let r = Ray::new(Vec3::new(-1.0, 0.5, 0.5), Vec3::X);
+        assert_eq!(intersect_polygon(&p, &v, &r), None);
+    }
+
+    #[test]
+    fn bounds_cover_vertices() {
+        let (p, v) = notched();
+        let b = polygon_bounds(&p, &v);
+        assert_eq!(b, Aabb::new(Vec3::new(0.0, 0.0, 0.5), Vec3::new(1.0, 1.0, 0.5)));
+    }
+}

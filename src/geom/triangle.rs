@@ -1,0 +1,89 @@
+use super::{Aabb, Ray, v3};
+use crate::layout::Triangle;
+
+/// The ray parameter of the hit on a triangle (Möller–Trumbore, two-sided, edges
+/// included), if it lies in the ray's interval.
+#[inline(always)]
+pub fn intersect_triangle(tri: &Triangle, ray: &Ray) -> Option<f32> {
+    let v0 = v3(tri.v[0]);
+    let e1 = v3(tri.v[1]) - v0;
+    let e2 = v3(tri.v[2]) - v0;
+    let p = ray.dir.cross(e2);
+    let det = e1.dot(p);
+    if det == 0.0 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = ray.origin - v0;
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let v = ray.dir.dot(q) * inv;
+    if !(v >= 0.0 && u + v <= 1.0) {
+        return None;
+    }
+    let t = e2.dot(q) * inv;
+    ray.accepts(t).then_some(t)
+}
+
+/// The triangle's bounding box.
+pub fn triangle_bounds(tri: &Triangle) -> Aabb {
+    Aabb::from_points(tri.v.iter().map(|&p| v3(p)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    fn tri() -> Triangle {
+        Triangle { v: [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] }
+    }
+
+    fn down(x: f32, y: f32) -> Ray {
+        Ray::new(Vec3::new(x, y, 1.0), Vec3::new(0.0, 0.0, -1.0))
+    }
+
+    #[test]
+    fn hits_inside_and_from_behind() {
+        assert_eq!(intersect_triangle(&tri(), &down(0.25, 0.25)), Some(1.0));
+        let up = Ray::new(Vec3::new(0.25, 0.25, -2.0), Vec3::Z);
+        assert_eq!(intersect_triangle(&tri(), &up), Some(2.0));
+    }
+
+    #[test]
+    fn misses_outside_and_respects_interval() {
+        assert_eq!(intersect_triangle(&tri(), &down(0.6, 0.6)), None);
+        assert_eq!(intersect_triangle(&tri(), &down(-0.01, 0.5)), None);
+        let short = Ray::segment(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z, 0.0, 1.0);
+        assert_eq!(intersect_triangle(&tri(), &short), None);
+        let away = Ray::new(Vec3::new(0.2, 0.2, 1.0), Vec3::Z);
+        assert_eq!(intersect_triangle(&tri(), &away), None);
+    }
+
+    #[test]
+    fn edges_and_vertices_are_inside() {
+        for (x, y) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (0.5, 0.0), (0.0, 0.5), (0.5, 0.5)] {
+            assert_eq!(intersect_triangle(&tri(), &down(x, y)), Some(1.0), "at ({x}, {y})");
+        }
+    }
+
+    #[test]
+    fn rays_in_the_plane_or_along_an_edge_miss() {
+        // Lying in the triangle's plane: parallel, no single hit point.
+        let along_edge = Ray::new(Vec3::new(-1.0, 0.0, 0.0), Vec3::X);
+        assert_eq!(intersect_triangle(&tri(), &along_edge), None);
+        let in_plane = Ray::new(Vec3::new(-1.0, 0.2, 0.0), Vec3::X);
+        assert_eq!(intersect_triangle(&tri(), &in_plane), None);
+    }
+
+    #[test]
+    fn degenerate_triangle_never_hits() {
+        let flat = Triangle { v: [[0.0; 3], [1.0, 1.0, 0.0], [2.0, 2.0, 0.0]] };
+        assert_eq!(intersect_triangle(&flat, &down(0.5, 0.5)), None);
+        let point = Triangle { v: [[0.0; 3]; 3] };
+        assert_eq!(intersect_triangle(&point, &down(0.0, 0.0)), None);
+    }
+}

@@ -1,0 +1,252 @@
+//! The packed `#[repr(C)]` types: the one place the binary layout is defined.
+//!
+//! Every type here is plain old data (`bytemuck::Pod` and zerocopy's `FromBytes`,
+//! `IntoBytes`, `KnownLayout`, `Immutable`), so arrays of them can be written to a
+//! file as they are and traversed in place from a memory mapping. `format/SPEC.md`
+//! describes the same types byte by byte; a test holds the two together.
+
+use bytemuck::{Pod, Zeroable};
+use zerocopy::{FromBytes, Immutable, IntoBytes, KnownLayout};
+
+/// Derives for a packed type.
+macro_rules! packed {
+    ($(#[$m:meta])* pub struct $name:ident { $($(#[$fm:meta])* pub $f:ident : $t:ty),* $(,)? }) => {
+        $(#[$m])*
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable, FromBytes, IntoBytes, KnownLayout, Immutable)]
+        pub struct $name { $($(#[$fm])* pub $f: $t),* }
+    };
+}
+
+/// The low two bits of [`Node::bits`] that mark a leaf (0, 1, 2 are the split axes).
+pub const LEAF_TAG: u32 = 3;
+
+packed! {
+    /// A node of a BSP tree or of a rope tree: 8 bytes, after pbrt's `KdAccelNode`.
+    ///
+    /// An interior node splits its cell by the plane `x[axis] = split`. Its first child
+    /// (the half below the plane) is the next node in the array; `bits >> 2` is the
+    /// index of its second child (the half above). A leaf has `bits & 3 == 3` and
+    /// `bits >> 2` is its leaf index (into [`Leaf`], the ropes and the leaf boxes);
+    /// its `split` is zero.
+    pub struct Node {
+        /// The splitting plane's coordinate on `axis` (interior nodes).
+        pub split: f32,
+        /// Axis (0, 1, 2) or [`LEAF_TAG`] in the low two bits; a child or leaf index above.
+        pub bits: u32,
+    }
+}
+
+/// The largest index a [`Node`] can hold (30 bits).
+pub const MAX_NODE_INDEX: u32 = (1 << 30) - 1;
+
+impl Node {
+    /// An interior node splitting on `axis` at `split`, whose second child is `above`.
+    pub fn interior(axis: usize, split: f32, above: u32) -> Node {
+        debug_assert!(axis < 3 && above <= MAX_NODE_INDEX);
+        Node { split, bits: (above << 2) | axis as u32 }
+    }
+
+    /// A leaf with leaf index `leaf`.
+    pub fn leaf(leaf: u32) -> Node {
+        debug_assert!(leaf <= MAX_NODE_INDEX);
+        Node { split: 0.0, bits: (leaf << 2) | LEAF_TAG }
+    }
+
+    /// Is this node a leaf?
+    #[inline(always)]
+    pub fn is_leaf(self) -> bool {
+        self.bits & 3 == LEAF_TAG
+    }
+
+    /// The split axis of an interior node.
+    #[inline(always)]
+    pub fn axis(self) -> usize {
+        (self.bits & 3) as usize
+    }
+
+    /// The second child of an interior node, or the leaf index of a leaf.
+    #[inline(always)]
+    pub fn index(self) -> u32 {
+        self.bits >> 2
+    }
+}
+
+packed! {
+    /// A BSP leaf: the range `first .. first + count` of the primitive-reference array.
+    pub struct Leaf {
+        /// First primitive reference.
+        pub first: u32,
+        /// Number of primitive references.
+        pub count: u32,
+    }
+}
+
+packed! {
+    /// An axis-aligned box as stored: a leaf cell or the scene box.
+    pub struct PackedAabb {
+        /// Minimum corner.
+        pub min: [f32; 3],
+        /// Maximum corner.
+        pub max: [f32; 3],
+    }
+}
+
+/// A rope (section 3): the link from a leaf face to the neighbour node.
+///
+/// [`Rope::NONE`] marks a face on the scene boundary. Otherwise the top bit tells a
+/// direct rope ("leaf k") from an indirect one ("node k": an interior BSP node for
+/// plain ropes, the root of a rope tree for rope trees).
+#[repr(transparent)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable, FromBytes, IntoBytes, KnownLayout, Immutable)]
+pub struct Rope(pub u32);
+
+/// The top bit of an indirect [`Rope`].
+pub const ROPE_INDIRECT: u32 = 1 << 31;
+
+impl Rope {
+    /// No neighbour: the face lies on the scene boundary.
+    pub const NONE: Rope = Rope(u32::MAX);
+
+    /// A direct rope to leaf `k`.
+    pub fn leaf(k: u32) -> Rope {
+        debug_assert!(k < ROPE_INDIRECT);
+        Rope(k)
+    }
+
+    /// An indirect rope to node `k` (a BSP node, or a rope-tree root).
+    pub fn node(k: u32) -> Rope {
+        debug_assert!(k < ROPE_INDIRECT - 1);
+        Rope(ROPE_INDIRECT | k)
+    }
+}
+
+/// A leaf face: `2 * axis` is the face at the box minimum on `axis`, `2 * axis + 1`
+/// the face at the maximum. Ropes are stored per leaf in this order.
+pub type LeafFace = usize;
+
+packed! {
+    /// A triangle, by its three vertices.
+    pub struct Triangle {
+        /// The vertices, in the order read (counter-clockwise seen from the front).
+        pub v: [[f32; 3]; 3],
+    }
+}
+
+packed! {
+    /// A planar polygon with any number of vertices, convex or concave.
+    ///
+    /// Its vertices are `count` consecutive entries of the polygon-vertex array from
+    /// `first`; its plane is `normal · x = offset`.
+    pub struct Polygon {
+        /// Unit normal (from the first three vertices, which face the front).
+        pub normal: [f32; 3],
+        /// Plane offset: `normal · v` for any vertex `v`.
+        pub offset: f32,
+        /// First vertex in the polygon-vertex array.
+        pub first: u32,
+        /// Number of vertices (at least 3).
+        pub count: u32,
+    }
+}
+
+packed! {
+    /// A sphere.
+    pub struct Sphere {
+        /// Centre.
+        pub center: [f32; 3],
+        /// Radius (positive).
+        pub radius: f32,
+    }
+}
+
+packed! {
+    /// An open truncated cone or cylinder (NFF `c`): no end caps.
+    pub struct Cone {
+        /// Centre of the base circle.
+        pub base: [f32; 3],
+        /// Radius of the base circle.
+        pub base_radius: f32,
+        /// Centre of the apex circle.
+        pub apex: [f32; 3],
+        /// Radius of the apex circle.
+        pub apex_radius: f32,
+    }
+}
+
+packed! {
+    /// A surface (NFF `f`): colour, diffuse and specular coefficients, Phong
+    /// exponent, transmittance and index of refraction.
+    pub struct Material {
+        /// Colour, 0 to 1 per channel.
+        pub color: [f32; 3],
+        /// Diffuse coefficient Kd.
+        pub kd: f32,
+        /// Specular coefficient Ks.
+        pub ks: f32,
+        /// Phong exponent.
+        pub shine: f32,
+        /// Transmittance T.
+        pub transmittance: f32,
+        /// Index of refraction.
+        pub ior: f32,
+    }
+}
+
+packed! {
+    /// A positional point light.
+    pub struct Light {
+        /// Position.
+        pub position: [f32; 3],
+        /// Colour (1, 1, 1 when the scene gives none).
+        pub color: [f32; 3],
+    }
+}
+
+packed! {
+    /// The NFF view: eye, look-at point, up vector, full field of view in degrees,
+    /// image resolution.
+    pub struct Camera {
+        /// Eye position.
+        pub from: [f32; 3],
+        /// Look-at point (the image centre).
+        pub at: [f32; 3],
+        /// Up direction (not necessarily unit or perpendicular to the view).
+        pub up: [f32; 3],
+        /// Full field of view, degrees, the same horizontally and vertically.
+        pub angle: f32,
+        /// Image width and height in pixels.
+        pub resolution: [u32; 2],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn node_packs_axis_and_index() {
+        let n = Node::interior(2, 1.5, 12345);
+        assert!(!n.is_leaf());
+        assert_eq!((n.axis(), n.index(), n.split), (2, 12345, 1.5));
+        let l = Node::leaf(MAX_NODE_INDEX);
+        assert!(l.is_leaf());
+        assert_eq!(l.index(), MAX_NODE_INDEX);
+    }
+
+    #[test]
+    fn sizes_are_fixed() {
+        use std::mem::size_of;
+        assert_eq!(size_of::<Node>(), 8);
+        assert_eq!(size_of::<Leaf>(), 8);
+        assert_eq!(size_of::<Rope>(), 4);
+        assert_eq!(size_of::<PackedAabb>(), 24);
+        assert_eq!(size_of::<Triangle>(), 36);
+        assert_eq!(size_of::<Polygon>(), 24);
+        assert_eq!(size_of::<Sphere>(), 16);
+        assert_eq!(size_of::<Cone>(), 32);
+        assert_eq!(size_of::<Material>(), 32);
+        assert_eq!(size_of::<Light>(), 24);
+        assert_eq!(size_of::<Camera>(), 48);
+    }
+}

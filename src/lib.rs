@@ -1,0 +1,7 @@
+//! Ray casting with axis-aligned BSP trees (kd-trees) and rope trees, after Havran,
+//! Bittner and Žára, "Ray Tracing with Rope Trees".
+
+pub mod aligned;
+pub mod geom;
+pub mod layout;
+pub mod scene;

@@ -1,0 +1,185 @@
+//! Scenes: flat primitive arrays with materials, point lights and an optional camera.
+//!
+//! [`load`] reads a scene from an NFF or OBJ file, or generates one of the built-in
+//! SPD scenes from a name like `spd:balls:4`.
+
+use crate::geom::{Aabb, Geometry, GeometryView};
+use crate::layout::{Camera, Cone, Light, Material, Polygon, Sphere, Triangle};
+use glam::Vec3;
+use std::path::PathBuf;
+
+/// A scene: the primitives and what a renderer needs besides them.
+#[derive(Clone, Debug, Default)]
+pub struct Scene {
+    /// A short name (the file stem, or the generator spec).
+    pub name: String,
+    /// The primitives, in one global index space.
+    pub geometry: Geometry,
+    /// Surfaces, referred to by `material_of`.
+    pub materials: Vec<Material>,
+    /// The material index of every primitive, by global index.
+    pub material_of: Vec<u32>,
+    /// Point lights.
+    pub lights: Vec<Light>,
+    /// The view, if the scene defines one.
+    pub camera: Option<Camera>,
+    /// Background colour.
+    pub background: [f32; 3],
+    /// What the reader skipped or assumed, one line each.
+    pub warnings: Vec<String>,
+}
+
+impl Scene {
+    /// The borrowed primitive arrays.
+    pub fn view(&self) -> GeometryView<'_> {
+        self.geometry.view()
+    }
+
+    /// The number of primitives.
+    pub fn len(&self) -> usize {
+        self.material_of.len()
+    }
+
+    /// Does the scene have no primitive?
+    pub fn is_empty(&self) -> bool {
+        self.material_of.is_empty()
+    }
+
+    /// The bounding box of all primitives.
+    pub fn bounds(&self) -> Aabb {
+        self.view().bounds_all()
+    }
+}
+
+/// What went wrong reading or generating a scene.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The file's text is not what its format allows.
+    #[error("{path}:{line}: {message}")]
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// The 1-based line.
+        line: usize,
+        /// What was expected, and what stood there.
+        message: String,
+    },
+    /// The OBJ reader refused the file.
+    #[error("{path}: {message}")]
+    Obj {
+        /// The file.
+        path: PathBuf,
+        /// The reader's message.
+        message: String,
+    },
+    /// A scene spec that names no known file type or generator.
+    #[error("{0}")]
+    Spec(String),
+}
+
+/// Collects primitives of any kind, each with a material, in the order read, and
+/// lays them out by kind in [`SceneBuilder::finish`].
+#[derive(Default)]
+pub struct SceneBuilder {
+    triangles: Vec<(Triangle, u32)>,
+    polygons: Vec<(Vec<[f32; 3]>, u32)>,
+    spheres: Vec<(Sphere, u32)>,
+    cones: Vec<(Cone, u32)>,
+    /// Materials so far.
+    pub materials: Vec<Material>,
+    /// Lights so far.
+    pub lights: Vec<Light>,
+    /// The view, if one was read.
+    pub camera: Option<Camera>,
+    /// Background colour.
+    pub background: [f32; 3],
+    /// Warnings so far.
+    pub warnings: Vec<String>,
+}
+
+impl SceneBuilder {
+    /// A triangle with material `m`.
+    pub fn triangle(&mut self, v: [[f32; 3]; 3], m: u32) {
+        self.triangles.push((Triangle { v }, m));
+    }
+
+    /// A planar polygon with material `m`: three vertices make a triangle, more a
+    /// polygon. Returns `false` (and adds nothing) when it has no area.
+    pub fn polygon(&mut self, v: &[[f32; 3]], m: u32) -> bool {
+        if newell_normal(v) == Vec3::ZERO {
+            return false;
+        }
+        match v {
+            [a, b, c] => self.triangle([*a, *b, *c], m),
+            _ => self.polygons.push((v.to_vec(), m)),
+        }
+        true
+    }
+
+    /// A sphere with material `m`.
+    pub fn sphere(&mut self, s: Sphere, m: u32) {
+        self.spheres.push((s, m));
+    }
+
+    /// A cone with material `m`.
+    pub fn cone(&mut self, c: Cone, m: u32) {
+        self.cones.push((c, m));
+    }
+
+    /// The scene, primitives laid out by kind (triangles, polygons, spheres, cones),
+    /// each kind in the order added.
+    pub fn finish(self, name: impl Into<String>) -> Scene {
+        let mut material_of = Vec::new();
+        let mut polygons = Vec::with_capacity(self.polygons.len());
+        let mut vertices = Vec::new();
+        material_of.extend(self.triangles.iter().map(|t| t.1));
+        for (v, m) in &self.polygons {
+            let n = newell_normal(v).normalize();
+            polygons.push(Polygon {
+                normal: n.to_array(),
+                offset: n.dot(Vec3::from_array(v[0])),
+                first: vertices.len() as u32,
+                count: v.len() as u32,
+            });
+            vertices.extend_from_slice(v);
+            material_of.push(*m);
+        }
+        material_of.extend(self.spheres.iter().map(|s| s.1));
+        material_of.extend(self.cones.iter().map(|c| c.1));
+        let geometry = Geometry {
+            triangles: self.triangles.iter().map(|t| t.0).collect(),
+            polygons: polygons.into(),
+            polygon_vertices: vertices.into(),
+            spheres: self.spheres.iter().map(|s| s.0).collect(),
+            cones: self.cones.iter().map(|c| c.0).collect(),
+        };
+        Scene {
+            name: name.into(),
+            geometry,
+            materials: self.materials,
+            material_of,
+            lights: self.lights,
+            camera: self.camera,
+            background: self.background,
+            warnings: self.warnings,
+        }
+    }
+}
+
+/// Newell's normal of a polygon (not normalised; zero for a polygon of no area).
+pub fn newell_normal(v: &[[f32; 3]]) -> Vec3 {
+    let mut n = Vec3::ZERO;
+    for (i, a) in v.iter().enumerate() {
+        let (a, b) = (Vec3::from_array(*a), Vec3::from_array(v[(i + 1) % v.len()]));
+        n += Vec3::new((a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x), (a.x - b.x) * (a.y + b.y));
+    }
+    n
+}
