@@ -5,3 +5,4 @@ pub mod aligned;
 pub mod geom;
 pub mod layout;
 pub mod scene;
+pub mod trace;

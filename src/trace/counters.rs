@@ -1,0 +1,68 @@
+/// What a traversal counts. The zero-sized [`NoCounters`] compiles every call away,
+/// so the timed path pays nothing; [`Stats`] counts for the <Λ,Δ> measure.
+pub trait Counters {
+    /// One traversal step: an interior node, rope-tree node or grid cell passed.
+    fn traversal_step(&mut self);
+    /// A leaf (or non-empty grid cell) whose primitives are tested.
+    fn leaf_visited(&mut self);
+    /// One ray–primitive intersection test.
+    fn intersection_test(&mut self);
+    /// A test that a mailbox saved.
+    fn mailbox_hit(&mut self);
+}
+
+/// Counts nothing, at no cost.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoCounters;
+
+impl Counters for NoCounters {
+    #[inline(always)]
+    fn traversal_step(&mut self) {}
+    #[inline(always)]
+    fn leaf_visited(&mut self) {}
+    #[inline(always)]
+    fn intersection_test(&mut self) {}
+    #[inline(always)]
+    fn mailbox_hit(&mut self) {}
+}
+
+/// Counts everything.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Traversal steps.
+    pub traversal_steps: u64,
+    /// Leaves visited.
+    pub leaves_visited: u64,
+    /// Intersection tests performed.
+    pub intersection_tests: u64,
+    /// Intersection tests saved by a mailbox.
+    pub mailbox_hits: u64,
+}
+
+impl Counters for Stats {
+    #[inline(always)]
+    fn traversal_step(&mut self) {
+        self.traversal_steps += 1;
+    }
+    #[inline(always)]
+    fn leaf_visited(&mut self) {
+        self.leaves_visited += 1;
+    }
+    #[inline(always)]
+    fn intersection_test(&mut self) {
+        self.intersection_tests += 1;
+    }
+    #[inline(always)]
+    fn mailbox_hit(&mut self) {
+        self.mailbox_hits += 1;
+    }
+}
+
+impl std::ops::AddAssign for Stats {
+    fn add_assign(&mut self, o: Stats) {
+        self.traversal_steps += o.traversal_steps;
+        self.leaves_visited += o.leaves_visited;
+        self.intersection_tests += o.intersection_tests;
+        self.mailbox_hits += o.mailbox_hits;
+    }
+}
