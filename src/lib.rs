@@ -6,3 +6,6 @@ pub mod geom;
 pub mod layout;
 pub mod scene;
 pub mod trace;
+pub mod build;
+pub mod view;
+pub mod rays;

@@ -1,0 +1,114 @@
+//! Building BSP trees: the surface-area heuristic ([`sah`]), and the owned [`Bsp`]
+//! whose packed arrays a [`BspView`] borrows.
+
+pub mod sah;
+
+use crate::aligned::AlignedVec;
+use crate::geom::{Aabb, GeometryView};
+use crate::layout::{Leaf, Node, PackedAabb};
+use crate::view::{BspView, LeafRopes, RopeMode};
+
+/// The constants of the cost model, formula 3 of the paper:
+/// `C_new = T_P + (S_L/S) n_L T_i + (S_R/S) n_R T_i + T_T`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CostModel {
+    /// `T_T`: the time of one traversal step.
+    pub traversal: f32,
+    /// `T_i`: the time of one ray–primitive intersection test.
+    pub intersection: f32,
+    /// `T_P`: the time of the decision step in the parent node.
+    pub parent: f32,
+}
+
+impl Default for CostModel {
+    fn default() -> Self {
+        CostModel { traversal: 1.0, intersection: 1.5, parent: 0.0 }
+    }
+}
+
+impl CostModel {
+    /// The cost of a leaf with `n` primitives, formula 2.
+    pub fn leaf(&self, n: usize) -> f32 {
+        n as f32 * self.intersection
+    }
+
+    /// The cost of splitting a cell of area `s` into cells of areas `s_l`, `s_r`
+    /// holding `n_l` and `n_r` primitives, formula 3.
+    pub fn split(&self, s: f32, s_l: f32, n_l: usize, s_r: f32, n_r: usize) -> f32 {
+        self.parent
+            + self.traversal
+            + self.intersection * (s_l / s * n_l as f32 + s_r / s * n_r as f32)
+    }
+}
+
+/// When a node becomes a leaf. Under both, a node whose best split would not lower
+/// the cost of formula 3 below that of a leaf stays a leaf.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Termination {
+    /// The paper's (section 6): maximum depth 18, and a node with at most 2
+    /// primitives becomes a leaf.
+    Paper,
+    /// Only the cost decides, with the depth bound `8 + 1.3 log2 N`.
+    Auto,
+}
+
+impl Termination {
+    /// The maximum depth for a scene of `n` primitives.
+    pub fn max_depth(self, n: usize) -> usize {
+        match self {
+            Termination::Paper => 18,
+            Termination::Auto => (8.0 + 1.3 * (n.max(1) as f64).log2()).round() as usize,
+        }
+        .min(MAX_DEPTH)
+    }
+
+    /// The largest primitive count that always makes a leaf.
+    pub fn leaf_size(self) -> usize {
+        match self {
+            Termination::Paper => 2,
+            Termination::Auto => 1,
+        }
+    }
+}
+
+/// The deepest tree any builder makes and any traversal accepts: the size of the
+/// traversal stacks.
+pub const MAX_DEPTH: usize = 60;
+
+/// A built BSP tree: the packed arrays, owned.
+#[derive(Clone, Debug, Default)]
+pub struct Bsp {
+    /// The box of the root cell.
+    pub bounds: PackedAabb,
+    /// BSP nodes, root first, each first child right after its parent.
+    pub nodes: AlignedVec<Node>,
+    /// Leaf records.
+    pub leaves: AlignedVec<Leaf>,
+    /// Primitive references, each leaf's sorted by primitive index.
+    pub refs: AlignedVec<u32>,
+    /// Six ropes per leaf, or empty.
+    pub ropes: AlignedVec<LeafRopes>,
+    /// Leaf cell boxes, or empty.
+    pub leaf_boxes: AlignedVec<PackedAabb>,
+    /// Rope-tree nodes, or empty.
+    pub rope_nodes: AlignedVec<Node>,
+    /// What indirect ropes point to.
+    pub rope_mode: RopeMode,
+}
+
+impl Bsp {
+    /// The view that traversal reads, over `geometry` (the primitives it was built on).
+    pub fn view<'a>(&'a self, geometry: GeometryView<'a>) -> BspView<'a> {
+        BspView {
+            bounds: Aabb::from(self.bounds),
+            nodes: &self.nodes,
+            leaves: &self.leaves,
+            refs: &self.refs,
+            ropes: &self.ropes,
+            leaf_boxes: &self.leaf_boxes,
+            rope_nodes: &self.rope_nodes,
+            rope_mode: self.rope_mode,
+            geometry,
+        }
+    }
+}

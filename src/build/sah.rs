@@ -1,0 +1,266 @@
+//! The surface-area-heuristic BSP tree (method B): the split that minimises the
+//! cost of formula 3 over candidate planes on all three axes, found in O(N log N)
+//! by sorting the split events once and keeping them sorted as cells divide
+//! (Wald and Havran 2006).
+
+use super::{Bsp, CostModel, Termination};
+use crate::geom::{Aabb, GeometryView};
+use crate::layout::{Leaf, Node, PackedAabb};
+
+/// How to build a SAH tree.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SahOptions {
+    /// The constants of formula 3.
+    pub cost: CostModel,
+    /// When a node becomes a leaf.
+    pub termination: Termination,
+    /// Cells with at least this many primitives build their two halves in
+    /// parallel. The tree does not depend on it, nor on the thread count.
+    pub parallel_above: usize,
+}
+
+impl Default for SahOptions {
+    fn default() -> Self {
+        SahOptions { cost: CostModel::default(), termination: Termination::Auto, parallel_above: 4096 }
+    }
+}
+
+/// A split event: where a primitive's box starts, ends, or lies flat on one axis.
+#[derive(Clone, Copy, Debug)]
+struct Event {
+    pos: f32,
+    /// The event kind in the top two bits, the primitive's index in its cell below.
+    key: u32,
+}
+
+const END: u32 = 0;
+const PLANAR: u32 = 1;
+const START: u32 = 2;
+const PRIM_MASK: u32 = (1 << 30) - 1;
+
+impl Event {
+    fn new(pos: f32, kind: u32, prim: usize) -> Event {
+        Event { pos, key: kind << 30 | prim as u32 }
+    }
+    fn kind(self) -> u32 {
+        self.key >> 30
+    }
+    fn prim(self) -> usize {
+        (self.key & PRIM_MASK) as usize
+    }
+}
+
+/// A cell to subdivide: its box, its primitives (cell index → global index) and the
+/// events of their boxes on each axis, sorted by position, ends before flat boxes
+/// before starts.
+struct Cell {
+    bounds: Aabb,
+    prims: Vec<u32>,
+    events: [Vec<Event>; 3],
+}
+
+/// The best split of a cell.
+#[derive(Clone, Copy, Debug)]
+struct Split {
+    axis: usize,
+    pos: f32,
+    cost: f32,
+    /// Primitives lying flat in the plane go to the cell below.
+    flat_below: bool,
+}
+
+/// A subtree before it is laid out.
+enum Tree {
+    Leaf(Vec<u32>),
+    Interior { axis: usize, pos: f32, children: Box<[Tree; 2]> },
+}
+
+/// Builds the SAH tree over `geometry`. Primitives whose box is not finite are
+/// left out.
+pub fn build(geometry: &GeometryView<'_>, opts: &SahOptions) -> Bsp {
+    let boxes: Vec<Aabb> = (0..geometry.len() as u32).map(|id| geometry.bounds(id)).collect();
+    let prims: Vec<u32> = (0..geometry.len() as u32)
+        .filter(|&id| {
+            let b = boxes[id as usize];
+            b.min.is_finite() && b.max.is_finite() && !b.is_empty()
+        })
+        .collect();
+    let bounds = prims.iter().fold(Aabb::EMPTY, |b, &id| b.union(boxes[id as usize]));
+    let events = std::array::from_fn(|axis| {
+        let mut ev = Vec::with_capacity(2 * prims.len());
+        for (i, &id) in prims.iter().enumerate() {
+            let b = boxes[id as usize];
+            if b.min[axis] == b.max[axis] {
+                ev.push(Event::new(b.min[axis], PLANAR, i));
+            } else {
+                ev.push(Event::new(b.min[axis], START, i));
+                ev.push(Event::new(b.max[axis], END, i));
+            }
+        }
+        ev.sort_by(|a, b| a.pos.total_cmp(&b.pos).then(a.kind().cmp(&b.kind())));
+        ev
+    });
+    let builder = Builder { opts: *opts, max_depth: opts.termination.max_depth(prims.len()) };
+    let tree = builder.subdivide(Cell { bounds, prims, events }, 0);
+    let mut out = Layout::default();
+    out.lay(tree);
+    Bsp {
+        bounds: if bounds.is_empty() { PackedAabb::default() } else { bounds.into() },
+        nodes: out.nodes.into(),
+        leaves: out.leaves.into(),
+        refs: out.refs.into(),
+        ..Bsp::default()
+    }
+}
+
+struct Builder {
+    opts: SahOptions,
+    max_depth: usize,
+}
+
+impl Builder {
+    fn subdivide(&self, cell: Cell, depth: usize) -> Tree {
+        let n = cell.prims.len();
+        if n <= self.opts.termination.leaf_size() || depth >= self.max_depth {
+            return leaf(cell);
+        }
+        let split = match self.best_split(&cell) {
+            Some(s) if s.cost < self.opts.cost.leaf(n) => s,
+            _ => return leaf(cell),
+        };
+        let [below, above] = divide(cell, split);
+        let children = if n >= self.opts.parallel_above {
+            let (b, a) =
+                rayon::join(|| self.subdivide(below, depth + 1), || self.subdivide(above, depth + 1));
+            [b, a]
+        } else {
+            [self.subdivide(below, depth + 1), self.subdivide(above, depth + 1)]
+        };
+        Tree::Interior { axis: split.axis, pos: split.pos, children: Box::new(children) }
+    }
+
+    /// Sweeps the sorted events of each axis once, counting the primitives below
+    /// and above every candidate plane strictly inside the cell.
+    fn best_split(&self, cell: &Cell) -> Option<Split> {
+        let area = cell.bounds.surface_area();
+        if !(area > 0.0) {
+            return None;
+        }
+        let n = cell.prims.len();
+        let mut best: Option<Split> = None;
+        for (axis, events) in cell.events.iter().enumerate() {
+            let (lo, hi) = (cell.bounds.min[axis], cell.bounds.max[axis]);
+            let (mut n_below, mut n_above) = (0, n);
+            let mut i = 0;
+            while i < events.len() {
+                let pos = events[i].pos;
+                let mut count = [0usize; 3];
+                while i < events.len() && events[i].pos == pos {
+                    count[events[i].kind() as usize] += 1;
+                    i += 1;
+                }
+                let flat = count[PLANAR as usize];
+                n_above -= count[END as usize] + flat;
+                if pos > lo && pos < hi {
+                    let (b, a) = halves(cell.bounds, axis, pos);
+                    let (s_b, s_a) = (b.surface_area(), a.surface_area());
+                    let cost_b = self.opts.cost.split(area, s_b, n_below + flat, s_a, n_above);
+                    let cost_a = self.opts.cost.split(area, s_b, n_below, s_a, n_above + flat);
+                    let (cost, flat_below) = if cost_b <= cost_a { (cost_b, true) } else { (cost_a, false) };
+                    if best.is_none_or(|s| cost < s.cost) {
+                        best = Some(Split { axis, pos, cost, flat_below });
+                    }
+                }
+                n_below += count[START as usize] + flat;
+            }
+        }
+        best
+    }
+}
+
+/// The two halves of `b` split by the plane `x[axis] = pos`.
+pub(crate) fn halves(b: Aabb, axis: usize, pos: f32) -> (Aabb, Aabb) {
+    let (mut below, mut above) = (b, b);
+    below.max[axis] = pos;
+    above.min[axis] = pos;
+    (below, above)
+}
+
+fn leaf(cell: Cell) -> Tree {
+    let mut prims = cell.prims;
+    prims.sort_unstable();
+    Tree::Leaf(prims)
+}
+
+const BELOW: u8 = 1;
+const ABOVE: u8 = 2;
+const BOTH: u8 = BELOW | ABOVE;
+
+/// Classifies the primitives by the split and divides the cell, keeping each
+/// event list sorted: a box that ends at the plane lies below it, one that starts
+/// there lies above, one that crosses it goes to both halves.
+fn divide(cell: Cell, s: Split) -> [Cell; 2] {
+    let n = cell.prims.len();
+    let mut side = vec![BOTH; n];
+    for e in &cell.events[s.axis] {
+        let p = e.prim();
+        match e.kind() {
+            END if e.pos <= s.pos => side[p] = BELOW,
+            START if e.pos >= s.pos => side[p] = ABOVE,
+            PLANAR if e.pos < s.pos || (e.pos == s.pos && s.flat_below) => side[p] = BELOW,
+            PLANAR => side[p] = ABOVE,
+            _ => {}
+        }
+    }
+    let (b, a) = halves(cell.bounds, s.axis, s.pos);
+    let mut out = [b, a].map(|bounds| Cell { bounds, prims: Vec::new(), events: Default::default() });
+    let mut index = [vec![u32::MAX; n], vec![u32::MAX; n]];
+    for (p, &sd) in side.iter().enumerate() {
+        for (h, half) in [BELOW, ABOVE].into_iter().enumerate() {
+            if sd & half != 0 {
+                index[h][p] = out[h].prims.len() as u32;
+                out[h].prims.push(cell.prims[p]);
+            }
+        }
+    }
+    for axis in 0..3 {
+        for h in 0..2 {
+            out[h].events[axis] = cell.events[axis]
+                .iter()
+                .filter_map(|e| {
+                    let i = index[h][e.prim()];
+                    (i != u32::MAX).then(|| Event::new(e.pos, e.kind(), i as usize))
+                })
+                .collect();
+        }
+    }
+    out
+}
+
+/// Lays a tree out depth first: each first child right after its parent.
+#[derive(Default)]
+struct Layout {
+    nodes: Vec<Node>,
+    leaves: Vec<Leaf>,
+    refs: Vec<u32>,
+}
+
+impl Layout {
+    fn lay(&mut self, tree: Tree) {
+        match tree {
+            Tree::Leaf(prims) => {
+                self.nodes.push(Node::leaf(self.leaves.len() as u32));
+                self.leaves.push(Leaf { first: self.refs.len() as u32, count: prims.len() as u32 });
+                self.refs.extend(prims);
+            }
+            Tree::Interior { axis, pos, children } => {
+                let me = self.nodes.len();
+                self.nodes.push(Node::default());
+                let [below, above] = *children;
+                self.lay(below);
+                self.nodes[me] = Node::interior(axis, pos, self.nodes.len() as u32);
+                self.lay(above);
+            }
+        }
+    }
+}

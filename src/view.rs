@@ -1,0 +1,55 @@
+//! [`BspView`]: the borrowed arrays that every traversal reads, over a freshly built
+//! tree or a memory-mapped file alike.
+
+use crate::geom::{Aabb, GeometryView};
+use crate::layout::{Leaf, Node, PackedAabb, Rope};
+
+/// The six ropes of a leaf, indexed by [`crate::layout::LeafFace`].
+pub type LeafRopes = [Rope; 6];
+
+/// What the indirect ropes of a tree point to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum RopeMode {
+    /// No ropes.
+    #[default]
+    None,
+    /// Indirect ropes point to interior BSP nodes (section 3, "Ropes").
+    Ropes,
+    /// Indirect ropes point to rope-tree roots (section 3, "Rope Trees").
+    Trees,
+}
+
+/// A BSP tree with its primitives, borrowed.
+///
+/// Node 0 is the root. The arrays obey the invariants that `file::open` checks for
+/// untrusted files: every index is in bounds and every child comes after its parent.
+#[derive(Clone, Copy, Debug)]
+pub struct BspView<'a> {
+    /// The box of the root cell.
+    pub bounds: Aabb,
+    /// BSP nodes, root first.
+    pub nodes: &'a [Node],
+    /// Leaf records, by leaf index.
+    pub leaves: &'a [Leaf],
+    /// Primitive references of all leaves.
+    pub refs: &'a [u32],
+    /// Six ropes per leaf (empty without ropes).
+    pub ropes: &'a [LeafRopes],
+    /// The cell box of every leaf (empty without ropes).
+    pub leaf_boxes: &'a [PackedAabb],
+    /// Rope-tree nodes (empty unless `rope_mode` is `Trees`).
+    pub rope_nodes: &'a [Node],
+    /// What indirect ropes point to.
+    pub rope_mode: RopeMode,
+    /// The primitives.
+    pub geometry: GeometryView<'a>,
+}
+
+impl<'a> BspView<'a> {
+    /// The primitive references of leaf `leaf`.
+    #[inline(always)]
+    pub fn leaf_refs(&self, leaf: u32) -> &'a [u32] {
+        let l = self.leaves[leaf as usize];
+        &self.refs[l.first as usize..][..l.count as usize]
+    }
+}
