@@ -48,3 +48,36 @@ fn stack_agrees_with_brute_force_on_a_soup() {
         assert_eq!(bad, 0, "{termination:?}: {} nodes", bsp.nodes.len());
     }
 }
+
+#[test]
+fn rope_traversals_agree_with_brute_force_on_a_soup() {
+    use ropebsp::build::ropes::add_ropes;
+    use ropebsp::trace::rope;
+    use ropebsp::view::RopeMode;
+    let scene = soup(3000, 2);
+    let g = scene.view();
+    for termination in [Termination::Paper, Termination::Auto] {
+        let opts = sah::SahOptions { termination, ..Default::default() };
+        for mode in [RopeMode::Ropes, RopeMode::Trees] {
+            let mut bsp = sah::build(&g, &opts);
+            add_ropes(&mut bsp, mode);
+            let view = bsp.view(g);
+            let mut bad = 0;
+            for ray in random_rays(&scene.bounds(), 20_000, 9) {
+                let want = brute::closest(&g, &ray, &mut NoCounters);
+                let got = rope::closest(&view, &ray, None, &mut NoCounters).unwrap();
+                if want != got.hit {
+                    bad += 1;
+                    if bad < 5 {
+                        eprintln!("{ray:?}: want {want:?} got {got:?}");
+                    }
+                }
+                assert_eq!(
+                    brute::occluded(&g, &ray, &mut NoCounters),
+                    rope::occluded(&view, &ray, None, &mut NoCounters).unwrap()
+                );
+            }
+            assert_eq!(bad, 0, "{termination:?} {mode:?}");
+        }
+    }
+}

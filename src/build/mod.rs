@@ -1,6 +1,7 @@
 //! Building BSP trees: the surface-area heuristic ([`sah`]), and the owned [`Bsp`]
 //! whose packed arrays a [`BspView`] borrows.
 
+pub mod ropes;
 pub mod sah;
 
 use crate::aligned::AlignedVec;

@@ -3,6 +3,7 @@
 
 pub mod brute;
 mod counters;
+pub mod rope;
 pub mod stack;
 
 pub use counters::{Counters, NoCounters, Stats};

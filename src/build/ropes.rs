@@ -1,0 +1,133 @@
+//! Ropes and rope trees (section 3).
+//!
+//! Every leaf face gets a rope to its neighbour node: the smallest node whose cell
+//! holds the whole face, or [`Rope::NONE`] on the scene boundary. The ropes are
+//! built top-down, carrying the six ropes of a cell to its children and pushing each
+//! one down the neighbour subtree while the face lies on one side of its splitting
+//! plane — the paper's search from the root, done once per level instead of once
+//! per face. An indirect rope (one that points to an interior node) can then be
+//! replaced by a rope tree: the neighbour subtree pruned by the constrained
+//! depth-first search of section 3 to the splitting planes that cut the face,
+//! clipped to it (figure 4).
+
+use super::Bsp;
+use super::sah::halves;
+use crate::geom::Aabb;
+use crate::layout::{LeafFace, Node, PackedAabb, Rope};
+use crate::view::{LeafRopes, RopeMode};
+
+/// "No node": a face on the scene boundary, while building.
+const NO_NODE: u32 = u32::MAX;
+
+/// Adds ropes (`RopeMode::Ropes`) or rope trees (`RopeMode::Trees`) to `bsp`, with
+/// the cell box of every leaf; `RopeMode::None` removes them.
+pub fn add_ropes(bsp: &mut Bsp, mode: RopeMode) {
+    let nodes: &[Node] = &bsp.nodes;
+    let mut ropes = vec![[NO_NODE; 6]; bsp.leaves.len()];
+    let mut boxes = vec![PackedAabb::default(); bsp.leaves.len()];
+    if mode != RopeMode::None && !nodes.is_empty() {
+        descend(nodes, 0, Aabb::from(bsp.bounds), [NO_NODE; 6], &mut ropes, &mut boxes);
+    }
+    let mut rope_nodes = Vec::new();
+    let leaf_ropes: Vec<LeafRopes> = ropes
+        .iter()
+        .zip(&boxes)
+        .map(|(faces, &cell)| {
+            std::array::from_fn(|f| match faces[f] {
+                NO_NODE => Rope::NONE,
+                n if nodes[n as usize].is_leaf() => Rope::leaf(nodes[n as usize].index()),
+                n if mode == RopeMode::Trees => {
+                    let root = rope_nodes.len() as u32;
+                    rope_tree(nodes, n, &face_rect(cell.into(), f), &mut rope_nodes);
+                    Rope::node(root)
+                }
+                n => Rope::node(n),
+            })
+        })
+        .collect();
+    let keep = mode != RopeMode::None;
+    bsp.ropes = if keep { leaf_ropes.into() } else { Default::default() };
+    bsp.leaf_boxes = if keep { boxes.into() } else { Default::default() };
+    bsp.rope_nodes = rope_nodes.into();
+    bsp.rope_mode = mode;
+}
+
+/// The face `f` of `cell` as a flat box.
+pub fn face_rect(cell: Aabb, f: LeafFace) -> Aabb {
+    let (axis, at_max) = (f / 2, f % 2 == 1);
+    let mut r = cell;
+    let plane = if at_max { cell.max[axis] } else { cell.min[axis] };
+    r.min[axis] = plane;
+    r.max[axis] = plane;
+    r
+}
+
+/// Carries the ropes of the cell of `node` down to its leaves.
+fn descend(
+    nodes: &[Node],
+    node: u32,
+    cell: Aabb,
+    faces: [u32; 6],
+    ropes: &mut [[u32; 6]],
+    boxes: &mut [PackedAabb],
+) {
+    let n = nodes[node as usize];
+    if n.is_leaf() {
+        ropes[n.index() as usize] = faces;
+        boxes[n.index() as usize] = cell.into();
+        return;
+    }
+    let axis = n.axis();
+    let (below, above) = (node + 1, n.index());
+    let cells = halves(cell, axis, n.split);
+    for (child, cell, across, face) in
+        [(below, cells.0, above, 2 * axis + 1), (above, cells.1, below, 2 * axis)]
+    {
+        let refined = std::array::from_fn(|f| {
+            let start = if f == face { across } else { faces[f] };
+            neighbour(nodes, start, &face_rect(cell, f))
+        });
+        descend(nodes, child, cell, refined, ropes, boxes);
+    }
+}
+
+/// The smallest node in the subtree of `node` whose cell holds the whole face
+/// `rect`: down while the face lies on one side of the splitting plane.
+fn neighbour(nodes: &[Node], mut node: u32, rect: &Aabb) -> u32 {
+    while node != NO_NODE {
+        let n = nodes[node as usize];
+        if n.is_leaf() {
+            break;
+        }
+        let axis = n.axis();
+        if rect.max[axis] <= n.split {
+            node += 1;
+        } else if rect.min[axis] >= n.split {
+            node = n.index();
+        } else {
+            break;
+        }
+    }
+    node
+}
+
+/// Appends the rope tree of the face `rect` whose neighbour is the interior node
+/// `node`: a splitting plane is kept only where it cuts the face (a plane parallel
+/// to the face, or one that misses it, leaves the face on one side), and the face
+/// is clipped by every plane kept. Rope-tree nodes use the [`Node`] encoding; a
+/// leaf holds a BSP leaf index.
+fn rope_tree(nodes: &[Node], node: u32, rect: &Aabb, out: &mut Vec<Node>) {
+    let node = neighbour(nodes, node, rect);
+    let n = nodes[node as usize];
+    if n.is_leaf() {
+        out.push(Node::leaf(n.index()));
+        return;
+    }
+    let axis = n.axis();
+    let me = out.len();
+    out.push(Node::default());
+    let (below, above) = halves(*rect, axis, n.split);
+    rope_tree(nodes, node + 1, &below, out);
+    out[me] = Node::interior(axis, n.split, out.len() as u32);
+    rope_tree(nodes, n.index(), &above, out);
+}

@@ -1,0 +1,193 @@
+//! Rope traversal (section 4, figure 5): from the entry leaf, leaf to leaf through
+//! the exit faces, following ropes; where a rope is indirect, the exit point is
+//! located by descending the BSP subtree it points to (plain ropes) or its rope
+//! tree (rope trees), whichever the view holds.
+//!
+//! A ray that lies in a splitting plane belongs to the cells on both sides, but a
+//! rope walk follows one chain of cells; such a ray (told by a tie between a
+//! coordinate of its constant-coordinate axis and a plane) is answered by the
+//! stack traversal instead, which visits both sides.
+
+use super::{Counters, leaf_closest, near_enough, stack};
+use crate::geom::{Aabb, Hit, Ray};
+use crate::layout::{Node, ROPE_INDIRECT, Rope};
+use crate::view::{BspView, RopeMode};
+use glam::Vec3;
+
+/// Why a traversal could not answer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum TraceError {
+    /// The tree holds no ropes.
+    #[error("the tree has no ropes")]
+    NoRopes,
+    /// The walk took more steps than there are leaves: the ropes are corrupt.
+    #[error("rope traversal exceeded {limit} steps: the ropes do not describe the tree")]
+    StepLimit {
+        /// The bound that was reached.
+        limit: usize,
+    },
+}
+
+/// The closest hit of a rope traversal, and the leaf where the ray terminated (the
+/// leaf that holds the hit point), from which rays spawned at the hit can start.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Traced {
+    /// The closest hit, if any.
+    pub hit: Option<Hit>,
+    /// The terminating leaf, when the walk knows it.
+    pub leaf: Option<u32>,
+}
+
+/// The closest hit of `ray`, ties broken by the smaller primitive index. `start`
+/// is a leaf whose cell should hold the ray's origin (the leaf where the parent ray
+/// terminated); when it does not, the walk starts from the root.
+pub fn closest<C: Counters>(
+    bsp: &BspView<'_>,
+    ray: &Ray,
+    start: Option<u32>,
+    c: &mut C,
+) -> Result<Traced, TraceError> {
+    let mut best = None;
+    let end = walk(bsp, ray, start, c, |leaf, t_exit, c| {
+        best = leaf_closest(bsp, leaf, ray, best, c);
+        best.is_some_and(|h| near_enough(h.t, t_exit))
+    })?;
+    Ok(match end {
+        Walk::Done(leaf) => Traced { hit: best, leaf: best.and(leaf) },
+        Walk::InPlane => Traced { hit: stack::closest(bsp, ray, c), leaf: None },
+    })
+}
+
+/// Does anything block `ray` in its interval? `start` as for [`closest`].
+pub fn occluded<C: Counters>(
+    bsp: &BspView<'_>,
+    ray: &Ray,
+    start: Option<u32>,
+    c: &mut C,
+) -> Result<bool, TraceError> {
+    let mut hit = false;
+    let end = walk(bsp, ray, start, c, |leaf, _, c| {
+        hit = bsp.leaf_refs(leaf).iter().any(|&p| {
+            c.intersection_test();
+            bsp.geometry.intersect(p, ray).is_some()
+        });
+        hit
+    })?;
+    Ok(match end {
+        Walk::Done(_) => hit,
+        Walk::InPlane => stack::occluded(bsp, ray, c),
+    })
+}
+
+/// How a walk ended.
+enum Walk {
+    /// Normally, in this leaf (`None` when the ray misses the scene box).
+    Done(Option<u32>),
+    /// The ray lies in a splitting plane.
+    InPlane,
+}
+
+/// Visits the leaves the ray pierces, front to back, calling `visit(leaf, t_exit)`
+/// until it returns `true`.
+#[inline(always)]
+fn walk<C: Counters>(
+    bsp: &BspView<'_>,
+    ray: &Ray,
+    start: Option<u32>,
+    c: &mut C,
+    mut visit: impl FnMut(u32, f32, &mut C) -> bool,
+) -> Result<Walk, TraceError> {
+    let indirect: &[Node] = match bsp.rope_mode {
+        RopeMode::None => return Err(TraceError::NoRopes),
+        RopeMode::Ropes => bsp.nodes,
+        RopeMode::Trees => bsp.rope_nodes,
+    };
+    let known = start.filter(|&l| {
+        bsp.leaf_boxes.get(l as usize).is_some_and(|b| Aabb::from(*b).contains(ray.origin))
+    });
+    let mut leaf = match known {
+        Some(l) => {
+            if lies_in_face(&Aabb::from(bsp.leaf_boxes[l as usize]), ray) {
+                return Ok(Walk::InPlane);
+            }
+            l
+        }
+        None => {
+            let Some((t0, _)) = bsp.bounds.clip(ray) else { return Ok(Walk::Done(None)) };
+            let entry = ray.at(t0).clamp(bsp.bounds.min, bsp.bounds.max);
+            match locate(bsp.nodes, 0, entry, ray.dir, c) {
+                Some(l) => l,
+                None => return Ok(Walk::InPlane),
+            }
+        }
+    };
+    // The face each axis exits through: the maximum where the ray goes up.
+    let exit_side = [0, 1, 2].map(|a| usize::from(ray.dir[a] > 0.0));
+    let limit = 2 * bsp.leaves.len() + 2;
+    for _ in 0..limit {
+        let cell = &bsp.leaf_boxes[leaf as usize];
+        let (mut t_exit, mut face) = (f32::INFINITY, usize::MAX);
+        for a in 0..3 {
+            if ray.dir[a] != 0.0 {
+                let plane = if exit_side[a] == 1 { cell.max[a] } else { cell.min[a] };
+                let t = (plane - ray.origin[a]) * ray.inv_dir[a];
+                if t < t_exit {
+                    (t_exit, face) = (t, 2 * a + exit_side[a]);
+                }
+            }
+        }
+        if visit(leaf, t_exit, c) {
+            return Ok(Walk::Done(Some(leaf)));
+        }
+        if t_exit >= ray.t_max || face == usize::MAX {
+            return Ok(Walk::Done(Some(leaf)));
+        }
+        let rope = bsp.ropes[leaf as usize][face];
+        if rope == Rope::NONE {
+            return Ok(Walk::Done(Some(leaf)));
+        }
+        c.traversal_step();
+        leaf = if rope.0 & ROPE_INDIRECT == 0 {
+            rope.0
+        } else {
+            let axis = face / 2;
+            let p = ray.at(t_exit).clamp(Vec3::from_array(cell.min), Vec3::from_array(cell.max));
+            let mut exit = p;
+            exit[axis] = if exit_side[axis] == 1 { cell.max[axis] } else { cell.min[axis] };
+            match locate(indirect, rope.0 & !ROPE_INDIRECT, exit, ray.dir, c) {
+                Some(l) => l,
+                None => return Ok(Walk::InPlane),
+            }
+        };
+    }
+    Err(TraceError::StepLimit { limit })
+}
+
+/// Point location: the leaf of the subtree of `node` whose cell holds `p`, a point
+/// the ray moving along `dir` passes. A point on a splitting plane goes to the side
+/// the ray moves into; `None` when the ray moves parallel to that plane (it lies in
+/// it).
+#[inline(always)]
+pub fn locate<C: Counters>(nodes: &[Node], mut node: u32, p: Vec3, dir: Vec3, c: &mut C) -> Option<u32> {
+    loop {
+        let n = nodes[node as usize];
+        if n.is_leaf() {
+            return Some(n.index());
+        }
+        c.traversal_step();
+        let a = n.axis();
+        let below = if p[a] != n.split {
+            p[a] < n.split
+        } else if dir[a] != 0.0 {
+            dir[a] < 0.0
+        } else {
+            return None;
+        };
+        node = if below { node + 1 } else { n.index() };
+    }
+}
+
+/// Does the ray lie in a face plane of `cell`, moving parallel to it?
+fn lies_in_face(cell: &Aabb, ray: &Ray) -> bool {
+    (0..3).any(|a| ray.dir[a] == 0.0 && (ray.origin[a] == cell.min[a] || ray.origin[a] == cell.max[a]))
+}
