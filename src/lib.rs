@@ -9,3 +9,4 @@ pub mod trace;
 pub mod build;
 pub mod view;
 pub mod rays;
+pub mod check;

@@ -3,6 +3,7 @@
 
 pub mod ropes;
 pub mod sah;
+pub mod stats;
 
 use crate::aligned::AlignedVec;
 use crate::geom::{Aabb, GeometryView};

@@ -131,3 +131,21 @@ fn rope_tree(nodes: &[Node], node: u32, rect: &Aabb, out: &mut Vec<Node>) {
     out[me] = Node::interior(axis, n.split, out.len() as u32);
     rope_tree(nodes, n.index(), &above, out);
 }
+
+/// The number of leaves of the subtree of `node` whose cells touch the face `rect`:
+/// the leaves of the face's rope tree.
+pub fn neighbour_leaves(nodes: &[Node], node: u32, rect: &Aabb) -> usize {
+    let node = neighbour(nodes, node, rect);
+    let n = nodes[node as usize];
+    if n.is_leaf() {
+        return 1;
+    }
+    let (below, above) = halves(*rect, n.axis(), n.split);
+    neighbour_leaves(nodes, node + 1, &below) + neighbour_leaves(nodes, n.index(), &above)
+}
+
+/// The number of leaves of the subtree of `node`.
+pub fn subtree_leaves(nodes: &[Node], node: u32) -> usize {
+    let n = nodes[node as usize];
+    if n.is_leaf() { 1 } else { subtree_leaves(nodes, node + 1) + subtree_leaves(nodes, n.index()) }
+}

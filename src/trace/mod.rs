@@ -5,8 +5,11 @@ pub mod brute;
 mod counters;
 pub mod rope;
 pub mod stack;
+mod tracer;
 
 pub use counters::{Counters, NoCounters, Stats};
+pub use rope::{TraceError, Traced};
+pub use tracer::{BruteTracer, RopeTracer, StackTracer, Tracer, Traverse};
 
 use crate::geom::{Hit, Ray};
 use crate::view::BspView;

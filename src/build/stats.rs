@@ -1,0 +1,102 @@
+//! The numbers of a built tree: the structure part of the <Λ,Δ> measure (Table 1)
+//! and the rope statistics of section 6.
+
+use super::ropes::{face_rect, neighbour_leaves, subtree_leaves};
+use super::sah::halves;
+use super::{Bsp, CostModel};
+use crate::geom::Aabb;
+use crate::layout::{Rope, ROPE_INDIRECT};
+use crate::view::RopeMode;
+
+/// What a tree is made of.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TreeStats {
+    /// Primitives in the scene.
+    pub primitives: usize,
+    /// All nodes.
+    pub nodes: usize,
+    /// Leaves: NC, the number of cells.
+    pub leaves: usize,
+    /// Leaves with no primitive.
+    pub empty_leaves: usize,
+    /// The deepest leaf's depth (the root has depth 0).
+    pub depth: usize,
+    /// Primitive references in all leaves.
+    pub refs: usize,
+    /// The volume of the empty leaves over the volume of the scene box.
+    pub empty_volume: f64,
+    /// The tree's cost by formula 3, summed over all nodes and relative to the root.
+    pub sah_cost: f64,
+    /// Faces with a neighbour (not on the scene boundary), with ropes.
+    pub rope_faces: usize,
+    /// Neighbour leaves over all those faces (C(x) of Table 2 is their ratio).
+    pub neighbour_leaves: usize,
+    /// Interior rope-tree nodes.
+    pub rope_tree_interior: usize,
+}
+
+impl TreeStats {
+    /// The statistics of `bsp`, built over `primitives` primitives, with `cost`.
+    pub fn of(bsp: &Bsp, primitives: usize, cost: &CostModel) -> TreeStats {
+        let mut s = TreeStats { primitives, nodes: bsp.nodes.len(), refs: bsp.refs.len(), ..Default::default() };
+        let root = Aabb::from(bsp.bounds);
+        let (area, volume) = (root.surface_area() as f64, root.volume() as f64);
+        let mut todo = vec![(0u32, root, 0usize)];
+        while let Some((i, cell, depth)) = todo.pop() {
+            let n = bsp.nodes[i as usize];
+            s.depth = s.depth.max(depth);
+            let weight = if area > 0.0 { cell.surface_area() as f64 / area } else { 1.0 };
+            if n.is_leaf() {
+                let count = bsp.leaves[n.index() as usize].count as usize;
+                s.leaves += 1;
+                s.sah_cost += weight * cost.leaf(count) as f64;
+                if count == 0 {
+                    s.empty_leaves += 1;
+                    s.empty_volume += cell.volume() as f64;
+                }
+            } else {
+                s.sah_cost += weight * (cost.traversal + cost.parent) as f64;
+                let (b, a) = halves(cell, n.axis(), n.split);
+                todo.push((n.index(), a, depth + 1));
+                todo.push((i + 1, b, depth + 1));
+            }
+        }
+        if volume > 0.0 {
+            s.empty_volume /= volume;
+        }
+        for (ropes, cell) in bsp.ropes.iter().zip(bsp.leaf_boxes.iter()) {
+            for (f, &rope) in ropes.iter().enumerate() {
+                if rope == Rope::NONE {
+                    continue;
+                }
+                s.rope_faces += 1;
+                s.neighbour_leaves += if rope.0 & ROPE_INDIRECT == 0 {
+                    1
+                } else {
+                    let k = rope.0 & !ROPE_INDIRECT;
+                    match bsp.rope_mode {
+                        RopeMode::Trees => subtree_leaves(&bsp.rope_nodes, k),
+                        _ => neighbour_leaves(&bsp.nodes, k, &face_rect(Aabb::from(*cell), f)),
+                    }
+                };
+            }
+        }
+        s.rope_tree_interior = bsp.rope_nodes.iter().filter(|n| !n.is_leaf()).count();
+        s
+    }
+
+    /// Average neighbour leaves per leaf face: the x of C(x) in Table 2.
+    pub fn neighbours_per_face(&self) -> f64 {
+        self.neighbour_leaves as f64 / self.rope_faces.max(1) as f64
+    }
+
+    /// Interior rope-tree nodes over interior BSP nodes (the paper: 3.77 to 6.27).
+    pub fn rope_tree_ratio(&self) -> f64 {
+        self.rope_tree_interior as f64 / (self.nodes - self.leaves).max(1) as f64
+    }
+
+    /// References per primitive.
+    pub fn refs_per_primitive(&self) -> f64 {
+        self.refs as f64 / self.primitives.max(1) as f64
+    }
+}

@@ -1,0 +1,220 @@
+//! Cross-method agreement: every traversal against the brute-force oracle, ray for
+//! ray, on eye rays, random rays, and the shadow and reflection rays spawned at
+//! the eye rays' hits (started from the leaf where the eye ray terminated).
+
+use crate::geom::{Aabb, Hit, Ray};
+use crate::layout::Camera;
+use crate::rays::{default_camera, eye_rays, random_rays};
+use crate::scene::Scene;
+use crate::trace::{BruteTracer, TraceError, Traced, Tracer};
+use glam::Vec3;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// The kinds of rays a check casts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum RayKind {
+    /// Through the pixel corners of the scene's camera.
+    Eye,
+    /// Random origins about the scene box, random directions.
+    Random,
+    /// From each eye-ray hit to each light.
+    Shadow,
+    /// The mirror reflection of each eye-ray hit.
+    Reflection,
+}
+
+impl RayKind {
+    /// The kinds in report order.
+    pub const ALL: [RayKind; 4] = [RayKind::Eye, RayKind::Random, RayKind::Shadow, RayKind::Reflection];
+
+    /// Its name in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            RayKind::Eye => "eye",
+            RayKind::Random => "random",
+            RayKind::Shadow => "shadow",
+            RayKind::Reflection => "reflection",
+        }
+    }
+}
+
+/// The rays of a check and what the oracle says of them.
+pub struct Workload {
+    /// Eye rays and the oracle's closest hits.
+    pub eye: Vec<(Ray, Option<Hit>)>,
+    /// Random rays and the oracle's closest hits.
+    pub random: Vec<(Ray, Option<Hit>)>,
+    /// Shadow rays (segments to the lights), the eye ray each starts from, and
+    /// whether the oracle finds them blocked.
+    pub shadow: Vec<(Ray, u32, bool)>,
+    /// Reflection rays, the eye ray each starts from, and the oracle's closest hits.
+    pub reflection: Vec<(Ray, u32, Option<Hit>)>,
+}
+
+/// The camera a check uses: the scene's, or one that looks at its box from outside.
+pub fn camera_of(scene: &Scene) -> Camera {
+    scene.camera.unwrap_or_else(|| default_camera(&scene.bounds()))
+}
+
+/// The lights a check uses: the scene's, or one at the camera when it has none.
+pub fn lights_of(scene: &Scene) -> Vec<Vec3> {
+    if scene.lights.is_empty() {
+        vec![Vec3::from_array(camera_of(scene).from)]
+    } else {
+        scene.lights.iter().map(|l| Vec3::from_array(l.position)).collect()
+    }
+}
+
+impl Workload {
+    /// The rays for `scene`: `(size + 1)²` eye rays, `random` random rays from
+    /// `seed`, and the secondary rays of every eye-ray hit; with the oracle's answers.
+    pub fn new(scene: &Scene, size: u32, random: usize, seed: u64) -> Workload {
+        let g = scene.view();
+        let oracle = BruteTracer(g);
+        let closest = |r: &Ray| oracle.closest(r, None).ok().and_then(|t| t.hit);
+        let bounds = ray_bounds(scene);
+        let answer = |rays: Vec<Ray>| rays.into_par_iter().map(|r| (r, closest(&r))).collect::<Vec<_>>();
+        let eye = answer(eye_rays(&camera_of(scene), size));
+        let random = answer(random_rays(&bounds, random, seed));
+        let lights = lights_of(scene);
+        let eps = 1e-4 * bounds.extent().length().max(f32::MIN_POSITIVE);
+        let mut shadow = Vec::new();
+        let mut reflection = Vec::new();
+        for (i, (ray, hit)) in eye.iter().enumerate() {
+            let Some(h) = hit else { continue };
+            let p = ray.at(h.t);
+            for &l in &lights {
+                let d = l - p;
+                let len = d.length();
+                if len > eps {
+                    shadow.push((Ray::segment(p, d, eps / len, 1.0), i as u32));
+                }
+            }
+            let n = g.normal(h.prim, p);
+            let d = ray.dir.normalize();
+            reflection.push((Ray::segment(p, d - n * 2.0 * d.dot(n), eps, f32::INFINITY), i as u32));
+        }
+        let shadow = shadow
+            .into_par_iter()
+            .map(|(r, i)| (r, i, oracle.occluded(&r, None).unwrap_or(false)))
+            .collect();
+        let reflection = reflection.into_par_iter().map(|(r, i)| (r, i, closest(&r))).collect();
+        Workload { eye, random, shadow, reflection }
+    }
+
+    /// The number of rays of a kind.
+    pub fn len(&self, kind: RayKind) -> usize {
+        match kind {
+            RayKind::Eye => self.eye.len(),
+            RayKind::Random => self.random.len(),
+            RayKind::Shadow => self.shadow.len(),
+            RayKind::Reflection => self.reflection.len(),
+        }
+    }
+}
+
+/// How one method did on one kind of ray.
+#[derive(Clone, Debug)]
+pub struct Tally {
+    /// The ray kind.
+    pub kind: RayKind,
+    /// Rays cast.
+    pub rays: usize,
+    /// Rays that hit (or, for shadow rays, were blocked).
+    pub hits: usize,
+    /// Rays whose answer differs from the oracle's.
+    pub disagreements: usize,
+    /// Rays the traversal could not answer.
+    pub errors: usize,
+    /// Wall time of the traversal alone.
+    pub seconds: f64,
+    /// The first disagreeing ray, with the oracle's and the method's answer.
+    pub first: Option<String>,
+}
+
+/// Casts every ray of `work` with `tracer` and compares with the oracle. Shadow and
+/// reflection rays start from the leaf where this tracer's eye ray terminated.
+pub fn check(tracer: &dyn Tracer, work: &Workload) -> Vec<Tally> {
+    let (eye_s, eye) = timed(|| work.eye.par_iter().map(|(r, _)| tracer.closest(r, None)).collect::<Vec<_>>());
+    let leaf = |i: &u32| eye[*i as usize].as_ref().ok().and_then(|t| t.leaf);
+    let hits = |r: Result<Traced, TraceError>| r.map(|t| t.hit);
+    let (random_s, random) =
+        timed(|| work.random.par_iter().map(|(r, _)| hits(tracer.closest(r, None))).collect::<Vec<_>>());
+    let (shadow_s, shadow) =
+        timed(|| work.shadow.par_iter().map(|(r, i, _)| tracer.occluded(r, leaf(i))).collect::<Vec<_>>());
+    let (reflection_s, reflection) = timed(|| {
+        work.reflection.par_iter().map(|(r, i, _)| hits(tracer.closest(r, leaf(i)))).collect::<Vec<_>>()
+    });
+    let eye = eye.into_iter().map(hits);
+    vec![
+        tally(RayKind::Eye, eye_s, work.eye.iter().zip(eye).map(|((r, w), g)| (r, *w, g))),
+        tally(RayKind::Random, random_s, work.random.iter().zip(random).map(|((r, w), g)| (r, *w, g))),
+        tally(RayKind::Shadow, shadow_s, work.shadow.iter().zip(shadow).map(|((r, _, w), g)| (r, *w, g))),
+        tally(
+            RayKind::Reflection,
+            reflection_s,
+            work.reflection.iter().zip(reflection).map(|((r, _, w), g)| (r, *w, g)),
+        ),
+    ]
+}
+
+/// The result of `f` and the seconds it took.
+fn timed<T>(f: impl FnOnce() -> T) -> (f64, T) {
+    let t = Instant::now();
+    let out = f();
+    (t.elapsed().as_secs_f64(), out)
+}
+
+/// Answers that count as a hit.
+trait Answer: PartialEq + Copy + std::fmt::Debug {
+    fn is_hit(&self) -> bool;
+}
+
+impl Answer for Option<Hit> {
+    fn is_hit(&self) -> bool {
+        self.is_some()
+    }
+}
+
+impl Answer for bool {
+    fn is_hit(&self) -> bool {
+        *self
+    }
+}
+
+fn tally<'a, A: Answer>(
+    kind: RayKind,
+    seconds: f64,
+    items: impl Iterator<Item = (&'a Ray, A, Result<A, TraceError>)>,
+) -> Tally {
+    let mut t = Tally { kind, rays: 0, hits: 0, disagreements: 0, errors: 0, seconds, first: None };
+    for (ray, want, got) in items {
+        t.rays += 1;
+        match got {
+            Ok(got) => {
+                t.hits += usize::from(got.is_hit());
+                if got != want {
+                    t.disagreements += 1;
+                    if t.first.is_none() {
+                        t.first = Some(format!("{ray:?}: expected {want:?}, got {got:?}"));
+                    }
+                }
+            }
+            Err(e) => {
+                t.errors += 1;
+                if t.first.is_none() {
+                    t.first = Some(format!("{ray:?}: {e}"));
+                }
+            }
+        }
+    }
+    t
+}
+
+/// The box that random rays are drawn about (the scene box, or a unit box for an
+/// empty scene).
+pub fn ray_bounds(scene: &Scene) -> Aabb {
+    let b = scene.bounds();
+    if b.is_empty() { Aabb::new(Vec3::splat(-1.0), Vec3::ONE) } else { b }
+}
