@@ -75,7 +75,7 @@ impl Aabb {
     /// The parameter interval `[t0, t1]` of the ray inside the closed box, clipped
     /// to `[ray.t_min, ray.t_max]`, or `None` when it is empty.
     ///
-    /// Slab test: a zero direction component gives ±∞ per slab; NaN (`0 · ∞`, an
+    /// Slab test, conservative under rounding: a zero direction component gives ±∞ per slab; NaN (`0 · ∞`, an
     /// origin in a face plane moving parallel to it) leaves that slab unbounded,
     /// which is right because such a ray lies in the closed slab.
     #[inline(always)]
@@ -90,6 +90,8 @@ impl Aabb {
                 t1 = t1.min(lo.max(hi));
             }
         }
+        // Widened by 2γ₃ (Ize 2013), so rounding never loses a ray that touches the box.
+        let t1 = t1 + t1.abs() * (3.0 * f32::EPSILON);
         (t0 <= t1).then_some((t0, t1))
     }
 }

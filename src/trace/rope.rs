@@ -3,10 +3,11 @@
 //! located by descending the BSP subtree it points to (plain ropes) or its rope
 //! tree (rope trees), whichever the view holds.
 //!
-//! A ray that lies in a splitting plane belongs to the cells on both sides, but a
-//! rope walk follows one chain of cells; such a ray (told by a tie between a
-//! coordinate of its constant-coordinate axis and a plane) is answered by the
-//! stack traversal instead, which visits both sides.
+//! A ray that lies in a splitting plane, or passes exactly through the edge or
+//! corner where cells meet, touches cells on both sides of a plane, but a rope
+//! walk follows one chain of cells. Such a ray (told by a point location that
+//! lands exactly on a plane) is answered by the stack traversal instead, which
+//! visits every cell the ray touches.
 
 use super::{Counters, leaf_closest, near_enough, stack};
 use crate::geom::{Aabb, Hit, Ray};
@@ -83,7 +84,7 @@ pub fn occluded<C: Counters>(
 enum Walk {
     /// Normally, in this leaf (`None` when the ray misses the scene box).
     Done(Option<u32>),
-    /// The ray lies in a splitting plane.
+    /// The ray touches cells on both sides of a splitting plane.
     InPlane,
 }
 
@@ -115,7 +116,7 @@ fn walk<C: Counters>(
         None => {
             let Some((t0, _)) = bsp.bounds.clip(ray) else { return Ok(Walk::Done(None)) };
             let entry = ray.at(t0).clamp(bsp.bounds.min, bsp.bounds.max);
-            match locate(bsp.nodes, 0, entry, ray.dir, c) {
+            match locate(bsp.nodes, 0, entry, rounding(ray, t0), c) {
                 Some(l) => l,
                 None => return Ok(Walk::InPlane),
             }
@@ -142,6 +143,15 @@ fn walk<C: Counters>(
         if t_exit >= ray.t_max || face == usize::MAX {
             return Ok(Walk::Done(Some(leaf)));
         }
+        // The exit point, on the exit face's plane exactly; within rounding of an
+        // edge of the face, the ray touches the cells across that edge too.
+        let (axis, tol) = (face / 2, rounding(ray, t_exit));
+        let mut exit = ray.at(t_exit);
+        exit[axis] = if exit_side[axis] == 1 { cell.max[axis] } else { cell.min[axis] };
+        let (lo, hi) = (Vec3::from_array(cell.min), Vec3::from_array(cell.max));
+        if (0..3).any(|b| b != axis && (exit[b] - lo[b] <= tol[b] || hi[b] - exit[b] <= tol[b])) {
+            return Ok(Walk::InPlane);
+        }
         let rope = bsp.ropes[leaf as usize][face];
         if rope == Rope::NONE {
             return Ok(Walk::Done(Some(leaf)));
@@ -150,11 +160,7 @@ fn walk<C: Counters>(
         leaf = if rope.0 & ROPE_INDIRECT == 0 {
             rope.0
         } else {
-            let axis = face / 2;
-            let p = ray.at(t_exit).clamp(Vec3::from_array(cell.min), Vec3::from_array(cell.max));
-            let mut exit = p;
-            exit[axis] = if exit_side[axis] == 1 { cell.max[axis] } else { cell.min[axis] };
-            match locate(indirect, rope.0 & !ROPE_INDIRECT, exit, ray.dir, c) {
+            match locate(indirect, rope.0 & !ROPE_INDIRECT, exit, tol, c) {
                 Some(l) => l,
                 None => return Ok(Walk::InPlane),
             }
@@ -163,12 +169,13 @@ fn walk<C: Counters>(
     Err(TraceError::StepLimit { limit })
 }
 
-/// Point location: the leaf of the subtree of `node` whose cell holds `p`, a point
-/// the ray moving along `dir` passes. A point on a splitting plane goes to the side
-/// the ray moves into; `None` when the ray moves parallel to that plane (it lies in
-/// it).
+/// Point location: the leaf of the subtree of `node` whose cell holds `p`.
+///
+/// `None` when `p` lies within `tol` of a splitting plane: then the ray passes
+/// through (or lies in) the boundary of two cells and touches both, which one
+/// chain of cells cannot follow.
 #[inline(always)]
-pub fn locate<C: Counters>(nodes: &[Node], mut node: u32, p: Vec3, dir: Vec3, c: &mut C) -> Option<u32> {
+pub fn locate<C: Counters>(nodes: &[Node], mut node: u32, p: Vec3, tol: Vec3, c: &mut C) -> Option<u32> {
     loop {
         let n = nodes[node as usize];
         if n.is_leaf() {
@@ -176,15 +183,17 @@ pub fn locate<C: Counters>(nodes: &[Node], mut node: u32, p: Vec3, dir: Vec3, c:
         }
         c.traversal_step();
         let a = n.axis();
-        let below = if p[a] != n.split {
-            p[a] < n.split
-        } else if dir[a] != 0.0 {
-            dir[a] < 0.0
-        } else {
+        if (p[a] - n.split).abs() <= tol[a] {
             return None;
-        };
-        node = if below { node + 1 } else { n.index() };
+        }
+        node = if p[a] < n.split { node + 1 } else { n.index() };
     }
+}
+
+/// The rounding error bound of the point `ray.at(t)`, per axis.
+#[inline(always)]
+fn rounding(ray: &Ray, t: f32) -> Vec3 {
+    (ray.origin.abs() + (ray.dir * t).abs()) * (4.0 * f32::EPSILON) + Vec3::splat(f32::MIN_POSITIVE)
 }
 
 /// Does the ray lie in a face plane of `cell`, moving parallel to it?

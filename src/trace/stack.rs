@@ -8,10 +8,10 @@ use crate::view::BspView;
 
 /// The closest hit of `ray`, ties broken by the smaller primitive index.
 pub fn closest<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C) -> Option<Hit> {
-    let mut best = None;
-    walk(bsp, ray, c, |leaf, t_exit, c| {
+    let mut best: Option<Hit> = None;
+    walk(bsp, ray, c, |leaf, c| {
         best = leaf_closest(bsp, leaf, ray, best, c);
-        best.is_some_and(|h| near_enough(h.t, t_exit))
+        best.map_or(f32::INFINITY, |h| h.t)
     });
     best
 }
@@ -19,25 +19,26 @@ pub fn closest<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C) -> Option<H
 /// Does anything block `ray` in its interval?
 pub fn occluded<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C) -> bool {
     let mut hit = false;
-    walk(bsp, ray, c, |leaf, _, c| {
+    walk(bsp, ray, c, |leaf, c| {
         hit = bsp.leaf_refs(leaf).iter().any(|&p| {
             c.intersection_test();
             bsp.geometry.intersect(p, ray).is_some()
         });
-        hit
+        if hit { f32::NEG_INFINITY } else { f32::INFINITY }
     });
     hit
 }
 
-/// Visits the leaves the ray pierces, front to back, calling `visit(leaf, t_exit)`
-/// until it returns `true`. A ray lying in a splitting plane belongs to the cells
-/// on both sides, and visits both.
+/// Visits the leaves the ray pierces, front to back, calling `visit(leaf)`, which
+/// returns the parameter of the best hit so far (−∞ to stop at once); a subtree
+/// the ray enters clearly after it is skipped. A ray lying in a splitting plane
+/// belongs to the cells on both sides, and visits both over the same interval.
 #[inline(always)]
 fn walk<C: Counters>(
     bsp: &BspView<'_>,
     ray: &Ray,
     c: &mut C,
-    mut visit: impl FnMut(u32, f32, &mut C) -> bool,
+    mut visit: impl FnMut(u32, &mut C) -> f32,
 ) {
     let Some((mut t0, mut t1)) = bsp.bounds.clip(ray) else { return };
     let mut stack = [(0u32, 0f32, 0f32); MAX_DEPTH];
@@ -47,17 +48,25 @@ fn walk<C: Counters>(
         let n = bsp.nodes[node as usize];
         if n.is_leaf() {
             c.leaf_visited();
-            if visit(n.index(), t1, c) || top == 0 {
-                return;
+            let best = visit(n.index(), c);
+            loop {
+                if top == 0 {
+                    return;
+                }
+                top -= 1;
+                (node, t0, t1) = stack[top];
+                if !near_enough(best, t0) {
+                    break;
+                }
             }
-            top -= 1;
-            (node, t0, t1) = stack[top];
             continue;
         }
         c.traversal_step();
         let axis = n.axis();
         let (o, d) = (ray.origin[axis], ray.dir[axis]);
-        let below_first = o < n.split || (o == n.split && d <= 0.0);
+        // The child the ray starts in comes first; from a point on the plane, the
+        // one it leaves (touched at that point only).
+        let below_first = o < n.split || (o == n.split && d > 0.0);
         let (first, second) =
             if below_first { (node + 1, n.index()) } else { (n.index(), node + 1) };
         if o == n.split && d == 0.0 {
@@ -66,16 +75,19 @@ fn walk<C: Counters>(
             node = first;
             continue;
         }
+        // Inclusive, and widened by the rounding of `t_split`: a child the ray
+        // touches at one point, or within rounding of one, is visited.
         let t_split = (n.split - o) * ray.inv_dir[axis];
-        if t_split > t1 || t_split <= 0.0 {
+        let slack = (t_split.abs() * (8.0 * f32::EPSILON)).min(f32::MAX);
+        if t_split - slack > t1 || t_split + slack < 0.0 {
             node = first;
-        } else if t_split < t0 {
+        } else if t_split + slack < t0 {
             node = second;
         } else {
-            stack[top] = (second, t_split, t1);
+            stack[top] = (second, t0.max(t_split - slack), t1);
             top += 1;
             node = first;
-            t1 = t_split;
+            t1 = t1.min(t_split + slack);
         }
     }
 }

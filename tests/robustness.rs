@@ -1,0 +1,208 @@
+//! The cases that break rope traversal: rays through cell edges and corners, rays
+//! in splitting planes, zero direction components of both signs, origins on leaf
+//! faces and outside the scene box, tiny and degenerate scenes, corrupted ropes.
+
+use glam::Vec3;
+use ropebsp::build::{Bsp, Termination, ropes::add_ropes, sah};
+use ropebsp::geom::{Aabb, Ray};
+use ropebsp::layout::{Rope, Sphere};
+use ropebsp::rays::{Rng, random_rays};
+use ropebsp::scene::{Scene, SceneBuilder};
+use ropebsp::trace::{NoCounters, TraceError, brute, rope, stack};
+use ropebsp::view::RopeMode;
+
+/// Trees of every kind for a scene.
+fn trees(scene: &Scene, termination: Termination) -> Vec<Bsp> {
+    let g = scene.view();
+    let base = sah::build(&g, &sah::SahOptions { termination, ..Default::default() });
+    [RopeMode::Ropes, RopeMode::Trees]
+        .into_iter()
+        .map(|m| {
+            let mut b = base.clone();
+            add_ropes(&mut b, m);
+            b
+        })
+        .collect()
+}
+
+/// Every traversal answers every ray as brute force does, started from the root and
+/// from the leaf that holds the origin.
+fn agree(scene: &Scene, rays: &[Ray]) {
+    let g = scene.view();
+    for termination in [Termination::Paper, Termination::Auto] {
+        for bsp in trees(scene, termination) {
+            let v = bsp.view(g);
+            for r in rays {
+                let want = brute::closest(&g, r, &mut NoCounters);
+                let blocked = brute::occluded(&g, r, &mut NoCounters);
+                assert_eq!(stack::closest(&v, r, &mut NoCounters), want, "stack {r:?}");
+                assert_eq!(stack::occluded(&v, r, &mut NoCounters), blocked, "stack {r:?}");
+                let inside = v.bounds.contains(r.origin);
+                let home = inside
+                    .then(|| rope::locate(v.nodes, 0, r.origin, Vec3::ZERO, &mut NoCounters))
+                    .flatten();
+                for start in [None, home, Some(0)] {
+                    let got = rope::closest(&v, r, start, &mut NoCounters).unwrap();
+                    assert_eq!(got.hit, want, "{:?} from {start:?}: {r:?}", v.rope_mode);
+                    let occ = rope::occluded(&v, r, start, &mut NoCounters).unwrap();
+                    assert_eq!(occ, blocked, "{:?} occluded from {start:?}: {r:?}", v.rope_mode);
+                }
+            }
+        }
+    }
+}
+
+/// A lattice of unit-spaced triangles and spheres, so that splitting planes fall on
+/// coordinates that rays can hit exactly.
+fn lattice() -> Scene {
+    let mut b = SceneBuilder::default();
+    for x in 0..6 {
+        for y in 0..6 {
+            for z in 0..3 {
+                let (fx, fy, fz) = (x as f32, y as f32, z as f32);
+                if (x + y + z) % 3 == 0 {
+                    b.sphere(Sphere { center: [fx + 0.5, fy + 0.5, fz + 0.5], radius: 0.5 }, 0);
+                } else {
+                    b.triangle([[fx, fy, fz], [fx + 1.0, fy, fz + 1.0], [fx, fy + 1.0, fz + 0.5]], 0);
+                }
+            }
+        }
+    }
+    b.finish("lattice")
+}
+
+/// Rays aimed at the corners and edge midpoints of every leaf cell, and rays
+/// lying in every splitting plane, with zero components of both signs.
+fn cell_rays(scene: &Scene, rng: &mut Rng) -> Vec<Ray> {
+    let g = scene.view();
+    let mut bsp = sah::build(&g, &sah::SahOptions::default());
+    add_ropes(&mut bsp, RopeMode::Ropes);
+    let bounds = scene.bounds();
+    let mut rays = Vec::new();
+    for cell in bsp.leaf_boxes.iter().map(|b| Aabb::from(*b)) {
+        for k in 0..8 {
+            let corner = Vec3::new(
+                if k & 1 == 0 { cell.min.x } else { cell.max.x },
+                if k & 2 == 0 { cell.min.y } else { cell.max.y },
+                if k & 4 == 0 { cell.min.z } else { cell.max.z },
+            );
+            let edge_mid = Vec3::new((cell.min.x + cell.max.x) * 0.5, corner.y, corner.z);
+            for target in [corner, edge_mid] {
+                let o = bounds.center() + rng.unit_vector() * bounds.extent().length();
+                rays.push(Ray::new(o, target - o));
+                // From the corner itself, on a face of several cells.
+                rays.push(Ray::new(target, rng.unit_vector()));
+                // Axis-parallel through the corner, in up to two planes at once.
+                for a in 0..3 {
+                    for zero in [0.0f32, -0.0] {
+                        let mut d = Vec3::splat(zero);
+                        d[a] = if rng.f32() < 0.5 { 1.0 } else { -1.0 };
+                        let mut o = target;
+                        o[a] = bounds.min[a] - 1.0;
+                        rays.push(Ray::new(o, d));
+                        rays.push(Ray::new(target, d));
+                    }
+                }
+                // In the plane of one face, at an angle within it.
+                for a in 0..3 {
+                    let mut d = rng.unit_vector();
+                    d[a] = if rng.f32() < 0.5 { 0.0 } else { -0.0 };
+                    rays.push(Ray::new(target - d * 10.0, d));
+                }
+            }
+        }
+    }
+    rays
+}
+
+#[test]
+fn edges_corners_and_planes_of_cells() {
+    let scene = lattice();
+    let mut rng = Rng::new(3);
+    let rays = cell_rays(&scene, &mut rng);
+    assert!(rays.len() > 1000);
+    agree(&scene, &rays);
+}
+
+#[test]
+fn random_rays_with_segments_and_outside_origins() {
+    let scene = lattice();
+    let mut rays = random_rays(&scene.bounds(), 5000, 11);
+    let mut rng = Rng::new(5);
+    for r in rays.iter_mut().step_by(3) {
+        *r = Ray::segment(r.origin, r.dir, rng.range(0.0, 1.0), rng.range(1.0, 8.0));
+    }
+    // Far outside, pointing at the scene and away from it.
+    let c = scene.bounds().center();
+    for _ in 0..500 {
+        let o = c + rng.unit_vector() * 100.0;
+        rays.push(Ray::new(o, c - o + rng.unit_vector()));
+        rays.push(Ray::new(o, o - c));
+    }
+    agree(&scene, &rays);
+}
+
+#[test]
+fn one_primitive_and_empty_scenes() {
+    let mut b = SceneBuilder::default();
+    b.sphere(Sphere { center: [1.0, 2.0, 3.0], radius: 0.5 }, 0);
+    let one = b.finish("one");
+    let rays = random_rays(&Aabb::new(Vec3::splat(0.0), Vec3::splat(4.0)), 2000, 1);
+    agree(&one, &rays);
+    let empty = SceneBuilder::default().finish("empty");
+    agree(&empty, &rays);
+    for bsp in trees(&empty, Termination::Auto) {
+        let v = bsp.view(empty.view());
+        assert_eq!(rope::closest(&v, &rays[0], None, &mut NoCounters).unwrap().hit, None);
+    }
+}
+
+#[test]
+fn primitives_in_the_corners_of_the_scene_box() {
+    let mut b = SceneBuilder::default();
+    for k in 0..8 {
+        let c = Vec3::new((k & 1) as f32, ((k >> 1) & 1) as f32, ((k >> 2) & 1) as f32) * 10.0;
+        b.triangle([c.to_array(), (c + Vec3::new(0.3, 0.0, 0.0)).to_array(), (c + Vec3::new(0.0, 0.3, 0.3)).to_array()], 0);
+        b.sphere(Sphere { center: (c + Vec3::splat(0.1)).to_array(), radius: 0.1 }, 0);
+    }
+    let scene = b.finish("corners");
+    let mut rng = Rng::new(8);
+    let mut rays = random_rays(&scene.bounds(), 3000, 2);
+    rays.extend(cell_rays(&scene, &mut rng));
+    agree(&scene, &rays);
+}
+
+#[test]
+fn flat_scene_boxes() {
+    // All in the plane z = 0: a flat box, and a line of spheres of zero... no: a
+    // row of triangles along x in z = 0, y = 0 (a box flat on two axes).
+    let mut flat = SceneBuilder::default();
+    let mut line = SceneBuilder::default();
+    for i in 0..40 {
+        let x = i as f32 * 0.5;
+        flat.triangle([[x, 0.0, 0.0], [x + 0.4, 0.0, 0.0], [x, 0.4 + (i % 3) as f32, 0.0]], 0);
+        line.triangle([[x, 0.0, 0.0], [x + 0.4, 0.0, 0.0], [x + 0.2, 0.0, 0.0]], 0);
+    }
+    for scene in [flat.finish("flat"), line.finish("line")] {
+        let mut rng = Rng::new(4);
+        let mut rays = random_rays(&Aabb::new(Vec3::new(-1.0, -1.0, -1.0), Vec3::new(21.0, 4.0, 1.0)), 3000, 6);
+        rays.extend(cell_rays(&scene, &mut rng));
+        agree(&scene, &rays);
+    }
+}
+
+#[test]
+fn corrupted_ropes_are_an_error_not_a_loop() {
+    let scene = lattice();
+    let g = scene.view();
+    let mut bsp = sah::build(&g, &sah::SahOptions::default());
+    add_ropes(&mut bsp, RopeMode::Ropes);
+    // Every rope of every leaf points back to the leaf itself.
+    let ropes: Vec<_> = (0..bsp.leaves.len() as u32).map(|l| [Rope::leaf(l); 6]).collect();
+    bsp.ropes = ropes.into();
+    let v = bsp.view(g);
+    let miss = Ray::new(Vec3::new(-1.0, 0.01, 0.02), Vec3::new(1.0, 0.001, 0.002));
+    let err = rope::closest(&v, &miss, None, &mut NoCounters).unwrap_err();
+    assert!(matches!(err, TraceError::StepLimit { .. }), "{err:?}");
+    assert!(rope::occluded(&v, &miss, None, &mut NoCounters).is_err());
+}

@@ -1,0 +1,103 @@
+//! `bspc check`: every traversal against brute force, ray for ray.
+
+use crate::options::{BuildArgs, Outcome, TerminationArg, describe, load_scene};
+use clap::Args as ClapArgs;
+use indicatif::{ProgressBar, ProgressStyle};
+use ropebsp::build::{ropes::add_ropes, sah};
+use ropebsp::check::{Workload, check};
+use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
+use ropebsp::view::RopeMode;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+/// Arguments of `bspc check`.
+#[derive(ClapArgs)]
+pub struct Args {
+    /// The scene: a .nff or .obj file, or a built-in generator such as spd:balls:4.
+    scene: String,
+    /// Random rays besides the eye rays.
+    #[arg(long, default_value_t = 100_000)]
+    rays: usize,
+    /// Seed of the random rays.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Eye rays through the pixel corners of a SIZE × SIZE image: (SIZE + 1)² rays.
+    #[arg(long, default_value_t = 512)]
+    size: u32,
+    /// Say nothing while working.
+    #[arg(long)]
+    quiet: bool,
+    /// When a node becomes a leaf.
+    #[arg(long, value_enum, default_value = "both")]
+    termination: TerminationArg,
+    #[command(flatten)]
+    build: BuildArgs,
+}
+
+pub fn run(a: Args) -> Outcome {
+    a.build.init_threads()?;
+    let scene = load_scene(&a.scene)?;
+    println!("{}", describe(&scene));
+    let spinner = |msg: &str| {
+        let pb = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
+        pb.set_style(ProgressStyle::with_template("{spinner} {msg} {elapsed}").unwrap_or(ProgressStyle::default_spinner()));
+        pb.set_message(msg.to_string());
+        pb.enable_steady_tick(Duration::from_millis(120));
+        pb
+    };
+    let pb = spinner("casting every ray against every primitive (the oracle)");
+    let t = Instant::now();
+    let work = Workload::new(&scene, a.size, a.rays, a.seed);
+    pb.finish_and_clear();
+    println!(
+        "oracle: {} eye, {} random, {} shadow, {} reflection rays in {:.1} s",
+        work.eye.len(),
+        work.random.len(),
+        work.shadow.len(),
+        work.reflection.len(),
+        t.elapsed().as_secs_f64()
+    );
+    let g = scene.view();
+    let mut failed = false;
+    println!("{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9}", "method", "rays", "count", "hits", "disagree", "errors", "Mrays/s");
+    for termination in a.termination.modes() {
+        let t = Instant::now();
+        let base = sah::build(&g, &a.build.sah(termination));
+        let built = t.elapsed();
+        let mut with_ropes = base.clone();
+        add_ropes(&mut with_ropes, RopeMode::Ropes);
+        let mut with_trees = base.clone();
+        add_ropes(&mut with_trees, RopeMode::Trees);
+        println!(
+            "tree ({termination:?}): {} nodes, {} leaves, built in {:.1} ms",
+            base.nodes.len(),
+            base.leaves.len(),
+            built.as_secs_f64() * 1e3
+        );
+        let tracers: Vec<Box<dyn Tracer + '_>> = vec![
+            Box::new(StackTracer(base.view(g))),
+            Box::new(RopeTracer(with_ropes.view(g))),
+            Box::new(RopeTracer(with_trees.view(g))),
+        ];
+        for tracer in &tracers {
+            for t in check(tracer.as_ref(), &work) {
+                failed |= t.disagreements > 0 || t.errors > 0;
+                println!(
+                    "{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9.2}",
+                    format!("{}/{}", tracer.name(), format!("{termination:?}").to_lowercase()),
+                    t.kind.name(),
+                    t.rays,
+                    t.hits,
+                    t.disagreements,
+                    t.errors,
+                    t.rays as f64 / t.seconds.max(1e-9) / 1e6
+                );
+                if let Some(first) = &t.first {
+                    println!("    first: {first}");
+                }
+            }
+        }
+    }
+    println!("{}", if failed { "FAILED: some method disagrees with brute force" } else { "all methods agree with brute force" });
+    Ok(if failed { ExitCode::FAILURE } else { ExitCode::SUCCESS })
+}

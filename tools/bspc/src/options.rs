@@ -1,0 +1,106 @@
+//! Options shared by the subcommands: how to build a tree.
+
+use clap::{Args, ValueEnum};
+use ropebsp::build::{CostModel, Termination, sah::SahOptions};
+use ropebsp::scene::Scene;
+use std::error::Error;
+
+/// The result of a subcommand: an exit code, or an error to print.
+pub type Outcome = Result<std::process::ExitCode, Box<dyn Error>>;
+
+/// The termination modes on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TerminationArg {
+    /// Maximum depth 18; at most 2 primitives make a leaf (the paper's).
+    Paper,
+    /// The cost alone decides; depth bound 8 + 1.3 log2 N.
+    Auto,
+    /// Both, one after the other.
+    Both,
+}
+
+impl TerminationArg {
+    /// The modes this stands for.
+    pub fn modes(self) -> Vec<Termination> {
+        match self {
+            TerminationArg::Paper => vec![Termination::Paper],
+            TerminationArg::Auto => vec![Termination::Auto],
+            TerminationArg::Both => vec![Termination::Paper, Termination::Auto],
+        }
+    }
+}
+
+/// How to build the tree.
+#[derive(Args, Clone, Debug)]
+pub struct BuildArgs {
+    /// T_T of formula 3: the cost of one traversal step.
+    #[arg(long, default_value_t = CostModel::default().traversal)]
+    pub cost_traversal: f32,
+    /// T_i of formula 3: the cost of one intersection test.
+    #[arg(long, default_value_t = CostModel::default().intersection)]
+    pub cost_intersection: f32,
+    /// T_P of formula 3: the cost of the decision in the parent node.
+    #[arg(long, default_value_t = CostModel::default().parent)]
+    pub cost_parent: f32,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+impl BuildArgs {
+    /// The cost model.
+    pub fn cost(&self) -> CostModel {
+        CostModel { traversal: self.cost_traversal, intersection: self.cost_intersection, parent: self.cost_parent }
+    }
+
+    /// The SAH options for one termination mode.
+    pub fn sah(&self, termination: Termination) -> SahOptions {
+        SahOptions { cost: self.cost(), termination, ..SahOptions::default() }
+    }
+
+    /// Sets up the thread pool.
+    pub fn init_threads(&self) -> Result<(), Box<dyn Error>> {
+        if let Some(n) = self.threads {
+            rayon::ThreadPoolBuilder::new().num_threads(n).build_global()?;
+        }
+        Ok(())
+    }
+}
+
+/// Loads a scene and says what it holds.
+pub fn load_scene(spec: &str) -> Result<Scene, Box<dyn Error>> {
+    let scene = ropebsp::scene::load(spec)?;
+    for w in &scene.warnings {
+        eprintln!("bspc: warning: {w}");
+    }
+    Ok(scene)
+}
+
+/// One line about a scene: primitives by kind and the box.
+pub fn describe(scene: &Scene) -> String {
+    let g = &scene.geometry;
+    let mut kinds = Vec::new();
+    for (n, what) in [
+        (g.triangles.len(), "triangles"),
+        (g.polygons.len(), "polygons"),
+        (g.spheres.len(), "spheres"),
+        (g.cones.len(), "cones"),
+    ] {
+        if n > 0 {
+            kinds.push(format!("{n} {what}"));
+        }
+    }
+    let b = scene.bounds();
+    format!(
+        "{}: {} primitives ({}), box ({:.4}, {:.4}, {:.4}) .. ({:.4}, {:.4}, {:.4})",
+        scene.name,
+        scene.len(),
+        if kinds.is_empty() { "none".into() } else { kinds.join(", ") },
+        b.min.x,
+        b.min.y,
+        b.min.z,
+        b.max.x,
+        b.max.y,
+        b.max.z
+    )
+}
