@@ -3,10 +3,78 @@
 //! [`load`] reads a scene from an NFF or OBJ file, or generates one of the built-in
 //! SPD scenes from a name like `spd:balls:4`.
 
+pub mod nff;
+pub mod obj;
+pub mod spd;
+
 use crate::geom::{Aabb, Geometry, GeometryView};
 use crate::layout::{Camera, Cone, Light, Material, Polygon, Sphere, Triangle};
 use glam::Vec3;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+/// Reads or generates the scene that `spec` names: `spd:NAME` or `spd:NAME:SIZE`
+/// for a built-in generator (see [`spd::GENERATORS`]), or the path of an `.nff`
+/// or `.obj` file (the extension in any case).
+pub fn load(spec: &str) -> Result<Scene, SceneError> {
+    if let Some(rest) = spec.strip_prefix("spd:") {
+        let (name, size) = match rest.split_once(':') {
+            Some((name, size)) => {
+                let size = size.parse().map_err(|_| {
+                    SceneError::Spec(format!(
+                        "scene '{spec}': the size '{size}' is not a whole number"
+                    ))
+                })?;
+                (name, size)
+            }
+            None => (rest, spd::default_size(rest)?),
+        };
+        return spd::generate(name, size);
+    }
+    let path = Path::new(spec);
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("nff") => nff::load(path),
+        Some("obj") => obj::load(path),
+        _ => Err(SceneError::Spec(format!(
+            "scene '{spec}': expected a file ending in .nff or .obj, or a generator spd:NAME[:SIZE] ({})",
+            spd::known()
+        ))),
+    }
+}
+
+/// The surface of primitives that a file gives none for: white, purely diffuse.
+pub const DEFAULT_MATERIAL: Material = Material {
+    color: [1.0; 3],
+    kd: 1.0,
+    ks: 0.0,
+    shine: 0.0,
+    transmittance: 0.0,
+    ior: 1.0,
+};
+
+/// The text of the file at `path`, and a warning if it was not valid UTF-8 (the
+/// invalid bytes are replaced, so that they show in any error about them).
+fn read_text(path: &Path) -> Result<(String, Option<String>), SceneError> {
+    let bytes = std::fs::read(path).map_err(|source| SceneError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    match String::from_utf8(bytes) {
+        Ok(text) => Ok((text, None)),
+        Err(e) => {
+            let text = String::from_utf8_lossy(e.as_bytes()).into_owned();
+            Ok((
+                text,
+                Some(format!(
+                    "{}: not valid UTF-8; the invalid bytes were replaced",
+                    path.display()
+                )),
+            ))
+        }
+    }
+}
 
 /// A scene: the primitives and what a renderer needs besides them.
 #[derive(Clone, Debug, Default)]
@@ -179,7 +247,11 @@ pub fn newell_normal(v: &[[f32; 3]]) -> Vec3 {
     let mut n = Vec3::ZERO;
     for (i, a) in v.iter().enumerate() {
         let (a, b) = (Vec3::from_array(*a), Vec3::from_array(v[(i + 1) % v.len()]));
-        n += Vec3::new((a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x), (a.x - b.x) * (a.y + b.y));
+        n += Vec3::new(
+            (a.y - b.y) * (a.z + b.z),
+            (a.z - b.z) * (a.x + b.x),
+            (a.x - b.x) * (a.y + b.y),
+        );
     }
     n
 }

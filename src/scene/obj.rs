@@ -1,0 +1,291 @@
+//! Wavefront OBJ meshes, read with `tobj`.
+//!
+//! Faces are fan-triangulated (a quad gives two triangles, an n-gon n − 2);
+//! negative (relative) indices and CRLF line ends are accepted. The `.mtl` diffuse
+//! colours become materials, one per material in the libraries plus a default
+//! (index 0) for faces without one; a missing or broken library is a warning.
+//! Faces with fewer than three vertices are skipped and zero-area triangles kept
+//! (no ray hits them), each counted in a warning. An OBJ file has no camera and no
+//! lights.
+
+use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, read_text};
+use crate::layout::Material;
+use glam::Vec3;
+use std::cell::RefCell;
+use std::collections::HashSet;
+use std::path::Path;
+use tobj::LoadError;
+
+/// Reads the OBJ file at `path` and the material libraries it names; the scene
+/// is named after the file stem.
+pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    let (text, utf8_warning) = read_text(path)?;
+    let mut b = SceneBuilder::default();
+    b.warnings.extend(utf8_warning);
+
+    // tobj reads polylines (`l`) as faces: blank those lines, keeping the numbering.
+    let mut polylines = 0;
+    let mut filtered = String::with_capacity(text.len());
+    for line in text.split_inclusive('\n') {
+        if line.split_whitespace().next() == Some("l") {
+            polylines += 1;
+            filtered.push_str(if line.ends_with('\n') { "\n" } else { "" });
+        } else {
+            filtered.push_str(line);
+        }
+    }
+    if polylines > 0 {
+        b.warnings
+            .push(format!("polylines ('l') ignored: {polylines}"));
+    }
+
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let library_warnings = RefCell::new(Vec::new());
+    let read_library = |name: &Path| {
+        let file = dir.join(name);
+        let result = match std::fs::read(&file) {
+            Ok(bytes) => tobj::load_mtl_buf(&mut String::from_utf8_lossy(&bytes).as_bytes())
+                .map_err(|e| e.to_string()),
+            Err(e) => Err(e.to_string()),
+        };
+        result.map_err(|why| {
+            library_warnings.borrow_mut().push(format!(
+                "material library {} not read ({why}); its materials are replaced by the default",
+                file.display()
+            ));
+            LoadError::MaterialParseError
+        })
+    };
+    let options = tobj::LoadOptions {
+        single_index: true,
+        ..Default::default()
+    };
+    let (models, materials) = tobj::load_obj_buf(&mut filtered.as_bytes(), &options, read_library)
+        .map_err(|e| obj_error(path, &text, e))?;
+    b.warnings.extend(library_warnings.into_inner());
+    // An error here was already reported by `read_library`.
+    let materials = materials.unwrap_or_default();
+
+    b.materials.push(DEFAULT_MATERIAL);
+    b.materials.extend(materials.iter().map(material));
+    let known: HashSet<&str> = materials.iter().map(|m| m.name.as_str()).collect();
+    for (i, line) in text.lines().enumerate() {
+        if let Some(("usemtl", name)) = line.trim().split_once(char::is_whitespace) {
+            if !known.contains(name.trim()) {
+                b.warnings.push(format!(
+                    "line {}: material '{}' not found; the default is used",
+                    i + 1,
+                    name.trim()
+                ));
+            }
+        }
+    }
+
+    let (mut short, mut degenerate) = (0usize, 0usize);
+    for model in &models {
+        let mesh = &model.mesh;
+        if mesh.positions.iter().any(|x| !x.is_finite()) {
+            return Err(
+                match find_line(&text, |k, f| {
+                    k == "v"
+                        && f.iter()
+                            .any(|x| x.parse::<f32>().is_ok_and(|x| !x.is_finite()))
+                }) {
+                    Some(line) => SceneError::Syntax {
+                        path: path.to_path_buf(),
+                        line,
+                        message: "a vertex coordinate is not a finite number".into(),
+                    },
+                    None => SceneError::Obj {
+                        path: path.to_path_buf(),
+                        message: "a vertex coordinate is not a finite number".into(),
+                    },
+                },
+            );
+        }
+        let m = mesh
+            .material_id
+            .filter(|&i| i < materials.len())
+            .map_or(0, |i| i as u32 + 1);
+        let pos = |i: u32| {
+            let i = 3 * i as usize;
+            [
+                mesh.positions[i],
+                mesh.positions[i + 1],
+                mesh.positions[i + 2],
+            ]
+        };
+        let arities: Box<dyn Iterator<Item = usize>> = if mesh.face_arities.is_empty() {
+            Box::new(std::iter::repeat_n(3, mesh.indices.len() / 3))
+        } else {
+            Box::new(mesh.face_arities.iter().map(|&n| n as usize))
+        };
+        let mut start = 0;
+        for n in arities {
+            let face = &mesh.indices[start..start + n];
+            start += n;
+            if n < 3 {
+                short += 1;
+                continue;
+            }
+            for k in 1..n - 1 {
+                let v = [pos(face[0]), pos(face[k]), pos(face[k + 1])];
+                let [a, p, q] = v.map(Vec3::from_array);
+                if (p - a).cross(q - a) == Vec3::ZERO {
+                    degenerate += 1;
+                }
+                b.triangle(v, m);
+            }
+        }
+    }
+    if short > 0 {
+        b.warnings
+            .push(format!("faces with fewer than 3 vertices skipped: {short}"));
+    }
+    if degenerate > 0 {
+        b.warnings.push(format!(
+            "{degenerate} triangles with no area kept (no ray hits them)"
+        ));
+    }
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let scene = b.finish(name);
+    Ok(scene)
+}
+
+/// An `.mtl` material: the diffuse colour with Kd 1; Ks the mean specular
+/// colour; the Phong exponent Ns; transmittance 1 − d; index of refraction Ni.
+fn material(m: &tobj::Material) -> Material {
+    let d = DEFAULT_MATERIAL;
+    let finite = |x: f32, default: f32| if x.is_finite() { x } else { default };
+    let color = m.diffuse.map_or(d.color, |c| c.map(|x| finite(x, 1.0)));
+    Material {
+        color,
+        kd: d.kd,
+        ks: m
+            .specular
+            .map_or(d.ks, |s| finite((s[0] + s[1] + s[2]) / 3.0, d.ks)),
+        shine: m.shininess.map_or(d.shine, |x| finite(x, d.shine)),
+        transmittance: m
+            .dissolve
+            .map_or(d.transmittance, |x| finite(1.0 - x, d.transmittance)),
+        ior: m.optical_density.map_or(d.ior, |x| finite(x, d.ior)),
+    }
+}
+
+/// The error for a file tobj refused, with the line at fault when it can be found.
+fn obj_error(path: &Path, text: &str, e: LoadError) -> SceneError {
+    let fault = match e {
+        LoadError::FaceVertexOutOfBounds => bad_index(text, 0, "v", "vertex"),
+        LoadError::FaceTexCoordOutOfBounds => bad_index(text, 1, "vt", "texture coordinate"),
+        LoadError::FaceNormalOutOfBounds => bad_index(text, 2, "vn", "normal"),
+        LoadError::PositionParseError
+        | LoadError::ScalingByZeroError
+        | LoadError::ColorParseError => {
+            find_line(text, |k, f| k == "v" && !valid_vertex(f)).map(|l| {
+                (
+                    l,
+                    "expected 3 numbers after 'v', then optionally a nonzero w or an r g b colour"
+                        .into(),
+                )
+            })
+        }
+        LoadError::TexcoordParseError => find_line(text, |k, f| k == "vt" && !numbers(f, 2))
+            .map(|l| (l, "expected at least 2 numbers after 'vt'".into())),
+        LoadError::NormalParseError => find_line(text, |k, f| k == "vn" && !numbers(f, 3))
+            .map(|l| (l, "expected 3 numbers after 'vn'".into())),
+        LoadError::FaceParseError => find_line(text, |k, f| {
+            k == "f" && !f.iter().all(|v| valid_face_vertex(v))
+        })
+        .map(|l| {
+            (
+                l,
+                "expected face vertices of the form v, v/vt, v//vn or v/vt/vn (whole numbers)"
+                    .into(),
+            )
+        }),
+        LoadError::MaterialParseError => find_line(text, |k, f| k == "usemtl" && f.is_empty())
+            .map(|l| (l, "expected a material name after 'usemtl'".into())),
+        _ => None,
+    };
+    match fault {
+        Some((line, message)) => SceneError::Syntax {
+            path: path.to_path_buf(),
+            line,
+            message,
+        },
+        None => SceneError::Obj {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        },
+    }
+}
+
+/// The 1-based number of the first line whose keyword and fields satisfy `bad`.
+fn find_line(text: &str, bad: impl Fn(&str, &[&str]) -> bool) -> Option<usize> {
+    text.lines().enumerate().find_map(|(i, line)| {
+        let mut words = line.split_whitespace();
+        let keyword = words.next()?;
+        let fields: Vec<&str> = words.collect();
+        bad(keyword, &fields).then_some(i + 1)
+    })
+}
+
+/// Do the first `n` fields exist and parse as numbers?
+fn numbers(f: &[&str], n: usize) -> bool {
+    f.len() >= n && f[..n].iter().all(|x| x.parse::<f32>().is_ok())
+}
+
+/// A `v` line as tobj accepts it: `x y z`, `x y z w` with w ≠ 0, or `x y z r g b`.
+fn valid_vertex(f: &[&str]) -> bool {
+    numbers(f, 3)
+        && match f.len() {
+            3 | 6 => true,
+            4 => f[3].parse::<f32>().is_ok_and(|w| w != 0.0),
+            _ => false,
+        }
+}
+
+fn valid_face_vertex(v: &str) -> bool {
+    let parts: Vec<&str> = v.split('/').collect();
+    parts.len() <= 3
+        && parts
+            .iter()
+            .all(|p| p.is_empty() || p.parse::<isize>().is_ok())
+}
+
+/// The first face line with an index (part `slot` of `v/vt/vn`) that names no
+/// element of kind `keyword` defined before it, and a message saying so.
+fn bad_index(text: &str, slot: usize, keyword: &str, what: &str) -> Option<(usize, String)> {
+    let mut defined = 0i64;
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some(k) if k == keyword => defined += 1,
+            Some("f") => {
+                for (n, v) in words.enumerate() {
+                    let Some(Ok(x)) = v
+                        .split('/')
+                        .nth(slot)
+                        .filter(|s| !s.is_empty())
+                        .map(str::parse::<i64>)
+                    else {
+                        continue;
+                    };
+                    let index = if x < 0 { defined + x } else { x - 1 };
+                    if !(0..defined).contains(&index) {
+                        let message = format!(
+                            "face vertex {} refers to {what} {x}, but {defined} {what}s are defined before this line",
+                            n + 1
+                        );
+                        return Some((i + 1, message));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    None
+}
