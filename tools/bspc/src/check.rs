@@ -59,7 +59,6 @@ pub fn run(a: Args) -> Outcome {
     );
     let g = scene.view();
     let mut failed = false;
-    println!("{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9}", "method", "rays", "count", "hits", "disagree", "errors", "Mrays/s");
     for termination in a.termination.modes() {
         let t = Instant::now();
         let base = sah::build(&g, &a.build.sah(termination));
@@ -74,6 +73,7 @@ pub fn run(a: Args) -> Outcome {
             base.leaves.len(),
             built.as_secs_f64() * 1e3
         );
+println!("{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9}", "method", "rays", "count", "hits", "disagree", "errors", "Mrays/s");
         let tracers: Vec<Box<dyn Tracer + '_>> = vec![
             Box::new(StackTracer(base.view(g))),
             Box::new(RopeTracer(with_ropes.view(g))),

@@ -1,0 +1,66 @@
+//! Every traversal agrees with brute force, ray for ray, on the six SPD scenes and
+//! the real meshes of `../shared`, and on the built-in generators everywhere:
+//! eye rays at a reduced image size, random rays, and the shadow and reflection
+//! rays of every eye-ray hit started from the terminating leaf.
+
+mod common;
+
+use ropebsp::build::{Termination, ropes::add_ropes, sah};
+use ropebsp::check::{Workload, check};
+use ropebsp::scene::{Scene, load};
+use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
+use ropebsp::view::RopeMode;
+
+fn agree(scene: &Scene, size: u32, random: usize) {
+    let work = Workload::new(scene, size, random, 17);
+    let g = scene.view();
+    for termination in [Termination::Paper, Termination::Auto] {
+        let base = sah::build(&g, &sah::SahOptions { termination, ..Default::default() });
+        let mut ropes = base.clone();
+        add_ropes(&mut ropes, RopeMode::Ropes);
+        let mut trees = base.clone();
+        add_ropes(&mut trees, RopeMode::Trees);
+        let tracers: [&dyn Tracer; 3] =
+            [&StackTracer(base.view(g)), &RopeTracer(ropes.view(g)), &RopeTracer(trees.view(g))];
+        for tracer in tracers {
+            for t in check(tracer, &work) {
+                assert!(
+                    t.disagreements == 0 && t.errors == 0,
+                    "{} {termination:?} {}: {} disagreements, {} errors of {} rays; first: {}",
+                    scene.name,
+                    tracer.name(),
+                    t.kind.name(),
+                    t.disagreements,
+                    t.errors,
+                    t.rays,
+                    t.first.as_deref().unwrap_or("-")
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn generated_scenes() {
+    for spec in ["spd:tetra:5", "spd:balls:3"] {
+        agree(&load(spec).unwrap(), 96, 5_000);
+    }
+}
+
+#[test]
+fn spd_scenes() {
+    let Some(dir) = common::shared_dir("spd_scenes") else { return };
+    for name in ["balls", "gears", "mount", "rings", "tetra", "tree"] {
+        let path = dir.join("spd").join(format!("{name}.nff"));
+        agree(&load(path.to_str().unwrap()).unwrap(), 96, 5_000);
+    }
+}
+
+#[test]
+fn model_meshes() {
+    let Some(dir) = common::shared_dir("model_meshes") else { return };
+    for name in ["cornellbox-original", "suzanne", "teapot", "stanford-bunny", "sponza"] {
+        let path = dir.join("models").join(format!("{name}.obj"));
+        agree(&load(path.to_str().unwrap()).unwrap(), 48, 2_000);
+    }
+}
