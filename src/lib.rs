@@ -2,6 +2,8 @@
 //! Bittner and Žára, "Ray Tracing with Rope Trees".
 
 pub mod aligned;
+#[cfg(any(feature = "obvhs", feature = "embree"))]
+pub mod baseline;
 pub mod geom;
 pub mod layout;
 pub mod scene;

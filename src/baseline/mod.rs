@@ -1,0 +1,130 @@
+//! Baseline accelerators from other libraries, adapted to this crate's geometry and
+//! queries so that benchmarks compare like with like.
+//!
+//! Every baseline intersects primitives with [`GeometryView::intersect`] on the
+//! caller's own [`Ray`], keeps the hit that comes first by `(t, prim)`, and so
+//! answers exactly as [`crate::trace::brute::closest`] and
+//! [`crate::trace::brute::occluded`] do. Only the acceleration structure differs.
+//!
+//! The structures are built over primitive boxes padded by a few ulps, which keeps
+//! their box tests conservative for rays grazing a box face or lying in a face plane
+//! with a zero direction component. Rays are expected to have `t_min >= 0`: the
+//! libraries cull boxes that lie wholly behind the origin.
+
+#[cfg(feature = "obvhs")]
+pub mod obvhs;
+
+use crate::geom::{Aabb, GeometryView, Hit, Ray};
+use glam::Vec3;
+
+/// An acceleration structure from another library, over a borrowed geometry; safe
+/// to query from many threads at once.
+pub trait Baseline: Sync {
+    /// A short name for reports, like `obvhs-cwbvh-medium`.
+    fn name(&self) -> &'static str;
+    /// The closest hit of `ray`, ties broken by the smaller primitive index.
+    fn closest(&self, ray: &Ray) -> Option<Hit>;
+    /// Does anything block `ray` in its interval?
+    fn occluded(&self, ray: &Ray) -> bool;
+    /// Bytes of the acceleration structure alone.
+    fn bytes(&self) -> usize;
+    /// Bytes of any copy of the geometry the structure keeps besides it.
+    fn geometry_bytes(&self) -> usize;
+}
+
+/// Why a baseline could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum BaselineError {
+    /// A primitive's bounding box has a NaN or infinite coordinate.
+    #[error("primitive {0} has a non-finite bounding box")]
+    NonFiniteBounds(u32),
+    /// The structure is deeper than the library's fixed traversal stack.
+    #[error("the {name} is {depth} levels deep; its traversal stack holds {limit}")]
+    TooDeep {
+        /// The structure.
+        name: &'static str,
+        /// Its depth.
+        depth: usize,
+        /// The most its traversal handles.
+        limit: usize,
+    },
+    /// The library reported an error.
+    #[error("{library}: {message}")]
+    Library {
+        /// The library.
+        library: &'static str,
+        /// What it reported.
+        message: String,
+    },
+}
+
+/// The bounding box of primitive `id`, grown by about four ulps of its largest
+/// coordinate or extent on every side.
+pub(crate) fn padded_bounds(geometry: &GeometryView<'_>, id: u32) -> Result<Aabb, BaselineError> {
+    pad(geometry.bounds(id)).ok_or(BaselineError::NonFiniteBounds(id))
+}
+
+/// `b` grown as in [`padded_bounds`], or `None` when `b` is not finite.
+pub(crate) fn pad(b: Aabb) -> Option<Aabb> {
+    if !(b.min.is_finite() && b.max.is_finite()) {
+        return None;
+    }
+    let scale = b.min.abs().max(b.max.abs()).max(b.extent()).max_element();
+    let margin = Vec3::splat(scale * 4.0 * f32::EPSILON);
+    Some(Aabb::new(b.min - margin, b.max + margin))
+}
+
+/// The smallest float above `t` (for finite `t`): a `t_max` that still accepts a
+/// box entered exactly at `t`, so that ties at `t` are found.
+#[inline(always)]
+pub(crate) fn next_up(t: f32) -> f32 {
+    if t.is_nan() || t == f32::INFINITY {
+        t
+    } else if t == 0.0 {
+        f32::from_bits(1)
+    } else if t > 0.0 {
+        f32::from_bits(t.to_bits() + 1)
+    } else {
+        f32::from_bits(t.to_bits() - 1)
+    }
+}
+
+/// Keeps `candidate` in `best` if it comes first; says whether it did.
+#[inline(always)]
+pub(crate) fn keep_first(best: &mut Option<Hit>, candidate: Hit) -> bool {
+    let first = best.is_none_or(|b| candidate.before(&b));
+    if first {
+        *best = Some(candidate);
+    }
+    first
+}
+
+/// The candidate hit of `ray` on primitive `prim`.
+#[inline(always)]
+pub(crate) fn hit_of(geometry: &GeometryView<'_>, prim: u32, ray: &Ray) -> Option<Hit> {
+    geometry.intersect(prim, ray).map(|t| Hit { t, prim })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn next_up_steps_one_ulp() {
+        assert_eq!(next_up(1.0), 1.0 + f32::EPSILON);
+        assert_eq!(next_up(0.0), f32::from_bits(1));
+        assert_eq!(next_up(-0.0), f32::from_bits(1));
+        assert_eq!(next_up(-f32::from_bits(1)), -0.0);
+        assert!(next_up(-1.0) > -1.0 && next_up(-1.0) < -1.0 + f32::EPSILON);
+        assert_eq!(next_up(f32::MAX), f32::INFINITY);
+        assert_eq!(next_up(f32::INFINITY), f32::INFINITY);
+    }
+
+    #[test]
+    fn pad_grows_and_rejects_non_finite() {
+        let b = pad(Aabb::new(Vec3::ONE, Vec3::splat(2.0))).unwrap();
+        assert!(b.min.cmplt(Vec3::ONE).all() && b.max.cmpgt(Vec3::splat(2.0)).all());
+        assert!(pad(Aabb::new(Vec3::ZERO, Vec3::new(f32::NAN, 0.0, 0.0))).is_none());
+        assert!(pad(Aabb::new(Vec3::ZERO, Vec3::INFINITY)).is_none());
+    }
+}

@@ -1,0 +1,401 @@
+//! The obvhs BVH2 and compressed wide BVH (CWBVH), built by its PLOC builder.
+//!
+//! Both are built over [`padded_bounds`] of every primitive; with a preset that
+//! pre-splits, the boxes of large triangles are split first (other kinds are never
+//! split). Traversal is obvhs's own; each leaf primitive is tested with
+//! [`GeometryView::intersect`].
+//!
+//! The CWBVH's box test clamps its entry to `1.19e-7`, so a hit closer than that
+//! to the origin is found only where the padded box reaches past that distance,
+//! which holds for direction vectors of moderate length.
+
+use super::{Baseline, BaselineError, hit_of, keep_first, next_up, pad, padded_bounds};
+use crate::geom::{GeometryView, Hit, Ray};
+use glam::{UVec2, Vec3, Vec3A};
+use obvhs::BvhBuildParams;
+use obvhs::aabb::Aabb as OAabb;
+use obvhs::bvh2::Bvh2;
+use obvhs::bvh2::leaf_collapser::collapse;
+use obvhs::bvh2::node::Bvh2Node;
+use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
+use obvhs::cwbvh::CwBvh;
+use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
+use obvhs::cwbvh::node::CwBvhNode;
+use obvhs::ploc::PlocBuilder;
+use obvhs::ray::{Ray as ORay, RayHit};
+use obvhs::splits::split_aabbs_preset;
+use obvhs::triangle::Triangle as OTriangle;
+
+/// Which of obvhs's build presets to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ObvhsPreset {
+    /// `BvhBuildParams::medium_build`.
+    Medium,
+    /// `BvhBuildParams::very_slow_build` (pre-splits large triangles).
+    VerySlow,
+}
+
+impl ObvhsPreset {
+    /// Both presets.
+    pub const ALL: [ObvhsPreset; 2] = [ObvhsPreset::Medium, ObvhsPreset::VerySlow];
+
+    /// obvhs's parameters for this preset.
+    pub fn params(self) -> BvhBuildParams {
+        match self {
+            ObvhsPreset::Medium => BvhBuildParams::medium_build(),
+            ObvhsPreset::VerySlow => BvhBuildParams::very_slow_build(),
+        }
+    }
+}
+
+/// The deepest CWBVH that obvhs's fixed traversal stack handles.
+const CWBVH_STACK_LIMIT: usize = 32;
+
+/// An obvhs BVH2 (binary, leaves of up to 8 primitives after collapsing).
+#[derive(Clone)]
+pub struct ObvhsBvh2<'g> {
+    geometry: GeometryView<'g>,
+    bvh: Bvh2,
+    preset: ObvhsPreset,
+}
+
+impl<'g> ObvhsBvh2<'g> {
+    /// Builds the BVH2 over `geometry`.
+    pub fn build(geometry: &GeometryView<'g>, preset: ObvhsPreset) -> Result<Self, BaselineError> {
+        let params = preset.params();
+        let mut bvh = ploc_bvh2(geometry, params)?;
+        if !bvh.nodes.is_empty() {
+            let mut reinsertion = ReinsertionOptimizer::default();
+            reinsertion.run(&mut bvh, params.reinsertion_batch_ratio, None);
+            collapse(
+                &mut bvh,
+                params.max_prims_per_leaf.clamp(1, 255),
+                params.collapse_traversal_cost,
+            );
+            reinsertion.run(
+                &mut bvh,
+                params.reinsertion_batch_ratio
+                    * params.post_collapse_reinsertion_batch_ratio_multiplier,
+                None,
+            );
+            // obvhs sizes its traversal stack by `max_depth`, which the builder leaves
+            // at its default.
+            bvh.max_depth = bvh.max_depth.max(bvh2_depth(&bvh.nodes) + 1);
+            // What only obvhs's dynamic updates use.
+            bvh.parents = Vec::new();
+            bvh.primitives_to_nodes = Vec::new();
+            bvh.primitive_indices_freelist = Vec::new();
+        }
+        Ok(ObvhsBvh2 {
+            geometry: *geometry,
+            bvh,
+            preset,
+        })
+    }
+
+    /// The obvhs structure.
+    pub fn bvh(&self) -> &Bvh2 {
+        &self.bvh
+    }
+
+    /// Runs obvhs's stack traversal, handing each leaf to `leaf` until it says stop.
+    #[inline(always)]
+    fn traverse(&self, ray: &Ray, mut leaf: impl FnMut(&Bvh2Node, &mut ORay) -> bool) {
+        let mut leaf = |node: &Bvh2Node, oray: &mut ORay, _: &mut RayHit| leaf(node, oray);
+        obvhs::fast_stack!(u32, (96, 192), self.bvh.max_depth, stack, {
+            self.bvh.ray_traverse_dynamic(
+                &mut stack,
+                obvhs_ray(ray),
+                &mut RayHit::none(),
+                &mut leaf,
+            )
+        });
+    }
+
+    /// The primitives of a leaf.
+    #[inline(always)]
+    fn prims(&self, node: &Bvh2Node) -> &[u32] {
+        let first = node.first_index as usize;
+        &self.bvh.primitive_indices[first..first + node.prim_count as usize]
+    }
+}
+
+impl Baseline for ObvhsBvh2<'_> {
+    fn name(&self) -> &'static str {
+        match self.preset {
+            ObvhsPreset::Medium => "obvhs-bvh2-medium",
+            ObvhsPreset::VerySlow => "obvhs-bvh2-very-slow",
+        }
+    }
+
+    fn closest(&self, ray: &Ray) -> Option<Hit> {
+        let mut best = None;
+        self.traverse(ray, |node, oray| {
+            for &prim in self.prims(node) {
+                if let Some(hit) = hit_of(&self.geometry, prim, ray)
+                    && keep_first(&mut best, hit)
+                {
+                    oray.tmax = next_up(hit.t);
+                }
+            }
+            true
+        });
+        best
+    }
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        let mut blocked = false;
+        self.traverse(ray, |node, _| {
+            blocked = self
+                .prims(node)
+                .iter()
+                .any(|&prim| self.geometry.intersect(prim, ray).is_some());
+            !blocked
+        });
+        blocked
+    }
+
+    fn bytes(&self) -> usize {
+        vec_bytes(&self.bvh.nodes) + vec_bytes(&self.bvh.primitive_indices)
+    }
+
+    fn geometry_bytes(&self) -> usize {
+        0
+    }
+}
+
+/// An obvhs compressed 8-wide BVH (80-byte nodes, leaves of up to 3 primitives).
+#[derive(Clone)]
+pub struct ObvhsCwBvh<'g> {
+    geometry: GeometryView<'g>,
+    bvh: CwBvh,
+    preset: ObvhsPreset,
+}
+
+impl<'g> ObvhsCwBvh<'g> {
+    /// Builds the CWBVH over `geometry`.
+    pub fn build(geometry: &GeometryView<'g>, preset: ObvhsPreset) -> Result<Self, BaselineError> {
+        let params = preset.params();
+        let mut bvh2 = ploc_bvh2(geometry, params)?;
+        let bvh = if bvh2.nodes.is_empty() {
+            CwBvh::default()
+        } else {
+            ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+            bvh2_to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, 3), true, false)
+        };
+        let depth = cwbvh_depth(&bvh.nodes);
+        if depth >= CWBVH_STACK_LIMIT {
+            return Err(BaselineError::TooDeep {
+                name: "obvhs CWBVH",
+                depth,
+                limit: CWBVH_STACK_LIMIT - 1,
+            });
+        }
+        Ok(ObvhsCwBvh {
+            geometry: *geometry,
+            bvh,
+            preset,
+        })
+    }
+
+    /// The obvhs structure.
+    pub fn bvh(&self) -> &CwBvh {
+        &self.bvh
+    }
+}
+
+impl Baseline for ObvhsCwBvh<'_> {
+    fn name(&self) -> &'static str {
+        match self.preset {
+            ObvhsPreset::Medium => "obvhs-cwbvh-medium",
+            ObvhsPreset::VerySlow => "obvhs-cwbvh-very-slow",
+        }
+    }
+
+    fn closest(&self, ray: &Ray) -> Option<Hit> {
+        let bvh = &self.bvh;
+        let mut oray = obvhs_ray(ray);
+        let mut state = bvh.new_traversal(oray.direction);
+        let mut node: &CwBvhNode;
+        let mut best = None;
+        obvhs::traverse!(
+            bvh,
+            node,
+            state,
+            node.intersect_ray(&oray, state.oct_inv4),
+            {
+                let prim = bvh.primitive_indices[state.primitive_id as usize];
+                if let Some(hit) = hit_of(&self.geometry, prim, ray)
+                    && keep_first(&mut best, hit)
+                {
+                    oray.tmax = next_up(hit.t);
+                }
+            }
+        );
+        best
+    }
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        let bvh = &self.bvh;
+        let oray = obvhs_ray(ray);
+        let mut state = bvh.new_traversal(oray.direction);
+        let mut node: &CwBvhNode;
+        'search: {
+            obvhs::traverse!(
+                bvh,
+                node,
+                state,
+                node.intersect_ray(&oray, state.oct_inv4),
+                {
+                    let prim = bvh.primitive_indices[state.primitive_id as usize];
+                    if self.geometry.intersect(prim, ray).is_some() {
+                        break 'search true;
+                    }
+                }
+            );
+            false
+        }
+    }
+
+    fn bytes(&self) -> usize {
+        let b = &self.bvh;
+        vec_bytes(&b.nodes)
+            + vec_bytes(&b.primitive_indices)
+            + b.exact_node_aabbs.as_ref().map_or(0, |v| vec_bytes(v))
+    }
+
+    fn geometry_bytes(&self) -> usize {
+        0
+    }
+}
+
+/// obvhs's ray for `ray`. A zero direction component (of either sign) gets the
+/// inverse +1e18 and a tiny one ±1e18, rather than ±∞: obvhs's quantised box test
+/// cannot take `0 · ∞`, and it picks each slab's near side by `dir < 0`, which must
+/// agree with the inverse's sign (`-0.0 < 0` is false). Over padded boxes such a
+/// slab is as good as unbounded.
+#[inline(always)]
+fn obvhs_ray(ray: &Ray) -> ORay {
+    const BIG: f32 = 1e18;
+    let big = Vec3::splat(BIG);
+    let inv = Vec3::select(
+        ray.inv_dir.abs().cmpgt(big),
+        big.copysign(ray.inv_dir),
+        ray.inv_dir,
+    );
+    let inv = Vec3::select(ray.dir.cmpeq(Vec3::ZERO), big, inv);
+    ORay {
+        origin: Vec3A::from(ray.origin),
+        direction: Vec3A::from(ray.dir),
+        inv_direction: Vec3A::from(inv),
+        tmin: ray.t_min,
+        tmax: ray.t_max,
+    }
+}
+
+/// obvhs's PLOC BVH2 over the padded boxes (large triangles pre-split when the
+/// parameters ask for it), before reinsertion; empty for empty geometry.
+fn ploc_bvh2(geometry: &GeometryView<'_>, params: BvhBuildParams) -> Result<Bvh2, BaselineError> {
+    let n = geometry.len() as u32;
+    let mut aabbs = Vec::with_capacity(n as usize);
+    let mut indices: Vec<u32> = Vec::with_capacity(n as usize);
+    let split = params.pre_split && !geometry.triangles.is_empty();
+    if split {
+        // Triangles hold the global indices 0 .. T, so a triangle's index is its id.
+        let triangles: Vec<OTriangle> = geometry
+            .triangles
+            .iter()
+            .map(|t| {
+                let [v0, v1, v2] = t.v.map(Vec3A::from_array);
+                OTriangle { v0, v1, v2 }
+            })
+            .collect();
+        for id in 0..triangles.len() as u32 {
+            // Validate first: the splitter needs finite boxes.
+            padded_bounds(geometry, id)?;
+            aabbs.push(to_obvhs(geometry.bounds(id)));
+        }
+        indices.extend(0..triangles.len() as u32);
+        let (mut largest, mut total) = (0.0f32, 0.0f32);
+        for b in &aabbs {
+            largest = largest.max(b.half_area());
+            total += b.half_area();
+        }
+        let average = total / triangles.len() as f32;
+        split_aabbs_preset(&mut aabbs, &mut indices, &triangles, average, largest);
+        for (b, &id) in aabbs.iter_mut().zip(&indices) {
+            let grown = pad(from_obvhs(*b)).ok_or(BaselineError::NonFiniteBounds(id))?;
+            *b = to_obvhs(grown);
+        }
+    }
+    let first = if split {
+        geometry.triangles.len() as u32
+    } else {
+        0
+    };
+    for id in first..n {
+        aabbs.push(to_obvhs(padded_bounds(geometry, id)?));
+        indices.push(id);
+    }
+    if aabbs.is_empty() {
+        return Ok(Bvh2::default());
+    }
+    let mut bvh = PlocBuilder::with_capacity(aabbs.len()).build(
+        params.ploc_search_distance,
+        &aabbs,
+        indices,
+        params.sort_precision,
+        params.search_depth_threshold,
+    );
+    bvh.uses_spatial_splits = split;
+    Ok(bvh)
+}
+
+fn to_obvhs(b: crate::geom::Aabb) -> OAabb {
+    OAabb::new(Vec3A::from(b.min), Vec3A::from(b.max))
+}
+
+fn from_obvhs(b: OAabb) -> crate::geom::Aabb {
+    crate::geom::Aabb::new(Vec3::from(b.min), Vec3::from(b.max))
+}
+
+/// The number of levels of a BVH2 (0 when empty).
+fn bvh2_depth(nodes: &[Bvh2Node]) -> usize {
+    let mut deepest = 0;
+    let mut pending = if nodes.is_empty() {
+        vec![]
+    } else {
+        vec![(0usize, 1usize)]
+    };
+    while let Some((i, depth)) = pending.pop() {
+        deepest = deepest.max(depth);
+        let node = &nodes[i];
+        if !node.is_leaf() {
+            let first = node.first_index as usize;
+            pending.extend([(first, depth + 1), (first + 1, depth + 1)]);
+        }
+    }
+    deepest
+}
+
+/// The number of levels of interior nodes in a CWBVH (0 when empty).
+fn cwbvh_depth(nodes: &[CwBvhNode]) -> usize {
+    if nodes.is_empty() {
+        return 0;
+    }
+    let mut deepest = 0;
+    let mut pending = vec![(0usize, 1usize)];
+    while let Some((i, depth)) = pending.pop() {
+        deepest = deepest.max(depth);
+        let node = &nodes[i];
+        let base = node.child_base_idx as usize;
+        for k in 0..node.imask.count_ones() as usize {
+            pending.push((base + k, depth + 1));
+        }
+    }
+    deepest
+}
+
+fn vec_bytes<T>(v: &[T]) -> usize {
+    std::mem::size_of_val(v)
+}

@@ -1,0 +1,363 @@
+//! Every baseline accelerator answers exactly as the brute-force oracle, ray for ray.
+
+#![cfg(any(feature = "obvhs", feature = "embree"))]
+
+use glam::Vec3;
+use ropebsp::baseline::Baseline;
+use ropebsp::geom::{Aabb, Geometry, GeometryView, Hit, Ray};
+use ropebsp::layout::{Cone, Sphere};
+use ropebsp::scene::SceneBuilder;
+use ropebsp::trace::{NoCounters, brute};
+
+/// splitmix64: small, deterministic, good enough for test data.
+struct Rng(u64);
+
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[0, 1)`.
+    fn f32(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.f32()
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+
+    fn in_box(&mut self, b: Aabb) -> Vec3 {
+        Vec3::new(
+            self.range(b.min.x, b.max.x),
+            self.range(b.min.y, b.max.y),
+            self.range(b.min.z, b.max.z),
+        )
+    }
+
+    /// Uniform on the unit sphere.
+    fn direction(&mut self) -> Vec3 {
+        let z = self.range(-1.0, 1.0);
+        let phi = self.range(0.0, std::f32::consts::TAU);
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    }
+
+    /// A unit axis direction, its zero components +0.0 or −0.0 at random.
+    fn axis_direction(&mut self) -> Vec3 {
+        let mut d = [0.0f32; 3];
+        for c in &mut d {
+            if self.next_u64() & 1 == 1 {
+                *c = -0.0;
+            }
+        }
+        d[self.below(3)] = if self.next_u64() & 1 == 1 { 1.0 } else { -1.0 };
+        Vec3::from_array(d)
+    }
+}
+
+/// A triangle soup of small and large triangles, some axis-aligned, some repeated
+/// exactly (so that hits tie at the same `t`).
+fn triangle_soup(seed: u64, count: usize) -> Geometry {
+    let mut rng = Rng(seed);
+    let mut b = SceneBuilder::default();
+    let mut kept: Vec<[[f32; 3]; 3]> = Vec::new();
+    for i in 0..count {
+        let v = if i % 10 == 9 && !kept.is_empty() {
+            kept[rng.below(kept.len())]
+        } else {
+            let c = rng.in_box(Aabb::new(Vec3::splat(-10.0), Vec3::splat(10.0)));
+            let size = if rng.f32() < 0.05 { 8.0 } else { 0.8 };
+            let mut v =
+                [0; 3].map(|_| (c + rng.direction() * rng.range(0.1, 1.0) * size).to_array());
+            if i % 7 == 0 {
+                // Flat in an axis plane.
+                let axis = rng.below(3);
+                for p in &mut v {
+                    p[axis] = c[axis];
+                }
+            }
+            v
+        };
+        kept.push(v);
+        b.triangle(v, 0);
+    }
+    b.finish("soup").geometry
+}
+
+/// All four kinds: triangles, planar polygons, spheres and cones.
+fn mixed_scene(seed: u64) -> Geometry {
+    let mut rng = Rng(seed);
+    let mut b = SceneBuilder::default();
+    let room = Aabb::new(Vec3::splat(-5.0), Vec3::splat(5.0));
+    for _ in 0..600 {
+        let c = rng.in_box(room);
+        let v = [0; 3].map(|_| (c + rng.direction() * rng.range(0.2, 1.0)).to_array());
+        b.triangle(v, 0);
+    }
+    for i in 0..300 {
+        // A regular n-gon in a random plane, or an axis-aligned square.
+        let c = rng.in_box(room);
+        let (u, w) = if i % 4 == 0 {
+            let a = rng.below(3);
+            (Vec3::AXES[(a + 1) % 3], Vec3::AXES[(a + 2) % 3])
+        } else {
+            let n = rng.direction();
+            let u = n.any_orthonormal_vector();
+            (u, n.cross(u))
+        };
+        let sides = if i % 4 == 0 { 4 } else { 4 + rng.below(5) };
+        let r = rng.range(0.2, 1.2);
+        let v: Vec<[f32; 3]> = (0..sides)
+            .map(|k| {
+                let a = std::f32::consts::TAU * k as f32 / sides as f32;
+                (c + (u * a.cos() + w * a.sin()) * r).to_array()
+            })
+            .collect();
+        b.polygon(&v, 0);
+    }
+    for _ in 0..300 {
+        let center = rng.in_box(room).to_array();
+        b.sphere(
+            Sphere {
+                center,
+                radius: rng.range(0.05, 0.8),
+            },
+            0,
+        );
+    }
+    for i in 0..300 {
+        let base = rng.in_box(room);
+        let apex = base + rng.direction() * rng.range(0.3, 2.0);
+        let base_radius = rng.range(0.05, 0.5);
+        let apex_radius = match i % 3 {
+            0 => base_radius,
+            1 => 0.0,
+            _ => rng.range(0.0, 0.5),
+        };
+        b.cone(
+            Cone {
+                base: base.to_array(),
+                base_radius,
+                apex: apex.to_array(),
+                apex_radius,
+            },
+            0,
+        );
+    }
+    b.finish("mixed").geometry
+}
+
+/// `n` rays: random origins in 1.2× the scene box with uniform directions, exactly
+/// axis-parallel ones, ones from inside aimed at a primitive, and ones grazing a
+/// primitive's box corner; a third are segments `(t_min, t_max)`.
+fn rays(geometry: &GeometryView<'_>, seed: u64, n: usize) -> Vec<Ray> {
+    let mut rng = Rng(seed);
+    let scene = geometry.bounds_all();
+    let grown = Aabb::new(
+        scene.center() - scene.extent() * 0.6,
+        scene.center() + scene.extent() * 0.6,
+    );
+    (0..n)
+        .map(|i| {
+            let (origin, dir) = match i % 8 {
+                0..=3 => (rng.in_box(grown), rng.direction()),
+                4 | 5 => (rng.in_box(grown), rng.axis_direction()),
+                6 => {
+                    let origin = rng.in_box(scene);
+                    let target = geometry.bounds(rng.below(geometry.len()) as u32).center();
+                    let dir = (target - origin).normalize_or(Vec3::X);
+                    (origin, dir)
+                }
+                _ => {
+                    // From a box corner, shifted along one axis and cast back along it.
+                    let b = geometry.bounds(rng.below(geometry.len()) as u32);
+                    let dir = rng.axis_direction();
+                    let corner = Vec3::select(
+                        glam::BVec3::new(rng.f32() < 0.5, rng.f32() < 0.5, rng.f32() < 0.5),
+                        b.min,
+                        b.max,
+                    );
+                    (corner - dir * rng.range(0.5, 3.0), dir)
+                }
+            };
+            if i % 3 == 2 {
+                let t_min = if rng.f32() < 0.5 {
+                    0.0
+                } else {
+                    rng.range(0.0, 2.0)
+                };
+                Ray::segment(origin, dir, t_min, t_min + rng.range(0.0, 12.0))
+            } else {
+                Ray::new(origin, dir)
+            }
+        })
+        .collect()
+}
+
+/// The oracle's answers for `rays`.
+struct Oracle {
+    closest: Vec<Option<Hit>>,
+    occluded: Vec<bool>,
+}
+
+impl Oracle {
+    fn new(geometry: &GeometryView<'_>, rays: &[Ray]) -> Oracle {
+        Oracle {
+            closest: rays
+                .iter()
+                .map(|r| brute::closest(geometry, r, &mut NoCounters))
+                .collect(),
+            occluded: rays
+                .iter()
+                .map(|r| brute::occluded(geometry, r, &mut NoCounters))
+                .collect(),
+        }
+    }
+}
+
+fn key(h: Option<Hit>) -> Option<(u32, u32)> {
+    h.map(|h| (h.prim, h.t.to_bits()))
+}
+
+/// Asserts that `b` answers every ray as the oracle does.
+fn assert_agrees(b: &dyn Baseline, rays: &[Ray], oracle: &Oracle) {
+    let mut wrong = Vec::new();
+    for (i, ray) in rays.iter().enumerate() {
+        let (got, want) = (b.closest(ray), oracle.closest[i]);
+        if key(got) != key(want) {
+            wrong.push(format!("ray {i} {ray:?}: closest {got:?}, oracle {want:?}"));
+        }
+        let (got, want) = (b.occluded(ray), oracle.occluded[i]);
+        if got != want {
+            wrong.push(format!("ray {i} {ray:?}: occluded {got}, oracle {want}"));
+        }
+    }
+    let hits = oracle.closest.iter().filter(|h| h.is_some()).count();
+    eprintln!(
+        "{}: {} rays ({hits} hit), {} structure bytes, {} geometry bytes, {} disagreements",
+        b.name(),
+        rays.len(),
+        b.bytes(),
+        b.geometry_bytes(),
+        wrong.len()
+    );
+    assert!(
+        wrong.is_empty(),
+        "{}: {} disagreements, first:\n{}",
+        b.name(),
+        wrong.len(),
+        wrong[..wrong.len().min(10)].join("\n")
+    );
+}
+
+/// The baselines under test for `geometry`.
+fn baselines<'g>(geometry: &GeometryView<'g>) -> Vec<Box<dyn Baseline + 'g>> {
+    let mut all: Vec<Box<dyn Baseline + 'g>> = Vec::new();
+    #[cfg(feature = "obvhs")]
+    for preset in ropebsp::baseline::obvhs::ObvhsPreset::ALL {
+        use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh};
+        all.push(Box::new(ObvhsBvh2::build(geometry, preset).unwrap()));
+        all.push(Box::new(ObvhsCwBvh::build(geometry, preset).unwrap()));
+    }
+    #[cfg(feature = "embree")]
+    for quality in ropebsp::baseline::embree::EmbreeQuality::ALL {
+        use ropebsp::baseline::embree::Embree;
+        all.push(Box::new(Embree::build(geometry, quality).unwrap()));
+    }
+    all
+}
+
+fn check_scene(geometry: &GeometryView<'_>, seed: u64) {
+    let rays = rays(geometry, seed, 20_000);
+    let oracle = Oracle::new(geometry, &rays);
+    let hits = oracle.closest.iter().filter(|h| h.is_some()).count();
+    let blocked = oracle.occluded.iter().filter(|&&o| o).count();
+    assert!(hits > 2_000 && hits < 18_000, "{hits} hits: rays too easy");
+    assert!(blocked > 2_000, "{blocked} occluded");
+    for b in baselines(geometry) {
+        assert_agrees(b.as_ref(), &rays, &oracle);
+        assert!(b.bytes() > 0, "{}", b.name());
+    }
+}
+
+#[test]
+fn triangle_soup_agrees_with_brute_force() {
+    let g = triangle_soup(1, 4_000);
+    check_scene(&g.view(), 11);
+}
+
+#[test]
+fn mixed_kinds_agree_with_brute_force() {
+    let g = mixed_scene(2);
+    let v = g.view();
+    assert!(!v.polygons.is_empty() && !v.spheres.is_empty() && !v.cones.is_empty());
+    check_scene(&v, 12);
+}
+
+#[test]
+fn empty_and_single_primitive_scenes() {
+    let empty = Geometry::default();
+    let ray = Ray::new(Vec3::ZERO, Vec3::X);
+    for b in baselines(&empty.view()) {
+        assert_eq!(b.closest(&ray), None, "{}", b.name());
+        assert!(!b.occluded(&ray), "{}", b.name());
+    }
+    let mut sb = SceneBuilder::default();
+    sb.sphere(
+        Sphere {
+            center: [3.0, 0.0, 0.0],
+            radius: 1.0,
+        },
+        0,
+    );
+    let one = sb.finish("one").geometry;
+    for b in baselines(&one.view()) {
+        assert_eq!(
+            b.closest(&ray),
+            Some(Hit { t: 2.0, prim: 0 }),
+            "{}",
+            b.name()
+        );
+        assert!(b.occluded(&ray), "{}", b.name());
+        assert!(
+            !b.occluded(&Ray::segment(Vec3::ZERO, Vec3::X, 0.0, 1.5)),
+            "{}",
+            b.name()
+        );
+    }
+}
+
+#[cfg(feature = "obvhs")]
+#[test]
+fn obvhs_rejects_non_finite_bounds() {
+    use ropebsp::baseline::BaselineError;
+    use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
+    let mut sb = SceneBuilder::default();
+    sb.triangle([[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], 0);
+    sb.sphere(
+        Sphere {
+            center: [f32::NAN, 0.0, 0.0],
+            radius: 1.0,
+        },
+        0,
+    );
+    let g = sb.finish("bad").geometry;
+    for preset in ObvhsPreset::ALL {
+        assert!(matches!(
+            ObvhsBvh2::build(&g.view(), preset),
+            Err(BaselineError::NonFiniteBounds(1))
+        ));
+        assert!(matches!(
+            ObvhsCwBvh::build(&g.view(), preset),
+            Err(BaselineError::NonFiniteBounds(1))
+        ));
+    }
+}
