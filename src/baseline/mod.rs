@@ -11,6 +11,8 @@
 //! with a zero direction component. Rays are expected to have `t_min >= 0`: the
 //! libraries cull boxes that lie wholly behind the origin.
 
+#[cfg(feature = "embree")]
+pub mod embree;
 #[cfg(feature = "obvhs")]
 pub mod obvhs;
 
