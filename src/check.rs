@@ -95,10 +95,8 @@ impl Workload {
             let d = ray.dir.normalize();
             reflection.push((Ray::segment(p, d - n * 2.0 * d.dot(n), eps, f32::INFINITY), i as u32));
         }
-        let shadow = shadow
-            .into_par_iter()
-            .map(|(r, i)| (r, i, oracle.occluded(&r, None).unwrap_or(false)))
-            .collect();
+        let shadow =
+            shadow.into_par_iter().map(|(r, i)| (r, i, oracle.occluded(&r, None).unwrap_or(false))).collect();
         let reflection = reflection.into_par_iter().map(|(r, i)| (r, i, closest(&r))).collect();
         Workload { eye, random, shadow, reflection }
     }
@@ -136,7 +134,8 @@ pub struct Tally {
 /// Casts every ray of `work` with `tracer` and compares with the oracle. Shadow and
 /// reflection rays start from the leaf where this tracer's eye ray terminated.
 pub fn check(tracer: &dyn Tracer, work: &Workload) -> Vec<Tally> {
-    let (eye_s, eye) = timed(|| work.eye.par_iter().map(|(r, _)| tracer.closest(r, None)).collect::<Vec<_>>());
+    let (eye_s, eye) =
+        timed(|| work.eye.par_iter().map(|(r, _)| tracer.closest(r, None)).collect::<Vec<_>>());
     let leaf = |i: &u32| eye[*i as usize].as_ref().ok().and_then(|t| t.leaf);
     let hits = |r: Result<Traced, TraceError>| r.map(|t| t.hit);
     let (random_s, random) =

@@ -4,11 +4,11 @@
 pub mod aligned;
 #[cfg(any(feature = "obvhs", feature = "embree"))]
 pub mod baseline;
+pub mod build;
+pub mod check;
 pub mod geom;
 pub mod layout;
+pub mod rays;
 pub mod scene;
 pub mod trace;
-pub mod build;
 pub mod view;
-pub mod rays;
-pub mod check;

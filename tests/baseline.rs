@@ -35,11 +35,7 @@ impl Rng {
     }
 
     fn in_box(&mut self, b: Aabb) -> Vec3 {
-        Vec3::new(
-            self.range(b.min.x, b.max.x),
-            self.range(b.min.y, b.max.y),
-            self.range(b.min.z, b.max.z),
-        )
+        Vec3::new(self.range(b.min.x, b.max.x), self.range(b.min.y, b.max.y), self.range(b.min.z, b.max.z))
     }
 
     /// Uniform on the unit sphere.
@@ -75,8 +71,7 @@ fn triangle_soup(seed: u64, count: usize) -> Geometry {
         } else {
             let c = rng.in_box(Aabb::new(Vec3::splat(-10.0), Vec3::splat(10.0)));
             let size = if rng.f32() < 0.05 { 8.0 } else { 0.8 };
-            let mut v =
-                [0; 3].map(|_| (c + rng.direction() * rng.range(0.1, 1.0) * size).to_array());
+            let mut v = [0; 3].map(|_| (c + rng.direction() * rng.range(0.1, 1.0) * size).to_array());
             if i % 7 == 0 {
                 // Flat in an axis plane.
                 let axis = rng.below(3);
@@ -125,13 +120,7 @@ fn mixed_scene(seed: u64) -> Geometry {
     }
     for _ in 0..300 {
         let center = rng.in_box(room).to_array();
-        b.sphere(
-            Sphere {
-                center,
-                radius: rng.range(0.05, 0.8),
-            },
-            0,
-        );
+        b.sphere(Sphere { center, radius: rng.range(0.05, 0.8) }, 0);
     }
     for i in 0..300 {
         let base = rng.in_box(room);
@@ -142,15 +131,7 @@ fn mixed_scene(seed: u64) -> Geometry {
             1 => 0.0,
             _ => rng.range(0.0, 0.5),
         };
-        b.cone(
-            Cone {
-                base: base.to_array(),
-                base_radius,
-                apex: apex.to_array(),
-                apex_radius,
-            },
-            0,
-        );
+        b.cone(Cone { base: base.to_array(), base_radius, apex: apex.to_array(), apex_radius }, 0);
     }
     b.finish("mixed").geometry
 }
@@ -161,10 +142,7 @@ fn mixed_scene(seed: u64) -> Geometry {
 fn rays(geometry: &GeometryView<'_>, seed: u64, n: usize) -> Vec<Ray> {
     let mut rng = Rng(seed);
     let scene = geometry.bounds_all();
-    let grown = Aabb::new(
-        scene.center() - scene.extent() * 0.6,
-        scene.center() + scene.extent() * 0.6,
-    );
+    let grown = Aabb::new(scene.center() - scene.extent() * 0.6, scene.center() + scene.extent() * 0.6);
     (0..n)
         .map(|i| {
             let (origin, dir) = match i % 8 {
@@ -189,11 +167,7 @@ fn rays(geometry: &GeometryView<'_>, seed: u64, n: usize) -> Vec<Ray> {
                 }
             };
             if i % 3 == 2 {
-                let t_min = if rng.f32() < 0.5 {
-                    0.0
-                } else {
-                    rng.range(0.0, 2.0)
-                };
+                let t_min = if rng.f32() < 0.5 { 0.0 } else { rng.range(0.0, 2.0) };
                 Ray::segment(origin, dir, t_min, t_min + rng.range(0.0, 12.0))
             } else {
                 Ray::new(origin, dir)
@@ -211,14 +185,8 @@ struct Oracle {
 impl Oracle {
     fn new(geometry: &GeometryView<'_>, rays: &[Ray]) -> Oracle {
         Oracle {
-            closest: rays
-                .iter()
-                .map(|r| brute::closest(geometry, r, &mut NoCounters))
-                .collect(),
-            occluded: rays
-                .iter()
-                .map(|r| brute::occluded(geometry, r, &mut NoCounters))
-                .collect(),
+            closest: rays.iter().map(|r| brute::closest(geometry, r, &mut NoCounters)).collect(),
+            occluded: rays.iter().map(|r| brute::occluded(geometry, r, &mut NoCounters)).collect(),
         }
     }
 }
@@ -311,27 +279,12 @@ fn empty_and_single_primitive_scenes() {
         assert!(!b.occluded(&ray), "{}", b.name());
     }
     let mut sb = SceneBuilder::default();
-    sb.sphere(
-        Sphere {
-            center: [3.0, 0.0, 0.0],
-            radius: 1.0,
-        },
-        0,
-    );
+    sb.sphere(Sphere { center: [3.0, 0.0, 0.0], radius: 1.0 }, 0);
     let one = sb.finish("one").geometry;
     for b in baselines(&one.view()) {
-        assert_eq!(
-            b.closest(&ray),
-            Some(Hit { t: 2.0, prim: 0 }),
-            "{}",
-            b.name()
-        );
+        assert_eq!(b.closest(&ray), Some(Hit { t: 2.0, prim: 0 }), "{}", b.name());
         assert!(b.occluded(&ray), "{}", b.name());
-        assert!(
-            !b.occluded(&Ray::segment(Vec3::ZERO, Vec3::X, 0.0, 1.5)),
-            "{}",
-            b.name()
-        );
+        assert!(!b.occluded(&Ray::segment(Vec3::ZERO, Vec3::X, 0.0, 1.5)), "{}", b.name());
     }
 }
 
@@ -342,22 +295,10 @@ fn obvhs_rejects_non_finite_bounds() {
     use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
     let mut sb = SceneBuilder::default();
     sb.triangle([[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], 0);
-    sb.sphere(
-        Sphere {
-            center: [f32::NAN, 0.0, 0.0],
-            radius: 1.0,
-        },
-        0,
-    );
+    sb.sphere(Sphere { center: [f32::NAN, 0.0, 0.0], radius: 1.0 }, 0);
     let g = sb.finish("bad").geometry;
     for preset in ObvhsPreset::ALL {
-        assert!(matches!(
-            ObvhsBvh2::build(&g.view(), preset),
-            Err(BaselineError::NonFiniteBounds(1))
-        ));
-        assert!(matches!(
-            ObvhsCwBvh::build(&g.view(), preset),
-            Err(BaselineError::NonFiniteBounds(1))
-        ));
+        assert!(matches!(ObvhsBvh2::build(&g.view(), preset), Err(BaselineError::NonFiniteBounds(1))));
+        assert!(matches!(ObvhsCwBvh::build(&g.view(), preset), Err(BaselineError::NonFiniteBounds(1))));
     }
 }

@@ -38,9 +38,8 @@ fn agree(scene: &Scene, rays: &[Ray]) {
                 assert_eq!(stack::closest(&v, r, &mut NoCounters), want, "stack {r:?}");
                 assert_eq!(stack::occluded(&v, r, &mut NoCounters), blocked, "stack {r:?}");
                 let inside = v.bounds.contains(r.origin);
-                let home = inside
-                    .then(|| rope::locate(v.nodes, 0, r.origin, Vec3::ZERO, &mut NoCounters))
-                    .flatten();
+                let home =
+                    inside.then(|| rope::locate(v.nodes, 0, r.origin, Vec3::ZERO, &mut NoCounters)).flatten();
                 for start in [None, home, Some(0)] {
                     let got = rope::closest(&v, r, start, &mut NoCounters).unwrap();
                     assert_eq!(got.hit, want, "{:?} from {start:?}: {r:?}", v.rope_mode);
@@ -162,7 +161,14 @@ fn primitives_in_the_corners_of_the_scene_box() {
     let mut b = SceneBuilder::default();
     for k in 0..8 {
         let c = Vec3::new((k & 1) as f32, ((k >> 1) & 1) as f32, ((k >> 2) & 1) as f32) * 10.0;
-        b.triangle([c.to_array(), (c + Vec3::new(0.3, 0.0, 0.0)).to_array(), (c + Vec3::new(0.0, 0.3, 0.3)).to_array()], 0);
+        b.triangle(
+            [
+                c.to_array(),
+                (c + Vec3::new(0.3, 0.0, 0.0)).to_array(),
+                (c + Vec3::new(0.0, 0.3, 0.3)).to_array(),
+            ],
+            0,
+        );
         b.sphere(Sphere { center: (c + Vec3::splat(0.1)).to_array(), radius: 0.1 }, 0);
     }
     let scene = b.finish("corners");
@@ -185,7 +191,8 @@ fn flat_scene_boxes() {
     }
     for scene in [flat.finish("flat"), line.finish("line")] {
         let mut rng = Rng::new(4);
-        let mut rays = random_rays(&Aabb::new(Vec3::new(-1.0, -1.0, -1.0), Vec3::new(21.0, 4.0, 1.0)), 3000, 6);
+        let mut rays =
+            random_rays(&Aabb::new(Vec3::new(-1.0, -1.0, -1.0), Vec3::new(21.0, 4.0, 1.0)), 3000, 6);
         rays.extend(cell_rays(&scene, &mut rng));
         agree(&scene, &rays);
     }

@@ -63,7 +63,7 @@ impl Naive<'_> {
 
     fn best(&self, cell: Aabb, prims: &[u32]) -> Option<(usize, f32, f32, bool)> {
         let area = cell.surface_area();
-        if !(area > 0.0) {
+        if area.is_nan() || area <= 0.0 {
             return None;
         }
         let mut best: Option<(usize, f32, f32, bool)> = None;
@@ -139,7 +139,10 @@ fn matches_the_naive_builder_on_generated_scenes() {
             // Axis-aligned flat quads: planar events on shared planes.
             1 => {
                 let z = (c.z * 4.0).round() / 4.0;
-                b.polygon(&[[c.x, c.y, z], [c.x + 0.2, c.y, z], [c.x + 0.2, c.y + 0.2, z], [c.x, c.y + 0.2, z]], 0);
+                b.polygon(
+                    &[[c.x, c.y, z], [c.x + 0.2, c.y, z], [c.x + 0.2, c.y + 0.2, z], [c.x, c.y + 0.2, z]],
+                    0,
+                );
             }
             _ => b.triangle(std::array::from_fn(|_| (c + rng.unit_vector() * 0.2).to_array()), 0),
         }

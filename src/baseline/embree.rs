@@ -13,14 +13,14 @@
 use super::{Baseline, BaselineError, hit_of, keep_first, next_up, pad, padded_bounds};
 use crate::geom::{GeometryView, Hit, Ray};
 use embree::sys::{
-    RTCBounds, RTCBoundsFunctionArguments, RTCBuildQuality, RTCDevice, RTCError, RTCGeometryType,
-    RTCHit, RTCIntersectContext, RTCIntersectContextFlags, RTCIntersectFunctionNArguments,
+    RTCBounds, RTCBoundsFunctionArguments, RTCBuildQuality, RTCDevice, RTCError, RTCGeometryType, RTCHit,
+    RTCIntersectContext, RTCIntersectContextFlags, RTCIntersectFunctionNArguments,
     RTCOccludedFunctionNArguments, RTCRay, RTCRayHit, RTCScene, RTCSceneFlags, rtcAttachGeometry,
-    rtcCommitGeometry, rtcCommitScene, rtcGetDeviceError, rtcIntersect1, rtcNewDevice,
-    rtcNewGeometry, rtcNewScene, rtcOccluded1, rtcReleaseDevice, rtcReleaseGeometry,
-    rtcReleaseScene, rtcSetDeviceMemoryMonitorFunction, rtcSetGeometryBoundsFunction,
-    rtcSetGeometryIntersectFunction, rtcSetGeometryOccludedFunction, rtcSetGeometryUserData,
-    rtcSetGeometryUserPrimitiveCount, rtcSetSceneBuildQuality, rtcSetSceneFlags,
+    rtcCommitGeometry, rtcCommitScene, rtcGetDeviceError, rtcIntersect1, rtcNewDevice, rtcNewGeometry,
+    rtcNewScene, rtcOccluded1, rtcReleaseDevice, rtcReleaseGeometry, rtcReleaseScene,
+    rtcSetDeviceMemoryMonitorFunction, rtcSetGeometryBoundsFunction, rtcSetGeometryIntersectFunction,
+    rtcSetGeometryOccludedFunction, rtcSetGeometryUserData, rtcSetGeometryUserPrimitiveCount,
+    rtcSetSceneBuildQuality, rtcSetSceneFlags,
 };
 use std::ffi::c_void;
 use std::sync::atomic::{AtomicIsize, Ordering};
@@ -65,10 +65,7 @@ unsafe impl Sync for Embree<'_> {}
 
 impl<'g> Embree<'g> {
     /// Builds an Embree scene over `geometry` on a new device.
-    pub fn build(
-        geometry: &GeometryView<'g>,
-        quality: EmbreeQuality,
-    ) -> Result<Self, BaselineError> {
+    pub fn build(geometry: &GeometryView<'g>, quality: EmbreeQuality) -> Result<Self, BaselineError> {
         for id in 0..geometry.len() as u32 {
             padded_bounds(geometry, id)?;
         }
@@ -80,10 +77,7 @@ impl<'g> Embree<'g> {
         unsafe {
             let device = rtcNewDevice(c"".as_ptr());
             if device.is_null() {
-                return Err(error(&format!(
-                    "no device: {:?}",
-                    rtcGetDeviceError(device)
-                )));
+                return Err(error(&format!("no device: {:?}", rtcGetDeviceError(device))));
             }
             let mut embree = Embree {
                 device,
@@ -297,10 +291,7 @@ unsafe extern "C" fn monitor(counter: *mut c_void, bytes: isize, _post: bool) ->
 }
 
 fn error(message: &str) -> BaselineError {
-    BaselineError::Library {
-        library: "Embree",
-        message: message.to_string(),
-    }
+    BaselineError::Library { library: "Embree", message: message.to_string() }
 }
 
 /// Sets the MXCSR flush-to-zero and denormals-are-zero flags for its lifetime.
@@ -346,9 +337,7 @@ mod mxcsr {
     pub fn put(value: u32) {
         // SAFETY: loads the SSE control register; only rounding and denormal
         // handling bits change meaning, and the caller restores them.
-        unsafe {
-            asm!("ldmxcsr [{}]", in(reg) &value, options(nostack, readonly, preserves_flags))
-        };
+        unsafe { asm!("ldmxcsr [{}]", in(reg) &value, options(nostack, readonly, preserves_flags)) };
     }
 }
 
@@ -360,14 +349,7 @@ mod tests {
     use glam::Vec3;
 
     fn one_sphere(center: [f32; 3]) -> Geometry {
-        Geometry {
-            spheres: vec![Sphere {
-                center,
-                radius: 1.0,
-            }]
-            .into(),
-            ..Geometry::default()
-        }
+        Geometry { spheres: vec![Sphere { center, radius: 1.0 }].into(), ..Geometry::default() }
     }
 
     #[test]

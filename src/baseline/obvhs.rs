@@ -67,15 +67,10 @@ impl<'g> ObvhsBvh2<'g> {
         if !bvh.nodes.is_empty() {
             let mut reinsertion = ReinsertionOptimizer::default();
             reinsertion.run(&mut bvh, params.reinsertion_batch_ratio, None);
-            collapse(
-                &mut bvh,
-                params.max_prims_per_leaf.clamp(1, 255),
-                params.collapse_traversal_cost,
-            );
+            collapse(&mut bvh, params.max_prims_per_leaf.clamp(1, 255), params.collapse_traversal_cost);
             reinsertion.run(
                 &mut bvh,
-                params.reinsertion_batch_ratio
-                    * params.post_collapse_reinsertion_batch_ratio_multiplier,
+                params.reinsertion_batch_ratio * params.post_collapse_reinsertion_batch_ratio_multiplier,
                 None,
             );
             // obvhs sizes its traversal stack by `max_depth`, which the builder leaves
@@ -86,11 +81,7 @@ impl<'g> ObvhsBvh2<'g> {
             bvh.primitives_to_nodes = Vec::new();
             bvh.primitive_indices_freelist = Vec::new();
         }
-        Ok(ObvhsBvh2 {
-            geometry: *geometry,
-            bvh,
-            preset,
-        })
+        Ok(ObvhsBvh2 { geometry: *geometry, bvh, preset })
     }
 
     /// The obvhs structure.
@@ -103,12 +94,7 @@ impl<'g> ObvhsBvh2<'g> {
     fn traverse(&self, ray: &Ray, mut leaf: impl FnMut(&Bvh2Node, &mut ORay) -> bool) {
         let mut leaf = |node: &Bvh2Node, oray: &mut ORay, _: &mut RayHit| leaf(node, oray);
         obvhs::fast_stack!(u32, (96, 192), self.bvh.max_depth, stack, {
-            self.bvh.ray_traverse_dynamic(
-                &mut stack,
-                obvhs_ray(ray),
-                &mut RayHit::none(),
-                &mut leaf,
-            )
+            self.bvh.ray_traverse_dynamic(&mut stack, obvhs_ray(ray), &mut RayHit::none(), &mut leaf)
         });
     }
 
@@ -146,10 +132,7 @@ impl Baseline for ObvhsBvh2<'_> {
     fn occluded(&self, ray: &Ray) -> bool {
         let mut blocked = false;
         self.traverse(ray, |node, _| {
-            blocked = self
-                .prims(node)
-                .iter()
-                .any(|&prim| self.geometry.intersect(prim, ray).is_some());
+            blocked = self.prims(node).iter().any(|&prim| self.geometry.intersect(prim, ray).is_some());
             !blocked
         });
         blocked
@@ -185,17 +168,9 @@ impl<'g> ObvhsCwBvh<'g> {
         };
         let depth = cwbvh_depth(&bvh.nodes);
         if depth >= CWBVH_STACK_LIMIT {
-            return Err(BaselineError::TooDeep {
-                name: "obvhs CWBVH",
-                depth,
-                limit: CWBVH_STACK_LIMIT - 1,
-            });
+            return Err(BaselineError::TooDeep { name: "obvhs CWBVH", depth, limit: CWBVH_STACK_LIMIT - 1 });
         }
-        Ok(ObvhsCwBvh {
-            geometry: *geometry,
-            bvh,
-            preset,
-        })
+        Ok(ObvhsCwBvh { geometry: *geometry, bvh, preset })
     }
 
     /// The obvhs structure.
@@ -218,20 +193,14 @@ impl Baseline for ObvhsCwBvh<'_> {
         let mut state = bvh.new_traversal(oray.direction);
         let mut node: &CwBvhNode;
         let mut best = None;
-        obvhs::traverse!(
-            bvh,
-            node,
-            state,
-            node.intersect_ray(&oray, state.oct_inv4),
+        obvhs::traverse!(bvh, node, state, node.intersect_ray(&oray, state.oct_inv4), {
+            let prim = bvh.primitive_indices[state.primitive_id as usize];
+            if let Some(hit) = hit_of(&self.geometry, prim, ray)
+                && keep_first(&mut best, hit)
             {
-                let prim = bvh.primitive_indices[state.primitive_id as usize];
-                if let Some(hit) = hit_of(&self.geometry, prim, ray)
-                    && keep_first(&mut best, hit)
-                {
-                    oray.tmax = next_up(hit.t);
-                }
+                oray.tmax = next_up(hit.t);
             }
-        );
+        });
         best
     }
 
@@ -241,18 +210,12 @@ impl Baseline for ObvhsCwBvh<'_> {
         let mut state = bvh.new_traversal(oray.direction);
         let mut node: &CwBvhNode;
         'search: {
-            obvhs::traverse!(
-                bvh,
-                node,
-                state,
-                node.intersect_ray(&oray, state.oct_inv4),
-                {
-                    let prim = bvh.primitive_indices[state.primitive_id as usize];
-                    if self.geometry.intersect(prim, ray).is_some() {
-                        break 'search true;
-                    }
+            obvhs::traverse!(bvh, node, state, node.intersect_ray(&oray, state.oct_inv4), {
+                let prim = bvh.primitive_indices[state.primitive_id as usize];
+                if self.geometry.intersect(prim, ray).is_some() {
+                    break 'search true;
                 }
-            );
+            });
             false
         }
     }
@@ -278,11 +241,7 @@ impl Baseline for ObvhsCwBvh<'_> {
 fn obvhs_ray(ray: &Ray) -> ORay {
     const BIG: f32 = 1e18;
     let big = Vec3::splat(BIG);
-    let inv = Vec3::select(
-        ray.inv_dir.abs().cmpgt(big),
-        big.copysign(ray.inv_dir),
-        ray.inv_dir,
-    );
+    let inv = Vec3::select(ray.inv_dir.abs().cmpgt(big), big.copysign(ray.inv_dir), ray.inv_dir);
     let inv = Vec3::select(ray.dir.cmpeq(Vec3::ZERO), big, inv);
     ORay {
         origin: Vec3A::from(ray.origin),
@@ -328,11 +287,7 @@ fn ploc_bvh2(geometry: &GeometryView<'_>, params: BvhBuildParams) -> Result<Bvh2
             *b = to_obvhs(grown);
         }
     }
-    let first = if split {
-        geometry.triangles.len() as u32
-    } else {
-        0
-    };
+    let first = if split { geometry.triangles.len() as u32 } else { 0 };
     for id in first..n {
         aabbs.push(to_obvhs(padded_bounds(geometry, id)?));
         indices.push(id);
@@ -362,11 +317,7 @@ fn from_obvhs(b: OAabb) -> crate::geom::Aabb {
 /// The number of levels of a BVH2 (0 when empty).
 fn bvh2_depth(nodes: &[Bvh2Node]) -> usize {
     let mut deepest = 0;
-    let mut pending = if nodes.is_empty() {
-        vec![]
-    } else {
-        vec![(0usize, 1usize)]
-    };
+    let mut pending = if nodes.is_empty() { vec![] } else { vec![(0usize, 1usize)] };
     while let Some((i, depth)) = pending.pop() {
         deepest = deepest.max(depth);
         let node = &nodes[i];

@@ -37,9 +37,7 @@ impl CostModel {
     /// The cost of splitting a cell of area `s` into cells of areas `s_l`, `s_r`
     /// holding `n_l` and `n_r` primitives, formula 3.
     pub fn split(&self, s: f32, s_l: f32, n_l: usize, s_r: f32, n_r: usize) -> f32 {
-        self.parent
-            + self.traversal
-            + self.intersection * (s_l / s * n_l as f32 + s_r / s * n_r as f32)
+        self.parent + self.traversal + self.intersection * (s_l / s * n_l as f32 + s_r / s * n_r as f32)
     }
 }
 

@@ -143,7 +143,7 @@ impl Builder {
     /// and above every candidate plane strictly inside the cell.
     fn best_split(&self, cell: &Cell) -> Option<Split> {
         let area = cell.bounds.surface_area();
-        if !(area > 0.0) {
+        if area.is_nan() || area <= 0.0 {
             return None;
         }
         let n = cell.prims.len();

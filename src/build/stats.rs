@@ -5,7 +5,7 @@ use super::ropes::{face_rect, neighbour_leaves, subtree_leaves};
 use super::sah::halves;
 use super::{Bsp, CostModel};
 use crate::geom::Aabb;
-use crate::layout::{Rope, ROPE_INDIRECT};
+use crate::layout::{ROPE_INDIRECT, Rope};
 use crate::view::RopeMode;
 
 /// What a tree is made of.
@@ -38,7 +38,8 @@ pub struct TreeStats {
 impl TreeStats {
     /// The statistics of `bsp`, built over `primitives` primitives, with `cost`.
     pub fn of(bsp: &Bsp, primitives: usize, cost: &CostModel) -> TreeStats {
-        let mut s = TreeStats { primitives, nodes: bsp.nodes.len(), refs: bsp.refs.len(), ..Default::default() };
+        let mut s =
+            TreeStats { primitives, nodes: bsp.nodes.len(), refs: bsp.refs.len(), ..Default::default() };
         let root = Aabb::from(bsp.bounds);
         let (area, volume) = (root.surface_area() as f64, root.volume() as f64);
         let mut todo = vec![(0u32, root, 0usize)];

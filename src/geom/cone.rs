@@ -35,17 +35,13 @@ pub fn intersect_cone(c: &Cone, ray: &Ray) -> Option<f32> {
         return on_surface(t).then_some(t);
     }
     let disc = b * b - a * cc;
-    if !(disc >= 0.0) {
+    if disc.is_nan() || disc < 0.0 {
         return None;
     }
     let root = disc.sqrt();
     let (t1, t2) = ((-b - root) / a, (-b + root) / a);
     let (near, far) = if t1 <= t2 { (t1, t2) } else { (t2, t1) };
-    if on_surface(near) {
-        Some(near)
-    } else {
-        on_surface(far).then_some(far)
-    }
+    if on_surface(near) { Some(near) } else { on_surface(far).then_some(far) }
 }
 
 /// The exact bounding box of an open cone: the union of the boxes of its two end

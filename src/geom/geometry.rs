@@ -1,6 +1,6 @@
 use super::{
-    Aabb, Ray, cone_bounds, intersect_cone, intersect_polygon, intersect_sphere,
-    intersect_triangle, polygon_bounds, sphere_bounds, triangle_bounds, v3,
+    Aabb, Ray, cone_bounds, intersect_cone, intersect_polygon, intersect_sphere, intersect_triangle,
+    polygon_bounds, sphere_bounds, triangle_bounds, v3,
 };
 use crate::aligned::AlignedVec;
 use crate::layout::{Cone, Polygon, Sphere, Triangle};

@@ -11,7 +11,7 @@ pub fn intersect_sphere(s: &Sphere, ray: &Ray) -> Option<f32> {
     let b = oc.dot(ray.dir);
     let c = oc.length_squared() - s.radius * s.radius;
     let disc = b * b - a * c;
-    if !(disc >= 0.0) {
+    if disc.is_nan() || disc < 0.0 {
         return None;
     }
     let root = disc.sqrt();

@@ -20,9 +20,7 @@ pub fn load(spec: &str) -> Result<Scene, SceneError> {
         let (name, size) = match rest.split_once(':') {
             Some((name, size)) => {
                 let size = size.parse().map_err(|_| {
-                    SceneError::Spec(format!(
-                        "scene '{spec}': the size '{size}' is not a whole number"
-                    ))
+                    SceneError::Spec(format!("scene '{spec}': the size '{size}' is not a whole number"))
                 })?;
                 (name, size)
             }
@@ -31,9 +29,7 @@ pub fn load(spec: &str) -> Result<Scene, SceneError> {
         return spd::generate(name, size);
     }
     let path = Path::new(spec);
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
     match ext.as_deref() {
         Some("nff") => nff::load(path),
         Some("obj") => obj::load(path),
@@ -45,33 +41,18 @@ pub fn load(spec: &str) -> Result<Scene, SceneError> {
 }
 
 /// The surface of primitives that a file gives none for: white, purely diffuse.
-pub const DEFAULT_MATERIAL: Material = Material {
-    color: [1.0; 3],
-    kd: 1.0,
-    ks: 0.0,
-    shine: 0.0,
-    transmittance: 0.0,
-    ior: 1.0,
-};
+pub const DEFAULT_MATERIAL: Material =
+    Material { color: [1.0; 3], kd: 1.0, ks: 0.0, shine: 0.0, transmittance: 0.0, ior: 1.0 };
 
 /// The text of the file at `path`, and a warning if it was not valid UTF-8 (the
 /// invalid bytes are replaced, so that they show in any error about them).
 fn read_text(path: &Path) -> Result<(String, Option<String>), SceneError> {
-    let bytes = std::fs::read(path).map_err(|source| SceneError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = std::fs::read(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
     match String::from_utf8(bytes) {
         Ok(text) => Ok((text, None)),
         Err(e) => {
             let text = String::from_utf8_lossy(e.as_bytes()).into_owned();
-            Ok((
-                text,
-                Some(format!(
-                    "{}: not valid UTF-8; the invalid bytes were replaced",
-                    path.display()
-                )),
-            ))
+            Ok((text, Some(format!("{}: not valid UTF-8; the invalid bytes were replaced", path.display()))))
         }
     }
 }
@@ -247,11 +228,7 @@ pub fn newell_normal(v: &[[f32; 3]]) -> Vec3 {
     let mut n = Vec3::ZERO;
     for (i, a) in v.iter().enumerate() {
         let (a, b) = (Vec3::from_array(*a), Vec3::from_array(v[(i + 1) % v.len()]));
-        n += Vec3::new(
-            (a.y - b.y) * (a.z + b.z),
-            (a.z - b.z) * (a.x + b.x),
-            (a.x - b.x) * (a.y + b.y),
-        );
+        n += Vec3::new((a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x), (a.x - b.x) * (a.y + b.y));
     }
     n
 }

@@ -27,12 +27,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 /// Parses NFF `text`; `path` names the file in errors and gives the scene name.
 pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
     let mut p = Parser {
-        lex: Lexer {
-            rest: text,
-            line: 1,
-            last_line: 1,
-            peeked: None,
-        },
+        lex: Lexer { rest: text, line: 1, last_line: 1, peeked: None },
         path,
         b: SceneBuilder::default(),
         material: None,
@@ -107,10 +102,7 @@ impl<'a> Lexer<'a> {
             i += 1;
         }
         // `start` and `i` stand on ASCII bytes or at the end: both are char boundaries.
-        let token = Token {
-            text: &self.rest[start..i],
-            line: self.line,
-        };
+        let token = Token { text: &self.rest[start..i], line: self.line };
         self.rest = &self.rest[i..];
         Some(token)
     }
@@ -134,11 +126,7 @@ fn parse_number(s: &str) -> Result<f32, BadNumber> {
         return Err(BadNumber::NotFinite);
     }
     let y = x as f32;
-    if y.is_finite() {
-        Ok(y)
-    } else {
-        Err(BadNumber::OutOfRange)
-    }
+    if y.is_finite() { Ok(y) } else { Err(BadNumber::OutOfRange) }
 }
 
 /// The view block's lines, as far as they were read.
@@ -170,10 +158,7 @@ impl Tally {
 
     fn report(&self, what: &str, warnings: &mut Vec<String>) {
         if self.count > 0 {
-            warnings.push(format!(
-                "{} {what} (first at line {})",
-                self.count, self.first_line
-            ));
+            warnings.push(format!("{} {what} (first at line {})", self.count, self.first_line));
         }
     }
 }
@@ -208,26 +193,16 @@ fn of(entity: &str, entity_line: usize, token_line: usize) -> String {
 
 impl Parser<'_> {
     fn error(&self, line: usize, message: String) -> SceneError {
-        SceneError::Syntax {
-            path: self.path.to_path_buf(),
-            line,
-            message,
-        }
+        SceneError::Syntax { path: self.path.to_path_buf(), line, message }
     }
 
     fn eof(&self, message: String) -> SceneError {
-        self.error(
-            self.lex.last_line,
-            format!("unexpected end of file: {message}"),
-        )
+        self.error(self.lex.last_line, format!("unexpected end of file: {message}"))
     }
 
     /// The next number, `None` at the end of the file. `what` names the field, and
     /// is given the line of the token at fault.
-    fn number_or_eof(
-        &mut self,
-        what: impl FnOnce(usize) -> String,
-    ) -> Result<Option<f32>, SceneError> {
+    fn number_or_eof(&mut self, what: impl FnOnce(usize) -> String) -> Result<Option<f32>, SceneError> {
         let Some(t) = self.lex.next() else {
             return Ok(None);
         };
@@ -252,9 +227,9 @@ impl Parser<'_> {
     fn number(&mut self, field: &str, entity: &str, line: usize) -> Result<f32, SceneError> {
         match self.number_or_eof(|at| format!("the {field} of {}", of(entity, line, at)))? {
             Some(x) => Ok(x),
-            None => Err(self.eof(format!(
-                "expected a number for the {field} of the {entity} at line {line}"
-            ))),
+            None => {
+                Err(self.eof(format!("expected a number for the {field} of the {entity} at line {line}")))
+            }
         }
     }
 
@@ -272,19 +247,11 @@ impl Parser<'_> {
     }
 
     fn point(&mut self, entity: &str, line: usize) -> Result<[f32; 3], SceneError> {
-        self.numbers(
-            ["x coordinate", "y coordinate", "z coordinate"],
-            entity,
-            line,
-        )
+        self.numbers(["x coordinate", "y coordinate", "z coordinate"], entity, line)
     }
 
     fn color(&mut self, entity: &str, line: usize) -> Result<[f32; 3], SceneError> {
-        self.numbers(
-            ["red component", "green component", "blue component"],
-            entity,
-            line,
-        )
+        self.numbers(["red component", "green component", "blue component"], entity, line)
     }
 
     /// The next token as a whole number in `min..=max`, for `what`.
@@ -296,10 +263,7 @@ impl Parser<'_> {
             Ok(n) if (min..=max).contains(&n) => Ok(n),
             _ => Err(self.error(
                 t.line,
-                format!(
-                    "expected {what}, a whole number from {min} to {max}, found '{}'",
-                    t.text
-                ),
+                format!("expected {what}, a whole number from {min} to {max}, found '{}'", t.text),
             )),
         }
     }
@@ -377,22 +341,12 @@ impl Parser<'_> {
                     "surface ('f')",
                     line,
                 )?;
-                self.b.materials.push(Material {
-                    color: [r, g, b],
-                    kd,
-                    ks,
-                    shine,
-                    transmittance,
-                    ior,
-                });
+                self.b.materials.push(Material { color: [r, g, b], kd, ks, shine, transmittance, ior });
                 self.material = Some(self.b.materials.len() as u32 - 1);
             }
             "s" => {
-                let [x, y, z, r] = self.numbers(
-                    ["x coordinate", "y coordinate", "z coordinate", "radius"],
-                    "sphere",
-                    line,
-                )?;
+                let [x, y, z, r] =
+                    self.numbers(["x coordinate", "y coordinate", "z coordinate", "radius"], "sphere", line)?;
                 let m = self.current_material();
                 if r == 0.0 {
                     self.tallies.empty_spheres.add(line);
@@ -400,13 +354,7 @@ impl Parser<'_> {
                     if r < 0.0 {
                         self.tallies.inside_spheres.add(line);
                     }
-                    self.b.sphere(
-                        Sphere {
-                            center: [x, y, z],
-                            radius: r.abs(),
-                        },
-                        m,
-                    );
+                    self.b.sphere(Sphere { center: [x, y, z], radius: r.abs() }, m);
                 }
             }
             "c" => {
@@ -432,15 +380,7 @@ impl Parser<'_> {
                     if br < 0.0 || ar < 0.0 {
                         self.tallies.inside_cones.add(line);
                     }
-                    self.b.cone(
-                        Cone {
-                            base,
-                            base_radius: br.abs(),
-                            apex,
-                            apex_radius: ar.abs(),
-                        },
-                        m,
-                    );
+                    self.b.cone(Cone { base, base_radius: br.abs(), apex, apex_radius: ar.abs() }, m);
                 }
             }
             "p" => self.polygon(line, false)?,
@@ -458,34 +398,20 @@ impl Parser<'_> {
 
     /// A `p` polygon, or with `patch` a `pp` patch (each vertex followed by a normal).
     fn polygon(&mut self, line: usize, patch: bool) -> Result<(), SceneError> {
-        let entity = if patch {
-            "polygonal patch ('pp')"
-        } else {
-            "polygon"
-        };
+        let entity = if patch { "polygonal patch ('pp')" } else { "polygon" };
         let what = format!("the vertex count of the {entity}");
         let n = self.whole(&what, 0, u32::MAX as u64, line)? as usize;
         if n < 3 {
-            return Err(self.error(
-                line,
-                format!("a {entity} needs at least 3 vertices, found a vertex count of {n}"),
-            ));
+            return Err(self
+                .error(line, format!("a {entity} needs at least 3 vertices, found a vertex count of {n}")));
         }
         let mut v = Vec::with_capacity(n.min(1 << 12));
         for k in 1..=n {
             let mut p = [0.0; 3];
             for (c, axis) in p.iter_mut().zip(["x", "y", "z"]) {
-                let what = |at| {
-                    format!(
-                        "the {axis} coordinate of vertex {k} of {}",
-                        of(entity, line, at)
-                    )
-                };
+                let what = |at| format!("the {axis} coordinate of vertex {k} of {}", of(entity, line, at));
                 *c = self.number_or_eof(what)?.ok_or_else(|| {
-                    self.eof(format!(
-                        "{entity} at line {line} with {n} vertices has only {}",
-                        k - 1
-                    ))
+                    self.eof(format!("{entity} at line {line} with {n} vertices has only {}", k - 1))
                 })?;
             }
             if patch {
@@ -497,10 +423,7 @@ impl Parser<'_> {
                         )
                     };
                     self.number_or_eof(what)?.ok_or_else(|| {
-                        self.eof(format!(
-                            "{entity} at line {line} with {n} vertices has only {}",
-                            k - 1
-                        ))
+                        self.eof(format!("{entity} at line {line} with {n} vertices has only {}", k - 1))
                     })?;
                 }
             }
@@ -518,8 +441,7 @@ impl Parser<'_> {
         let Some(start) = v.start else {
             return Ok(None);
         };
-        let missing =
-            |what: &str| self.error(start, format!("the view block has no '{what}' line"));
+        let missing = |what: &str| self.error(start, format!("the view block has no '{what}' line"));
         let (from, _) = v.from.ok_or_else(|| missing("from"))?;
         let (at, at_line) = v.at.ok_or_else(|| missing("at"))?;
         let (up, up_line) = v.up.ok_or_else(|| missing("up"))?;
@@ -527,24 +449,14 @@ impl Parser<'_> {
         let resolution = v.resolution.ok_or_else(|| missing("resolution"))?;
         let dir = Vec3::from_array(at) - Vec3::from_array(from);
         if dir == Vec3::ZERO {
-            return Err(self.error(
-                at_line,
-                "the look-at point ('at') equals the eye position ('from')".into(),
-            ));
+            return Err(
+                self.error(at_line, "the look-at point ('at') equals the eye position ('from')".into())
+            );
         }
         if Vec3::from_array(up).cross(dir) == Vec3::ZERO {
-            return Err(self.error(
-                up_line,
-                "the up vector is zero or parallel to the view direction".into(),
-            ));
+            return Err(self.error(up_line, "the up vector is zero or parallel to the view direction".into()));
         }
-        Ok(Some(Camera {
-            from,
-            at,
-            up,
-            angle,
-            resolution,
-        }))
+        Ok(Some(Camera { from, at, up, angle, resolution }))
     }
 
     fn finish(mut self) -> Result<Scene, SceneError> {
@@ -553,21 +465,11 @@ impl Parser<'_> {
         let w = &mut self.b.warnings;
         t.flat_polygons.report("polygons with no area skipped", w);
         t.empty_spheres.report("spheres of radius 0 skipped", w);
-        t.inside_spheres.report(
-            "spheres with a negative radius (inside visible) read as ordinary spheres",
-            w,
-        );
-        t.empty_cones
-            .report("cones with no length or no radius skipped", w);
-        t.inside_cones.report(
-            "cones with a negative radius (inside visible) read as ordinary cones",
-            w,
-        );
-        let name = self
-            .path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        t.inside_spheres
+            .report("spheres with a negative radius (inside visible) read as ordinary spheres", w);
+        t.empty_cones.report("cones with no length or no radius skipped", w);
+        t.inside_cones.report("cones with a negative radius (inside visible) read as ordinary cones", w);
+        let name = self.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let scene = self.b.finish(name);
         Ok(scene)
     }

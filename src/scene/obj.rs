@@ -35,8 +35,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         }
     }
     if polylines > 0 {
-        b.warnings
-            .push(format!("polylines ('l') ignored: {polylines}"));
+        b.warnings.push(format!("polylines ('l') ignored: {polylines}"));
     }
 
     let dir = path.parent().unwrap_or(Path::new(""));
@@ -44,8 +43,9 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     let read_library = |name: &Path| {
         let file = dir.join(name);
         let result = match std::fs::read(&file) {
-            Ok(bytes) => tobj::load_mtl_buf(&mut String::from_utf8_lossy(&bytes).as_bytes())
-                .map_err(|e| e.to_string()),
+            Ok(bytes) => {
+                tobj::load_mtl_buf(&mut String::from_utf8_lossy(&bytes).as_bytes()).map_err(|e| e.to_string())
+            }
             Err(e) => Err(e.to_string()),
         };
         result.map_err(|why| {
@@ -56,10 +56,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
             LoadError::MaterialParseError
         })
     };
-    let options = tobj::LoadOptions {
-        single_index: true,
-        ..Default::default()
-    };
+    let options = tobj::LoadOptions { single_index: true, ..Default::default() };
     let (models, materials) = tobj::load_obj_buf(&mut filtered.as_bytes(), &options, read_library)
         .map_err(|e| obj_error(path, &text, e))?;
     b.warnings.extend(library_warnings.into_inner());
@@ -87,9 +84,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         if mesh.positions.iter().any(|x| !x.is_finite()) {
             return Err(
                 match find_line(&text, |k, f| {
-                    k == "v"
-                        && f.iter()
-                            .any(|x| x.parse::<f32>().is_ok_and(|x| !x.is_finite()))
+                    k == "v" && f.iter().any(|x| x.parse::<f32>().is_ok_and(|x| !x.is_finite()))
                 }) {
                     Some(line) => SceneError::Syntax {
                         path: path.to_path_buf(),
@@ -103,17 +98,10 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
                 },
             );
         }
-        let m = mesh
-            .material_id
-            .filter(|&i| i < materials.len())
-            .map_or(0, |i| i as u32 + 1);
+        let m = mesh.material_id.filter(|&i| i < materials.len()).map_or(0, |i| i as u32 + 1);
         let pos = |i: u32| {
             let i = 3 * i as usize;
-            [
-                mesh.positions[i],
-                mesh.positions[i + 1],
-                mesh.positions[i + 2],
-            ]
+            [mesh.positions[i], mesh.positions[i + 1], mesh.positions[i + 2]]
         };
         let arities: Box<dyn Iterator<Item = usize>> = if mesh.face_arities.is_empty() {
             Box::new(std::iter::repeat_n(3, mesh.indices.len() / 3))
@@ -139,18 +127,12 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         }
     }
     if short > 0 {
-        b.warnings
-            .push(format!("faces with fewer than 3 vertices skipped: {short}"));
+        b.warnings.push(format!("faces with fewer than 3 vertices skipped: {short}"));
     }
     if degenerate > 0 {
-        b.warnings.push(format!(
-            "{degenerate} triangles with no area kept (no ray hits them)"
-        ));
+        b.warnings.push(format!("{degenerate} triangles with no area kept (no ray hits them)"));
     }
-    let name = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let scene = b.finish(name);
     Ok(scene)
 }
@@ -164,13 +146,9 @@ fn material(m: &tobj::Material) -> Material {
     Material {
         color,
         kd: d.kd,
-        ks: m
-            .specular
-            .map_or(d.ks, |s| finite((s[0] + s[1] + s[2]) / 3.0, d.ks)),
+        ks: m.specular.map_or(d.ks, |s| finite((s[0] + s[1] + s[2]) / 3.0, d.ks)),
         shine: m.shininess.map_or(d.shine, |x| finite(x, d.shine)),
-        transmittance: m
-            .dissolve
-            .map_or(d.transmittance, |x| finite(1.0 - x, d.transmittance)),
+        transmittance: m.dissolve.map_or(d.transmittance, |x| finite(1.0 - x, d.transmittance)),
         ior: m.optical_density.map_or(d.ior, |x| finite(x, d.ior)),
     }
 }
@@ -181,15 +159,9 @@ fn obj_error(path: &Path, text: &str, e: LoadError) -> SceneError {
         LoadError::FaceVertexOutOfBounds => bad_index(text, 0, "v", "vertex"),
         LoadError::FaceTexCoordOutOfBounds => bad_index(text, 1, "vt", "texture coordinate"),
         LoadError::FaceNormalOutOfBounds => bad_index(text, 2, "vn", "normal"),
-        LoadError::PositionParseError
-        | LoadError::ScalingByZeroError
-        | LoadError::ColorParseError => {
+        LoadError::PositionParseError | LoadError::ScalingByZeroError | LoadError::ColorParseError => {
             find_line(text, |k, f| k == "v" && !valid_vertex(f)).map(|l| {
-                (
-                    l,
-                    "expected 3 numbers after 'v', then optionally a nonzero w or an r g b colour"
-                        .into(),
-                )
+                (l, "expected 3 numbers after 'v', then optionally a nonzero w or an r g b colour".into())
             })
         }
         LoadError::TexcoordParseError => find_line(text, |k, f| k == "vt" && !numbers(f, 2))
@@ -199,27 +171,14 @@ fn obj_error(path: &Path, text: &str, e: LoadError) -> SceneError {
         LoadError::FaceParseError => find_line(text, |k, f| {
             k == "f" && !f.iter().all(|v| valid_face_vertex(v))
         })
-        .map(|l| {
-            (
-                l,
-                "expected face vertices of the form v, v/vt, v//vn or v/vt/vn (whole numbers)"
-                    .into(),
-            )
-        }),
+        .map(|l| (l, "expected face vertices of the form v, v/vt, v//vn or v/vt/vn (whole numbers)".into())),
         LoadError::MaterialParseError => find_line(text, |k, f| k == "usemtl" && f.is_empty())
             .map(|l| (l, "expected a material name after 'usemtl'".into())),
         _ => None,
     };
     match fault {
-        Some((line, message)) => SceneError::Syntax {
-            path: path.to_path_buf(),
-            line,
-            message,
-        },
-        None => SceneError::Obj {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        },
+        Some((line, message)) => SceneError::Syntax { path: path.to_path_buf(), line, message },
+        None => SceneError::Obj { path: path.to_path_buf(), message: e.to_string() },
     }
 }
 
@@ -250,10 +209,7 @@ fn valid_vertex(f: &[&str]) -> bool {
 
 fn valid_face_vertex(v: &str) -> bool {
     let parts: Vec<&str> = v.split('/').collect();
-    parts.len() <= 3
-        && parts
-            .iter()
-            .all(|p| p.is_empty() || p.parse::<isize>().is_ok())
+    parts.len() <= 3 && parts.iter().all(|p| p.is_empty() || p.parse::<isize>().is_ok())
 }
 
 /// The first face line with an index (part `slot` of `v/vt/vn`) that names no
@@ -266,11 +222,7 @@ fn bad_index(text: &str, slot: usize, keyword: &str, what: &str) -> Option<(usiz
             Some(k) if k == keyword => defined += 1,
             Some("f") => {
                 for (n, v) in words.enumerate() {
-                    let Some(Ok(x)) = v
-                        .split('/')
-                        .nth(slot)
-                        .filter(|s| !s.is_empty())
-                        .map(str::parse::<i64>)
+                    let Some(Ok(x)) = v.split('/').nth(slot).filter(|s| !s.is_empty()).map(str::parse::<i64>)
                     else {
                         continue;
                     };

@@ -60,12 +60,10 @@ pub fn default_size(name: &str) -> Result<u32, SceneError> {
 }
 
 fn find(name: &str) -> Result<&'static Generator, SceneError> {
-    GENERATORS.iter().find(|g| g.name == name).ok_or_else(|| {
-        SceneError::Spec(format!(
-            "unknown SPD generator '{name}'; known: {}",
-            known()
-        ))
-    })
+    GENERATORS
+        .iter()
+        .find(|g| g.name == name)
+        .ok_or_else(|| SceneError::Spec(format!("unknown SPD generator '{name}'; known: {}", known())))
 }
 
 /// The generators with their sizes, for messages.
@@ -89,34 +87,15 @@ const BACKGROUND: [f32; 3] = [0.078, 0.361, 0.753];
 fn builder(from: [f32; 3], at: [f32; 3], up: [f32; 3], lights: &[[f32; 3]]) -> SceneBuilder {
     SceneBuilder {
         background: BACKGROUND,
-        camera: Some(Camera {
-            from,
-            at,
-            up,
-            angle: 45.0,
-            resolution: [512, 512],
-        }),
-        lights: lights
-            .iter()
-            .map(|&position| Light {
-                position,
-                color: [1.0; 3],
-            })
-            .collect(),
+        camera: Some(Camera { from, at, up, angle: 45.0, resolution: [512, 512] }),
+        lights: lights.iter().map(|&position| Light { position, color: [1.0; 3] }).collect(),
         ..SceneBuilder::default()
     }
 }
 
 /// A matte surface (SPD's `Ks 0`, `Shine 100000`).
 fn matte(color: [f32; 3], kd: f32, ior: f32) -> Material {
-    Material {
-        color,
-        kd,
-        ks: 0.0,
-        shine: 100000.0,
-        transmittance: 0.0,
-        ior,
-    }
+    Material { color, kd, ks: 0.0, shine: 100000.0, transmittance: 0.0, ior }
 }
 
 /// The Sierpinski tetrahedron in the cube `[-1, 1]³`: the tetrahedron with corners
@@ -131,12 +110,7 @@ fn tetra(size: u32) -> SceneBuilder {
     );
     b.materials.push(matte([1.0, 0.2, 0.2], 1.0, 0.0));
     // The coordinates are dyadic fractions: exact in f32 at every size offered.
-    let corners = [
-        [-1.0, -1.0, 1.0],
-        [1.0, 1.0, 1.0],
-        [1.0, -1.0, -1.0],
-        [-1.0, 1.0, -1.0f32],
-    ];
+    let corners = [[-1.0, -1.0, 1.0], [1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0f32]];
     let edges = corners.map(|p| glam::Vec3::from_array(p) - glam::Vec3::from_array(corners[0]));
     fn split(b: &mut SceneBuilder, edges: &[glam::Vec3; 4], a: glam::Vec3, scale: f32, depth: u32) {
         if depth == 0 {
@@ -148,22 +122,10 @@ fn tetra(size: u32) -> SceneBuilder {
         }
         // The copies at A, D, C, B, in the order the SPD program writes them.
         for k in [0, 3, 2, 1] {
-            split(
-                b,
-                edges,
-                a + edges[k] * (scale / 2.0),
-                scale / 2.0,
-                depth - 1,
-            );
+            split(b, edges, a + edges[k] * (scale / 2.0), scale / 2.0, depth - 1);
         }
     }
-    split(
-        &mut b,
-        &edges,
-        glam::Vec3::from_array(corners[0]),
-        1.0,
-        size - 1,
-    );
+    split(&mut b, &edges, glam::Vec3::from_array(corners[0]), 1.0, size - 1);
     b
 }
 
@@ -191,15 +153,7 @@ fn balls(size: u32) -> SceneBuilder {
         transmittance: 0.0,
         ior: 1.0,
     });
-    b.polygon(
-        &[
-            [12.0, 12.0, -0.5],
-            [-12.0, 12.0, -0.5],
-            [-12.0, -12.0, -0.5],
-            [12.0, -12.0, -0.5],
-        ],
-        0,
-    );
+    b.polygon(&[[12.0, 12.0, -0.5], [-12.0, 12.0, -0.5], [-12.0, -12.0, -0.5], [12.0, -12.0, -0.5]], 0);
 
     let top = DVec3::new(1.0, 1.0, 2.0) / 6f64.sqrt();
     let mut local = Vec::with_capacity(9);
@@ -212,21 +166,8 @@ fn balls(size: u32) -> SceneBuilder {
             local.push(rotate(DVec3::new(c, s, 0.0)));
         }
     }
-    fn flake(
-        b: &mut SceneBuilder,
-        local: &[DVec3],
-        center: DVec3,
-        radius: f64,
-        w: DVec3,
-        depth: u32,
-    ) {
-        b.sphere(
-            Sphere {
-                center: center.as_vec3().to_array(),
-                radius: radius as f32,
-            },
-            1,
-        );
+    fn flake(b: &mut SceneBuilder, local: &[DVec3], center: DVec3, radius: f64, w: DVec3, depth: u32) {
+        b.sphere(Sphere { center: center.as_vec3().to_array(), radius: radius as f32 }, 1);
         if depth == 0 {
             return;
         }

@@ -103,9 +103,8 @@ fn walk<C: Counters>(
         RopeMode::Ropes => bsp.nodes,
         RopeMode::Trees => bsp.rope_nodes,
     };
-    let known = start.filter(|&l| {
-        bsp.leaf_boxes.get(l as usize).is_some_and(|b| Aabb::from(*b).contains(ray.origin))
-    });
+    let known = start
+        .filter(|&l| bsp.leaf_boxes.get(l as usize).is_some_and(|b| Aabb::from(*b).contains(ray.origin)));
     let mut leaf = match known {
         Some(l) => {
             if lies_in_face(&Aabb::from(bsp.leaf_boxes[l as usize]), ray) {
@@ -128,12 +127,12 @@ fn walk<C: Counters>(
     for _ in 0..limit {
         let cell = &bsp.leaf_boxes[leaf as usize];
         let (mut t_exit, mut face) = (f32::INFINITY, usize::MAX);
-        for a in 0..3 {
+        for (a, &side) in exit_side.iter().enumerate() {
             if ray.dir[a] != 0.0 {
-                let plane = if exit_side[a] == 1 { cell.max[a] } else { cell.min[a] };
+                let plane = if side == 1 { cell.max[a] } else { cell.min[a] };
                 let t = (plane - ray.origin[a]) * ray.inv_dir[a];
                 if t < t_exit {
-                    (t_exit, face) = (t, 2 * a + exit_side[a]);
+                    (t_exit, face) = (t, 2 * a + side);
                 }
             }
         }

@@ -34,12 +34,7 @@ pub fn occluded<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C) -> bool {
 /// the ray enters clearly after it is skipped. A ray lying in a splitting plane
 /// belongs to the cells on both sides, and visits both over the same interval.
 #[inline(always)]
-fn walk<C: Counters>(
-    bsp: &BspView<'_>,
-    ray: &Ray,
-    c: &mut C,
-    mut visit: impl FnMut(u32, &mut C) -> f32,
-) {
+fn walk<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C, mut visit: impl FnMut(u32, &mut C) -> f32) {
     let Some((mut t0, mut t1)) = bsp.bounds.clip(ray) else { return };
     let mut stack = [(0u32, 0f32, 0f32); MAX_DEPTH];
     let mut top = 0;
@@ -67,8 +62,7 @@ fn walk<C: Counters>(
         // The child the ray starts in comes first; from a point on the plane, the
         // one it leaves (touched at that point only).
         let below_first = o < n.split || (o == n.split && d > 0.0);
-        let (first, second) =
-            if below_first { (node + 1, n.index()) } else { (n.index(), node + 1) };
+        let (first, second) = if below_first { (node + 1, n.index()) } else { (n.index(), node + 1) };
         if o == n.split && d == 0.0 {
             stack[top] = (second, t0, t1);
             top += 1;

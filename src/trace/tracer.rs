@@ -23,9 +23,19 @@ pub trait Traverse: Sync {
     /// See [`Tracer::name`].
     fn name(&self) -> &str;
     /// See [`Tracer::closest`].
-    fn closest_with<C: Counters>(&self, ray: &Ray, start: Option<u32>, c: &mut C) -> Result<Traced, TraceError>;
+    fn closest_with<C: Counters>(
+        &self,
+        ray: &Ray,
+        start: Option<u32>,
+        c: &mut C,
+    ) -> Result<Traced, TraceError>;
     /// See [`Tracer::occluded`].
-    fn occluded_with<C: Counters>(&self, ray: &Ray, start: Option<u32>, c: &mut C) -> Result<bool, TraceError>;
+    fn occluded_with<C: Counters>(
+        &self,
+        ray: &Ray,
+        start: Option<u32>,
+        c: &mut C,
+    ) -> Result<bool, TraceError>;
 }
 
 impl<T: Traverse> Tracer for T {
@@ -71,10 +81,20 @@ impl Traverse for RopeTracer<'_> {
             _ => "ropes",
         }
     }
-    fn closest_with<C: Counters>(&self, ray: &Ray, start: Option<u32>, c: &mut C) -> Result<Traced, TraceError> {
+    fn closest_with<C: Counters>(
+        &self,
+        ray: &Ray,
+        start: Option<u32>,
+        c: &mut C,
+    ) -> Result<Traced, TraceError> {
         rope::closest(&self.0, ray, start, c)
     }
-    fn occluded_with<C: Counters>(&self, ray: &Ray, start: Option<u32>, c: &mut C) -> Result<bool, TraceError> {
+    fn occluded_with<C: Counters>(
+        &self,
+        ray: &Ray,
+        start: Option<u32>,
+        c: &mut C,
+    ) -> Result<bool, TraceError> {
         rope::occluded(&self.0, ray, start, c)
     }
 }

@@ -40,7 +40,10 @@ pub fn run(a: Args) -> Outcome {
     println!("{}", describe(&scene));
     let spinner = |msg: &str| {
         let pb = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
-        pb.set_style(ProgressStyle::with_template("{spinner} {msg} {elapsed}").unwrap_or(ProgressStyle::default_spinner()));
+        pb.set_style(
+            ProgressStyle::with_template("{spinner} {msg} {elapsed}")
+                .unwrap_or(ProgressStyle::default_spinner()),
+        );
         pb.set_message(msg.to_string());
         pb.enable_steady_tick(Duration::from_millis(120));
         pb
@@ -73,7 +76,10 @@ pub fn run(a: Args) -> Outcome {
             base.leaves.len(),
             built.as_secs_f64() * 1e3
         );
-println!("{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9}", "method", "rays", "count", "hits", "disagree", "errors", "Mrays/s");
+        println!(
+            "{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9}",
+            "method", "rays", "count", "hits", "disagree", "errors", "Mrays/s"
+        );
         let tracers: Vec<Box<dyn Tracer + '_>> = vec![
             Box::new(StackTracer(base.view(g))),
             Box::new(RopeTracer(with_ropes.view(g))),
@@ -98,6 +104,13 @@ println!("{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9}", "method", "rays", "count
             }
         }
     }
-    println!("{}", if failed { "FAILED: some method disagrees with brute force" } else { "all methods agree with brute force" });
+    println!(
+        "{}",
+        if failed {
+            "FAILED: some method disagrees with brute force"
+        } else {
+            "all methods agree with brute force"
+        }
+    );
     Ok(if failed { ExitCode::FAILURE } else { ExitCode::SUCCESS })
 }

@@ -50,7 +50,11 @@ pub struct BuildArgs {
 impl BuildArgs {
     /// The cost model.
     pub fn cost(&self) -> CostModel {
-        CostModel { traversal: self.cost_traversal, intersection: self.cost_intersection, parent: self.cost_parent }
+        CostModel {
+            traversal: self.cost_traversal,
+            intersection: self.cost_intersection,
+            parent: self.cost_parent,
+        }
     }
 
     /// The SAH options for one termination mode.

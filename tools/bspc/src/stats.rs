@@ -37,16 +37,30 @@ pub fn run(a: Args) -> Outcome {
         println!("termination {termination:?}:");
         println!("  build            {:.1} ms (+ {:.1} ms ropes and rope trees)", built * 1e3, roped * 1e3);
         println!("  nodes            {} ({} interior)", s.nodes, s.nodes - s.leaves);
-        println!("  leaves (NC)      {} ({} empty, {:.1}%; {:.1}% of the volume)", s.leaves, s.empty_leaves,
-            100.0 * s.empty_leaves as f64 / s.leaves.max(1) as f64, 100.0 * s.empty_volume);
+        println!(
+            "  leaves (NC)      {} ({} empty, {:.1}%; {:.1}% of the volume)",
+            s.leaves,
+            s.empty_leaves,
+            100.0 * s.empty_leaves as f64 / s.leaves.max(1) as f64,
+            100.0 * s.empty_volume
+        );
         println!("  depth            {}", s.depth);
         println!("  references       {} ({:.3} per primitive)", s.refs, s.refs_per_primitive());
         println!("  SAH cost         {:.3}", s.sah_cost);
         println!("  neighbours/face  {:.3} (C(x) of Table 2)", s.neighbours_per_face());
-        println!("  rope-tree nodes  {} interior, {:.3} per interior BSP node", s.rope_tree_interior, s.rope_tree_ratio());
+        println!(
+            "  rope-tree nodes  {} interior, {:.3} per interior BSP node",
+            s.rope_tree_interior,
+            s.rope_tree_ratio()
+        );
         let all = bytes(&bsp);
-        println!("  bytes            {} without ropes, {} with rope trees ({:.2}×)", bare.iter().map(|x| x.1).sum::<usize>(), all.iter().map(|x| x.1).sum::<usize>(),
-            all.iter().map(|x| x.1).sum::<usize>() as f64 / bare.iter().map(|x| x.1).sum::<usize>().max(1) as f64);
+        println!(
+            "  bytes            {} without ropes, {} with rope trees ({:.2}×)",
+            bare.iter().map(|x| x.1).sum::<usize>(),
+            all.iter().map(|x| x.1).sum::<usize>(),
+            all.iter().map(|x| x.1).sum::<usize>() as f64
+                / bare.iter().map(|x| x.1).sum::<usize>().max(1) as f64
+        );
         for (name, b) in all {
             println!("    {name:<14} {b:>10} bytes");
         }
