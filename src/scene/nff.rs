@@ -14,6 +14,7 @@
 use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, read_text};
 use crate::layout::{Camera, Cone, Light, Material, Sphere};
 use glam::Vec3;
+use std::ops::RangeInclusive;
 use std::path::Path;
 
 /// Reads the NFF file at `path`; the scene is named after the file stem.
@@ -171,7 +172,7 @@ impl Tally {
     fn report(&self, what: &str, warnings: &mut Vec<String>) {
         if self.count > 0 {
             warnings.push(format!(
-                "{} {what} (first at line {})",
+                "{what}: {} (first at line {})",
                 self.count, self.first_line
             ));
         }
@@ -287,20 +288,19 @@ impl Parser<'_> {
         )
     }
 
-    /// The next token as a whole number in `min..=max`, for `what`.
-    fn whole(&mut self, what: &str, min: u64, max: u64, line: usize) -> Result<u64, SceneError> {
+    /// The next token as a whole number in `range`, for `what` (which says so).
+    fn whole(
+        &mut self,
+        what: &str,
+        range: RangeInclusive<u64>,
+        line: usize,
+    ) -> Result<u64, SceneError> {
         let Some(t) = self.lex.next() else {
-            return Err(self.eof(format!("expected {what} (line {line})")));
+            return Err(self.eof(format!("expected {what} for the entity at line {line}")));
         };
         match t.text.parse::<u64>() {
-            Ok(n) if (min..=max).contains(&n) => Ok(n),
-            _ => Err(self.error(
-                t.line,
-                format!(
-                    "expected {what}, a whole number from {min} to {max}, found '{}'",
-                    t.text
-                ),
-            )),
+            Ok(n) if range.contains(&n) => Ok(n),
+            _ => Err(self.error(t.line, format!("expected {what}, found '{}'", t.text))),
         }
     }
 
@@ -350,8 +350,17 @@ impl Parser<'_> {
             }
             "resolution" => {
                 self.view_line(line);
-                let w = self.whole("the image width", 1, 1 << 16, line)? as u32;
-                let h = self.whole("the image height", 1, 1 << 16, line)? as u32;
+                const SIZE: RangeInclusive<u64> = 1..=1 << 16;
+                let w = self.whole(
+                    "the image width (a whole number from 1 to 65536)",
+                    SIZE,
+                    line,
+                )? as u32;
+                let h = self.whole(
+                    "the image height (a whole number from 1 to 65536)",
+                    SIZE,
+                    line,
+                )? as u32;
                 self.view.resolution = Some([w, h]);
             }
             "l" => {
@@ -463,8 +472,8 @@ impl Parser<'_> {
         } else {
             "polygon"
         };
-        let what = format!("the vertex count of the {entity}");
-        let n = self.whole(&what, 0, u32::MAX as u64, line)? as usize;
+        let what = format!("the vertex count of the {entity} (a whole number)");
+        let n = self.whole(&what, 0..=u32::MAX.into(), line)? as usize;
         if n < 3 {
             return Err(self.error(
                 line,
