@@ -144,7 +144,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     }
     if degenerate > 0 {
         b.warnings.push(format!(
-            "{degenerate} triangles with no area kept (no ray hits them)"
+            "triangles with no area kept (no ray hits them): {degenerate}"
         ));
     }
     let name = path
@@ -178,9 +178,11 @@ fn material(m: &tobj::Material) -> Material {
 /// The error for a file tobj refused, with the line at fault when it can be found.
 fn obj_error(path: &Path, text: &str, e: LoadError) -> SceneError {
     let fault = match e {
-        LoadError::FaceVertexOutOfBounds => bad_index(text, 0, "v", "vertex"),
-        LoadError::FaceTexCoordOutOfBounds => bad_index(text, 1, "vt", "texture coordinate"),
-        LoadError::FaceNormalOutOfBounds => bad_index(text, 2, "vn", "normal"),
+        LoadError::FaceVertexOutOfBounds => bad_index(text, 0, "v", ["vertex", "vertices"]),
+        LoadError::FaceTexCoordOutOfBounds => {
+            bad_index(text, 1, "vt", ["texture coordinate", "texture coordinates"])
+        }
+        LoadError::FaceNormalOutOfBounds => bad_index(text, 2, "vn", ["normal", "normals"]),
         LoadError::PositionParseError
         | LoadError::ScalingByZeroError
         | LoadError::ColorParseError => {
@@ -257,8 +259,14 @@ fn valid_face_vertex(v: &str) -> bool {
 }
 
 /// The first face line with an index (part `slot` of `v/vt/vn`) that names no
-/// element of kind `keyword` defined before it, and a message saying so.
-fn bad_index(text: &str, slot: usize, keyword: &str, what: &str) -> Option<(usize, String)> {
+/// element of kind `keyword` (`one`, `many` in words) defined before it, and a
+/// message saying so.
+fn bad_index(
+    text: &str,
+    slot: usize,
+    keyword: &str,
+    [one, many]: [&str; 2],
+) -> Option<(usize, String)> {
     let mut defined = 0i64;
     for (i, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
@@ -277,7 +285,7 @@ fn bad_index(text: &str, slot: usize, keyword: &str, what: &str) -> Option<(usiz
                     let index = if x < 0 { defined + x } else { x - 1 };
                     if !(0..defined).contains(&index) {
                         let message = format!(
-                            "face vertex {} refers to {what} {x}, but {defined} {what}s are defined before this line",
+                            "face vertex {} refers to {one} {x}, but only {defined} {many} are defined before this line",
                             n + 1
                         );
                         return Some((i + 1, message));

@@ -1,0 +1,148 @@
+//! The OBJ reader on small hand-written files: quirks it accepts, materials, and
+//! errors that name the file and line.
+
+use ropebsp::layout::Material;
+use ropebsp::scene::{DEFAULT_MATERIAL, Scene, SceneError, obj};
+use std::path::{Path, PathBuf};
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+}
+
+fn has_warning(s: &Scene, part: &str) -> bool {
+    s.warnings.iter().any(|w| w.contains(part))
+}
+
+#[test]
+fn negative_indices_crlf_ngons_short_and_flat_faces() {
+    let s = obj::load(&data("quirks.obj")).unwrap();
+    assert_eq!(s.name, "quirks");
+    // A pentagon (3), a zero-area triangle (kept), a triangle; `f 1 2` and `l` skipped.
+    assert_eq!(s.geometry.triangles.len(), 5);
+    assert_eq!(s.len(), 5);
+    let fan: Vec<_> = s.geometry.triangles[..3].iter().map(|t| t.v).collect();
+    let (a, b, c, d, e) = (
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.5, 1.5, 0.0],
+        [0.0, 1.0, 0.0],
+    );
+    assert_eq!(fan, [[a, b, c], [a, c, d], [a, d, e]]);
+    assert_eq!(
+        s.geometry.triangles[3].v,
+        [[2.0, 0.0, 0.0], [3.0, 0.0, 0.0], [4.0, 0.0, 0.0]]
+    );
+    assert!(has_warning(&s, "missing.mtl not read"), "{:?}", s.warnings);
+    assert!(
+        has_warning(&s, "line 9: material 'nowhere' not found"),
+        "{:?}",
+        s.warnings
+    );
+    assert!(
+        has_warning(&s, "faces with fewer than 3 vertices skipped: 1"),
+        "{:?}",
+        s.warnings
+    );
+    assert!(
+        has_warning(&s, "triangles with no area kept (no ray hits them): 1"),
+        "{:?}",
+        s.warnings
+    );
+    assert!(
+        has_warning(&s, "polylines ('l') ignored: 1"),
+        "{:?}",
+        s.warnings
+    );
+    assert_eq!(s.camera, None);
+    assert!(s.lights.is_empty());
+    assert_eq!(s.materials, [DEFAULT_MATERIAL]);
+    assert!(s.material_of.iter().all(|&m| m == 0));
+}
+
+#[test]
+fn mtl_diffuse_colours_become_materials() {
+    let s = obj::load(&data("colored.obj")).unwrap();
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let red = Material {
+        color: [1.0, 0.0, 0.0],
+        kd: 1.0,
+        ks: 0.5,
+        shine: 20.0,
+        transmittance: 0.0,
+        ior: 1.0,
+    };
+    let blue = Material {
+        color: [0.0, 0.0, 1.0],
+        kd: 1.0,
+        ks: 0.0,
+        shine: 0.0,
+        transmittance: 0.75,
+        ior: 1.3,
+    };
+    assert_eq!(s.materials, [DEFAULT_MATERIAL, red, blue]);
+    assert_eq!(s.material_of, [0, 1, 2]);
+}
+
+#[test]
+fn broken_mtl_is_a_warning() {
+    let s = obj::load(&data("broken_mtl.obj")).unwrap();
+    assert_eq!(s.len(), 1);
+    assert!(has_warning(&s, "broken.mtl not read"), "{:?}", s.warnings);
+    assert_eq!(s.material_of, [0]);
+}
+
+fn syntax(r: Result<Scene, SceneError>) -> (PathBuf, usize, String) {
+    match r {
+        Err(SceneError::Syntax {
+            path,
+            line,
+            message,
+        }) => (path, line, message),
+        other => panic!("expected a syntax error, got {other:?}"),
+    }
+}
+
+#[test]
+fn index_out_of_range_names_file_and_line() {
+    let file = data("bad_index.obj");
+    let (path, line, message) = syntax(obj::load(&file));
+    assert_eq!((path, line), (file.clone(), 8));
+    assert_eq!(
+        message,
+        "face vertex 3 refers to vertex 5, but only 4 vertices are defined before this line"
+    );
+    let shown = obj::load(&file).unwrap_err().to_string();
+    assert!(shown.contains("bad_index.obj:8:"), "{shown}");
+}
+
+#[test]
+fn negative_index_out_of_range_names_file_and_line() {
+    let file = data("bad_negative.obj");
+    let (path, line, message) = syntax(obj::load(&file));
+    assert_eq!((path, line), (file, 4));
+    assert_eq!(
+        message,
+        "face vertex 3 refers to vertex -4, but only 3 vertices are defined before this line"
+    );
+}
+
+#[test]
+fn bad_number_names_the_line() {
+    let (_, line, message) = syntax(obj::load(&data("bad_number.obj")));
+    assert_eq!(line, 3);
+    assert!(
+        message.starts_with("expected 3 numbers after 'v'"),
+        "{message}"
+    );
+}
+
+#[test]
+fn missing_file_is_an_io_error() {
+    assert!(matches!(
+        obj::load(&data("absent.obj")),
+        Err(SceneError::Io { .. })
+    ));
+}
