@@ -19,7 +19,8 @@ fn has_warning(s: &Scene, part: &str) -> bool {
 fn negative_indices_crlf_ngons_short_and_flat_faces() {
     let s = obj::load(&data("quirks.obj")).unwrap();
     assert_eq!(s.name, "quirks");
-    // A pentagon (3), a zero-area triangle (kept), a triangle; `f 1 2` and `l` skipped.
+    // A pentagon (3), a zero-area triangle (kept), a triangle; `f 1 2`, a bare `f` and
+    // `l` skipped; one vertex with a colour among vertices without.
     assert_eq!(s.geometry.triangles.len(), 5);
     assert_eq!(s.len(), 5);
     let fan: Vec<_> = s.geometry.triangles[..3].iter().map(|t| t.v).collect();
@@ -42,7 +43,7 @@ fn negative_indices_crlf_ngons_short_and_flat_faces() {
         s.warnings
     );
     assert!(
-        has_warning(&s, "faces with fewer than 3 vertices skipped: 1"),
+        has_warning(&s, "faces with fewer than 3 vertices skipped: 2"),
         "{:?}",
         s.warnings
     );

@@ -24,14 +24,25 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     b.warnings.extend(utf8_warning);
 
     // tobj reads polylines (`l`) as faces: blank those lines, keeping the numbering.
+    // It also refuses a file where only some vertices carry a colour: drop colours.
     let mut polylines = 0;
     let mut filtered = String::with_capacity(text.len());
     for line in text.split_inclusive('\n') {
-        if line.split_whitespace().next() == Some("l") {
-            polylines += 1;
-            filtered.push_str(if line.ends_with('\n') { "\n" } else { "" });
-        } else {
-            filtered.push_str(line);
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("l") => polylines += 1,
+            Some("v") if words.clone().count() == 6 => {
+                let xyz: Vec<&str> = words.take(3).collect();
+                filtered.push_str("v ");
+                filtered.push_str(&xyz.join(" "));
+            }
+            _ => {
+                filtered.push_str(line);
+                continue;
+            }
+        }
+        if line.ends_with('\n') {
+            filtered.push('\n');
         }
     }
     if polylines > 0 {
@@ -56,6 +67,8 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
             LoadError::MaterialParseError
         })
     };
+    // Not `triangulate`: tobj would turn faces of 1 or 2 vertices into triangles
+    // with repeated corners, and fail on an `f` with none.
     let options = tobj::LoadOptions {
         single_index: true,
         ..Default::default()
