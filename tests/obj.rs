@@ -147,3 +147,12 @@ fn missing_file_is_an_io_error() {
         Err(SceneError::Io { .. })
     ));
 }
+
+#[test]
+fn infinite_coordinate_names_the_line() {
+    let (_, line, message) = syntax(obj::load(&data("infinite.obj")));
+    assert_eq!(
+        (line, message.as_str()),
+        (2, "a vertex coordinate is not a finite number")
+    );
+}

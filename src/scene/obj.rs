@@ -98,23 +98,13 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     for model in &models {
         let mesh = &model.mesh;
         if mesh.positions.iter().any(|x| !x.is_finite()) {
-            return Err(
-                match find_line(&text, |k, f| {
-                    k == "v"
-                        && f.iter()
-                            .any(|x| x.parse::<f32>().is_ok_and(|x| !x.is_finite()))
-                }) {
-                    Some(line) => SceneError::Syntax {
-                        path: path.to_path_buf(),
-                        line,
-                        message: "a vertex coordinate is not a finite number".into(),
-                    },
-                    None => SceneError::Obj {
-                        path: path.to_path_buf(),
-                        message: "a vertex coordinate is not a finite number".into(),
-                    },
-                },
-            );
+            let infinite = |x: &&str| x.parse::<f32>().is_ok_and(|x| !x.is_finite());
+            let line = find_line(&text, |k, f| k == "v" && f.iter().any(infinite));
+            return Err(fault(
+                path,
+                line,
+                "a vertex coordinate is not a finite number".into(),
+            ));
         }
         let m = mesh
             .material_id
@@ -234,6 +224,21 @@ fn obj_error(path: &Path, text: &str, e: LoadError) -> SceneError {
         None => SceneError::Obj {
             path: path.to_path_buf(),
             message: e.to_string(),
+        },
+    }
+}
+
+/// A syntax error at `line` if it is known, else an error naming only the file.
+fn fault(path: &Path, line: Option<usize>, message: String) -> SceneError {
+    match line {
+        Some(line) => SceneError::Syntax {
+            path: path.to_path_buf(),
+            line,
+            message,
+        },
+        None => SceneError::Obj {
+            path: path.to_path_buf(),
+            message,
         },
     }
 }
