@@ -24,14 +24,25 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     b.warnings.extend(utf8_warning);
 
     // tobj reads polylines (`l`) as faces: blank those lines, keeping the numbering.
+    // It also refuses a file where only some vertices carry a colour: drop colours.
     let mut polylines = 0;
     let mut filtered = String::with_capacity(text.len());
     for line in text.split_inclusive('\n') {
-        if line.split_whitespace().next() == Some("l") {
-            polylines += 1;
-            filtered.push_str(if line.ends_with('\n') { "\n" } else { "" });
-        } else {
-            filtered.push_str(line);
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("l") => polylines += 1,
+            Some("v") if words.clone().count() == 6 => {
+                let xyz: Vec<&str> = words.take(3).collect();
+                filtered.push_str("v ");
+                filtered.push_str(&xyz.join(" "));
+            }
+            _ => {
+                filtered.push_str(line);
+                continue;
+            }
+        }
+        if line.ends_with('\n') {
+            filtered.push('\n');
         }
     }
     if polylines > 0 {
@@ -56,6 +67,8 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
             LoadError::MaterialParseError
         })
     };
+    // Not `triangulate`: tobj would turn faces of 1 or 2 vertices into triangles
+    // with repeated corners, and fail on an `f` with none.
     let options = tobj::LoadOptions { single_index: true, ..Default::default() };
     let (models, materials) = tobj::load_obj_buf(&mut filtered.as_bytes(), &options, read_library)
         .map_err(|e| obj_error(path, &text, e))?;
@@ -82,21 +95,9 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     for model in &models {
         let mesh = &model.mesh;
         if mesh.positions.iter().any(|x| !x.is_finite()) {
-            return Err(
-                match find_line(&text, |k, f| {
-                    k == "v" && f.iter().any(|x| x.parse::<f32>().is_ok_and(|x| !x.is_finite()))
-                }) {
-                    Some(line) => SceneError::Syntax {
-                        path: path.to_path_buf(),
-                        line,
-                        message: "a vertex coordinate is not a finite number".into(),
-                    },
-                    None => SceneError::Obj {
-                        path: path.to_path_buf(),
-                        message: "a vertex coordinate is not a finite number".into(),
-                    },
-                },
-            );
+            let infinite = |x: &&str| x.parse::<f32>().is_ok_and(|x| !x.is_finite());
+            let line = find_line(&text, |k, f| k == "v" && f.iter().any(infinite));
+            return Err(fault(path, line, "a vertex coordinate is not a finite number".into()));
         }
         let m = mesh.material_id.filter(|&i| i < materials.len()).map_or(0, |i| i as u32 + 1);
         let pos = |i: u32| {
@@ -130,7 +131,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         b.warnings.push(format!("faces with fewer than 3 vertices skipped: {short}"));
     }
     if degenerate > 0 {
-        b.warnings.push(format!("{degenerate} triangles with no area kept (no ray hits them)"));
+        b.warnings.push(format!("triangles with no area kept (no ray hits them): {degenerate}"));
     }
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let scene = b.finish(name);
@@ -156,9 +157,11 @@ fn material(m: &tobj::Material) -> Material {
 /// The error for a file tobj refused, with the line at fault when it can be found.
 fn obj_error(path: &Path, text: &str, e: LoadError) -> SceneError {
     let fault = match e {
-        LoadError::FaceVertexOutOfBounds => bad_index(text, 0, "v", "vertex"),
-        LoadError::FaceTexCoordOutOfBounds => bad_index(text, 1, "vt", "texture coordinate"),
-        LoadError::FaceNormalOutOfBounds => bad_index(text, 2, "vn", "normal"),
+        LoadError::FaceVertexOutOfBounds => bad_index(text, 0, "v", ["vertex", "vertices"]),
+        LoadError::FaceTexCoordOutOfBounds => {
+            bad_index(text, 1, "vt", ["texture coordinate", "texture coordinates"])
+        }
+        LoadError::FaceNormalOutOfBounds => bad_index(text, 2, "vn", ["normal", "normals"]),
         LoadError::PositionParseError | LoadError::ScalingByZeroError | LoadError::ColorParseError => {
             find_line(text, |k, f| k == "v" && !valid_vertex(f)).map(|l| {
                 (l, "expected 3 numbers after 'v', then optionally a nonzero w or an r g b colour".into())
@@ -179,6 +182,14 @@ fn obj_error(path: &Path, text: &str, e: LoadError) -> SceneError {
     match fault {
         Some((line, message)) => SceneError::Syntax { path: path.to_path_buf(), line, message },
         None => SceneError::Obj { path: path.to_path_buf(), message: e.to_string() },
+    }
+}
+
+/// A syntax error at `line` if it is known, else an error naming only the file.
+fn fault(path: &Path, line: Option<usize>, message: String) -> SceneError {
+    match line {
+        Some(line) => SceneError::Syntax { path: path.to_path_buf(), line, message },
+        None => SceneError::Obj { path: path.to_path_buf(), message },
     }
 }
 
@@ -213,8 +224,9 @@ fn valid_face_vertex(v: &str) -> bool {
 }
 
 /// The first face line with an index (part `slot` of `v/vt/vn`) that names no
-/// element of kind `keyword` defined before it, and a message saying so.
-fn bad_index(text: &str, slot: usize, keyword: &str, what: &str) -> Option<(usize, String)> {
+/// element of kind `keyword` (`one`, `many` in words) defined before it, and a
+/// message saying so.
+fn bad_index(text: &str, slot: usize, keyword: &str, [one, many]: [&str; 2]) -> Option<(usize, String)> {
     let mut defined = 0i64;
     for (i, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
@@ -229,7 +241,7 @@ fn bad_index(text: &str, slot: usize, keyword: &str, what: &str) -> Option<(usiz
                     let index = if x < 0 { defined + x } else { x - 1 };
                     if !(0..defined).contains(&index) {
                         let message = format!(
-                            "face vertex {} refers to {what} {x}, but {defined} {what}s are defined before this line",
+                            "face vertex {} refers to {one} {x}, but only {defined} {many} are defined before this line",
                             n + 1
                         );
                         return Some((i + 1, message));
