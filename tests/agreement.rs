@@ -26,7 +26,7 @@ fn agree(scene: &Scene, size: u32, random: usize) {
             for t in check(tracer, &work) {
                 assert!(
                     t.disagreements == 0 && t.errors == 0,
-                    "{} {termination:?} {}: {} disagreements, {} errors of {} rays; first: {}",
+                    "{} {termination:?} {} {}: {} disagreements, {} errors of {} rays; first: {}",
                     scene.name,
                     tracer.name(),
                     t.kind.name(),

@@ -112,19 +112,25 @@ impl From<Aabb> for PackedAabb {
 mod tests {
     use super::*;
 
+    /// The interval, with the far end rounded to three decimals (it is widened by
+    /// a few ulps).
+    fn clip(b: &Aabb, r: &Ray) -> Option<(f32, f32)> {
+        b.clip(r).map(|(t0, t1)| (t0, (t1 * 1000.0).round() / 1000.0))
+    }
+
     #[test]
     fn clip_handles_zero_direction_components() {
         let b = Aabb::new(Vec3::ZERO, Vec3::ONE);
         for zero in [0.0f32, -0.0] {
             // Inside the x slab, moving along y only.
             let r = Ray::new(Vec3::new(0.5, -1.0, 0.5), Vec3::new(zero, 1.0, zero));
-            assert_eq!(b.clip(&r), Some((1.0, 2.0)));
+            assert_eq!(clip(&b, &r), Some((1.0, 2.0)));
             // Outside the x slab: never enters.
             let r = Ray::new(Vec3::new(1.5, -1.0, 0.5), Vec3::new(zero, 1.0, zero));
-            assert_eq!(b.clip(&r), None);
+            assert_eq!(clip(&b, &r), None);
             // In the face plane x = 0: the closed box holds it.
             let r = Ray::new(Vec3::new(0.0, -1.0, 0.5), Vec3::new(zero, 1.0, zero));
-            assert_eq!(b.clip(&r), Some((1.0, 2.0)));
+            assert_eq!(clip(&b, &r), Some((1.0, 2.0)));
         }
     }
 

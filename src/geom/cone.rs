@@ -8,6 +8,9 @@ use glam::Vec3;
 /// With the unit axis `w` from base `b` to apex, height `z = (p − b)·w` in `[0, h]`
 /// and radius `r(z) = r_b + k z`, `k = (r_a − r_b) / h`, a surface point satisfies
 /// `|(p − b)⊥|² = r(z)²`; along the ray this is a quadratic in `t`.
+///
+/// The quadratic is solved from the ray's point closest to the cone's centre, so
+/// that distant origins lose no precision to cancellation.
 #[inline]
 pub fn intersect_cone(c: &Cone, ray: &Ray) -> Option<f32> {
     let base = v3(c.base);
@@ -15,33 +18,39 @@ pub fn intersect_cone(c: &Cone, ray: &Ray) -> Option<f32> {
     let h = axis.length();
     let w = axis / h;
     let k = (c.apex_radius - c.base_radius) / h;
-    let oc = ray.origin - base;
+    let t_c = -(ray.origin - (base + axis * 0.5)).dot(ray.dir) / ray.dir.length_squared();
+    let oc = ray.origin + ray.dir * t_c - base;
     let (zo, zd) = (oc.dot(w), ray.dir.dot(w));
     let (op, dp) = (oc - w * zo, ray.dir - w * zd);
     let ro = c.base_radius + k * zo;
     let a = dp.length_squared() - k * k * zd * zd;
     let b = op.dot(dp) - k * ro * zd;
     let cc = op.length_squared() - ro * ro;
-    let on_surface = |t: f32| {
-        let z = zo + t * zd;
-        ray.accepts(t) && (0.0..=h).contains(&z)
+    let on_surface = |s: f32| {
+        let z = zo + s * zd;
+        ray.accepts(t_c + s) && (0.0..=h).contains(&z)
     };
-    if a == 0.0 {
+    let (near, far) = if a == 0.0 {
         // One root: the ray is parallel to a generating line (or to a cylinder's axis).
         if b == 0.0 {
             return None;
         }
-        let t = -cc / (2.0 * b);
-        return on_surface(t).then_some(t);
+        let s = -cc / (2.0 * b);
+        (s, s)
+    } else {
+        let disc = b * b - a * cc;
+        if disc.is_nan() || disc < 0.0 {
+            return None;
+        }
+        let root = disc.sqrt();
+        let (s1, s2) = ((-b - root) / a, (-b + root) / a);
+        if s1 <= s2 { (s1, s2) } else { (s2, s1) }
+    };
+    if on_surface(near) {
+        Some(t_c + near)
+    } else {
+        on_surface(far).then_some(t_c + far)
     }
-    let disc = b * b - a * cc;
-    if disc.is_nan() || disc < 0.0 {
-        return None;
-    }
-    let root = disc.sqrt();
-    let (t1, t2) = ((-b - root) / a, (-b + root) / a);
-    let (near, far) = if t1 <= t2 { (t1, t2) } else { (t2, t1) };
-    if on_surface(near) { Some(near) } else { on_surface(far).then_some(far) }
 }
 
 /// The exact bounding box of an open cone: the union of the boxes of its two end

@@ -4,22 +4,27 @@ use glam::Vec3;
 
 /// The ray parameter of the nearer hit on a sphere that lies in the ray's interval
 /// (two-sided: from inside, the far hit).
+///
+/// Solved about the ray's point closest to the centre, `t_c`, as `t_c ± h` with
+/// the half chord `h` from the distance `l` of that point to the centre: no
+/// cancellation for distant origins and small spheres, where `|o − c|² − r²` in
+/// `f32` loses the radius entirely (Haines et al., Ray Tracing Gems, ch. 7).
 #[inline]
 pub fn intersect_sphere(s: &Sphere, ray: &Ray) -> Option<f32> {
     let oc = ray.origin - v3(s.center);
     let a = ray.dir.length_squared();
-    let b = oc.dot(ray.dir);
-    let c = oc.length_squared() - s.radius * s.radius;
-    let disc = b * b - a * c;
+    let t_c = -oc.dot(ray.dir) / a;
+    let l = oc + ray.dir * t_c;
+    let disc = s.radius * s.radius - l.length_squared();
     if disc.is_nan() || disc < 0.0 {
         return None;
     }
-    let root = disc.sqrt();
-    let near = (-b - root) / a;
+    let h = (disc / a).sqrt();
+    let near = t_c - h;
     if ray.accepts(near) {
         return Some(near);
     }
-    let far = (-b + root) / a;
+    let far = t_c + h;
     ray.accepts(far).then_some(far)
 }
 
