@@ -46,11 +46,7 @@ pub fn intersect_cone(c: &Cone, ray: &Ray) -> Option<f32> {
         let (s1, s2) = ((-b - root) / a, (-b + root) / a);
         if s1 <= s2 { (s1, s2) } else { (s2, s1) }
     };
-    if on_surface(near) {
-        Some(t_c + near)
-    } else {
-        on_surface(far).then_some(t_c + far)
-    }
+    if on_surface(near) { Some(t_c + near) } else { on_surface(far).then_some(t_c + far) }
 }
 
 /// The exact bounding box of an open cone: the union of the boxes of its two end
