@@ -149,3 +149,19 @@ fn matches_the_naive_builder_on_generated_scenes() {
     }
     compare(&b.finish("mixed"));
 }
+
+#[test]
+fn the_tree_does_not_depend_on_the_thread_count() {
+    let scene = load("spd:tetra:7").unwrap();
+    let g = scene.view();
+    let opts = sah::SahOptions { parallel_above: 256, ..Default::default() };
+    let build = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| sah::build(&g, &opts))
+    };
+    let (one, three) = (build(1), build(3));
+    assert_eq!(&one.nodes[..], &three.nodes[..]);
+    assert_eq!(&one.leaves[..], &three.leaves[..]);
+    assert_eq!(&one.refs[..], &three.refs[..]);
+    assert_eq!(&one.refs[..], &sah::build(&g, &sah::SahOptions::default()).refs[..]);
+}
