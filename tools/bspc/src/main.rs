@@ -1,5 +1,6 @@
 //! `bspc`: build, check, inspect and benchmark ropebsp BSP trees.
 
+mod bench;
 mod check;
 mod options;
 mod stats;
@@ -21,6 +22,8 @@ enum Command {
     Check(check::Args),
     /// Print the tree's numbers: nodes, leaves, depth, references, ropes, bytes.
     Stats(stats::Args),
+    /// Measure our traversals against the baselines on the same rays.
+    Bench(bench::Args),
 }
 
 fn main() -> ExitCode {
@@ -28,6 +31,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check(a) => check::run(a),
         Command::Stats(a) => stats::run(a),
+        Command::Bench(a) => bench::run(a),
     };
     match result {
         Ok(code) => code,

@@ -1,0 +1,430 @@
+//! `bspc bench`: our traversals against the baselines on the same rays, in the
+//! same run: build time, bytes per primitive, and rays per second per ray kind at
+//! each thread count, structures traced in alternation, median of the repetitions.
+
+use crate::options::{BuildArgs, Outcome, describe, load_scene};
+use clap::Args as ClapArgs;
+use rayon::prelude::*;
+use ropebsp::build::{Bsp, Termination, ropes::add_ropes, sah};
+use ropebsp::check::{camera_of, lights_of, ray_bounds};
+use ropebsp::geom::{GeometryView, Hit, Ray};
+use ropebsp::rays::{eye_rays, random_rays};
+use ropebsp::scene::Scene;
+use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
+use ropebsp::view::RopeMode;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Arguments of `bspc bench`.
+#[derive(ClapArgs)]
+pub struct Args {
+    /// Scenes: .nff or .obj files, or built-in generators such as spd:balls:4.
+    #[arg(required = true)]
+    scenes: Vec<String>,
+    /// Baselines to measure against (obvhs, embree).
+    #[arg(long, value_delimiter = ',', default_value = "obvhs")]
+    baseline: Vec<String>,
+    /// Thread counts to trace with.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    threads: Vec<usize>,
+    /// Repetitions; the median is reported.
+    #[arg(long, default_value_t = 3)]
+    reps: usize,
+    /// Eye rays through the pixel corners of a SIZE × SIZE image.
+    #[arg(long, default_value_t = 512)]
+    size: u32,
+    /// Random rays.
+    #[arg(long, default_value_t = 100_000)]
+    rays: usize,
+    /// Print one JSON object per scene instead of tables.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    build: BuildArgs,
+}
+
+/// The ray kinds of a benchmark.
+const KINDS: [&str; 4] = ["eye", "shadow", "reflection", "random"];
+
+/// The rays of one scene: eye and random rays, and the shadow and reflection rays of
+/// the eye-ray hits with the leaf each parent ray terminated in.
+struct Rays {
+    eye: Vec<Ray>,
+    random: Vec<Ray>,
+    shadow: Vec<(Ray, Option<u32>)>,
+    reflection: Vec<(Ray, Option<u32>)>,
+}
+
+impl Rays {
+    fn new(scene: &Scene, trees: &dyn Tracer, size: u32, random: usize) -> Rays {
+        let g = scene.view();
+        let eye = eye_rays(&camera_of(scene), size);
+        let bounds = ray_bounds(scene);
+        let eps = 1e-4 * bounds.extent().length();
+        let lights = lights_of(scene);
+        let (mut shadow, mut reflection) = (Vec::new(), Vec::new());
+        for r in &eye {
+            let Ok(t) = trees.closest(r, None) else { continue };
+            let Some(h) = t.hit else { continue };
+            let p = r.at(h.t);
+            for &l in &lights {
+                let d = l - p;
+                shadow.push((Ray::segment(p, d, eps / d.length().max(eps), 1.0), t.leaf));
+            }
+            let n = g.normal(h.prim, p);
+            let d = r.dir.normalize();
+            reflection.push((Ray::segment(p, d - n * 2.0 * d.dot(n), eps, f32::INFINITY), t.leaf));
+        }
+        Rays { eye, random: random_rays(&bounds, random, 1), shadow, reflection }
+    }
+
+    fn len(&self, kind: usize) -> usize {
+        [self.eye.len(), self.shadow.len(), self.reflection.len(), self.random.len()][kind]
+    }
+}
+
+/// Something measured: one of ours, or a baseline.
+struct Subject<'a> {
+    name: String,
+    build_ms: f64,
+    bytes: usize,
+    geometry_bytes: usize,
+    query: Box<dyn Query + 'a>,
+}
+
+/// The two queries, with the start leaf that only rope traversals use.
+trait Query: Sync {
+    fn closest(&self, ray: &Ray, start: Option<u32>) -> Option<Hit>;
+    fn occluded(&self, ray: &Ray, start: Option<u32>) -> bool;
+}
+
+impl<T: Tracer> Query for T {
+    fn closest(&self, ray: &Ray, start: Option<u32>) -> Option<Hit> {
+        Tracer::closest(self, ray, start).ok().and_then(|t| t.hit)
+    }
+    fn occluded(&self, ray: &Ray, start: Option<u32>) -> bool {
+        Tracer::occluded(self, ray, start).unwrap_or(false)
+    }
+}
+
+#[cfg(any(feature = "obvhs", feature = "embree"))]
+struct Base<B>(B);
+
+#[cfg(any(feature = "obvhs", feature = "embree"))]
+impl<B: ropebsp::baseline::Baseline> Query for Base<B> {
+    fn closest(&self, ray: &Ray, _: Option<u32>) -> Option<Hit> {
+        self.0.closest(ray)
+    }
+    fn occluded(&self, ray: &Ray, _: Option<u32>) -> bool {
+        self.0.occluded(ray)
+    }
+}
+
+/// The hits of `q` on rays of `kind`, traced with the current thread pool.
+fn trace(q: &dyn Query, rays: &Rays, kind: usize) -> usize {
+    match kind {
+        0 => {
+            rays.eye.par_chunks(256).map(|c| c.iter().filter(|r| q.closest(r, None).is_some()).count()).sum()
+        }
+        1 => rays.shadow.par_chunks(256).map(|c| c.iter().filter(|(r, l)| q.occluded(r, *l)).count()).sum(),
+        2 => rays
+            .reflection
+            .par_chunks(256)
+            .map(|c| c.iter().filter(|(r, l)| q.closest(r, *l).is_some()).count())
+            .sum(),
+        _ => rays
+            .random
+            .par_chunks(256)
+            .map(|c| c.iter().filter(|r| q.closest(r, None).is_some()).count())
+            .sum(),
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Builds our three structures: the tree alone, with ropes, with rope trees.
+fn ours(g: &GeometryView<'_>, a: &Args) -> ([Bsp; 3], [f64; 3]) {
+    let opts = a.build.sah(Termination::Auto);
+    let mut times = [Vec::new(), Vec::new(), Vec::new()];
+    let mut out = None;
+    for _ in 0..a.reps.max(1) {
+        let t = Instant::now();
+        let base = sah::build(g, &opts);
+        let base_ms = t.elapsed().as_secs_f64() * 1e3;
+        let mut built = [base.clone(), base.clone(), base];
+        for (i, mode) in [(1, RopeMode::Ropes), (2, RopeMode::Trees)] {
+            let t = Instant::now();
+            add_ropes(&mut built[i], mode);
+            times[i].push(base_ms + t.elapsed().as_secs_f64() * 1e3);
+        }
+        times[0].push(base_ms);
+        out = Some(built);
+    }
+    let [a0, a1, a2] = times;
+    (out.expect("at least one repetition"), [median(a0), median(a1), median(a2)])
+}
+
+fn bsp_bytes(b: &Bsp) -> usize {
+    use std::mem::size_of_val;
+    size_of_val(&b.nodes[..])
+        + size_of_val(&b.leaves[..])
+        + size_of_val(&b.refs[..])
+        + size_of_val(&b.ropes[..])
+        + size_of_val(&b.leaf_boxes[..])
+        + size_of_val(&b.rope_nodes[..])
+}
+
+fn geometry_bytes(g: &GeometryView<'_>) -> usize {
+    use std::mem::size_of_val;
+    size_of_val(g.triangles)
+        + size_of_val(g.polygons)
+        + size_of_val(g.polygon_vertices)
+        + size_of_val(g.spheres)
+        + size_of_val(g.cones)
+}
+
+/// The baselines asked for, built `reps` times (the median build time is kept).
+fn baselines<'g>(g: &GeometryView<'g>, a: &Args) -> Result<Vec<Subject<'g>>, Box<dyn std::error::Error>> {
+    let mut out = Vec::new();
+    for name in &a.baseline {
+        out.extend(baseline(g, name, a.reps)?);
+    }
+    Ok(out)
+}
+
+/// The variants of one baseline library.
+fn baseline<'g>(
+    g: &GeometryView<'g>,
+    name: &str,
+    reps: usize,
+) -> Result<Vec<Subject<'g>>, Box<dyn std::error::Error>> {
+    match name {
+        #[cfg(feature = "obvhs")]
+        "obvhs" => {
+            use ropebsp::baseline::Baseline;
+            use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
+            let info = |b: &dyn Baseline| (b.name(), b.bytes(), b.geometry_bytes());
+            let mut out = Vec::new();
+            for preset in ObvhsPreset::ALL {
+                out.push(timed_build(
+                    reps,
+                    || ObvhsBvh2::build(g, preset),
+                    |b| info(b),
+                    |b| Box::new(Base(b)),
+                )?);
+                out.push(timed_build(
+                    reps,
+                    || ObvhsCwBvh::build(g, preset),
+                    |b| info(b),
+                    |b| Box::new(Base(b)),
+                )?);
+            }
+            Ok(out)
+        }
+        #[cfg(feature = "embree")]
+        "embree" => {
+            use ropebsp::baseline::Baseline;
+            use ropebsp::baseline::embree::{Embree, EmbreeQuality};
+            let info = |b: &dyn Baseline| (b.name(), b.bytes(), b.geometry_bytes());
+            [EmbreeQuality::Medium, EmbreeQuality::High]
+                .into_iter()
+                .map(|q| timed_build(reps, || Embree::build(g, q), |b| info(b), |b| Box::new(Base(b))))
+                .collect()
+        }
+        other => {
+            let _ = (g, reps);
+            Err(format!("unknown or disabled baseline '{other}' (this bspc has: {})", enabled()).into())
+        }
+    }
+}
+
+/// The baselines this build of bspc has.
+fn enabled() -> &'static str {
+    match (cfg!(feature = "obvhs"), cfg!(feature = "embree")) {
+        (true, true) => "obvhs, embree",
+        (true, false) => "obvhs",
+        (false, true) => "embree",
+        (false, false) => "none",
+    }
+}
+
+#[cfg(any(feature = "obvhs", feature = "embree"))]
+fn timed_build<'g, B, E: std::error::Error + 'static>(
+    reps: usize,
+    build: impl Fn() -> Result<B, E>,
+    info: impl Fn(&B) -> (&'static str, usize, usize),
+    wrap: impl FnOnce(B) -> Box<dyn Query + 'g>,
+) -> Result<Subject<'g>, Box<dyn std::error::Error>> {
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..reps.max(1) {
+        let t = Instant::now();
+        let b = build()?;
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+        last = Some(b);
+    }
+    let b = last.expect("at least one repetition");
+    let (name, bytes, geometry_bytes) = info(&b);
+    Ok(Subject { name: name.to_string(), build_ms: median(times), bytes, geometry_bytes, query: wrap(b) })
+}
+
+pub fn run(a: Args) -> Outcome {
+    let mut failed = false;
+    for spec in &a.scenes {
+        let scene = load_scene(spec)?;
+        let g = scene.view();
+        let ([base, ropes, trees], build_ms) = ours(&g, &a);
+        let rays = Rays::new(&scene, &RopeTracer(trees.view(g)), a.size, a.rays);
+        let geo = geometry_bytes(&g);
+        let mut subjects = vec![
+            Subject {
+                name: "stack".into(),
+                build_ms: build_ms[0],
+                bytes: bsp_bytes(&base),
+                geometry_bytes: 0,
+                query: Box::new(StackTracer(base.view(g))),
+            },
+            Subject {
+                name: "ropes".into(),
+                build_ms: build_ms[1],
+                bytes: bsp_bytes(&ropes),
+                geometry_bytes: 0,
+                query: Box::new(RopeTracer(ropes.view(g))),
+            },
+            Subject {
+                name: "rope-trees".into(),
+                build_ms: build_ms[2],
+                bytes: bsp_bytes(&trees),
+                geometry_bytes: 0,
+                query: Box::new(RopeTracer(trees.view(g))),
+            },
+        ];
+        let ours_count = subjects.len();
+        subjects.extend(baselines(&g, &a)?);
+        // samples[subject][threads][kind]: seconds per repetition; hits likewise.
+        let mut samples = vec![vec![vec![Vec::new(); KINDS.len()]; a.threads.len()]; subjects.len()];
+        let mut hits = vec![[0usize; 4]; subjects.len()];
+        for (ti, &threads) in a.threads.iter().enumerate() {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+            for _ in 0..a.reps.max(1) {
+                for (si, s) in subjects.iter().enumerate() {
+                    for kind in 0..KINDS.len() {
+                        let t = Instant::now();
+                        let h = pool.install(|| trace(s.query.as_ref(), &rays, kind));
+                        samples[si][ti][kind].push(t.elapsed().as_secs_f64());
+                        hits[si][kind] = h;
+                    }
+                }
+            }
+        }
+        let mrays =
+            |si: usize, ti: usize, k: usize| rays.len(k) as f64 / median(samples[si][ti][k].clone()) / 1e6;
+        let agree = hits.iter().all(|h| *h == hits[0]);
+        failed |= !agree;
+        let n = scene.len().max(1) as f64;
+        if a.json {
+            print_json(&scene, &a, &subjects, &rays, &hits, &mrays, geo);
+            continue;
+        }
+        println!("{}", describe(&scene));
+        println!(
+            "rays: {} eye, {} shadow, {} reflection, {} random; hits {} across all structures",
+            rays.len(0),
+            rays.len(1),
+            rays.len(2),
+            rays.len(3),
+            if agree { "agree" } else { "DIFFER" }
+        );
+        print!("{:<24} {:>9} {:>8} {:>8}", "structure", "build ms", "B/prim", "+geom");
+        for &t in &a.threads {
+            for k in KINDS {
+                print!(" {:>9}", format!("{k}@{t}"));
+            }
+        }
+        println!("   (Mrays/s)");
+        for (si, s) in subjects.iter().enumerate() {
+            print!(
+                "{:<24} {:>9.1} {:>8.1} {:>8.1}",
+                s.name,
+                s.build_ms,
+                s.bytes as f64 / n,
+                (s.bytes + s.geometry_bytes.max(geo)) as f64 / n
+            );
+            for ti in 0..a.threads.len() {
+                for k in 0..KINDS.len() {
+                    print!(" {:>9.3}", mrays(si, ti, k));
+                }
+            }
+            println!();
+        }
+        if subjects.len() > ours_count {
+            print!("{:<24} {:>9} {:>8} {:>8}", "ratio to best baseline", "", "", "");
+            for ti in 0..a.threads.len() {
+                for k in 0..KINDS.len() {
+                    let best = (ours_count..subjects.len()).map(|si| mrays(si, ti, k)).fold(0.0, f64::max);
+                    print!(
+                        " {:>9}",
+                        format!(
+                            "{:.2}",
+                            (0..ours_count).map(|si| mrays(si, ti, k)).fold(f64::INFINITY, f64::min) / best
+                        )
+                    );
+                }
+            }
+            println!("   (the slowest of ours / the fastest baseline)");
+        }
+        for (si, s) in subjects.iter().enumerate() {
+            if hits[si] != hits[0] {
+                println!(
+                    "  {} hits {:?} differ from {} hits {:?}",
+                    s.name, hits[si], subjects[0].name, hits[0]
+                );
+            }
+        }
+        println!();
+    }
+    Ok(if failed { ExitCode::FAILURE } else { ExitCode::SUCCESS })
+}
+
+fn print_json(
+    scene: &Scene,
+    a: &Args,
+    subjects: &[Subject<'_>],
+    rays: &Rays,
+    hits: &[[usize; 4]],
+    mrays: &dyn Fn(usize, usize, usize) -> f64,
+    geo: usize,
+) {
+    let mut out = format!(
+        "{{\"scene\":{:?},\"primitives\":{},\"geometry_bytes\":{geo},\"rays\":{{\"eye\":{},\"shadow\":{},\"reflection\":{},\"random\":{}}},\"structures\":[",
+        scene.name,
+        scene.len(),
+        rays.len(0),
+        rays.len(1),
+        rays.len(2),
+        rays.len(3)
+    );
+    for (si, s) in subjects.iter().enumerate() {
+        if si > 0 {
+            out.push(',');
+        }
+        out += &format!(
+            "{{\"name\":{:?},\"build_ms\":{:.3},\"bytes\":{},\"hits\":{:?},\"mrays_per_s\":{{",
+            s.name, s.build_ms, s.bytes, hits[si]
+        );
+        for (ti, t) in a.threads.iter().enumerate() {
+            if ti > 0 {
+                out.push(',');
+            }
+            let per_kind: Vec<String> =
+                (0..KINDS.len()).map(|k| format!("\"{}\":{:.4}", KINDS[k], mrays(si, ti, k))).collect();
+            out += &format!("\"{t}\":{{{}}}", per_kind.join(","));
+        }
+        out += "}}";
+    }
+    out += "]}";
+    println!("{out}");
+}
