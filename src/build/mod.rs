@@ -97,6 +97,24 @@ pub struct Bsp {
 }
 
 impl Bsp {
+    /// The bytes of each array, by name.
+    pub fn arrays(&self) -> [(&'static str, usize); 6] {
+        use std::mem::size_of_val;
+        [
+            ("nodes", size_of_val(&self.nodes[..])),
+            ("leaves", size_of_val(&self.leaves[..])),
+            ("references", size_of_val(&self.refs[..])),
+            ("ropes", size_of_val(&self.ropes[..])),
+            ("leaf boxes", size_of_val(&self.leaf_boxes[..])),
+            ("rope trees", size_of_val(&self.rope_nodes[..])),
+        ]
+    }
+
+    /// The bytes of all arrays.
+    pub fn bytes(&self) -> usize {
+        self.arrays().iter().map(|a| a.1).sum()
+    }
+
     /// The view that traversal reads, over `geometry` (the primitives it was built on).
     pub fn view<'a>(&'a self, geometry: GeometryView<'a>) -> BspView<'a> {
         BspView {

@@ -80,6 +80,23 @@ impl<'a> GeometryView<'a> {
         self.ends[2] as usize + self.cones.len()
     }
 
+    /// The bytes of each primitive array, by name.
+    pub fn arrays(&self) -> [(&'static str, usize); 5] {
+        use std::mem::size_of_val;
+        [
+            ("triangles", size_of_val(self.triangles)),
+            ("polygons", size_of_val(self.polygons)),
+            ("polygon vertices", size_of_val(self.polygon_vertices)),
+            ("spheres", size_of_val(self.spheres)),
+            ("cones", size_of_val(self.cones)),
+        ]
+    }
+
+    /// The bytes of all primitive arrays.
+    pub fn bytes(&self) -> usize {
+        self.arrays().iter().map(|a| a.1).sum()
+    }
+
     /// Is there no primitive at all?
     pub fn is_empty(&self) -> bool {
         self.len() == 0

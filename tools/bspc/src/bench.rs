@@ -167,25 +167,6 @@ fn ours(g: &GeometryView<'_>, a: &Args) -> ([Bsp; 3], [f64; 3]) {
     (out.expect("at least one repetition"), [median(a0), median(a1), median(a2)])
 }
 
-fn bsp_bytes(b: &Bsp) -> usize {
-    use std::mem::size_of_val;
-    size_of_val(&b.nodes[..])
-        + size_of_val(&b.leaves[..])
-        + size_of_val(&b.refs[..])
-        + size_of_val(&b.ropes[..])
-        + size_of_val(&b.leaf_boxes[..])
-        + size_of_val(&b.rope_nodes[..])
-}
-
-fn geometry_bytes(g: &GeometryView<'_>) -> usize {
-    use std::mem::size_of_val;
-    size_of_val(g.triangles)
-        + size_of_val(g.polygons)
-        + size_of_val(g.polygon_vertices)
-        + size_of_val(g.spheres)
-        + size_of_val(g.cones)
-}
-
 /// The baselines asked for, built `reps` times (the median build time is kept).
 fn baselines<'g>(g: &GeometryView<'g>, a: &Args) -> Result<Vec<Subject<'g>>, Box<dyn std::error::Error>> {
     let mut out = Vec::new();
@@ -278,26 +259,26 @@ pub fn run(a: Args) -> Outcome {
         let g = scene.view();
         let ([base, ropes, trees], build_ms) = ours(&g, &a);
         let rays = Rays::new(&scene, &RopeTracer(trees.view(g)), a.size, a.rays);
-        let geo = geometry_bytes(&g);
+        let geo = g.bytes();
         let mut subjects = vec![
             Subject {
                 name: "stack".into(),
                 build_ms: build_ms[0],
-                bytes: bsp_bytes(&base),
+                bytes: base.bytes(),
                 geometry_bytes: 0,
                 query: Box::new(StackTracer(base.view(g))),
             },
             Subject {
                 name: "ropes".into(),
                 build_ms: build_ms[1],
-                bytes: bsp_bytes(&ropes),
+                bytes: ropes.bytes(),
                 geometry_bytes: 0,
                 query: Box::new(RopeTracer(ropes.view(g))),
             },
             Subject {
                 name: "rope-trees".into(),
                 build_ms: build_ms[2],
-                bytes: bsp_bytes(&trees),
+                bytes: trees.bytes(),
                 geometry_bytes: 0,
                 query: Box::new(RopeTracer(trees.view(g))),
             },

@@ -2,6 +2,7 @@
 
 mod bench;
 mod check;
+mod mem;
 mod options;
 mod stats;
 
@@ -24,6 +25,8 @@ enum Command {
     Stats(stats::Args),
     /// Measure our traversals against the baselines on the same rays.
     Bench(bench::Args),
+    /// The memory footprint of every structure, array by array, beside the baselines.
+    Mem(mem::Args),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +35,7 @@ fn main() -> ExitCode {
         Command::Check(a) => check::run(a),
         Command::Stats(a) => stats::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Mem(a) => mem::run(a),
     };
     match result {
         Ok(code) => code,

@@ -3,7 +3,7 @@
 use crate::options::{BuildArgs, Outcome, TerminationArg, describe, load_scene};
 use clap::Args as ClapArgs;
 use ropebsp::build::stats::TreeStats;
-use ropebsp::build::{Bsp, ropes::add_ropes, sah};
+use ropebsp::build::{ropes::add_ropes, sah};
 use ropebsp::view::RopeMode;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -29,7 +29,7 @@ pub fn run(a: Args) -> Outcome {
         let t = Instant::now();
         let mut bsp = sah::build(&g, &a.build.sah(termination));
         let built = t.elapsed().as_secs_f64();
-        let bare = bytes(&bsp);
+        let bare = bsp.bytes();
         let t = Instant::now();
         add_ropes(&mut bsp, RopeMode::Trees);
         let roped = t.elapsed().as_secs_f64();
@@ -53,30 +53,14 @@ pub fn run(a: Args) -> Outcome {
             s.rope_tree_interior,
             s.rope_tree_ratio()
         );
-        let all = bytes(&bsp);
+        let all = bsp.bytes();
         println!(
-            "  bytes            {} without ropes, {} with rope trees ({:.2}×)",
-            bare.iter().map(|x| x.1).sum::<usize>(),
-            all.iter().map(|x| x.1).sum::<usize>(),
-            all.iter().map(|x| x.1).sum::<usize>() as f64
-                / bare.iter().map(|x| x.1).sum::<usize>().max(1) as f64
+            "  bytes            {bare} without ropes, {all} with rope trees ({:.2}×)",
+            all as f64 / bare.max(1) as f64
         );
-        for (name, b) in all {
+        for (name, b) in bsp.arrays() {
             println!("    {name:<14} {b:>10} bytes");
         }
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// The bytes of each array of a tree.
-fn bytes(bsp: &Bsp) -> Vec<(&'static str, usize)> {
-    use std::mem::size_of_val;
-    vec![
-        ("nodes", size_of_val(&bsp.nodes[..])),
-        ("leaves", size_of_val(&bsp.leaves[..])),
-        ("references", size_of_val(&bsp.refs[..])),
-        ("ropes", size_of_val(&bsp.ropes[..])),
-        ("leaf boxes", size_of_val(&bsp.leaf_boxes[..])),
-        ("rope trees", size_of_val(&bsp.rope_nodes[..])),
-    ]
 }
