@@ -220,6 +220,89 @@ packed! {
     }
 }
 
+packed! {
+    /// The fixed 64-byte header at the start of a `.bsp` file (`format/SPEC.md`, "Header").
+    pub struct FileHeader {
+        /// `b"ROPEBSP\0"`.
+        pub magic: [u8; 8],
+        /// Major version: a reader refuses a major version it does not know.
+        pub major: u16,
+        /// Minor version: a reader reads any minor version of a major it knows.
+        pub minor: u16,
+        /// `0x0102_0304`, so a file written in the other byte order is told apart.
+        pub endian: u32,
+        /// Low 16 bits: optional features (ignored when unknown); high 16 bits:
+        /// required features (a reader refuses a file with one it does not know).
+        pub flags: u32,
+        /// Entries in the section table that follows the header.
+        pub section_count: u32,
+        /// The length of the whole file in bytes.
+        pub file_length: u64,
+        /// CRC32C of the header (with this field zero) followed by the section table.
+        pub header_crc: u32,
+        /// Zero.
+        pub reserved: [u8; 28],
+    }
+}
+
+packed! {
+    /// One entry of the section table (`format/SPEC.md`, "Section table"): 40 bytes.
+    pub struct SectionEntry {
+        /// What the section holds (`file::SectionKind`).
+        pub kind: u32,
+        /// The size of one element in bytes.
+        pub element_size: u32,
+        /// The number of elements.
+        pub count: u64,
+        /// Byte offset from the start of the file, a multiple of 64.
+        pub offset: u64,
+        /// Byte length: `count * element_size`.
+        pub length: u64,
+        /// CRC32C of the section's bytes.
+        pub checksum: u32,
+        /// Zero.
+        pub reserved: u32,
+    }
+}
+
+packed! {
+    /// The tree record (`format/SPEC.md`, section kind 1): what the arrays alone do
+    /// not say.
+    pub struct TreeRecord {
+        /// The box of the root cell.
+        pub bounds: PackedAabb,
+        /// What indirect ropes point to: 0 no ropes, 1 BSP nodes, 2 rope-tree roots.
+        pub rope_mode: u32,
+        /// The scene's background colour.
+        pub background: [f32; 3],
+    }
+}
+
+packed! {
+    /// How a tree was built (`format/SPEC.md`, section kind 36). It holds no time
+    /// or date, so that the same input always gives the same file.
+    pub struct BuildRecord {
+        /// 1: surface-area heuristic (method B); 2: spatial median (method A).
+        pub method: u32,
+        /// 1: the paper's termination; 2: automatic.
+        pub termination: u32,
+        /// `T_T` of formula 3.
+        pub cost_traversal: f32,
+        /// `T_i` of formula 3.
+        pub cost_intersection: f32,
+        /// `T_P` of formula 3.
+        pub cost_parent: f32,
+        /// The depth bound the builder used.
+        pub max_depth: u32,
+        /// The primitives the tree was built over.
+        pub primitives: u32,
+        /// The largest primitive count that always made a leaf.
+        pub leaf_size: u32,
+        /// The name and version of the writing tool, UTF-8, zero-padded.
+        pub tool: [u8; 32],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -248,5 +331,9 @@ mod tests {
         assert_eq!(size_of::<Material>(), 32);
         assert_eq!(size_of::<Light>(), 24);
         assert_eq!(size_of::<Camera>(), 48);
+        assert_eq!(size_of::<FileHeader>(), 64);
+        assert_eq!(size_of::<SectionEntry>(), 40);
+        assert_eq!(size_of::<TreeRecord>(), 40);
+        assert_eq!(size_of::<BuildRecord>(), 64);
     }
 }

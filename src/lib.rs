@@ -2,11 +2,12 @@
 //! Bittner and Žára, "Ray Tracing with Rope Trees".
 
 pub mod aligned;
+pub mod build;
+pub mod check;
+pub mod file;
 pub mod geom;
 pub mod layout;
+pub mod rays;
 pub mod scene;
 pub mod trace;
-pub mod build;
 pub mod view;
-pub mod rays;
-pub mod check;

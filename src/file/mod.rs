@@ -1,0 +1,350 @@
+//! The versioned binary `.bsp` file: a tree, its ropes and its scene, as the packed
+//! arrays of [`crate::layout`] written as they are, each on a 64-byte boundary.
+//!
+//! `format/SPEC.md` describes the file byte by byte. In short: a 64-byte
+//! [`FileHeader`], a table of 40-byte [`SectionEntry`]s, then the sections.
+//! [`write`] writes a file atomically; [`open`] maps one and checks, once and in
+//! O(n), everything traversal relies on, so that a [`BspFile`] hands out a
+//! [`BspView`](crate::view::BspView) over the mapping with no copy; [`BspFile::verify`]
+//! also checks the CRC32C checksums.
+
+mod open;
+mod write;
+
+pub use open::{BspFile, open};
+pub use write::{to_bytes, write};
+
+use crate::build::{MAX_DEPTH, Termination, sah::SahOptions};
+use crate::layout::BuildRecord;
+use std::fmt;
+use std::path::PathBuf;
+
+/// The first eight bytes of every `.bsp` file.
+pub const MAGIC: [u8; 8] = *b"ROPEBSP\0";
+/// The major version this crate reads and writes.
+pub const VERSION_MAJOR: u16 = 1;
+/// The minor version this crate writes.
+pub const VERSION_MINOR: u16 = 0;
+/// The endianness mark, `0x0102_0304`: the bytes `04 03 02 01` in a little-endian file.
+pub const ENDIAN_MARK: u32 = 0x0102_0304;
+/// The header flags a reader must understand (the high 16 bits); none are defined in 1.0.
+pub const REQUIRED_FLAGS: u32 = 0xffff_0000;
+/// The size of the header, where the section table starts.
+pub const HEADER_LEN: usize = 64;
+/// The size of one section-table entry.
+pub const ENTRY_LEN: usize = 40;
+
+/// What a section holds: its `kind` number in the section table (`format/SPEC.md`,
+/// "Section kinds"). A reader skips a kind it does not know.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct SectionKind(pub u32);
+
+impl SectionKind {
+    /// One [`crate::layout::TreeRecord`] (required).
+    pub const TREE: SectionKind = SectionKind(1);
+    /// BSP nodes (required, at least one).
+    pub const NODES: SectionKind = SectionKind(2);
+    /// Leaf records.
+    pub const LEAVES: SectionKind = SectionKind(3);
+    /// Primitive references (`u32`).
+    pub const REFS: SectionKind = SectionKind(4);
+    /// Six ropes per leaf.
+    pub const ROPES: SectionKind = SectionKind(5);
+    /// The cell box of every leaf.
+    pub const LEAF_BOXES: SectionKind = SectionKind(6);
+    /// Rope-tree nodes.
+    pub const ROPE_NODES: SectionKind = SectionKind(7);
+    /// Triangles.
+    pub const TRIANGLES: SectionKind = SectionKind(16);
+    /// Polygons.
+    pub const POLYGONS: SectionKind = SectionKind(17);
+    /// Polygon vertices (`[f32; 3]`).
+    pub const POLYGON_VERTICES: SectionKind = SectionKind(18);
+    /// Spheres.
+    pub const SPHERES: SectionKind = SectionKind(19);
+    /// Cones.
+    pub const CONES: SectionKind = SectionKind(20);
+    /// The material index of every primitive (`u32`).
+    pub const MATERIAL_OF: SectionKind = SectionKind(32);
+    /// Materials.
+    pub const MATERIALS: SectionKind = SectionKind(33);
+    /// Point lights.
+    pub const LIGHTS: SectionKind = SectionKind(34);
+    /// The camera (at most one).
+    pub const CAMERA: SectionKind = SectionKind(35);
+    /// One [`BuildRecord`].
+    pub const BUILD: SectionKind = SectionKind(36);
+    /// Reserved: the uniform grid's header.
+    pub const GRID_HEADER: SectionKind = SectionKind(64);
+    /// Reserved: the uniform grid's cell-start array.
+    pub const GRID_CELL_STARTS: SectionKind = SectionKind(65);
+    /// Reserved: the uniform grid's cell references.
+    pub const GRID_CELL_REFS: SectionKind = SectionKind(66);
+
+    /// Every kind this version reads, in the order it writes them.
+    pub const KNOWN: [SectionKind; 17] = [
+        Self::TREE,
+        Self::BUILD,
+        Self::NODES,
+        Self::LEAVES,
+        Self::REFS,
+        Self::ROPES,
+        Self::LEAF_BOXES,
+        Self::ROPE_NODES,
+        Self::TRIANGLES,
+        Self::POLYGONS,
+        Self::POLYGON_VERTICES,
+        Self::SPHERES,
+        Self::CONES,
+        Self::MATERIAL_OF,
+        Self::MATERIALS,
+        Self::LIGHTS,
+        Self::CAMERA,
+    ];
+
+    /// The section's name, as reports and `format/SPEC.md` give it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::TREE => "tree",
+            Self::NODES => "nodes",
+            Self::LEAVES => "leaves",
+            Self::REFS => "references",
+            Self::ROPES => "ropes",
+            Self::LEAF_BOXES => "leaf boxes",
+            Self::ROPE_NODES => "rope-tree nodes",
+            Self::TRIANGLES => "triangles",
+            Self::POLYGONS => "polygons",
+            Self::POLYGON_VERTICES => "polygon vertices",
+            Self::SPHERES => "spheres",
+            Self::CONES => "cones",
+            Self::MATERIAL_OF => "material indices",
+            Self::MATERIALS => "materials",
+            Self::LIGHTS => "lights",
+            Self::CAMERA => "camera",
+            Self::BUILD => "build record",
+            Self::GRID_HEADER => "grid header (reserved)",
+            Self::GRID_CELL_STARTS => "grid cell starts (reserved)",
+            Self::GRID_CELL_REFS => "grid cell references (reserved)",
+            _ => "unknown",
+        }
+    }
+
+    /// The element size of a kind this version reads.
+    pub fn element_size(self) -> Option<usize> {
+        use crate::layout::*;
+        use std::mem::size_of;
+        Some(match self {
+            Self::TREE => size_of::<TreeRecord>(),
+            Self::NODES | Self::ROPE_NODES => size_of::<Node>(),
+            Self::LEAVES => size_of::<Leaf>(),
+            Self::REFS | Self::MATERIAL_OF => size_of::<u32>(),
+            Self::ROPES => size_of::<crate::view::LeafRopes>(),
+            Self::LEAF_BOXES => size_of::<PackedAabb>(),
+            Self::TRIANGLES => size_of::<Triangle>(),
+            Self::POLYGONS => size_of::<Polygon>(),
+            Self::POLYGON_VERTICES => size_of::<[f32; 3]>(),
+            Self::SPHERES => size_of::<Sphere>(),
+            Self::CONES => size_of::<Cone>(),
+            Self::MATERIALS => size_of::<Material>(),
+            Self::LIGHTS => size_of::<Light>(),
+            Self::CAMERA => size_of::<Camera>(),
+            Self::BUILD => size_of::<BuildRecord>(),
+            _ => return None,
+        })
+    }
+
+    /// Its place in [`SectionKind::KNOWN`], if this version reads it.
+    fn slot(self) -> Option<usize> {
+        Self::KNOWN.iter().position(|&k| k == self)
+    }
+}
+
+/// Where in a file something is wrong.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Section {
+    /// The fixed header.
+    Header,
+    /// The section table.
+    Table,
+    /// A section.
+    Data(SectionKind),
+}
+
+impl fmt::Display for Section {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Section::Header => write!(f, "header"),
+            Section::Table => write!(f, "section table"),
+            Section::Data(k) => write!(f, "{} section (kind {})", k.name(), k.0),
+        }
+    }
+}
+
+/// Why a file could not be written, opened or verified.
+#[derive(Debug, thiserror::Error)]
+pub enum FileError {
+    /// Reading, writing or mapping the file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The file does not start with [`MAGIC`].
+    #[error("not a .bsp file: the first bytes are {found:02x?}, expected {MAGIC:02x?}")]
+    Magic {
+        /// The first eight bytes.
+        found: [u8; 8],
+    },
+    /// This machine is big-endian; the format is little-endian only.
+    #[error(".bsp files are little-endian and this machine is big-endian")]
+    BigEndian,
+    /// The endianness mark is not [`ENDIAN_MARK`] read little-endian.
+    #[error("header: endianness mark {found:#010x}, expected {ENDIAN_MARK:#010x}")]
+    Endian {
+        /// The mark as read.
+        found: u32,
+    },
+    /// A major version this reader does not know.
+    #[error("format version {found}.x, this reader knows only {expected}.x")]
+    Version {
+        /// The major version read.
+        expected: u16,
+        /// The file's major version.
+        found: u16,
+    },
+    /// A required-feature flag this reader does not know.
+    #[error("header: flags {flags:#010x} require features this reader does not have")]
+    Flags {
+        /// The flags word.
+        flags: u32,
+    },
+    /// Something ends past the end of the file.
+    #[error("{section}: needs {needed} bytes, the file has {available}")]
+    Truncated {
+        /// What is cut off.
+        section: Section,
+        /// The bytes it needs (from the start of the file).
+        needed: u64,
+        /// The bytes there are.
+        available: u64,
+    },
+    /// A section does not start on a 64-byte boundary.
+    #[error("{section}: offset {offset} is not a multiple of 64")]
+    Misaligned {
+        /// The section.
+        section: Section,
+        /// Its byte offset.
+        offset: u64,
+    },
+    /// A known section's element size is not the one this version defines.
+    #[error("{section}: element size {found}, expected {expected}")]
+    ElementSize {
+        /// The section.
+        section: Section,
+        /// The size this version defines.
+        expected: u64,
+        /// The size in the table.
+        found: u64,
+    },
+    /// A section that must be there is not.
+    #[error("{section}: missing")]
+    Missing {
+        /// The section.
+        section: Section,
+    },
+    /// A section kind appears twice.
+    #[error("{section}: appears twice")]
+    Duplicate {
+        /// The section.
+        section: Section,
+    },
+    /// An index that points outside the array it indexes, or not after its parent.
+    #[error("{section}: element {index} holds {value}, which must be below {limit}")]
+    BadIndex {
+        /// The section of the element.
+        section: Section,
+        /// The element's index.
+        index: u64,
+        /// The value read.
+        value: u64,
+        /// The bound it breaks (exclusive).
+        limit: u64,
+    },
+    /// A value that breaks a rule of the format other than an index bound.
+    #[error("{section}: element {index}: {message}")]
+    BadValue {
+        /// The section.
+        section: Section,
+        /// The element (or byte offset, for the header and table).
+        index: u64,
+        /// What is wrong.
+        message: String,
+    },
+    /// A checksum does not match the bytes.
+    #[error("{section}: checksum {found:#010x}, the bytes give {computed:#010x}")]
+    Checksum {
+        /// The section whose bytes changed (the header covers the section table).
+        section: Section,
+        /// The checksum stored.
+        found: u32,
+        /// The checksum of the bytes.
+        computed: u32,
+    },
+}
+
+impl FileError {
+    /// A [`FileError::BadValue`].
+    fn value(section: Section, index: u64, message: impl Into<String>) -> FileError {
+        FileError::BadValue { section, index, message: message.into() }
+    }
+}
+
+impl BuildRecord {
+    /// The record of a SAH build over `primitives` primitives by `tool`
+    /// (truncated to 32 bytes).
+    pub fn sah(opts: &SahOptions, primitives: usize, tool: &str) -> BuildRecord {
+        let mut name = [0u8; 32];
+        let n = tool.len().min(32);
+        name[..n].copy_from_slice(&tool.as_bytes()[..n]);
+        BuildRecord {
+            method: 1,
+            termination: match opts.termination {
+                Termination::Paper => 1,
+                Termination::Auto => 2,
+            },
+            cost_traversal: opts.cost.traversal,
+            cost_intersection: opts.cost.intersection,
+            cost_parent: opts.cost.parent,
+            max_depth: opts.termination.max_depth(primitives).min(MAX_DEPTH) as u32,
+            primitives: primitives.min(u32::MAX as usize) as u32,
+            leaf_size: opts.termination.leaf_size() as u32,
+            tool: name,
+        }
+    }
+
+    /// The method's name.
+    pub fn method_name(&self) -> &'static str {
+        match self.method {
+            1 => "sah",
+            2 => "median",
+            _ => "unknown",
+        }
+    }
+
+    /// The termination mode's name.
+    pub fn termination_name(&self) -> &'static str {
+        match self.termination {
+            1 => "paper",
+            2 => "auto",
+            _ => "unknown",
+        }
+    }
+
+    /// The writing tool, up to its first zero byte (invalid UTF-8 replaced).
+    pub fn tool_name(&self) -> String {
+        let end = self.tool.iter().position(|&b| b == 0).unwrap_or(self.tool.len());
+        String::from_utf8_lossy(&self.tool[..end]).into_owned()
+    }
+}

@@ -1,0 +1,550 @@
+//! Opening a `.bsp` file: map it, check it once (`format/SPEC.md`, "What a reader
+//! checks"), then hand out views over the mapped bytes with no copy.
+
+use super::{
+    ENDIAN_MARK, ENTRY_LEN, FileError, HEADER_LEN, MAGIC, REQUIRED_FLAGS, Section, SectionKind, VERSION_MAJOR,
+};
+use crate::aligned::{ALIGN, AlignedVec};
+use crate::build::MAX_DEPTH;
+use crate::geom::{Aabb, Geometry, GeometryView};
+use crate::layout::{
+    BuildRecord, Camera, FileHeader, Leaf, Light, Material, Node, PackedAabb, ROPE_INDIRECT, Rope,
+    SectionEntry, TreeRecord,
+};
+use crate::scene::Scene;
+use crate::view::{BspView, LeafRopes, RopeMode};
+use memmap2::Mmap;
+use std::ops::Range;
+use std::path::Path;
+use zerocopy::{FromBytes, Immutable, KnownLayout};
+
+/// The bytes of an opened file: a read-only mapping, or an aligned copy.
+enum Bytes {
+    Mapped(Mmap),
+    Owned(AlignedVec<u8>),
+}
+
+impl Bytes {
+    fn get(&self) -> &[u8] {
+        match self {
+            Bytes::Mapped(m) => m,
+            Bytes::Owned(v) => v,
+        }
+    }
+}
+
+/// An opened `.bsp` file whose structure has been checked: every view it hands out
+/// borrows its bytes, and no traversal over them can read out of bounds, panic or
+/// loop.
+pub struct BspFile {
+    bytes: Bytes,
+    header: FileHeader,
+    /// The byte range of each known section, by its place in [`SectionKind::KNOWN`].
+    ranges: [Option<Range<usize>>; SectionKind::KNOWN.len()],
+    tree: TreeRecord,
+    rope_mode: RopeMode,
+}
+
+/// Maps the file at `path` and checks its structure (not its checksums: see
+/// [`BspFile::verify`]). Takes O(n) time and no memory proportional to the file.
+///
+/// The file must not be changed by anyone while it is mapped: the checks hold for
+/// the bytes as they were when it was opened.
+pub fn open(path: impl AsRef<Path>) -> Result<BspFile, FileError> {
+    let path = path.as_ref();
+    let io = |source| FileError::Io { path: path.to_path_buf(), source };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let len = file.metadata().map_err(io)?.len();
+    if len < HEADER_LEN as u64 {
+        return Err(FileError::Truncated {
+            section: Section::Header,
+            needed: HEADER_LEN as u64,
+            available: len,
+        });
+    }
+    // SAFETY: the mapping is read-only and private to this process; as documented
+    // above (and in `format/SPEC.md`), the file must not be modified while mapped.
+    let map = unsafe { Mmap::map(&file) }.map_err(io)?;
+    BspFile::new(Bytes::Mapped(map))
+}
+
+impl BspFile {
+    /// Checks the file held in `bytes`, copied into 64-byte aligned memory.
+    pub fn from_bytes(bytes: &[u8]) -> Result<BspFile, FileError> {
+        BspFile::new(Bytes::Owned(AlignedVec::from(bytes)))
+    }
+
+    fn new(bytes: Bytes) -> Result<BspFile, FileError> {
+        if cfg!(target_endian = "big") {
+            return Err(FileError::BigEndian);
+        }
+        let (header, ranges) = read_table(bytes.get())?;
+        let mut file =
+            BspFile { bytes, header, ranges, tree: TreeRecord::default(), rope_mode: RopeMode::None };
+        let trees: &[TreeRecord] = file.slice(SectionKind::TREE);
+        let [tree] = trees else {
+            return Err(match trees.len() {
+                0 => FileError::Missing { section: Section::Data(SectionKind::TREE) },
+                n => {
+                    FileError::value(Section::Data(SectionKind::TREE), 0, format!("{n} records, expected 1"))
+                }
+            });
+        };
+        file.tree = *tree;
+        file.rope_mode = check(&file.parts())?;
+        Ok(file)
+    }
+
+    /// The tree, borrowing the file's bytes.
+    pub fn view(&self) -> BspView<'_> {
+        let p = self.parts();
+        BspView {
+            bounds: Aabb::from(self.tree.bounds),
+            nodes: p.nodes,
+            leaves: p.leaves,
+            refs: p.refs,
+            ropes: p.ropes,
+            leaf_boxes: p.leaf_boxes,
+            rope_nodes: p.rope_nodes,
+            rope_mode: self.rope_mode,
+            geometry: self.geometry(),
+        }
+    }
+
+    /// The primitives, borrowing the file's bytes.
+    pub fn geometry(&self) -> GeometryView<'_> {
+        GeometryView::new(
+            self.slice(SectionKind::TRIANGLES),
+            self.slice(SectionKind::POLYGONS),
+            self.slice(SectionKind::POLYGON_VERTICES),
+            self.slice(SectionKind::SPHERES),
+            self.slice(SectionKind::CONES),
+        )
+    }
+
+    /// The material index of every primitive (empty if the file has none).
+    pub fn material_of(&self) -> &[u32] {
+        self.slice(SectionKind::MATERIAL_OF)
+    }
+
+    /// The materials.
+    pub fn materials(&self) -> &[Material] {
+        self.slice(SectionKind::MATERIALS)
+    }
+
+    /// The point lights.
+    pub fn lights(&self) -> &[Light] {
+        self.slice(SectionKind::LIGHTS)
+    }
+
+    /// The camera, if the file has one.
+    pub fn camera(&self) -> Option<Camera> {
+        self.slice::<Camera>(SectionKind::CAMERA).first().copied()
+    }
+
+    /// How the tree was built, if the file says.
+    pub fn build_record(&self) -> Option<BuildRecord> {
+        self.slice::<BuildRecord>(SectionKind::BUILD).first().copied()
+    }
+
+    /// The tree record: scene box, rope mode, background.
+    pub fn tree_record(&self) -> TreeRecord {
+        self.tree
+    }
+
+    /// The header.
+    pub fn header(&self) -> FileHeader {
+        self.header
+    }
+
+    /// Every entry of the section table, known kinds and others, in file order.
+    pub fn sections(&self) -> impl Iterator<Item = SectionEntry> + '_ {
+        let table = &self.bytes()[HEADER_LEN..][..self.header.section_count as usize * ENTRY_LEN];
+        table.chunks_exact(ENTRY_LEN).filter_map(|e| SectionEntry::read_from_bytes(e).ok())
+    }
+
+    /// The whole file.
+    pub fn bytes(&self) -> &[u8] {
+        self.bytes.get()
+    }
+
+    /// A scene holding a copy of the file's primitives, materials, lights, camera
+    /// and background (for code that needs an owned [`Scene`], such as an oracle).
+    pub fn to_scene(&self, name: &str) -> Scene {
+        let g = self.geometry();
+        let material_of = self.material_of();
+        Scene {
+            name: name.to_string(),
+            geometry: Geometry {
+                triangles: g.triangles.into(),
+                polygons: g.polygons.into(),
+                polygon_vertices: g.polygon_vertices.into(),
+                spheres: g.spheres.into(),
+                cones: g.cones.into(),
+            },
+            materials: self.materials().to_vec(),
+            material_of: if material_of.is_empty() { vec![0; g.len()] } else { material_of.to_vec() },
+            lights: self.lights().to_vec(),
+            camera: self.camera(),
+            background: self.tree.background,
+            warnings: Vec::new(),
+        }
+    }
+
+    /// Checks the CRC32C checksums of the header with the section table, and of
+    /// every section (`format/SPEC.md`, "Checksums"). O(n); reads the whole file.
+    pub fn verify(&self) -> Result<(), FileError> {
+        let bytes = self.bytes();
+        let table_end = HEADER_LEN + self.header.section_count as usize * ENTRY_LEN;
+        let computed = header_crc(&bytes[..table_end]);
+        if computed != self.header.header_crc {
+            return Err(FileError::Checksum {
+                section: Section::Header,
+                found: self.header.header_crc,
+                computed,
+            });
+        }
+        for e in self.sections() {
+            // `open` checked that every section lies inside the file.
+            let data = &bytes[e.offset as usize..][..e.length as usize];
+            let computed = crc32c::crc32c(data);
+            if computed != e.checksum {
+                let section = Section::Data(SectionKind(e.kind));
+                return Err(FileError::Checksum { section, found: e.checksum, computed });
+            }
+        }
+        Ok(())
+    }
+
+    /// The elements of a known section (empty if it is absent). `open` checked
+    /// that the bytes are aligned and a whole number of elements, so the cast
+    /// always succeeds.
+    fn slice<T: FromBytes + Immutable + KnownLayout>(&self, kind: SectionKind) -> &[T] {
+        kind.slot()
+            .and_then(|s| self.ranges[s].clone())
+            .and_then(|r| self.bytes().get(r))
+            .and_then(|b| <[T]>::ref_from_bytes(b).ok())
+            .unwrap_or(&[])
+    }
+
+    fn parts(&self) -> Parts<'_> {
+        Parts {
+            tree: self.tree,
+            nodes: self.slice(SectionKind::NODES),
+            leaves: self.slice(SectionKind::LEAVES),
+            refs: self.slice(SectionKind::REFS),
+            ropes: self.slice(SectionKind::ROPES),
+            leaf_boxes: self.slice(SectionKind::LEAF_BOXES),
+            rope_nodes: self.slice(SectionKind::ROPE_NODES),
+            geometry: self.geometry(),
+            material_of: self.material_of(),
+            materials: self.materials().len(),
+            cameras: self.slice::<Camera>(SectionKind::CAMERA).len(),
+            builds: self.slice::<BuildRecord>(SectionKind::BUILD).len(),
+        }
+    }
+}
+
+/// The CRC32C of the header (with its checksum field read as zero) and the table.
+pub(super) fn header_crc(header_and_table: &[u8]) -> u32 {
+    let crc = crc32c::crc32c(&header_and_table[..32]);
+    let crc = crc32c::crc32c_append(crc, &[0; 4]);
+    crc32c::crc32c_append(crc, &header_and_table[36..])
+}
+
+/// Reads and checks the header and the section table: every section inside the
+/// file, on a 64-byte boundary, after the table and the section before it.
+fn read_table(
+    bytes: &[u8],
+) -> Result<(FileHeader, [Option<Range<usize>>; SectionKind::KNOWN.len()]), FileError> {
+    let available = bytes.len() as u64;
+    let truncated = |section, needed| FileError::Truncated { section, needed, available };
+    let Ok((header, _)) = FileHeader::read_from_prefix(bytes) else {
+        return Err(truncated(Section::Header, HEADER_LEN as u64));
+    };
+    if header.magic != MAGIC {
+        return Err(FileError::Magic { found: header.magic });
+    }
+    if header.endian != ENDIAN_MARK {
+        return Err(FileError::Endian { found: header.endian });
+    }
+    if header.major != VERSION_MAJOR {
+        return Err(FileError::Version { expected: VERSION_MAJOR, found: header.major });
+    }
+    if header.flags & REQUIRED_FLAGS != 0 {
+        return Err(FileError::Flags { flags: header.flags });
+    }
+    if bytes.as_ptr() as usize % ALIGN != 0 {
+        return Err(FileError::Misaligned { section: Section::Header, offset: bytes.as_ptr() as u64 });
+    }
+    let table_end = HEADER_LEN as u64 + header.section_count as u64 * ENTRY_LEN as u64;
+    if table_end > available {
+        return Err(truncated(Section::Table, table_end));
+    }
+    let mut ranges: [Option<Range<usize>>; SectionKind::KNOWN.len()] = Default::default();
+    let mut end = table_end;
+    let table = &bytes[HEADER_LEN..table_end as usize];
+    for (i, raw) in table.chunks_exact(ENTRY_LEN).enumerate() {
+        let Ok(e) = SectionEntry::read_from_bytes(raw) else {
+            return Err(truncated(Section::Table, table_end));
+        };
+        let kind = SectionKind(e.kind);
+        let section = Section::Data(kind);
+        let entry = (HEADER_LEN + i * ENTRY_LEN) as u64;
+        if let Some(size) = kind.element_size()
+            && size as u64 != e.element_size as u64
+        {
+            return Err(FileError::ElementSize {
+                section,
+                expected: size as u64,
+                found: e.element_size as u64,
+            });
+        }
+        if e.count.checked_mul(e.element_size as u64) != Some(e.length) {
+            let message =
+                format!("length {} is not {} elements of {} bytes", e.length, e.count, e.element_size);
+            return Err(FileError::value(Section::Table, entry, message));
+        }
+        if e.offset % ALIGN as u64 != 0 {
+            return Err(FileError::Misaligned { section, offset: e.offset });
+        }
+        if e.offset < end {
+            let message =
+                format!("{section} at offset {} overlaps what comes before it (up to {end})", e.offset);
+            return Err(FileError::value(Section::Table, entry, message));
+        }
+        end = e.offset.checked_add(e.length).ok_or_else(|| truncated(section, u64::MAX))?;
+        if end > available {
+            return Err(truncated(section, end));
+        }
+        if let Some(slot) = kind.slot() {
+            if ranges[slot].is_some() {
+                return Err(FileError::Duplicate { section });
+            }
+            ranges[slot] = Some(e.offset as usize..end as usize);
+        }
+    }
+    if header.file_length != available || end != available {
+        let message = format!(
+            "the header gives the file length {}, the sections end at {end}, the file has {available} bytes",
+            header.file_length
+        );
+        return Err(FileError::value(Section::Header, 24, message));
+    }
+    Ok((header, ranges))
+}
+
+/// The arrays that [`check`] checks: of a file, or of what is about to be written.
+pub(super) struct Parts<'a> {
+    pub tree: TreeRecord,
+    pub nodes: &'a [Node],
+    pub leaves: &'a [Leaf],
+    pub refs: &'a [u32],
+    pub ropes: &'a [LeafRopes],
+    pub leaf_boxes: &'a [PackedAabb],
+    pub rope_nodes: &'a [Node],
+    pub geometry: GeometryView<'a>,
+    pub material_of: &'a [u32],
+    pub materials: usize,
+    pub cameras: usize,
+    pub builds: usize,
+}
+
+/// Checks everything traversal and intersection rely on (`format/SPEC.md`, "What
+/// a reader checks"), in one pass over each array. Returns the rope mode.
+pub(super) fn check(p: &Parts<'_>) -> Result<RopeMode, FileError> {
+    let data = Section::Data;
+    let tree = data(SectionKind::TREE);
+    if !finite_box(&p.tree.bounds) {
+        return Err(FileError::value(
+            tree,
+            0,
+            format!("the scene box {:?} is not finite and ordered", p.tree.bounds),
+        ));
+    }
+    let mode = match p.tree.rope_mode {
+        0 => RopeMode::None,
+        1 => RopeMode::Ropes,
+        2 => RopeMode::Trees,
+        m => return Err(FileError::value(tree, 0, format!("rope mode {m}, expected 0, 1 or 2"))),
+    };
+    for (kind, n) in [(SectionKind::CAMERA, p.cameras), (SectionKind::BUILD, p.builds)] {
+        if n > 1 {
+            return Err(FileError::value(data(kind), 1, format!("{n} records, at most 1 allowed")));
+        }
+    }
+    if p.nodes.is_empty() {
+        return Err(FileError::Missing { section: data(SectionKind::NODES) });
+    }
+    let leaves = p.leaves.len() as u64;
+    check_nodes(SectionKind::NODES, p.nodes, leaves, false)?;
+
+    let refs = p.refs.len() as u64;
+    for (i, l) in p.leaves.iter().enumerate() {
+        let end = l.first as u64 + l.count as u64;
+        if end > refs {
+            return Err(bad_index(SectionKind::LEAVES, i, end, refs + 1));
+        }
+    }
+    let g = &p.geometry;
+    let prims = [g.triangles.len(), g.polygons.len(), g.spheres.len(), g.cones.len()]
+        .iter()
+        .map(|&n| n as u64)
+        .sum::<u64>();
+    if prims > u32::MAX as u64 {
+        return Err(FileError::value(
+            data(SectionKind::CONES),
+            0,
+            format!("{prims} primitives, at most 2^32 - 1"),
+        ));
+    }
+    if let Some(i) = first_at_least(p.refs, prims) {
+        return Err(bad_index(SectionKind::REFS, i, p.refs[i] as u64, prims));
+    }
+    let vertices = g.polygon_vertices.len() as u64;
+    for (i, poly) in g.polygons.iter().enumerate() {
+        if poly.count < 3 {
+            return Err(FileError::value(
+                data(SectionKind::POLYGONS),
+                i as u64,
+                format!("{} vertices", poly.count),
+            ));
+        }
+        let end = poly.first as u64 + poly.count as u64;
+        if end > vertices {
+            return Err(bad_index(SectionKind::POLYGONS, i, end, vertices + 1));
+        }
+    }
+
+    let rope_arrays = [
+        (SectionKind::ROPES, p.ropes.len()),
+        (SectionKind::LEAF_BOXES, p.leaf_boxes.len()),
+        (SectionKind::ROPE_NODES, p.rope_nodes.len()),
+    ];
+    let wanted = |kind| match (mode, kind) {
+        (RopeMode::None, _) => 0,
+        (RopeMode::Ropes, SectionKind::ROPE_NODES) => 0,
+        (RopeMode::Trees, SectionKind::ROPE_NODES) => p.rope_nodes.len(),
+        _ => p.leaves.len(),
+    };
+    for (kind, n) in rope_arrays {
+        if n != wanted(kind) {
+            let message =
+                format!("{n} elements, rope mode {mode:?} with {leaves} leaves needs {}", wanted(kind));
+            return Err(FileError::value(data(kind), 0, message));
+        }
+    }
+    let indirect_limit = match mode {
+        RopeMode::Trees => p.rope_nodes.len(),
+        _ => p.nodes.len(),
+    } as u64;
+    for (i, ropes) in p.ropes.iter().enumerate() {
+        for (f, &Rope(r)) in ropes.iter().enumerate() {
+            let (target, limit) = if r & ROPE_INDIRECT == 0 {
+                (r as u64, leaves)
+            } else {
+                ((r & !ROPE_INDIRECT) as u64, indirect_limit)
+            };
+            if Rope(r) != Rope::NONE && target >= limit {
+                return Err(bad_index(SectionKind::ROPES, 6 * i + f, r as u64, limit));
+            }
+        }
+    }
+    if let Some(i) = p.leaf_boxes.iter().position(|b| !finite_box(b)) {
+        let message = format!("the cell box {:?} is not finite and ordered", p.leaf_boxes[i]);
+        return Err(FileError::value(data(SectionKind::LEAF_BOXES), i as u64, message));
+    }
+    check_nodes(SectionKind::ROPE_NODES, p.rope_nodes, leaves, true)?;
+
+    if !p.material_of.is_empty() && p.material_of.len() as u64 != prims {
+        let message = format!("{} entries for {prims} primitives", p.material_of.len());
+        return Err(FileError::value(data(SectionKind::MATERIAL_OF), 0, message));
+    }
+    if let Some(i) = first_at_least(p.material_of, p.materials as u64) {
+        return Err(bad_index(SectionKind::MATERIAL_OF, i, p.material_of[i] as u64, p.materials as u64));
+    }
+    Ok(mode)
+}
+
+/// Checks a node array laid out depth first (`format/SPEC.md`, "Nodes"): every
+/// interior node's first child right after it, its second child right after the
+/// first child's subtree, splits finite, leaves below `leaves`, depth at most
+/// [`MAX_DEPTH`]. The BSP nodes are one tree; rope-tree nodes (`forest`) are trees
+/// one after another. So every index points forward and inside the array.
+fn check_nodes(kind: SectionKind, nodes: &[Node], leaves: u64, forest: bool) -> Result<(), FileError> {
+    let n = nodes.len() as u64;
+    // The second children still to come, with their parent and depth; one entry per
+    // ancestor of the current node, so never more than MAX_DEPTH.
+    let mut pending = [(0u32, 0u32, 0u8); MAX_DEPTH];
+    let (mut top, mut depth) = (0usize, 0usize);
+    for (i, node) in nodes.iter().enumerate() {
+        if node.is_leaf() {
+            if node.index() as u64 >= leaves {
+                return Err(bad_index(kind, i, node.index() as u64, leaves));
+            }
+            if top == 0 {
+                if !forest && i as u64 + 1 != n {
+                    let message =
+                        format!("the tree ends here, {} nodes before the end of the array", n - i as u64 - 1);
+                    return Err(FileError::value(Section::Data(kind), i as u64, message));
+                }
+                depth = 0;
+                continue;
+            }
+            top -= 1;
+            let (parent, above, d) = pending[top];
+            if above as u64 != i as u64 + 1 {
+                let message = format!(
+                    "second child {above}: depth-first order puts it at {}, after its first child's subtree",
+                    i + 1
+                );
+                return Err(FileError::value(Section::Data(kind), parent as u64, message));
+            }
+            depth = d as usize;
+        } else {
+            let above = node.index() as u64;
+            if above >= n {
+                return Err(bad_index(kind, i, above, n));
+            }
+            if above <= i as u64 + 1 {
+                let message = format!("second child {above} does not come after the first child {}", i + 1);
+                return Err(FileError::value(Section::Data(kind), i as u64, message));
+            }
+            if !node.split.is_finite() {
+                return Err(FileError::value(Section::Data(kind), i as u64, format!("split {}", node.split)));
+            }
+            if depth >= MAX_DEPTH {
+                let message = format!("deeper than {MAX_DEPTH}, the depth traversal supports");
+                return Err(FileError::value(Section::Data(kind), i as u64, message));
+            }
+            pending[top] = (i as u32, above as u32, depth as u8 + 1);
+            top += 1;
+            depth += 1;
+        }
+    }
+    if top != 0 {
+        let (parent, above, _) = pending[top - 1];
+        let message = format!("second child {above} is missing: the array ends at {n}");
+        return Err(FileError::value(Section::Data(kind), parent as u64, message));
+    }
+    Ok(())
+}
+
+/// A [`FileError::BadIndex`] in element `index` of a section.
+fn bad_index(kind: SectionKind, index: usize, value: u64, limit: u64) -> FileError {
+    FileError::BadIndex { section: Section::Data(kind), index: index as u64, value, limit }
+}
+
+/// Is the box finite, with `min <= max` on every axis?
+fn finite_box(b: &PackedAabb) -> bool {
+    (0..3).all(|a| b.min[a].is_finite() && b.max[a].is_finite() && b.min[a] <= b.max[a])
+}
+
+/// The first value not below `limit`, fast: the maximum of each block of 4096 first.
+fn first_at_least(values: &[u32], limit: u64) -> Option<usize> {
+    values
+        .chunks(4096)
+        .enumerate()
+        .find(|(_, c)| c.iter().fold(0u32, |m, &v| m.max(v)) as u64 >= limit)
+        .and_then(|(k, c)| c.iter().position(|&v| v as u64 >= limit).map(|i| k * 4096 + i))
+}
