@@ -4,9 +4,9 @@
 use super::ropes::{face_rect, neighbour_leaves, subtree_leaves};
 use super::sah::halves;
 use super::{Bsp, CostModel};
-use crate::geom::Aabb;
+use crate::geom::{Aabb, GeometryView};
 use crate::layout::{Rope, ROPE_INDIRECT};
-use crate::view::RopeMode;
+use crate::view::{BspView, RopeMode};
 
 /// What a tree is made of.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -38,8 +38,13 @@ pub struct TreeStats {
 impl TreeStats {
     /// The statistics of `bsp`, built over `primitives` primitives, with `cost`.
     pub fn of(bsp: &Bsp, primitives: usize, cost: &CostModel) -> TreeStats {
+        Self::of_view(&bsp.view(GeometryView::new(&[], &[], &[], &[], &[])), primitives, cost)
+    }
+
+    /// The statistics of the tree `bsp` borrows (of a [`Bsp`] or of a mapped file).
+    pub fn of_view(bsp: &BspView<'_>, primitives: usize, cost: &CostModel) -> TreeStats {
         let mut s = TreeStats { primitives, nodes: bsp.nodes.len(), refs: bsp.refs.len(), ..Default::default() };
-        let root = Aabb::from(bsp.bounds);
+        let root = bsp.bounds;
         let (area, volume) = (root.surface_area() as f64, root.volume() as f64);
         let mut todo = vec![(0u32, root, 0usize)];
         while let Some((i, cell, depth)) = todo.pop() {
