@@ -80,8 +80,8 @@ impl TreeStats {
                 } else {
                     let k = rope.0 & !ROPE_INDIRECT;
                     match bsp.rope_mode {
-                        RopeMode::Trees => subtree_leaves(&bsp.rope_nodes, k),
-                        _ => neighbour_leaves(&bsp.nodes, k, &face_rect(Aabb::from(*cell), f)),
+                        RopeMode::Trees => subtree_leaves(bsp.rope_nodes, k),
+                        _ => neighbour_leaves(bsp.nodes, k, &face_rect(Aabb::from(*cell), f)),
                     }
                 };
             }

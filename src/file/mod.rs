@@ -14,7 +14,7 @@ mod write;
 pub use open::{BspFile, open};
 pub use write::{to_bytes, write};
 
-use crate::build::{MAX_DEPTH, Termination, sah::SahOptions};
+use crate::build::{CostModel, MAX_DEPTH, Termination, sah::SahOptions};
 use crate::layout::BuildRecord;
 use std::fmt;
 use std::path::PathBuf;
@@ -321,6 +321,15 @@ impl BuildRecord {
             primitives: primitives.min(u32::MAX as usize) as u32,
             leaf_size: opts.termination.leaf_size() as u32,
             tool: name,
+        }
+    }
+
+    /// The cost model of formula 3 the builder used.
+    pub fn cost(&self) -> CostModel {
+        CostModel {
+            traversal: self.cost_traversal,
+            intersection: self.cost_intersection,
+            parent: self.cost_parent,
         }
     }
 

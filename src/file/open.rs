@@ -33,14 +33,16 @@ impl Bytes {
     }
 }
 
+/// The byte range of each known section, by its place in [`SectionKind::KNOWN`].
+type Ranges = [Option<Range<usize>>; SectionKind::KNOWN.len()];
+
 /// An opened `.bsp` file whose structure has been checked: every view it hands out
 /// borrows its bytes, and no traversal over them can read out of bounds, panic or
 /// loop.
 pub struct BspFile {
     bytes: Bytes,
     header: FileHeader,
-    /// The byte range of each known section, by its place in [`SectionKind::KNOWN`].
-    ranges: [Option<Range<usize>>; SectionKind::KNOWN.len()],
+    ranges: Ranges,
     tree: TreeRecord,
     rope_mode: RopeMode,
 }
@@ -254,9 +256,7 @@ pub(super) fn header_crc(header_and_table: &[u8]) -> u32 {
 
 /// Reads and checks the header and the section table: every section inside the
 /// file, on a 64-byte boundary, after the table and the section before it.
-fn read_table(
-    bytes: &[u8],
-) -> Result<(FileHeader, [Option<Range<usize>>; SectionKind::KNOWN.len()]), FileError> {
+fn read_table(bytes: &[u8]) -> Result<(FileHeader, Ranges), FileError> {
     let available = bytes.len() as u64;
     let truncated = |section, needed| FileError::Truncated { section, needed, available };
     let Ok((header, _)) = FileHeader::read_from_prefix(bytes) else {
@@ -281,7 +281,7 @@ fn read_table(
     if table_end > available {
         return Err(truncated(Section::Table, table_end));
     }
-    let mut ranges: [Option<Range<usize>>; SectionKind::KNOWN.len()] = Default::default();
+    let mut ranges = Ranges::default();
     let mut end = table_end;
     let table = &bytes[HEADER_LEN..table_end as usize];
     for (i, raw) in table.chunks_exact(ENTRY_LEN).enumerate() {

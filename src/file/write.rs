@@ -91,7 +91,7 @@ impl<'a> Plan<'a> {
             return Err(FileError::BigEndian);
         }
         let g = &scene.geometry;
-        let camera = scene.camera.as_ref().map(std::slice::from_ref).unwrap_or(&[]);
+        let camera = scene.camera.as_slice();
         check(&Parts {
             tree: *tree,
             nodes: &bsp.nodes,

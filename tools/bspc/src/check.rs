@@ -1,6 +1,6 @@
 //! `bspc check`: every traversal against brute force, ray for ray.
 
-use crate::options::{BuildArgs, Outcome, TerminationArg, describe, load_scene};
+use crate::options::{BuildArgs, Outcome, TerminationArg, describe, is_bsp, load_scene};
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
 use ropebsp::build::{ropes::add_ropes, sah};
@@ -36,7 +36,12 @@ pub struct Args {
 
 pub fn run(a: Args) -> Outcome {
     a.build.init_threads()?;
-    let scene = load_scene(&a.scene)?;
+    // A .bsp file is traversed in place; the oracle tests a copy of its primitives.
+    let file = if is_bsp(&a.scene) { Some(ropebsp::file::open(&a.scene)?) } else { None };
+    let scene = match &file {
+        Some(f) => f.to_scene(&a.scene),
+        None => load_scene(&a.scene)?,
+    };
     println!("{}", describe(&scene));
     let spinner = |msg: &str| {
         let pb = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
@@ -59,7 +64,20 @@ pub fn run(a: Args) -> Outcome {
     );
     let g = scene.view();
     let mut failed = false;
-    for termination in a.termination.modes() {
+    if let Some(f) = &file {
+        let v = f.view();
+        println!("tree (file): {} nodes, {} leaves, {:?} ropes", v.nodes.len(), v.leaves.len(), v.rope_mode);
+        print_header();
+        let mut tracers: Vec<Box<dyn Tracer + '_>> = vec![Box::new(StackTracer(v))];
+        if v.rope_mode != RopeMode::None {
+            tracers.push(Box::new(RopeTracer(v)));
+        }
+        for tracer in &tracers {
+            failed |= report(tracer.as_ref(), "file", &work);
+        }
+    }
+    let modes = if file.is_some() { Vec::new() } else { a.termination.modes() };
+    for termination in modes {
         let t = Instant::now();
         let base = sah::build(&g, &a.build.sah(termination));
         let built = t.elapsed();
@@ -73,31 +91,43 @@ pub fn run(a: Args) -> Outcome {
             base.leaves.len(),
             built.as_secs_f64() * 1e3
         );
-println!("{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9}", "method", "rays", "count", "hits", "disagree", "errors", "Mrays/s");
+        print_header();
         let tracers: Vec<Box<dyn Tracer + '_>> = vec![
             Box::new(StackTracer(base.view(g))),
             Box::new(RopeTracer(with_ropes.view(g))),
             Box::new(RopeTracer(with_trees.view(g))),
         ];
         for tracer in &tracers {
-            for t in check(tracer.as_ref(), &work) {
-                failed |= t.disagreements > 0 || t.errors > 0;
-                println!(
-                    "{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9.2}",
-                    format!("{}/{}", tracer.name(), format!("{termination:?}").to_lowercase()),
-                    t.kind.name(),
-                    t.rays,
-                    t.hits,
-                    t.disagreements,
-                    t.errors,
-                    t.rays as f64 / t.seconds.max(1e-9) / 1e6
-                );
-                if let Some(first) = &t.first {
-                    println!("    first: {first}");
-                }
-            }
+            failed |= report(tracer.as_ref(), &format!("{termination:?}").to_lowercase(), &work);
         }
     }
     println!("{}", if failed { "FAILED: some method disagrees with brute force" } else { "all methods agree with brute force" });
     Ok(if failed { ExitCode::FAILURE } else { ExitCode::SUCCESS })
+}
+
+/// The column heads of [`report`].
+fn print_header() {
+    println!("{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9}", "method", "rays", "count", "hits", "disagree", "errors", "Mrays/s");
+}
+
+/// Prints one row per ray kind for `tracer`; `true` if it disagreed or failed.
+fn report(tracer: &dyn Tracer, label: &str, work: &Workload) -> bool {
+    let mut failed = false;
+    for t in check(tracer, work) {
+        failed |= t.disagreements > 0 || t.errors > 0;
+        println!(
+            "{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9.2}",
+            format!("{}/{label}", tracer.name()),
+            t.kind.name(),
+            t.rays,
+            t.hits,
+            t.disagreements,
+            t.errors,
+            t.rays as f64 / t.seconds.max(1e-9) / 1e6
+        );
+        if let Some(first) = &t.first {
+            println!("    first: {first}");
+        }
+    }
+    failed
 }

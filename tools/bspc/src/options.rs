@@ -2,6 +2,7 @@
 
 use clap::{Args, ValueEnum};
 use ropebsp::build::{CostModel, Termination, sah::SahOptions};
+use ropebsp::geom::GeometryView;
 use ropebsp::scene::Scene;
 use std::error::Error;
 
@@ -76,9 +77,24 @@ pub fn load_scene(spec: &str) -> Result<Scene, Box<dyn Error>> {
     Ok(scene)
 }
 
+/// Does `spec` name a `.bsp` file (by its extension, or by its first bytes)?
+pub fn is_bsp(spec: &str) -> bool {
+    let path = std::path::Path::new(spec);
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("bsp")) {
+        return true;
+    }
+    let mut magic = [0u8; 8];
+    std::fs::File::open(path).and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic)).is_ok()
+        && magic == ropebsp::file::MAGIC
+}
+
 /// One line about a scene: primitives by kind and the box.
 pub fn describe(scene: &Scene) -> String {
-    let g = &scene.geometry;
+    describe_geometry(&scene.name, &scene.view())
+}
+
+/// One line about primitives: their number by kind and their box.
+pub fn describe_geometry(name: &str, g: &GeometryView<'_>) -> String {
     let mut kinds = Vec::new();
     for (n, what) in [
         (g.triangles.len(), "triangles"),
@@ -90,11 +106,11 @@ pub fn describe(scene: &Scene) -> String {
             kinds.push(format!("{n} {what}"));
         }
     }
-    let b = scene.bounds();
+    let b = g.bounds_all();
     format!(
         "{}: {} primitives ({}), box ({:.4}, {:.4}, {:.4}) .. ({:.4}, {:.4}, {:.4})",
-        scene.name,
-        scene.len(),
+        name,
+        g.len(),
         if kinds.is_empty() { "none".into() } else { kinds.join(", ") },
         b.min.x,
         b.min.y,

@@ -1,6 +1,7 @@
 //! `bspc stats`: the numbers of a tree.
 
-use crate::options::{BuildArgs, Outcome, TerminationArg, describe, load_scene};
+use crate::info::print_sections;
+use crate::options::{BuildArgs, Outcome, TerminationArg, describe, describe_geometry, is_bsp, load_scene};
 use clap::Args as ClapArgs;
 use ropebsp::build::stats::TreeStats;
 use ropebsp::build::{Bsp, ropes::add_ropes, sah};
@@ -22,6 +23,17 @@ pub struct Args {
 
 pub fn run(a: Args) -> Outcome {
     a.build.init_threads()?;
+    if is_bsp(&a.scene) {
+        let f = ropebsp::file::open(&a.scene)?;
+        let v = f.view();
+        println!("{}", describe_geometry(&a.scene, &v.geometry));
+        let cost = f.build_record().map_or(a.build.cost(), |b| b.cost());
+        let s = TreeStats::of_view(&v, v.geometry.len(), &cost);
+        println!("file ({:?} ropes):", v.rope_mode);
+        print_stats(&s);
+        print_sections(&f);
+        return Ok(ExitCode::SUCCESS);
+    }
     let scene = load_scene(&a.scene)?;
     println!("{}", describe(&scene));
     let g = scene.view();
@@ -36,14 +48,7 @@ pub fn run(a: Args) -> Outcome {
         let s = TreeStats::of(&bsp, scene.len(), &a.build.cost());
         println!("termination {termination:?}:");
         println!("  build            {:.1} ms (+ {:.1} ms ropes and rope trees)", built * 1e3, roped * 1e3);
-        println!("  nodes            {} ({} interior)", s.nodes, s.nodes - s.leaves);
-        println!("  leaves (NC)      {} ({} empty, {:.1}%; {:.1}% of the volume)", s.leaves, s.empty_leaves,
-            100.0 * s.empty_leaves as f64 / s.leaves.max(1) as f64, 100.0 * s.empty_volume);
-        println!("  depth            {}", s.depth);
-        println!("  references       {} ({:.3} per primitive)", s.refs, s.refs_per_primitive());
-        println!("  SAH cost         {:.3}", s.sah_cost);
-        println!("  neighbours/face  {:.3} (C(x) of Table 2)", s.neighbours_per_face());
-        println!("  rope-tree nodes  {} interior, {:.3} per interior BSP node", s.rope_tree_interior, s.rope_tree_ratio());
+        print_stats(&s);
         let all = bytes(&bsp);
         println!("  bytes            {} without ropes, {} with rope trees ({:.2}×)", bare.iter().map(|x| x.1).sum::<usize>(), all.iter().map(|x| x.1).sum::<usize>(),
             all.iter().map(|x| x.1).sum::<usize>() as f64 / bare.iter().map(|x| x.1).sum::<usize>().max(1) as f64);
@@ -52,6 +57,18 @@ pub fn run(a: Args) -> Outcome {
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The structure numbers of a tree.
+fn print_stats(s: &TreeStats) {
+    println!("  nodes            {} ({} interior)", s.nodes, s.nodes - s.leaves);
+    println!("  leaves (NC)      {} ({} empty, {:.1}%; {:.1}% of the volume)", s.leaves, s.empty_leaves,
+        100.0 * s.empty_leaves as f64 / s.leaves.max(1) as f64, 100.0 * s.empty_volume);
+    println!("  depth            {}", s.depth);
+    println!("  references       {} ({:.3} per primitive)", s.refs, s.refs_per_primitive());
+    println!("  SAH cost         {:.3}", s.sah_cost);
+    println!("  neighbours/face  {:.3} (C(x) of Table 2)", s.neighbours_per_face());
+    println!("  rope-tree nodes  {} interior, {:.3} per interior BSP node", s.rope_tree_interior, s.rope_tree_ratio());
 }
 
 /// The bytes of each array of a tree.

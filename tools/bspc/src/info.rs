@@ -1,0 +1,217 @@
+//! `bspc info`: what a `.bsp` file holds and how it was made (`format/SPEC.md`).
+
+use crate::options::{Outcome, describe_geometry};
+use clap::Args as ClapArgs;
+use ropebsp::build::{CostModel, stats::TreeStats};
+use ropebsp::file::{self, BspFile, SectionKind};
+use std::fmt::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Arguments of `bspc info`.
+#[derive(ClapArgs)]
+pub struct Args {
+    /// The .bsp file.
+    file: PathBuf,
+    /// Also check the checksums of the header and of every section.
+    #[arg(long)]
+    verify: bool,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> Outcome {
+    let t = Instant::now();
+    let f = file::open(&a.file)?;
+    let open_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let verified = a.verify.then(|| f.verify());
+    let verify_s = t.elapsed().as_secs_f64();
+    let h = f.header();
+    let g = f.geometry();
+    let tree = f.tree_record();
+    let build = f.build_record();
+    let cost = build.map_or(CostModel::default(), |b| b.cost());
+    let v = f.view();
+    let s = TreeStats::of_view(&v, g.len(), &cost);
+    let gbps = |secs: f64| f.bytes().len() as f64 / secs.max(1e-9) / 1e9;
+    if a.json {
+        let mut o = Json::default();
+        o.str("file", &a.file.display().to_string());
+        o.raw("version", format!("\"{}.{}\"", h.major, h.minor));
+        o.raw("bytes", f.bytes().len().to_string());
+        o.raw("flags", h.flags.to_string());
+        o.raw("primitives", g.len().to_string());
+        o.raw("triangles", g.triangles.len().to_string());
+        o.raw("polygons", g.polygons.len().to_string());
+        o.raw("spheres", g.spheres.len().to_string());
+        o.raw("cones", g.cones.len().to_string());
+        o.raw("lights", f.lights().len().to_string());
+        o.raw("materials", f.materials().len().to_string());
+        o.raw("camera", f.camera().is_some().to_string());
+        o.raw("bounds", format!("[{:?}, {:?}]", tree.bounds.min, tree.bounds.max));
+        o.str("rope_mode", &format!("{:?}", v.rope_mode).to_lowercase());
+        if let Some(b) = build {
+            let mut r = Json::default();
+            r.str("method", b.method_name());
+            r.str("termination", b.termination_name());
+            r.raw("cost_traversal", number(b.cost_traversal));
+            r.raw("cost_intersection", number(b.cost_intersection));
+            r.raw("cost_parent", number(b.cost_parent));
+            r.raw("max_depth", b.max_depth.to_string());
+            r.raw("leaf_size", b.leaf_size.to_string());
+            r.raw("primitives", b.primitives.to_string());
+            r.str("tool", &b.tool_name());
+            o.raw("build", r.finish());
+        }
+        let sections: Vec<String> = f
+            .sections()
+            .map(|e| {
+                let mut j = Json::default();
+                j.raw("kind", e.kind.to_string());
+                j.str("name", SectionKind(e.kind).name());
+                j.raw("count", e.count.to_string());
+                j.raw("offset", e.offset.to_string());
+                j.raw("bytes", e.length.to_string());
+                j.finish()
+            })
+            .collect();
+        o.raw("sections", format!("[{}]", sections.join(", ")));
+        let mut t = Json::default();
+        t.raw("nodes", s.nodes.to_string());
+        t.raw("leaves", s.leaves.to_string());
+        t.raw("empty_leaves", s.empty_leaves.to_string());
+        t.raw("depth", s.depth.to_string());
+        t.raw("references", s.refs.to_string());
+        t.raw("sah_cost", format!("{:.6}", s.sah_cost));
+        t.raw("neighbours_per_face", format!("{:.6}", s.neighbours_per_face()));
+        t.raw("rope_tree_interior", s.rope_tree_interior.to_string());
+        o.raw("tree", t.finish());
+        o.raw("open_seconds", format!("{open_s:.6}"));
+        if let Some(r) = &verified {
+            o.raw("checksums_ok", r.is_ok().to_string());
+            if let Err(e) = r {
+                o.str("checksum_error", &e.to_string());
+            }
+            o.raw("verify_gb_per_s", format!("{:.3}", gbps(verify_s)));
+        }
+        println!("{}", o.finish());
+    } else {
+        println!(
+            "{}: format {}.{}, {} bytes, {} sections, flags {:#x}; opened and checked in {:.2} ms ({:.2} GB/s)",
+            a.file.display(),
+            h.major,
+            h.minor,
+            f.bytes().len(),
+            h.section_count,
+            h.flags,
+            open_s * 1e3,
+            gbps(open_s)
+        );
+        let name = a.file.file_stem().map_or("file".into(), |s| s.to_string_lossy().into_owned());
+        println!("{}", describe_geometry(&name, &g));
+        println!(
+            "scene: {} materials, {} lights, {}",
+            f.materials().len(),
+            f.lights().len(),
+            if f.camera().is_some() { "a camera" } else { "no camera" }
+        );
+        match build {
+            Some(b) => println!(
+                "built by {}: method {}, termination {} (depth bound {}, leaf size {}), T_T {} T_i {} T_P {}, {} primitives",
+                b.tool_name(),
+                b.method_name(),
+                b.termination_name(),
+                b.max_depth,
+                b.leaf_size,
+                b.cost_traversal,
+                b.cost_intersection,
+                b.cost_parent,
+                b.primitives
+            ),
+            None => println!("no build record"),
+        }
+        println!(
+            "tree: {} nodes ({} interior), {} leaves ({} empty), depth {}, {} references ({:.3} per primitive), \
+             SAH cost {:.3}, {:?} ropes, {:.3} neighbours per face, {} interior rope-tree nodes",
+            s.nodes,
+            s.nodes - s.leaves,
+            s.leaves,
+            s.empty_leaves,
+            s.depth,
+            s.refs,
+            s.refs_per_primitive(),
+            s.sah_cost,
+            v.rope_mode,
+            s.neighbours_per_face(),
+            s.rope_tree_interior
+        );
+        print_sections(&f);
+        if let Some(r) = &verified {
+            match r {
+                Ok(()) => println!("checksums: all match ({:.2} GB/s)", gbps(verify_s)),
+                Err(e) => println!("checksums: FAILED: {e}"),
+            }
+        }
+    }
+    Ok(match verified {
+        Some(Err(_)) => ExitCode::FAILURE,
+        _ => ExitCode::SUCCESS,
+    })
+}
+
+/// The section table: kind, name, elements, bytes and bytes per primitive.
+pub fn print_sections(f: &BspFile) {
+    let prims = f.geometry().len().max(1) as f64;
+    println!("  {:>4}  {:<22} {:>10} {:>12} {:>10}", "kind", "section", "elements", "bytes", "B/prim");
+    for e in f.sections() {
+        println!(
+            "  {:>4}  {:<22} {:>10} {:>12} {:>10.2}",
+            e.kind,
+            SectionKind(e.kind).name(),
+            e.count,
+            e.length,
+            e.length as f64 / prims
+        );
+    }
+}
+
+/// A JSON number, or `null` for a value JSON cannot hold.
+fn number(x: f32) -> String {
+    if x.is_finite() { x.to_string() } else { "null".into() }
+}
+
+/// A JSON object written by hand, one member at a time.
+#[derive(Default)]
+struct Json(String);
+
+impl Json {
+    /// A member whose value is already JSON.
+    fn raw(&mut self, key: &str, value: String) {
+        let sep = if self.0.is_empty() { "" } else { ", " };
+        let _ = write!(self.0, "{sep}\"{key}\": {value}");
+    }
+
+    /// A string member.
+    fn str(&mut self, key: &str, value: &str) {
+        let mut s = String::from("\"");
+        for c in value.chars() {
+            match c {
+                '"' => s.push_str("\\\""),
+                '\\' => s.push_str("\\\\"),
+                c if (c as u32) < 0x20 => {
+                    let _ = write!(s, "\\u{:04x}", c as u32);
+                }
+                c => s.push(c),
+            }
+        }
+        s.push('"');
+        self.raw(key, s);
+    }
+
+    fn finish(self) -> String {
+        format!("{{{}}}", self.0)
+    }
+}
