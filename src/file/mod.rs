@@ -14,7 +14,7 @@ mod write;
 pub use open::{BspFile, open};
 pub use write::{to_bytes, write};
 
-use crate::build::{CostModel, MAX_DEPTH, Termination, sah::SahOptions};
+use crate::build::{CostModel, Termination, sah::SahOptions};
 use crate::layout::BuildRecord;
 use std::fmt;
 use std::path::PathBuf;
@@ -317,7 +317,7 @@ impl BuildRecord {
             cost_traversal: opts.cost.traversal,
             cost_intersection: opts.cost.intersection,
             cost_parent: opts.cost.parent,
-            max_depth: opts.termination.max_depth(primitives).min(MAX_DEPTH) as u32,
+            max_depth: opts.termination.max_depth(primitives) as u32,
             primitives: primitives.min(u32::MAX as usize) as u32,
             leaf_size: opts.termination.leaf_size() as u32,
             tool: name,
