@@ -1,6 +1,8 @@
 //! Round trips through `.bsp` files: the mapped tree answers every ray as the tree
 //! in memory does, and the same input always gives the same bytes.
 
+mod common;
+
 use ropebsp::build::{Bsp, ropes::add_ropes, sah};
 use ropebsp::file::{self, BspFile};
 use ropebsp::layout::BuildRecord;
@@ -79,6 +81,23 @@ fn writes_are_byte_identical_with_any_thread_count() {
     assert_eq!(a, std::fs::read(dir.join("b.bsp")).unwrap());
     assert_eq!(a, file::to_bytes(&bsp, &scene, &rec).unwrap());
     assert!(BspFile::from_bytes(&a).is_ok());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn shared_scenes_round_trip() {
+    let Some(shared) = common::shared_dir("shared_scenes_round_trip") else { return };
+    let dir = tempdir("shared");
+    for name in ["spd/gears.nff", "models/cornellbox-original.obj"] {
+        let scene = ropebsp::scene::load(shared.join(name).to_str().unwrap()).unwrap();
+        let (bsp, rec) = built(&scene, RopeMode::Trees);
+        let path = dir.join("scene.bsp");
+        file::write(&path, &bsp, &scene, &rec).unwrap();
+        let f = file::open(&path).unwrap();
+        f.verify().unwrap();
+        assert_eq!(f.geometry().polygons, &scene.geometry.polygons[..], "{name}");
+        same_hits(&bsp.view(scene.view()), &f.view(), &scene);
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
