@@ -6,6 +6,7 @@ pub mod aligned;
 pub mod baseline;
 pub mod build;
 pub mod check;
+pub mod file;
 pub mod geom;
 pub mod layout;
 pub mod rays;

@@ -1,7 +1,9 @@
 //! `bspc`: build, check, inspect and benchmark ropebsp BSP trees.
 
 mod bench;
+mod build;
 mod check;
+mod info;
 mod mem;
 mod options;
 mod stats;
@@ -19,6 +21,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Build a tree for a scene and write it to a .bsp file.
+    Build(build::Args),
+    /// Describe a .bsp file: header, build record, sections, tree; --verify checks it.
+    Info(info::Args),
     /// Build the tree in memory and compare every traversal with brute force.
     Check(check::Args),
     /// Print the tree's numbers: nodes, leaves, depth, references, ropes, bytes.
@@ -32,6 +38,8 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Build(a) => build::run(a),
+        Command::Info(a) => info::run(a),
         Command::Check(a) => check::run(a),
         Command::Stats(a) => stats::run(a),
         Command::Bench(a) => bench::run(a),
