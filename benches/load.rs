@@ -6,8 +6,9 @@
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
 use ropebsp::build::{ropes::add_ropes, sah};
-use ropebsp::file::{self, BuildRecord};
+use ropebsp::file;
 use ropebsp::geom::Ray;
+use ropebsp::layout::BuildRecord;
 use ropebsp::scene::{Scene, load};
 use ropebsp::trace::{NoCounters, rope};
 use ropebsp::view::RopeMode;
