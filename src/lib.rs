@@ -9,6 +9,7 @@ pub mod check;
 pub mod geom;
 pub mod layout;
 pub mod rays;
+pub mod render;
 pub mod scene;
 pub mod trace;
 pub mod view;

@@ -2,6 +2,7 @@
 
 mod check;
 mod options;
+mod render;
 mod stats;
 
 use clap::{Parser, Subcommand};
@@ -21,6 +22,8 @@ enum Command {
     Check(check::Args),
     /// Print the tree's numbers: nodes, leaves, depth, references, ropes, bytes.
     Stats(stats::Args),
+    /// Render by the SPD rules to a PNG, or a heatmap of the traversal's work.
+    Render(render::Args),
 }
 
 fn main() -> ExitCode {
@@ -28,6 +31,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check(a) => check::run(a),
         Command::Stats(a) => stats::run(a),
+        Command::Render(a) => render::run(a),
     };
     match result {
         Ok(code) => code,

@@ -1,0 +1,418 @@
+//! Whitted ray tracing by the SPD testing rules (the SPD `Readme.txt`, "Testing
+//! Procedures"), over any [`Tracer`].
+//!
+//! - Eye rays go through the `(N + 1)²` pixel corners of an `N × N` image, with the
+//!   NFF camera's `up` made orthogonal to the view ([`Frame`]); each pixel is the mean
+//!   of its four corners (rule 6). The paper's 513 × 513 rays are `N = 512`.
+//! - A surface is shaded with the normal turned towards the incoming ray (opaque
+//!   surfaces are seen from outside only, rule 2; transparent ones from both sides).
+//!   Each light on that side gets a shadow ray; none goes to a light behind the
+//!   surface, transmitting or not (rule 10).
+//! - Colour: ambient `Kd·C·I`, and per unblocked light `I·(Kd·C·(N·L) + Ks·(R·V)^Shine)`
+//!   with `I` from [`shade::light_intensity`]; plus `Ks` times the reflected colour and
+//!   `T` times the refracted one. Misses take the background colour.
+//! - A surface with `Ks > 0` or `T > 0` spawns a reflection ray (rule 8), one with
+//!   `T > 0` a refraction ray by Snell's law, entering where the ray meets the outward
+//!   normal and leaving otherwise; on total internal reflection only the reflection
+//!   ray is cast, carrying `Ks + T` (rule 9). The ray tree has at most
+//!   [`RenderOptions::depth`] levels, the eye ray being level 1 (rule 7).
+//! - Secondary and shadow rays start at the hit point, their interval opened by an
+//!   epsilon of `1e-5` of the scene diagonal, and are handed the leaf where their
+//!   parent terminated (section 4 of the paper); tracers without ropes ignore it.
+//!
+//! Rows are rendered in parallel; every pixel depends only on its own rays, so the
+//! image and the counts do not depend on the number of threads.
+
+pub mod heatmap;
+pub mod shade;
+
+use crate::check::{camera_of, lights_of, ray_bounds};
+use crate::geom::{GeometryView, Ray};
+use crate::layout::Material;
+use crate::rays::Frame;
+use crate::scene::{DEFAULT_MATERIAL, Scene};
+use crate::trace::{Stats, TraceError, Traced, Tracer};
+use glam::Vec3;
+use rayon::prelude::*;
+use shade::{highlight, light_intensity, reflect, refract};
+
+/// The largest image side accepted.
+pub const MAX_SIZE: u32 = 16384;
+
+/// The deepest ray tree accepted.
+pub const MAX_DEPTH: u32 = 16;
+
+/// How to render.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RenderOptions {
+    /// `N`: an `N × N`-pixel image from `(N + 1)²` eye rays.
+    pub size: u32,
+    /// Levels of the ray tree, the eye ray being level 1 (the SPD rules: 5).
+    pub depth: u32,
+    /// Count traversal steps and intersection tests of every eye ray's tree with
+    /// the tracer's counted methods ([`Rendered::corner_stats`]).
+    pub count: bool,
+    /// Keep every ray cast ([`Rendered::casts`]), to cast them again with [`cast_all`].
+    pub record: bool,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions { size: 512, depth: 5, count: false, record: false }
+    }
+}
+
+/// Why a rendering failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// The image size is zero or too large.
+    #[error("image size {0} is not in 1..={MAX_SIZE}")]
+    Size(u32),
+    /// The ray depth is zero or too large.
+    #[error("ray depth {0} is not in 1..={MAX_DEPTH}")]
+    Depth(u32),
+    /// The tracer could not answer a ray.
+    #[error(transparent)]
+    Trace(#[from] TraceError),
+}
+
+/// The rays of a rendering by kind. They depend on the scene and the shading rules
+/// only, never on the acceleration structure: equal counts across methods are the
+/// paper's check of a correct implementation (section 6).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct RayCounts {
+    /// Eye rays: `(N + 1)²`.
+    pub eye: u64,
+    /// Eye rays that hit an object.
+    pub eye_hits: u64,
+    /// Shadow rays (to lights on the front side of a surface).
+    pub shadow: u64,
+    /// Shadow rays that something blocks.
+    pub shadow_blocked: u64,
+    /// Reflection rays.
+    pub reflected: u64,
+    /// Refraction rays.
+    pub refracted: u64,
+    /// Reflection and refraction rays that hit an object.
+    pub secondary_hits: u64,
+}
+
+impl RayCounts {
+    /// All rays cast.
+    pub fn total(&self) -> u64 {
+        self.eye + self.shadow + self.reflected + self.refracted
+    }
+
+    /// Rays that found an object: closest-hit rays that hit, and blocked shadow rays.
+    pub fn hits(&self) -> u64 {
+        self.eye_hits + self.shadow_blocked + self.secondary_hits
+    }
+}
+
+impl std::ops::AddAssign for RayCounts {
+    fn add_assign(&mut self, o: RayCounts) {
+        self.eye += o.eye;
+        self.eye_hits += o.eye_hits;
+        self.shadow += o.shadow;
+        self.shadow_blocked += o.shadow_blocked;
+        self.reflected += o.reflected;
+        self.refracted += o.refracted;
+        self.secondary_hits += o.secondary_hits;
+    }
+}
+
+/// One ray of a rendering, as cast: kept to cast the same rays again, untimed
+/// shading left out (the measure's TTR).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cast {
+    /// The ray.
+    pub ray: Ray,
+    /// The start leaf handed to the tracer.
+    pub start: Option<u32>,
+    /// A shadow (any-hit) ray rather than a closest-hit ray.
+    pub shadow: bool,
+}
+
+/// A rendered image with what it took.
+#[derive(Clone, Debug, Default)]
+pub struct Rendered {
+    /// `N`.
+    pub size: u32,
+    /// `N × N` linear RGB colours, row by row from the top.
+    pub pixels: Vec<Vec3>,
+    /// The rays cast, by kind.
+    pub counts: RayCounts,
+    /// Traversal counts of all rays (zero unless counted).
+    pub stats: Stats,
+    /// The counts of each eye ray's whole tree, `(N + 1)²` corners row by row from
+    /// the top (empty unless counted).
+    pub corner_stats: Vec<Stats>,
+    /// Every ray cast, eye-ray tree by tree, row by row (empty unless recorded).
+    pub casts: Vec<Cast>,
+}
+
+impl Rendered {
+    /// The image as 8-bit RGB, `N × N` row by row, each channel clamped to `[0, 1]`.
+    pub fn rgb8(&self) -> Vec<u8> {
+        self.pixels
+            .iter()
+            .flat_map(|c| c.to_array().map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8))
+            .collect()
+    }
+
+    /// A per-pixel number from the corner counts: the mean of `f` over the pixel's
+    /// four corners, `N × N` row by row (empty unless counted).
+    pub fn pixel_counts(&self, f: impl Fn(&Stats) -> u64) -> Vec<f64> {
+        if self.corner_stats.is_empty() {
+            return Vec::new();
+        }
+        let n = self.size as usize;
+        let at = |i: usize, j: usize| f(&self.corner_stats[j * (n + 1) + i]) as f64;
+        (0..n)
+            .flat_map(|j| (0..n).map(move |i| (i, j)))
+            .map(|(i, j)| 0.25 * (at(i, j) + at(i + 1, j) + at(i, j + 1) + at(i + 1, j + 1)))
+            .collect()
+    }
+}
+
+/// Renders `scene` with `tracer` by the SPD rules. Scenes without a camera or
+/// lights get [`camera_of`] and [`lights_of`]. `row_done` is called once for each of
+/// the `N + 1` rows of pixel corners, from any thread.
+pub fn render(
+    scene: &Scene,
+    tracer: &dyn Tracer,
+    opts: &RenderOptions,
+    row_done: &(dyn Fn() + Sync),
+) -> Result<Rendered, RenderError> {
+    if opts.size == 0 || opts.size > MAX_SIZE {
+        return Err(RenderError::Size(opts.size));
+    }
+    if opts.depth == 0 || opts.depth > MAX_DEPTH {
+        return Err(RenderError::Depth(opts.depth));
+    }
+    let shader = Shader::new(scene, tracer, opts.depth);
+    let frame = Frame::new(&camera_of(scene));
+    let n = opts.size;
+    let rows = (0..=n)
+        .into_par_iter()
+        .map(|j| {
+            let mut tally = Tally::new(opts);
+            let mut colors = Vec::with_capacity(n as usize + 1);
+            let mut stats = Vec::new();
+            for i in 0..=n {
+                let before = tally.stats;
+                tally.counts.eye += 1;
+                colors.push(shader.trace(&frame.corner_ray(i, j, n), None, 1, &mut tally)?);
+                if opts.count {
+                    stats.push(difference(tally.stats, before));
+                }
+            }
+            row_done();
+            Ok((colors, stats, tally))
+        })
+        .collect::<Result<Vec<_>, TraceError>>()?;
+    let mut out = Rendered { size: n, ..Default::default() };
+    let w = n as usize + 1;
+    out.pixels = (0..n as usize)
+        .flat_map(|j| (0..n as usize).map(move |i| (i, j)))
+        .map(|(i, j)| {
+            let (a, b) = (&rows[j].0, &rows[j + 1].0);
+            (a[i] + a[i + 1] + b[i] + b[i + 1]) * 0.25
+        })
+        .collect();
+    for (_, stats, tally) in rows {
+        out.counts += tally.counts;
+        out.stats += tally.stats;
+        out.corner_stats.extend(stats);
+        out.casts.extend(tally.casts);
+    }
+    debug_assert!(!opts.count || out.corner_stats.len() == w * w);
+    Ok(out)
+}
+
+/// Casts `casts` again with the tracer's uncounted methods, in parallel; returns the
+/// number that hit (so the work cannot be optimised away).
+pub fn cast_all(tracer: &dyn Tracer, casts: &[Cast]) -> Result<u64, TraceError> {
+    casts
+        .par_chunks(4096)
+        .map(|chunk| {
+            let mut hits = 0;
+            for c in chunk {
+                let hit = if c.shadow {
+                    tracer.occluded(&c.ray, c.start)?
+                } else {
+                    tracer.closest(&c.ray, c.start)?.hit.is_some()
+                };
+                hits += u64::from(hit);
+            }
+            Ok(hits)
+        })
+        .sum()
+}
+
+/// `a − b` for counters that only grow.
+fn difference(a: Stats, b: Stats) -> Stats {
+    Stats {
+        traversal_steps: a.traversal_steps - b.traversal_steps,
+        leaves_visited: a.leaves_visited - b.leaves_visited,
+        intersection_tests: a.intersection_tests - b.intersection_tests,
+        mailbox_hits: a.mailbox_hits - b.mailbox_hits,
+    }
+}
+
+/// What one thread has cast so far.
+struct Tally {
+    count: bool,
+    record: bool,
+    counts: RayCounts,
+    stats: Stats,
+    casts: Vec<Cast>,
+}
+
+impl Tally {
+    fn new(opts: &RenderOptions) -> Tally {
+        Tally {
+            count: opts.count,
+            record: opts.record,
+            counts: RayCounts::default(),
+            stats: Stats::default(),
+            casts: Vec::new(),
+        }
+    }
+
+    fn closest(&mut self, tracer: &dyn Tracer, ray: &Ray, start: Option<u32>) -> Result<Traced, TraceError> {
+        if self.record {
+            self.casts.push(Cast { ray: *ray, start, shadow: false });
+        }
+        if self.count {
+            tracer.closest_stats(ray, start, &mut self.stats)
+        } else {
+            tracer.closest(ray, start)
+        }
+    }
+
+    fn occluded(&mut self, tracer: &dyn Tracer, ray: &Ray, start: Option<u32>) -> Result<bool, TraceError> {
+        if self.record {
+            self.casts.push(Cast { ray: *ray, start, shadow: true });
+        }
+        if self.count {
+            tracer.occluded_stats(ray, start, &mut self.stats)
+        } else {
+            tracer.occluded(ray, start)
+        }
+    }
+}
+
+/// The scene as the shading sees it.
+struct Shader<'a> {
+    tracer: &'a dyn Tracer,
+    geometry: GeometryView<'a>,
+    materials: &'a [Material],
+    material_of: &'a [u32],
+    /// Light positions and colours times intensity.
+    lights: Vec<(Vec3, Vec3)>,
+    ambient: f32,
+    background: Vec3,
+    eps: f32,
+    depth: u32,
+}
+
+impl<'a> Shader<'a> {
+    fn new(scene: &'a Scene, tracer: &'a dyn Tracer, depth: u32) -> Shader<'a> {
+        let positions = lights_of(scene);
+        let intensity = light_intensity(positions.len());
+        let lights = positions
+            .iter()
+            .enumerate()
+            .map(|(k, &p)| {
+                let color = scene.lights.get(k).map_or(Vec3::ONE, |l| Vec3::from_array(l.color));
+                (p, color * intensity)
+            })
+            .collect();
+        Shader {
+            tracer,
+            geometry: scene.view(),
+            materials: &scene.materials,
+            material_of: &scene.material_of,
+            lights,
+            ambient: intensity,
+            background: Vec3::from_array(scene.background),
+            eps: 1e-5 * ray_bounds(scene).extent().length().max(f32::MIN_POSITIVE),
+            depth,
+        }
+    }
+
+    fn material(&self, prim: u32) -> Material {
+        self.material_of
+            .get(prim as usize)
+            .and_then(|&m| self.materials.get(m as usize))
+            .copied()
+            .unwrap_or(DEFAULT_MATERIAL)
+    }
+
+    /// The colour seen along `ray`, a ray of tree level `level`.
+    fn trace(
+        &self,
+        ray: &Ray,
+        start: Option<u32>,
+        level: u32,
+        tally: &mut Tally,
+    ) -> Result<Vec3, TraceError> {
+        let traced = tally.closest(self.tracer, ray, start)?;
+        let Some(hit) = traced.hit else { return Ok(self.background) };
+        if level == 1 {
+            tally.counts.eye_hits += 1;
+        } else {
+            tally.counts.secondary_hits += 1;
+        }
+        let leaf = traced.leaf;
+        let p = ray.at(hit.t);
+        let d = ray.dir.normalize();
+        let outward = match self.geometry.normal(hit.prim, p) {
+            n if n == Vec3::ZERO => -d,
+            n => n,
+        };
+        let entering = outward.dot(d) < 0.0;
+        let n = if entering { outward } else { -outward };
+        let m = self.material(hit.prim);
+        let base = Vec3::from_array(m.color);
+        let mut color = base * (m.kd * self.ambient);
+        for &(light, light_color) in &self.lights {
+            let to = light - p;
+            let len = to.length();
+            if n.dot(to) <= 0.0 || len <= self.eps {
+                continue;
+            }
+            tally.counts.shadow += 1;
+            if tally.occluded(self.tracer, &Ray::segment(p, to, self.eps / len, 1.0), leaf)? {
+                tally.counts.shadow_blocked += 1;
+                continue;
+            }
+            let l = to / len;
+            let spec = if m.ks > 0.0 { m.ks * highlight(d, n, l, m.shine) } else { 0.0 };
+            color += light_color * (base * (m.kd * n.dot(l)) + Vec3::splat(spec));
+        }
+        if level >= self.depth {
+            return Ok(color);
+        }
+        let transmits = m.transmittance > 0.0;
+        let refracted = if transmits {
+            let ior = if m.ior.is_finite() && m.ior > 0.0 { m.ior } else { 1.0 };
+            refract(d, n, if entering { 1.0 / ior } else { ior })
+        } else {
+            None
+        };
+        if m.ks > 0.0 || transmits {
+            tally.counts.reflected += 1;
+            let weight = m.ks + if transmits && refracted.is_none() { m.transmittance } else { 0.0 };
+            let r = Ray::segment(p, reflect(d, n), self.eps, f32::INFINITY);
+            color += self.trace(&r, leaf, level + 1, tally)? * weight;
+        }
+        if let Some(t) = refracted {
+            tally.counts.refracted += 1;
+            let r = Ray::segment(p, t, self.eps, f32::INFINITY);
+            color += self.trace(&r, leaf, level + 1, tally)? * m.transmittance;
+        }
+        Ok(color)
+    }
+}

@@ -1,0 +1,159 @@
+//! `bspc render`: a Whitted rendering by the SPD rules to a PNG, or a heatmap of its
+//! traversal steps or intersection tests per pixel.
+
+use crate::options::{BuildArgs, Outcome, TerminationArg, describe, load_scene};
+use clap::{Args as ClapArgs, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use ropebsp::build::{ropes::add_ropes, sah};
+use ropebsp::render::{RayCounts, RenderOptions, heatmap::heatmap, render};
+use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
+use ropebsp::view::RopeMode;
+use std::error::Error;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Arguments of `bspc render`.
+#[derive(ClapArgs)]
+pub struct Args {
+    /// The scene: a .nff or .obj file, or a built-in generator such as spd:balls:4.
+    scene: String,
+    /// The PNG to write.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// The traversal.
+    #[arg(long, value_enum, default_value = "rope-trees")]
+    method: Method,
+    /// An N × N image from (N + 1)² eye rays through the pixel corners.
+    #[arg(long, default_value_t = 512)]
+    size: u32,
+    /// Levels of the ray tree, the eye ray being level 1.
+    #[arg(long, default_value_t = 5)]
+    depth: u32,
+    /// Write a false-colour picture of traversal steps or intersection tests per
+    /// pixel (the mean over its four corner rays' whole ray trees) instead.
+    #[arg(long, value_enum)]
+    heatmap: Option<Heat>,
+    /// When a node becomes a leaf.
+    #[arg(long, value_enum, default_value = "paper")]
+    termination: TerminationArg,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    #[command(flatten)]
+    build: BuildArgs,
+}
+
+/// The traversals `bspc render` offers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Method {
+    /// The recursive stack traversal.
+    Stack,
+    /// Ropes to neighbour nodes.
+    Ropes,
+    /// Rope trees.
+    RopeTrees,
+}
+
+/// What a heatmap shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Heat {
+    /// Traversal steps.
+    Steps,
+    /// Ray–primitive intersection tests.
+    Tests,
+}
+
+pub fn run(a: Args) -> Outcome {
+    a.build.init_threads()?;
+    let scene = load_scene(&a.scene)?;
+    println!("{}", describe(&scene));
+    let [termination] = a.termination.modes()[..] else {
+        return Err("render takes one termination mode, paper or auto".into());
+    };
+    let g = scene.view();
+    let t = Instant::now();
+    let mut bsp = sah::build(&g, &a.build.sah(termination));
+    match a.method {
+        Method::Stack => {}
+        Method::Ropes => add_ropes(&mut bsp, RopeMode::Ropes),
+        Method::RopeTrees => add_ropes(&mut bsp, RopeMode::Trees),
+    }
+    let built = t.elapsed().as_secs_f64();
+    let tracer: Box<dyn Tracer + '_> = match a.method {
+        Method::Stack => Box::new(StackTracer(bsp.view(g))),
+        _ => Box::new(RopeTracer(bsp.view(g))),
+    };
+    println!("tree: {} nodes, {} leaves, built in {:.1} ms", bsp.nodes.len(), bsp.leaves.len(), built * 1e3);
+    let opts = RenderOptions { size: a.size, depth: a.depth, count: a.heatmap.is_some(), record: false };
+    let pb = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new(u64::from(a.size) + 1) };
+    pb.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} rows {elapsed}")
+            .unwrap_or(ProgressStyle::default_bar()),
+    );
+    let t = Instant::now();
+    let out = render(&scene, tracer.as_ref(), &opts, &|| pb.inc(1))?;
+    let seconds = t.elapsed().as_secs_f64();
+    pb.finish_and_clear();
+    print_counts(&out.counts);
+    println!("rendered with {} in {seconds:.2} s", tracer.name());
+    match a.heatmap {
+        None => write_png(&a.output, out.size, out.size, &out.rgb8())?,
+        Some(heat) => {
+            let (what, values) = match heat {
+                Heat::Steps => ("traversal steps", out.pixel_counts(|s| s.traversal_steps)),
+                Heat::Tests => ("intersection tests", out.pixel_counts(|s| s.intersection_tests)),
+            };
+            let h = heatmap(&values, out.size);
+            println!(
+                "heatmap of {what} per pixel: colour bar {:.1} .. {:.1} (99.5th percentile), largest {:.1}",
+                h.low, h.high, h.max
+            );
+            println!(
+                "totals: {} traversal steps, {} intersection tests",
+                out.stats.traversal_steps, out.stats.intersection_tests
+            );
+            write_png(&a.output, h.width, h.height, &h.rgb)?;
+        }
+    }
+    println!("wrote {}", a.output.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Prints the ray counts by kind.
+pub fn print_counts(c: &RayCounts) {
+    println!(
+        "rays: {} eye ({} hit), {} shadow ({} blocked), {} reflected, {} refracted ({} secondary hit), {} in all",
+        c.eye,
+        c.eye_hits,
+        c.shadow,
+        c.shadow_blocked,
+        c.reflected,
+        c.refracted,
+        c.secondary_hits,
+        c.total()
+    );
+}
+
+/// Writes an 8-bit RGB PNG: to a temporary file in the same folder, then renamed.
+fn write_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), Box<dyn Error>> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().ok_or_else(|| format!("{}: not a file name", path.display()))?;
+    let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
+    let result = (|| -> Result<(), Box<dyn Error>> {
+        let file = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+        let mut enc = png::Encoder::new(file, width, height);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(png::Compression::Best);
+        let mut w = enc.write_header()?;
+        w.write_image_data(rgb)?;
+        w.finish()?;
+        std::fs::rename(&tmp, path)?;
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(|e| format!("{}: {e}", path.display()).into())
+}
