@@ -8,6 +8,7 @@ pub mod build;
 pub mod check;
 pub mod geom;
 pub mod layout;
+pub mod measure;
 pub mod rays;
 pub mod render;
 pub mod scene;

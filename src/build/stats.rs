@@ -96,6 +96,11 @@ impl TreeStats {
         self.rope_tree_interior as f64 / (self.nodes - self.leaves).max(1) as f64
     }
 
+    /// Primitive references per non-empty leaf: NAOIFC of Table 1.
+    pub fn objects_per_nonempty_leaf(&self) -> f64 {
+        self.refs as f64 / (self.leaves - self.empty_leaves).max(1) as f64
+    }
+
     /// References per primitive.
     pub fn refs_per_primitive(&self) -> f64 {
         self.refs as f64 / self.primitives.max(1) as f64

@@ -1,6 +1,7 @@
 //! `bspc`: build, check, inspect and benchmark ropebsp BSP trees.
 
 mod check;
+mod measure;
 mod options;
 mod render;
 mod stats;
@@ -24,6 +25,8 @@ enum Command {
     Stats(stats::Args),
     /// Render by the SPD rules to a PNG, or a heatmap of the traversal's work.
     Render(render::Args),
+    /// The <Λ,Δ> measure of Table 2 per scene and method, beside the paper's.
+    Measure(measure::Args),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +35,7 @@ fn main() -> ExitCode {
         Command::Check(a) => check::run(a),
         Command::Stats(a) => stats::run(a),
         Command::Render(a) => render::run(a),
+        Command::Measure(a) => measure::run(a),
     };
     match result {
         Ok(code) => code,

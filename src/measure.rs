@@ -1,0 +1,221 @@
+//! The <Λ,Δ> measure (Table 1 of the paper, after its reference [12]) of one method
+//! on one scene, and the paper's own Table 2 for comparison.
+//!
+//! The structure part comes from whatever the method built ([`CellStats`], e.g.
+//! from [`TreeStats`]); the rest from a rendering by the SPD rules
+//! ([`crate::render`]) with any [`Tracer`]:
+//!
+//! - NRPRT: intersection tests performed over the minimum needed, which is taken to
+//!   be one test for every ray that finds an object (eye and secondary rays that
+//!   hit, shadow rays that are blocked) and none for a ray that finds nothing: what
+//!   an oracle that knew the answer would test.
+//! - NAT: traversal steps (the tracer's [`crate::trace::Counters`]) per ray, over all
+//!   rays of the rendering.
+//! - TTR: the time of intersections and traversals only. The rendering is done once
+//!   with counting and every ray it casts kept; the same rays, with the same start
+//!   leaves, are then cast again with the tracer's uncounted methods, timed, with
+//!   no shading in between.
+
+use crate::build::stats::TreeStats;
+use crate::render::{RayCounts, RenderError, RenderOptions, cast_all, render};
+use crate::scene::Scene;
+use crate::trace::{Stats, TraceError, Tracer};
+use std::time::Instant;
+
+/// The cells of a spatial subdivision: what the Δ part of the measure is made of.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CellStats {
+    /// Objects in the scene.
+    pub objects: usize,
+    /// Cells (leaves of a tree, voxels of a grid).
+    pub cells: usize,
+    /// Cells with no object.
+    pub empty_cells: usize,
+    /// The volume of the empty cells over the volume of the scene box.
+    pub empty_volume: f64,
+    /// Object references in all cells.
+    pub refs: usize,
+    /// The average number of neighbour leaves per leaf face, for rope traversals.
+    pub neighbours_per_face: Option<f64>,
+}
+
+impl CellStats {
+    /// The cells of a BSP tree; `ropes` says whether its traversal uses the ropes
+    /// (then the neighbours per face are reported, the x of C(x) in Table 2).
+    pub fn of_tree(t: &TreeStats, ropes: bool) -> CellStats {
+        CellStats {
+            objects: t.primitives,
+            cells: t.leaves,
+            empty_cells: t.empty_leaves,
+            empty_volume: t.empty_volume,
+            refs: t.refs,
+            neighbours_per_face: (ropes && t.rope_faces > 0).then(|| t.neighbours_per_face()),
+        }
+    }
+}
+
+/// One row of Table 2: the <Λ,Δ> n-tuple.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Measure {
+    /// x of C(x): neighbour leaves per leaf face (rope methods).
+    pub x: Option<f64>,
+    /// NC: cells.
+    pub nc: usize,
+    /// RETNC: empty cells over all cells, percent.
+    pub retnc: f64,
+    /// REVWV: volume of the empty cells over the scene box, percent.
+    pub revwv: f64,
+    /// NADC: references over objects, minus 1.
+    pub nadc: f64,
+    /// NAOIFC: objects per non-empty cell.
+    pub naoifc: f64,
+    /// NRPRT: intersection tests over the minimum (one per ray that finds an object).
+    pub nrprt: f64,
+    /// NAT: traversal steps per ray.
+    pub nat: f64,
+    /// TCB: build time, seconds.
+    pub tcb: f64,
+    /// TTR: time of the rendering's traversals and intersections, seconds.
+    pub ttr: f64,
+    /// The rays of the rendering by kind.
+    pub counts: RayCounts,
+    /// The traversal counts of the rendering.
+    pub stats: Stats,
+}
+
+/// Why a measure failed.
+#[derive(Debug, thiserror::Error)]
+pub enum MeasureError {
+    /// The rendering failed.
+    #[error(transparent)]
+    Render(#[from] RenderError),
+    /// Casting the rays again failed.
+    #[error(transparent)]
+    Trace(#[from] TraceError),
+    /// The uncounted methods answered the same rays differently from the counted ones.
+    #[error("the uncounted traversal found {got} hits where the counted one found {expected}")]
+    Replay {
+        /// Hits of the counted rendering.
+        expected: u64,
+        /// Hits of the timed pass.
+        got: u64,
+    },
+}
+
+/// Measures `tracer` on `scene`: `cells` and `build_seconds` are what its structure
+/// reports; `opts.size` and `opts.depth` set the rendering (the paper: 512, i.e.
+/// 513 × 513 eye rays, and 5 levels).
+pub fn measure(
+    scene: &Scene,
+    tracer: &dyn Tracer,
+    cells: &CellStats,
+    build_seconds: f64,
+    opts: &RenderOptions,
+) -> Result<Measure, MeasureError> {
+    let opts = RenderOptions { count: true, record: true, ..*opts };
+    let out = render(scene, tracer, &opts, &|| {})?;
+    let t = Instant::now();
+    let hits = cast_all(tracer, &out.casts)?;
+    let ttr = t.elapsed().as_secs_f64();
+    if hits != out.counts.hits() {
+        return Err(MeasureError::Replay { expected: out.counts.hits(), got: hits });
+    }
+    let ratio = |a: f64, b: usize| a / b.max(1) as f64;
+    let nonempty = cells.cells - cells.empty_cells.min(cells.cells);
+    Ok(Measure {
+        x: cells.neighbours_per_face,
+        nc: cells.cells,
+        retnc: 100.0 * ratio(cells.empty_cells as f64, cells.cells),
+        revwv: 100.0 * cells.empty_volume,
+        nadc: ratio(cells.refs as f64, cells.objects) - 1.0,
+        naoifc: ratio(cells.refs as f64, nonempty),
+        nrprt: out.stats.intersection_tests as f64 / out.counts.hits().max(1) as f64,
+        nat: out.stats.traversal_steps as f64 / out.counts.total().max(1) as f64,
+        tcb: build_seconds,
+        ttr,
+        counts: out.counts,
+        stats: out.stats,
+    })
+}
+
+/// A row of the paper's Table 2 (`data/table2.tsv`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PaperRow {
+    /// The SPD scene.
+    pub scene: String,
+    /// The method: A, B, BC, C, CC or G.
+    pub method: String,
+    /// The n-tuple (its counts and `counts`/`stats` left zero).
+    pub measure: Measure,
+}
+
+/// The paper's Table 2, transcribed.
+const TABLE2: &str = include_str!("../data/table2.tsv");
+
+/// The rows of the paper's Table 2.
+pub fn paper_rows() -> Vec<PaperRow> {
+    TABLE2
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("scene\t"))
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split('\t').collect();
+            let num = |i: usize| f.get(i).and_then(|s| s.parse::<f64>().ok());
+            Some(PaperRow {
+                scene: f.first()?.to_string(),
+                method: f.get(3)?.to_string(),
+                measure: Measure {
+                    x: num(4),
+                    nc: f.get(6)?.parse().ok()?,
+                    retnc: num(7)?,
+                    revwv: num(8)?,
+                    nadc: num(9)?,
+                    naoifc: num(10)?,
+                    nrprt: num(11)?,
+                    nat: num(12)?,
+                    tcb: num(13)?,
+                    ttr: num(14)?,
+                    ..Default::default()
+                },
+            })
+        })
+        .collect()
+}
+
+/// The paper's row for `method` on `scene`.
+pub fn paper_row<'a>(rows: &'a [PaperRow], scene: &str, method: &str) -> Option<&'a PaperRow> {
+    rows.iter().find(|r| r.scene == scene && r.method == method)
+}
+
+/// The TTR ratios the paper discusses (section 6), as `(numerator, denominator)`.
+pub const RATIOS: [(&str, &str); 4] = [("B", "A"), ("C", "B"), ("CC", "BC"), ("G", "B")];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table2_has_six_methods_for_six_scenes() {
+        let rows = paper_rows();
+        assert_eq!(rows.len(), 36);
+        let c = paper_row(&rows, "balls", "C").unwrap();
+        assert_eq!((c.measure.x, c.measure.nc, c.measure.ttr), (Some(2.02), 8950, 56.7));
+        assert_eq!(paper_row(&rows, "tree", "G").unwrap().measure.nrprt, 8916.0);
+        assert_eq!(paper_row(&rows, "tetra", "B").unwrap().measure.x, None);
+    }
+
+    #[test]
+    fn cells_of_a_tree() {
+        let t = TreeStats {
+            primitives: 10,
+            leaves: 8,
+            empty_leaves: 2,
+            refs: 15,
+            rope_faces: 4,
+            neighbour_leaves: 6,
+            ..Default::default()
+        };
+        let c = CellStats::of_tree(&t, true);
+        assert_eq!((c.cells, c.empty_cells, c.refs, c.neighbours_per_face), (8, 2, 15, Some(1.5)));
+        assert_eq!(CellStats::of_tree(&t, false).neighbours_per_face, None);
+    }
+}

@@ -1,0 +1,407 @@
+//! `bspc measure`: the <Λ,Δ> measure of Table 2 for each scene and method, with the
+//! paper's row beside each one, the TTR ratios the paper discusses, and the check
+//! that every method casts the same rays.
+
+use crate::options::{BuildArgs, Outcome, TerminationArg, load_scene};
+use crate::render::print_counts;
+use clap::Args as ClapArgs;
+use ropebsp::build::stats::TreeStats;
+use ropebsp::build::{Bsp, ropes::add_ropes, sah};
+use ropebsp::geom::GeometryView;
+use ropebsp::measure::{CellStats, Measure, PaperRow, RATIOS, measure, paper_row, paper_rows};
+use ropebsp::render::{RayCounts, RenderOptions};
+use ropebsp::scene::Scene;
+use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
+use ropebsp::view::RopeMode;
+use std::error::Error;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Arguments of `bspc measure`.
+#[derive(ClapArgs)]
+pub struct Args {
+    /// Scenes: .nff or .obj files, or built-in generators such as spd:balls:4.
+    scenes: Vec<String>,
+    /// Methods, comma-separated, by the paper's letters where it has them (see
+    /// `--list-methods`).
+    #[arg(long, value_delimiter = ',', default_value = "B,C")]
+    methods: Vec<String>,
+    /// Print the methods known and stop.
+    #[arg(long)]
+    list_methods: bool,
+    /// Add the six SPD scenes from ../shared/spd (or $ROPEBSP_SHARED/spd).
+    #[arg(long)]
+    spd_all: bool,
+    /// Tab-separated output.
+    #[arg(long, conflicts_with = "json")]
+    tsv: bool,
+    /// JSON output.
+    #[arg(long)]
+    json: bool,
+    /// Render N × N pixels from (N + 1)² eye rays (the paper: 512).
+    #[arg(long, default_value_t = 512)]
+    size: u32,
+    /// Levels of the ray tree, the eye ray being level 1.
+    #[arg(long, default_value_t = 5)]
+    depth: u32,
+    /// When a node becomes a leaf (the paper's: depth 18, 2 primitives).
+    #[arg(long, value_enum, default_value = "paper")]
+    termination: TerminationArg,
+    #[command(flatten)]
+    build: BuildArgs,
+}
+
+/// What a method built: it hands out its tracer and its cells.
+trait Structure {
+    /// The traversal over the structure.
+    fn tracer(&self) -> Box<dyn Tracer + '_>;
+    /// The numbers of the structure.
+    fn cells(&self) -> CellStats;
+}
+
+/// A method of Table 2: its name and how to build its structure.
+struct Method {
+    /// The paper's letter, or a name of our own for methods it does not have.
+    name: &'static str,
+    /// One line about it.
+    about: &'static str,
+    /// Builds the structure over the scene's primitives.
+    build: for<'a> fn(GeometryView<'a>, &Settings) -> Box<dyn Structure + 'a>,
+}
+
+/// The methods `--methods` can name. A new method is one more entry here.
+const METHODS: &[Method] = &[
+    Method { name: "B", about: "SAH BSP tree, recursive (stack) traversal", build: sah_stack },
+    Method { name: "C", about: "SAH BSP tree, rope-tree traversal", build: sah_rope_trees },
+    Method { name: "R", about: "SAH BSP tree, plain ropes (not in the paper)", build: sah_ropes },
+];
+
+/// What every builder gets.
+struct Settings {
+    build: BuildArgs,
+    termination: ropebsp::build::Termination,
+}
+
+/// A BSP tree with the traversal that a method uses on it.
+struct Tree<'a> {
+    bsp: Bsp,
+    geometry: GeometryView<'a>,
+    stats: TreeStats,
+}
+
+impl Structure for Tree<'_> {
+    fn tracer(&self) -> Box<dyn Tracer + '_> {
+        match self.bsp.rope_mode {
+            RopeMode::None => Box::new(StackTracer(self.bsp.view(self.geometry))),
+            _ => Box::new(RopeTracer(self.bsp.view(self.geometry))),
+        }
+    }
+    fn cells(&self) -> CellStats {
+        CellStats::of_tree(&self.stats, self.bsp.rope_mode != RopeMode::None)
+    }
+}
+
+fn sah_tree<'a>(g: GeometryView<'a>, s: &Settings, mode: RopeMode) -> Box<dyn Structure + 'a> {
+    let mut bsp = sah::build(&g, &s.build.sah(s.termination));
+    add_ropes(&mut bsp, mode);
+    let stats = TreeStats::of(&bsp, g.len(), &s.build.cost());
+    Box::new(Tree { bsp, geometry: g, stats })
+}
+
+fn sah_stack<'a>(g: GeometryView<'a>, s: &Settings) -> Box<dyn Structure + 'a> {
+    sah_tree(g, s, RopeMode::None)
+}
+
+fn sah_ropes<'a>(g: GeometryView<'a>, s: &Settings) -> Box<dyn Structure + 'a> {
+    sah_tree(g, s, RopeMode::Ropes)
+}
+
+fn sah_rope_trees<'a>(g: GeometryView<'a>, s: &Settings) -> Box<dyn Structure + 'a> {
+    sah_tree(g, s, RopeMode::Trees)
+}
+
+/// The six SPD scenes of the paper.
+const SPD: [&str; 6] = ["balls", "gears", "mount", "rings", "tetra", "tree"];
+
+/// One measured row.
+struct Row {
+    scene: String,
+    method: &'static str,
+    measure: Measure,
+}
+
+pub fn run(a: Args) -> Outcome {
+    if a.list_methods {
+        for m in METHODS {
+            println!("{:<4} {}", m.name, m.about);
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    a.build.init_threads()?;
+    let [termination] = a.termination.modes()[..] else {
+        return Err("measure takes one termination mode, paper or auto".into());
+    };
+    let methods = a
+        .methods
+        .iter()
+        .map(|name| {
+            METHODS.iter().find(|m| m.name.eq_ignore_ascii_case(name.trim())).ok_or_else(|| {
+                let known: Vec<_> = METHODS.iter().map(|m| m.name).collect();
+                format!("unknown method '{name}' (known: {})", known.join(", "))
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut scenes = a.scenes.clone();
+    if a.spd_all {
+        scenes.extend(spd_files()?);
+    }
+    if scenes.is_empty() {
+        return Err("no scene: name one or more, or give --spd-all".into());
+    }
+    let settings = Settings { build: a.build.clone(), termination };
+    let opts = RenderOptions { size: a.size, depth: a.depth, ..RenderOptions::default() };
+    let paper = paper_rows();
+    let text = !a.tsv && !a.json;
+    let mut rows = Vec::new();
+    let mut mismatches = Vec::new();
+    let mut all_ratios = Vec::new();
+    if a.tsv {
+        println!("source\tscene\tmethod\tx\tNC\tRETNC\tREVWV\tNADC\tNAOIFC\tNRPRT\tNAT\tTCB\tTTR");
+    }
+    for spec in &scenes {
+        let scene = load_scene(spec)?;
+        let name = scene.name.clone();
+        if text {
+            println!("{name}: {} objects, {} × {} eye rays", scene.len(), a.size + 1, a.size + 1);
+            println!("{}", header());
+        }
+        let mut first: Option<(&str, RayCounts)> = None;
+        for m in &methods {
+            let row = measure_one(&scene, m, &settings, &opts)?;
+            match first {
+                None => first = Some((m.name, row.counts)),
+                Some((other, counts)) if counts != row.counts => {
+                    mismatches.push(format!(
+                        "{name}: methods {other} and {} cast different rays:\n  {other}: {counts:?}\n  {}: {:?}",
+                        m.name, m.name, row.counts
+                    ));
+                }
+                Some(_) => {}
+            }
+            let ours = Row { scene: name.clone(), method: m.name, measure: row };
+            let theirs = paper_row(&paper, &name, m.name);
+            if a.tsv {
+                println!("{}", tsv("ours", &ours.scene, ours.method, &ours.measure));
+                if let Some(p) = theirs {
+                    println!("{}", tsv("paper", &p.scene, &p.method, &p.measure));
+                }
+            } else if text {
+                println!("{}", line(m.name, &ours.measure));
+                if let Some(p) = theirs {
+                    println!("{}", line("paper", &p.measure));
+                }
+            }
+            rows.push(ours);
+        }
+        let ratios = ratios(&rows, &paper, &name);
+        if text {
+            if let Some((_, counts)) = first {
+                print_counts(&counts);
+            }
+            for (label, ours, theirs) in &ratios {
+                let theirs = theirs.map_or("-".into(), |p| format!("{p:.3}"));
+                println!("TTR {label}: {ours:.3} (paper {theirs})");
+            }
+            println!();
+        } else if a.tsv {
+            for (label, ours, theirs) in &ratios {
+                println!("ratio\t{name}\t{label}\t\t\t\t\t\t\t\t\t\t{ours:.4}");
+                if let Some(p) = theirs {
+                    println!("paper-ratio\t{name}\t{label}\t\t\t\t\t\t\t\t\t\t{p:.4}");
+                }
+            }
+        }
+        all_ratios
+            .extend(ratios.into_iter().map(|(label, ours, theirs)| (name.clone(), label, ours, theirs)));
+    }
+    if a.json {
+        println!("{}", json(&rows, &paper, &all_ratios));
+    }
+    if mismatches.is_empty() {
+        if text && methods.len() > 1 {
+            println!("ray counts identical for every method on every scene");
+        }
+        Ok(ExitCode::SUCCESS)
+    } else {
+        for m in &mismatches {
+            eprintln!("bspc: FAILED: {m}");
+        }
+        Ok(ExitCode::FAILURE)
+    }
+}
+
+/// Builds and measures one method on one scene.
+fn measure_one(
+    scene: &Scene,
+    m: &Method,
+    s: &Settings,
+    opts: &RenderOptions,
+) -> Result<Measure, Box<dyn Error>> {
+    let t = Instant::now();
+    let structure = (m.build)(scene.view(), s);
+    let tcb = t.elapsed().as_secs_f64();
+    let tracer = structure.tracer();
+    Ok(measure(scene, tracer.as_ref(), &structure.cells(), tcb, opts)?)
+}
+
+/// The six SPD files, from `$ROPEBSP_SHARED/spd` or `../shared/spd`.
+fn spd_files() -> Result<Vec<String>, Box<dyn Error>> {
+    let dir = std::env::var_os("ROPEBSP_SHARED")
+        .map_or_else(|| PathBuf::from("../shared"), PathBuf::from)
+        .join("spd");
+    SPD.iter()
+        .map(|s| {
+            let p = dir.join(format!("{s}.nff"));
+            if p.is_file() {
+                Ok(p.to_string_lossy().into_owned())
+            } else {
+                Err(format!(
+                    "--spd-all: {} not found (run from beside ../shared, or set ROPEBSP_SHARED to the folder that holds spd/)",
+                    p.display()
+                )
+                .into())
+            }
+        })
+        .collect()
+}
+
+/// The TTR ratios of `scene` whose two methods were measured: ours and the paper's.
+fn ratios(rows: &[Row], paper: &[PaperRow], scene: &str) -> Vec<(String, f64, Option<f64>)> {
+    let ours = |m: &str| rows.iter().find(|r| r.scene == scene && r.method == m).map(|r| r.measure.ttr);
+    let theirs = |m: &str| paper_row(paper, scene, m).map(|r| r.measure.ttr);
+    RATIOS
+        .iter()
+        .filter_map(|&(n, d)| {
+            let r = ours(n)? / ours(d)?;
+            Some((format!("{n}/{d}"), r, theirs(n).zip(theirs(d)).map(|(a, b)| a / b)))
+        })
+        .collect()
+}
+
+fn header() -> String {
+    format!(
+        "{:<6} {:>5} {:>7} {:>6} {:>6} {:>6} {:>6} {:>7} {:>6} {:>6} {:>8}",
+        "method", "x", "NC", "RETNC", "REVWV", "NADC", "NAOIFC", "NRPRT", "NAT", "TCB", "TTR"
+    )
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map_or("-".into(), |x| format!("{x:.2}"))
+}
+
+fn line(label: &str, m: &Measure) -> String {
+    format!(
+        "{:<6} {:>5} {:>7} {:>6.1} {:>6.1} {:>6.3} {:>6.2} {:>7.2} {:>6.2} {:>6.3} {:>8.3}",
+        label,
+        opt(m.x),
+        m.nc,
+        m.retnc,
+        m.revwv,
+        m.nadc,
+        m.naoifc,
+        m.nrprt,
+        m.nat,
+        m.tcb,
+        m.ttr
+    )
+}
+
+fn tsv(source: &str, scene: &str, method: &str, m: &Measure) -> String {
+    format!(
+        "{source}\t{scene}\t{method}\t{}\t{}\t{:.2}\t{:.2}\t{:.4}\t{:.4}\t{:.4}\t{:.4}\t{:.4}\t{:.4}",
+        m.x.map_or(String::new(), |x| format!("{x:.3}")),
+        m.nc,
+        m.retnc,
+        m.revwv,
+        m.nadc,
+        m.naoifc,
+        m.nrprt,
+        m.nat,
+        m.tcb,
+        m.ttr
+    )
+}
+
+/// The measure as JSON: one object per measured row, with the paper's beside it,
+/// and the TTR ratios.
+fn json(rows: &[Row], paper: &[PaperRow], ratios: &[(String, String, f64, Option<f64>)]) -> String {
+    let tuple = |m: &Measure| {
+        format!(
+            "{{\"x\": {}, \"NC\": {}, \"RETNC\": {}, \"REVWV\": {}, \"NADC\": {}, \"NAOIFC\": {}, \"NRPRT\": {}, \"NAT\": {}, \"TCB\": {}, \"TTR\": {}}}",
+            m.x.map_or("null".into(), num),
+            m.nc,
+            num(m.retnc),
+            num(m.revwv),
+            num(m.nadc),
+            num(m.naoifc),
+            num(m.nrprt),
+            num(m.nat),
+            num(m.tcb),
+            num(m.ttr)
+        )
+    };
+    let items: Vec<String> = rows
+        .iter()
+        .map(|r| {
+            let c = &r.measure.counts;
+            format!(
+                "  {{\"scene\": {}, \"method\": {}, \"ours\": {}, \"paper\": {}, \"rays\": {{\"eye\": {}, \"eye_hits\": {}, \"shadow\": {}, \"shadow_blocked\": {}, \"reflected\": {}, \"refracted\": {}, \"secondary_hits\": {}}}}}",
+                string(&r.scene),
+                string(r.method),
+                tuple(&r.measure),
+                paper_row(paper, &r.scene, r.method).map_or("null".into(), |p| tuple(&p.measure)),
+                c.eye,
+                c.eye_hits,
+                c.shadow,
+                c.shadow_blocked,
+                c.reflected,
+                c.refracted,
+                c.secondary_hits
+            )
+        })
+        .collect();
+    let ratios: Vec<String> = ratios
+        .iter()
+        .map(|(scene, label, ours, theirs)| {
+            format!(
+                "  {{\"scene\": {}, \"ratio\": {}, \"ours\": {}, \"paper\": {}}}",
+                string(scene),
+                string(label),
+                num(*ours),
+                theirs.map_or("null".into(), num)
+            )
+        })
+        .collect();
+    format!("{{\"rows\": [\n{}\n], \"ratios\": [\n{}\n]}}", items.join(",\n"), ratios.join(",\n"))
+}
+
+/// A JSON number (`null` for NaN and infinities).
+fn num(x: f64) -> String {
+    if x.is_finite() { format!("{x}") } else { "null".into() }
+}
+
+/// A JSON string.
+fn string(s: &str) -> String {
+    let mut out = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
