@@ -1,4 +1,4 @@
-//! The <Λ,Δ> measure (Table 1 of the paper, after its reference [12]) of one method
+//! The <Λ,Δ> measure (Table 1 of the paper, after its reference \[12\]) of one method
 //! on one scene, and the paper's own Table 2 for comparison.
 //!
 //! The structure part comes from whatever the method built ([`CellStats`], e.g.
