@@ -4,8 +4,10 @@ mod bench;
 mod build;
 mod check;
 mod info;
+mod measure;
 mod mem;
 mod options;
+mod render;
 mod stats;
 
 use clap::{Parser, Subcommand};
@@ -33,6 +35,10 @@ enum Command {
     Bench(bench::Args),
     /// The memory footprint of every structure, array by array, beside the baselines.
     Mem(mem::Args),
+    /// Render by the SPD rules to a PNG, or a heatmap of the traversal's work.
+    Render(render::Args),
+    /// The <Λ,Δ> measure of Table 2 per scene and method, beside the paper's.
+    Measure(measure::Args),
 }
 
 fn main() -> ExitCode {
@@ -52,6 +58,8 @@ fn main() -> ExitCode {
         Command::Stats(a) => stats::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Mem(a) => mem::run(a),
+        Command::Render(a) => render::run(a),
+        Command::Measure(a) => measure::run(a),
     };
     match result {
         Ok(code) => code,
