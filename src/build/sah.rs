@@ -3,9 +3,9 @@
 //! by sorting the split events once and keeping them sorted as cells divide
 //! (Wald and Havran 2006).
 
-use super::{Bsp, CostModel, Termination};
+use super::tree::{Layout, Tree};
+use super::{Boxes, Bsp, CostModel, Termination};
 use crate::geom::{Aabb, GeometryView};
-use crate::layout::{Leaf, Node, PackedAabb};
 
 /// How to build a SAH tree.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -69,23 +69,10 @@ struct Split {
     flat_below: bool,
 }
 
-/// A subtree before it is laid out.
-enum Tree {
-    Leaf(Vec<u32>),
-    Interior { axis: usize, pos: f32, children: Box<[Tree; 2]> },
-}
-
 /// Builds the SAH tree over `geometry`. Primitives whose box is not finite are
 /// left out.
 pub fn build(geometry: &GeometryView<'_>, opts: &SahOptions) -> Bsp {
-    let boxes: Vec<Aabb> = (0..geometry.len() as u32).map(|id| geometry.bounds(id)).collect();
-    let prims: Vec<u32> = (0..geometry.len() as u32)
-        .filter(|&id| {
-            let b = boxes[id as usize];
-            b.min.is_finite() && b.max.is_finite() && !b.is_empty()
-        })
-        .collect();
-    let bounds = prims.iter().fold(Aabb::EMPTY, |b, &id| b.union(boxes[id as usize]));
+    let Boxes { boxes, prims, bounds } = Boxes::of(geometry);
     let events = std::array::from_fn(|axis| {
         let mut ev = Vec::with_capacity(2 * prims.len());
         for (i, &id) in prims.iter().enumerate() {
@@ -102,15 +89,7 @@ pub fn build(geometry: &GeometryView<'_>, opts: &SahOptions) -> Bsp {
     });
     let builder = Builder { opts: *opts, max_depth: opts.termination.max_depth(prims.len()) };
     let tree = builder.subdivide(Cell { bounds, prims, events }, 0);
-    let mut out = Layout::default();
-    out.lay(tree);
-    Bsp {
-        bounds: if bounds.is_empty() { PackedAabb::default() } else { bounds.into() },
-        nodes: out.nodes.into(),
-        leaves: out.leaves.into(),
-        refs: out.refs.into(),
-        ..Bsp::default()
-    }
+    Layout::bsp(tree, bounds)
 }
 
 struct Builder {
@@ -235,32 +214,4 @@ fn divide(cell: Cell, s: Split) -> [Cell; 2] {
         }
     }
     out
-}
-
-/// Lays a tree out depth first: each first child right after its parent.
-#[derive(Default)]
-struct Layout {
-    nodes: Vec<Node>,
-    leaves: Vec<Leaf>,
-    refs: Vec<u32>,
-}
-
-impl Layout {
-    fn lay(&mut self, tree: Tree) {
-        match tree {
-            Tree::Leaf(prims) => {
-                self.nodes.push(Node::leaf(self.leaves.len() as u32));
-                self.leaves.push(Leaf { first: self.refs.len() as u32, count: prims.len() as u32 });
-                self.refs.extend(prims);
-            }
-            Tree::Interior { axis, pos, children } => {
-                let me = self.nodes.len();
-                self.nodes.push(Node::default());
-                let [below, above] = *children;
-                self.lay(below);
-                self.nodes[me] = Node::interior(axis, pos, self.nodes.len() as u32);
-                self.lay(above);
-            }
-        }
-    }
 }
