@@ -9,7 +9,7 @@
 //! lands exactly on a plane) is answered by the stack traversal instead, which
 //! visits every cell the ray touches.
 
-use super::{Counters, leaf_closest, near_enough, stack};
+use super::{Counters, Mailbox, NoMailbox, leaf_closest, near_enough, prims_any, stack};
 use crate::geom::{Aabb, Hit, Ray};
 use crate::layout::{Node, ROPE_INDIRECT, Rope};
 use crate::view::{BspView, RopeMode};
@@ -48,14 +48,27 @@ pub fn closest<C: Counters>(
     start: Option<u32>,
     c: &mut C,
 ) -> Result<Traced, TraceError> {
+    closest_in(bsp, ray, start, &mut NoMailbox, c)
+}
+
+/// [`closest`], each primitive tested at most once.
+pub fn closest_in<C: Counters, M: Mailbox>(
+    bsp: &BspView<'_>,
+    ray: &Ray,
+    start: Option<u32>,
+    mb: &mut M,
+    c: &mut C,
+) -> Result<Traced, TraceError> {
+    mb.begin();
     let mut best = None;
     let end = walk(bsp, ray, start, c, |leaf, t_exit, c| {
-        best = leaf_closest(bsp, leaf, ray, best, c);
+        best = leaf_closest(bsp, leaf, ray, best, mb, c);
         best.is_some_and(|h| near_enough(h.t, t_exit))
     })?;
     Ok(match end {
         Walk::Done(leaf) => Traced { hit: best, leaf: best.and(leaf) },
-        Walk::InPlane => Traced { hit: stack::closest(bsp, ray, c), leaf: None },
+        // The stack traversal starts afresh, with a fresh mailbox.
+        Walk::InPlane => Traced { hit: stack::closest_in(bsp, ray, mb, c), leaf: None },
     })
 }
 
@@ -66,17 +79,26 @@ pub fn occluded<C: Counters>(
     start: Option<u32>,
     c: &mut C,
 ) -> Result<bool, TraceError> {
+    occluded_in(bsp, ray, start, &mut NoMailbox, c)
+}
+
+/// [`occluded`], each primitive tested at most once.
+pub fn occluded_in<C: Counters, M: Mailbox>(
+    bsp: &BspView<'_>,
+    ray: &Ray,
+    start: Option<u32>,
+    mb: &mut M,
+    c: &mut C,
+) -> Result<bool, TraceError> {
+    mb.begin();
     let mut hit = false;
     let end = walk(bsp, ray, start, c, |leaf, _, c| {
-        hit = bsp.leaf_refs(leaf).iter().any(|&p| {
-            c.intersection_test();
-            bsp.geometry.intersect(p, ray).is_some()
-        });
+        hit = prims_any(&bsp.geometry, bsp.leaf_refs(leaf), ray, mb, c);
         hit
     })?;
     Ok(match end {
         Walk::Done(_) => hit,
-        Walk::InPlane => stack::occluded(bsp, ray, c),
+        Walk::InPlane => stack::occluded_in(bsp, ray, mb, c),
     })
 }
 

@@ -1,16 +1,27 @@
 //! The recursive front-to-back traversal (Jansen; Havran's TA_B^rec), in the
 //! iterative form with a stack of `(node, t_min, t_max)`.
 
-use super::{Counters, leaf_closest, near_enough};
+use super::{Counters, Mailbox, NoMailbox, leaf_closest, near_enough, prims_any};
 use crate::build::MAX_DEPTH;
 use crate::geom::{Hit, Ray};
 use crate::view::BspView;
 
 /// The closest hit of `ray`, ties broken by the smaller primitive index.
 pub fn closest<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C) -> Option<Hit> {
+    closest_in(bsp, ray, &mut NoMailbox, c)
+}
+
+/// [`closest`], each primitive tested at most once.
+pub fn closest_in<C: Counters, M: Mailbox>(
+    bsp: &BspView<'_>,
+    ray: &Ray,
+    mb: &mut M,
+    c: &mut C,
+) -> Option<Hit> {
+    mb.begin();
     let mut best: Option<Hit> = None;
     walk(bsp, ray, c, |leaf, c| {
-        best = leaf_closest(bsp, leaf, ray, best, c);
+        best = leaf_closest(bsp, leaf, ray, best, mb, c);
         best.map_or(f32::INFINITY, |h| h.t)
     });
     best
@@ -18,12 +29,15 @@ pub fn closest<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C) -> Option<H
 
 /// Does anything block `ray` in its interval?
 pub fn occluded<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C) -> bool {
+    occluded_in(bsp, ray, &mut NoMailbox, c)
+}
+
+/// [`occluded`], each primitive tested at most once.
+pub fn occluded_in<C: Counters, M: Mailbox>(bsp: &BspView<'_>, ray: &Ray, mb: &mut M, c: &mut C) -> bool {
+    mb.begin();
     let mut hit = false;
     walk(bsp, ray, c, |leaf, c| {
-        hit = bsp.leaf_refs(leaf).iter().any(|&p| {
-            c.intersection_test();
-            bsp.geometry.intersect(p, ray).is_some()
-        });
+        hit = prims_any(&bsp.geometry, bsp.leaf_refs(leaf), ray, mb, c);
         if hit { f32::NEG_INFINITY } else { f32::INFINITY }
     });
     hit

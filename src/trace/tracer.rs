@@ -1,5 +1,5 @@
 use super::rope::{TraceError, Traced};
-use super::{Counters, NoCounters, Stats, brute, rope, stack};
+use super::{Counters, Mailbox, NoCounters, NoMailbox, Stats, TraverseMailbox, brute, rope, stack};
 use crate::geom::{GeometryView, Ray};
 use crate::view::BspView;
 
@@ -56,48 +56,100 @@ impl<T: Traverse> Tracer for T {
     }
 }
 
+/// Implements [`Traverse`] for a [`TraverseMailbox`] with no mailbox.
+macro_rules! traverse_without_mailbox {
+    ($t:ty) => {
+        impl Traverse for $t {
+            fn name(&self) -> &str {
+                TraverseMailbox::name(self)
+            }
+            fn closest_with<C: Counters>(
+                &self,
+                ray: &Ray,
+                start: Option<u32>,
+                c: &mut C,
+            ) -> Result<Traced, TraceError> {
+                self.closest_in(ray, start, &mut NoMailbox, c)
+            }
+            fn occluded_with<C: Counters>(
+                &self,
+                ray: &Ray,
+                start: Option<u32>,
+                c: &mut C,
+            ) -> Result<bool, TraceError> {
+                self.occluded_in(ray, start, &mut NoMailbox, c)
+            }
+        }
+    };
+}
+pub(crate) use traverse_without_mailbox;
+
 /// The stack traversal over a BSP tree.
 pub struct StackTracer<'a>(pub BspView<'a>);
 
-impl Traverse for StackTracer<'_> {
+impl TraverseMailbox for StackTracer<'_> {
     fn name(&self) -> &str {
         "stack"
     }
-    fn closest_with<C: Counters>(&self, ray: &Ray, _: Option<u32>, c: &mut C) -> Result<Traced, TraceError> {
-        Ok(Traced { hit: stack::closest(&self.0, ray, c), leaf: None })
+    fn primitives(&self) -> usize {
+        self.0.geometry.len()
     }
-    fn occluded_with<C: Counters>(&self, ray: &Ray, _: Option<u32>, c: &mut C) -> Result<bool, TraceError> {
-        Ok(stack::occluded(&self.0, ray, c))
+    fn closest_in<C: Counters, M: Mailbox>(
+        &self,
+        ray: &Ray,
+        _: Option<u32>,
+        mb: &mut M,
+        c: &mut C,
+    ) -> Result<Traced, TraceError> {
+        Ok(Traced { hit: stack::closest_in(&self.0, ray, mb, c), leaf: None })
+    }
+    fn occluded_in<C: Counters, M: Mailbox>(
+        &self,
+        ray: &Ray,
+        _: Option<u32>,
+        mb: &mut M,
+        c: &mut C,
+    ) -> Result<bool, TraceError> {
+        Ok(stack::occluded_in(&self.0, ray, mb, c))
     }
 }
+
+traverse_without_mailbox!(StackTracer<'_>);
 
 /// The rope traversal over a BSP tree with ropes or rope trees.
 pub struct RopeTracer<'a>(pub BspView<'a>);
 
-impl Traverse for RopeTracer<'_> {
+impl TraverseMailbox for RopeTracer<'_> {
     fn name(&self) -> &str {
         match self.0.rope_mode {
             crate::view::RopeMode::Trees => "rope-trees",
             _ => "ropes",
         }
     }
-    fn closest_with<C: Counters>(
+    fn primitives(&self) -> usize {
+        self.0.geometry.len()
+    }
+    fn closest_in<C: Counters, M: Mailbox>(
         &self,
         ray: &Ray,
         start: Option<u32>,
+        mb: &mut M,
         c: &mut C,
     ) -> Result<Traced, TraceError> {
-        rope::closest(&self.0, ray, start, c)
+        rope::closest_in(&self.0, ray, start, mb, c)
     }
-    fn occluded_with<C: Counters>(
+    fn occluded_in<C: Counters, M: Mailbox>(
         &self,
         ray: &Ray,
         start: Option<u32>,
+        mb: &mut M,
         c: &mut C,
     ) -> Result<bool, TraceError> {
-        rope::occluded(&self.0, ray, start, c)
+        rope::occluded_in(&self.0, ray, start, mb, c)
     }
 }
+
+traverse_without_mailbox!(RopeTracer<'_>);
 
 /// Brute force: every primitive for every ray.
 pub struct BruteTracer<'a>(pub GeometryView<'a>);
