@@ -92,6 +92,76 @@ packed! {
     }
 }
 
+packed! {
+    /// The header of a uniform grid (method G): its box, its resolution and the
+    /// size of a cell. Cell `(i, j, k)` has index `i + nx (j + ny k)`; on axis `a`
+    /// its lower plane is `min[a] + i · cell_size[a]` (the grid's `max[a]` for
+    /// `i = resolution[a]`), computed so in every builder and traversal.
+    pub struct GridHeader {
+        /// Minimum corner of the grid's box.
+        pub min: [f32; 3],
+        /// Maximum corner of the grid's box.
+        pub max: [f32; 3],
+        /// Cells per axis (at least 1).
+        pub resolution: [u32; 3],
+        /// Side lengths of a cell: `(max − min) / resolution` (zero on a flat axis).
+        pub cell_size: [f32; 3],
+    }
+}
+
+impl GridHeader {
+    /// The number of cells.
+    pub fn cells(&self) -> usize {
+        self.resolution.iter().map(|&n| n as usize).product()
+    }
+
+    /// The lower plane of cell `i` on `axis` (the upper plane of cell `i − 1`).
+    #[inline(always)]
+    pub fn plane(&self, axis: usize, i: u32) -> f32 {
+        if i >= self.resolution[axis] {
+            self.max[axis]
+        } else {
+            self.min[axis] + i as f32 * self.cell_size[axis]
+        }
+    }
+
+    /// The index of cell `(i, j, k)`.
+    #[inline(always)]
+    pub fn cell_index(&self, c: [u32; 3]) -> usize {
+        let [nx, ny, _] = self.resolution.map(|n| n as usize);
+        c[0] as usize + nx * (c[1] as usize + ny * c[2] as usize)
+    }
+
+    /// The cells that hold the interval `[lo, hi]` on `axis`, as closed cells: the
+    /// first whose upper plane is at or above `lo`, the last whose lower plane is
+    /// at or below `hi` (clamped to the grid).
+    #[inline]
+    pub fn cell_range(&self, axis: usize, lo: f32, hi: f32) -> (u32, u32) {
+        let n = self.resolution[axis];
+        let guess = |x: f32| {
+            let size = self.cell_size[axis];
+            let g = if size > 0.0 { ((x - self.min[axis]) / size).floor() } else { 0.0 };
+            // NaN and out-of-range guesses clamp (`as` saturates, NaN to 0).
+            (g.max(0.0) as u32).min(n.saturating_sub(1))
+        };
+        let mut first = guess(lo);
+        while first > 0 && self.plane(axis, first) >= lo {
+            first -= 1;
+        }
+        while first + 1 < n && self.plane(axis, first + 1) < lo {
+            first += 1;
+        }
+        let mut last = guess(hi);
+        while last + 1 < n && self.plane(axis, last + 1) <= hi {
+            last += 1;
+        }
+        while last > 0 && self.plane(axis, last) > hi {
+            last -= 1;
+        }
+        (first, last)
+    }
+}
+
 /// A rope (section 3): the link from a leaf face to the neighbour node.
 ///
 /// [`Rope::NONE`] marks a face on the scene boundary. Otherwise the top bit tells a
@@ -248,5 +318,6 @@ mod tests {
         assert_eq!(size_of::<Material>(), 32);
         assert_eq!(size_of::<Light>(), 24);
         assert_eq!(size_of::<Camera>(), 48);
+        assert_eq!(size_of::<GridHeader>(), 48);
     }
 }

@@ -1,8 +1,8 @@
-//! [`BspView`]: the borrowed arrays that every traversal reads, over a freshly built
-//! tree or a memory-mapped file alike.
+//! [`BspView`] and [`GridView`]: the borrowed arrays that every traversal reads,
+//! over a freshly built structure or a memory-mapped file alike.
 
 use crate::geom::{Aabb, GeometryView};
-use crate::layout::{Leaf, Node, PackedAabb, Rope};
+use crate::layout::{GridHeader, Leaf, Node, PackedAabb, Rope};
 
 /// The six ropes of a leaf, indexed by [`crate::layout::LeafFace`].
 pub type LeafRopes = [Rope; 6];
@@ -51,5 +51,30 @@ impl<'a> BspView<'a> {
     pub fn leaf_refs(&self, leaf: u32) -> &'a [u32] {
         let l = self.leaves[leaf as usize];
         &self.refs[l.first as usize..][..l.count as usize]
+    }
+}
+
+/// A uniform grid with its primitives, borrowed (method G).
+///
+/// `cell_start` has one entry per cell and one more: the references of cell `i`
+/// are `refs[cell_start[i] .. cell_start[i + 1]]`, sorted by primitive index. The
+/// entries never decrease and the last is `refs.len()`.
+#[derive(Clone, Copy, Debug)]
+pub struct GridView<'a> {
+    /// Box, resolution and cell size.
+    pub header: GridHeader,
+    /// Where each cell's references start, and the end of the last.
+    pub cell_start: &'a [u32],
+    /// Primitive references of all cells.
+    pub refs: &'a [u32],
+    /// The primitives.
+    pub geometry: GeometryView<'a>,
+}
+
+impl<'a> GridView<'a> {
+    /// The primitive references of cell `cell`.
+    #[inline(always)]
+    pub fn cell_refs(&self, cell: usize) -> &'a [u32] {
+        &self.refs[self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize]
     }
 }

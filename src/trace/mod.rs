@@ -1,37 +1,79 @@
 //! Ray traversal: every method answers the closest-hit and any-hit queries over a
-//! borrowed view, generic over a [`Counters`] type.
+//! borrowed view, generic over a [`Counters`] type and a [`Mailbox`].
 
 pub mod brute;
 mod counters;
+pub mod grid;
+pub mod mailbox;
 pub mod rope;
 pub mod stack;
 mod tracer;
 
 pub use counters::{Counters, NoCounters, Stats};
+pub use grid::GridTracer;
+pub use mailbox::{Mailbox, MailboxKind, Mailboxed, NoMailbox, TraverseMailbox};
 pub use rope::{TraceError, Traced};
 pub use tracer::{BruteTracer, RopeTracer, StackTracer, Tracer, Traverse};
 
-use crate::geom::{Hit, Ray};
+use crate::geom::{GeometryView, Hit, Ray};
 use crate::view::BspView;
 
 /// Tests the primitives of `leaf` and returns the closer of `best` and their
 /// closest hit. A hit beyond the leaf's exit is kept all the same: the primitive
 /// reaches into a later cell, where the search will stop at it.
 #[inline(always)]
-pub(crate) fn leaf_closest<C: Counters>(
+pub(crate) fn leaf_closest<C: Counters, M: Mailbox>(
     bsp: &BspView<'_>,
     leaf: u32,
     ray: &Ray,
-    mut best: Option<Hit>,
+    best: Option<Hit>,
+    mb: &mut M,
     c: &mut C,
 ) -> Option<Hit> {
-    for &prim in bsp.leaf_refs(leaf) {
+    prims_closest(&bsp.geometry, bsp.leaf_refs(leaf), ray, best, mb, c)
+}
+
+/// Tests `prims` (those the mailbox has not seen for this ray) and returns the
+/// closer of `best` and their closest hit.
+#[inline(always)]
+pub(crate) fn prims_closest<C: Counters, M: Mailbox>(
+    geometry: &GeometryView<'_>,
+    prims: &[u32],
+    ray: &Ray,
+    mut best: Option<Hit>,
+    mb: &mut M,
+    c: &mut C,
+) -> Option<Hit> {
+    for &prim in prims {
+        if mb.seen(prim) {
+            c.mailbox_hit();
+            continue;
+        }
         c.intersection_test();
-        if let Some(t) = bsp.geometry.intersect(prim, ray) {
+        if let Some(t) = geometry.intersect(prim, ray) {
             best = Hit::closest(best, Some(Hit { t, prim }));
         }
     }
     best
+}
+
+/// Does any of `prims` (those the mailbox has not seen) block the ray?
+#[inline(always)]
+pub(crate) fn prims_any<C: Counters, M: Mailbox>(
+    geometry: &GeometryView<'_>,
+    prims: &[u32],
+    ray: &Ray,
+    mb: &mut M,
+    c: &mut C,
+) -> bool {
+    prims.iter().any(|&prim| {
+        if mb.seen(prim) {
+            c.mailbox_hit();
+            return false;
+        }
+        c.intersection_test();
+        geometry.intersect(prim, ray).is_some()
+    })
 }
 
 /// Can the search stop at a hit at `t` once the cell it is in has been left at
