@@ -1,9 +1,15 @@
-//! Building BSP trees: the surface-area heuristic ([`sah`]), and the owned [`Bsp`]
-//! whose packed arrays a [`BspView`] borrows.
+//! Building the structures: BSP trees by the surface-area heuristic ([`sah`]) or
+//! the spatial median ([`median`]), the uniform grid ([`grid`]), cleaning up
+//! ([`clean`]), ropes and rope trees ([`ropes`]); and the owned [`Bsp`] whose packed
+//! arrays a [`BspView`] borrows.
 
+pub mod clean;
+pub mod grid;
+pub mod median;
 pub mod ropes;
 pub mod sah;
 pub mod stats;
+mod tree;
 
 use crate::aligned::AlignedVec;
 use crate::geom::{Aabb, GeometryView};
@@ -74,6 +80,32 @@ impl Termination {
 /// The deepest tree any builder makes and any traversal accepts: the size of the
 /// traversal stacks.
 pub const MAX_DEPTH: usize = 60;
+
+/// The bounding boxes of a scene's primitives, and those that a structure holds:
+/// primitives whose box is empty or not finite are left out.
+pub(crate) struct Boxes {
+    /// The box of every primitive, by global index.
+    pub boxes: Vec<Aabb>,
+    /// The primitives kept, in index order.
+    pub prims: Vec<u32>,
+    /// The union of their boxes (empty when none is kept).
+    pub bounds: Aabb,
+}
+
+impl Boxes {
+    /// The boxes of `geometry`.
+    pub fn of(geometry: &GeometryView<'_>) -> Boxes {
+        let boxes: Vec<Aabb> = (0..geometry.len() as u32).map(|id| geometry.bounds(id)).collect();
+        let prims: Vec<u32> = (0..geometry.len() as u32)
+            .filter(|&id| {
+                let b = boxes[id as usize];
+                b.min.is_finite() && b.max.is_finite() && !b.is_empty()
+            })
+            .collect();
+        let bounds = prims.iter().fold(Aabb::EMPTY, |b, &id| b.union(boxes[id as usize]));
+        Boxes { boxes, prims, bounds }
+    }
+}
 
 /// A built BSP tree: the packed arrays, owned.
 #[derive(Clone, Debug, Default)]

@@ -1,6 +1,8 @@
 //! The numbers of a built tree: the structure part of the <Λ,Δ> measure (Table 1)
-//! and the rope statistics of section 6.
+//! and the rope statistics of section 6, and the structure part of Table 2 for
+//! trees and grids ([`CellStats`]).
 
+use super::grid::Grid;
 use super::ropes::{face_rect, neighbour_leaves, subtree_leaves};
 use super::sah::halves;
 use super::{Bsp, CostModel};
@@ -99,5 +101,70 @@ impl TreeStats {
     /// References per primitive.
     pub fn refs_per_primitive(&self) -> f64 {
         self.refs as f64 / self.primitives.max(1) as f64
+    }
+}
+
+/// The structure part of Table 2, for a BSP tree or a grid alike.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CellStats {
+    /// Primitives in the scene.
+    pub primitives: usize,
+    /// NC: cells (BSP leaves or grid cells).
+    pub cells: usize,
+    /// Cells with no primitive.
+    pub empty_cells: usize,
+    /// The volume of the empty cells over the volume of the scene box.
+    pub empty_volume: f64,
+    /// Primitive references in all cells.
+    pub refs: usize,
+}
+
+impl CellStats {
+    /// RETNC: the percentage of empty cells.
+    pub fn retnc(&self) -> f64 {
+        100.0 * self.empty_cells as f64 / self.cells.max(1) as f64
+    }
+
+    /// REVWV: the percentage of the scene box's volume in empty cells.
+    pub fn revwv(&self) -> f64 {
+        100.0 * self.empty_volume
+    }
+
+    /// NADC: references per primitive, minus one (the duplication).
+    pub fn nadc(&self) -> f64 {
+        self.refs as f64 / self.primitives.max(1) as f64 - 1.0
+    }
+
+    /// NAOIFC: the average number of primitives in a non-empty cell.
+    pub fn naoifc(&self) -> f64 {
+        self.refs as f64 / (self.cells - self.empty_cells).max(1) as f64
+    }
+}
+
+impl From<&TreeStats> for CellStats {
+    fn from(s: &TreeStats) -> CellStats {
+        CellStats {
+            primitives: s.primitives,
+            cells: s.leaves,
+            empty_cells: s.empty_leaves,
+            empty_volume: s.empty_volume,
+            refs: s.refs,
+        }
+    }
+}
+
+impl CellStats {
+    /// The numbers of a grid over `primitives` primitives. Its cells are equal, so
+    /// the empty volume is the share of empty cells.
+    pub fn of_grid(grid: &Grid, primitives: usize) -> CellStats {
+        let cells = grid.header.cells();
+        let empty_cells = grid.cell_start.windows(2).filter(|w| w[0] == w[1]).count();
+        CellStats {
+            primitives,
+            cells,
+            empty_cells,
+            empty_volume: empty_cells as f64 / cells.max(1) as f64,
+            refs: grid.refs.len(),
+        }
     }
 }

@@ -1,5 +1,5 @@
 //! Geometry: rays, boxes, and the four primitive kinds with their closest-hit
-//! intersection, geometric normal and bounding box.
+//! intersection, geometric normal, bounding box and exact box-overlap test.
 //!
 //! The primitives live in flat per-kind arrays ([`Geometry`]) that share one global
 //! index space: triangles first, then polygons, spheres and cones, so the range an
@@ -8,6 +8,7 @@
 mod aabb;
 mod cone;
 mod geometry;
+pub mod overlap;
 mod polygon;
 mod ray;
 mod sphere;

@@ -1,0 +1,293 @@
+//! Does a primitive's surface meet a closed box? The tests that cleaning up
+//! (section 5) uses to drop references whose bounding box overlaps a cell while
+//! the primitive itself does not.
+//!
+//! Every test is exact or conservative: it may say "meets" for a primitive that
+//! misses the box, never "misses" for one that meets it. All arithmetic is in
+//! `f64` on the `f32` data, and the box is inflated by a few `f32` ulps of the
+//! coordinates involved, so that the rounding of the intersection routines (whose
+//! hit points lie within that distance of the true surface) is covered too.
+//!
+//! - triangle: the separating axis theorem with the 13 axes of Akenine-Möller;
+//! - polygon: the same axes for its vertices (sound for any polygon: a separating
+//!   axis of the vertices separates their convex hull); a concave polygon that no
+//!   axis separates is clipped against the box (Sutherland–Hodgman);
+//! - sphere: Arvo's squared distances, for the hollow sphere: the box meets the
+//!   surface iff its nearest point is inside and its farthest outside;
+//! - open cone or cylinder: the wall is subdivided into patches (a height range ×
+//!   an angle range) whose exact bounding boxes are tested against the box; a patch
+//!   with a point in the box proves a meeting, one whose box misses it is dropped,
+//!   and a patch too small or too many to go on counts as meeting.
+
+use super::{Aabb, GeometryView, PrimKind, v3};
+use crate::layout::{Cone, Polygon, Triangle};
+use glam::DVec3;
+
+/// How many `f32` ulps of the largest coordinate the box is inflated by.
+const ULPS: f64 = 16.0;
+
+/// A closed box in `f64`, inflated for rounding.
+#[derive(Clone, Copy, Debug)]
+struct Cell {
+    lo: DVec3,
+    hi: DVec3,
+}
+
+impl Cell {
+    /// `b` inflated by [`ULPS`] ulps of the largest of its coordinates and `scale`.
+    fn new(b: &Aabb, scale: f64) -> Cell {
+        let (lo, hi) = (b.min.as_dvec3(), b.max.as_dvec3());
+        let size = lo.abs().max(hi.abs()).max_element().max(scale);
+        let m = DVec3::splat(ULPS * f32::EPSILON as f64 * size + f32::MIN_POSITIVE as f64);
+        Cell { lo: lo - m, hi: hi + m }
+    }
+
+    fn contains(&self, p: DVec3) -> bool {
+        p.cmpge(self.lo).all() && p.cmple(self.hi).all()
+    }
+
+    fn meets(&self, lo: DVec3, hi: DVec3) -> bool {
+        lo.cmple(self.hi).all() && hi.cmpge(self.lo).all()
+    }
+}
+
+/// Does the surface of primitive `id` meet the closed box `b`? Primitives with
+/// non-finite or degenerate data always do (they are never dropped).
+pub fn overlaps(geometry: &GeometryView<'_>, id: u32, b: &Aabb) -> bool {
+    match geometry.locate(id) {
+        (PrimKind::Triangle, i) => triangle_overlaps(&geometry.triangles[i], b),
+        (PrimKind::Polygon, i) => polygon_overlaps(&geometry.polygons[i], geometry.polygon_vertices, b),
+        (PrimKind::Sphere, i) => {
+            let s = &geometry.spheres[i];
+            sphere_overlaps(v3(s.center).as_dvec3(), s.radius as f64, b)
+        }
+        (PrimKind::Cone, i) => cone_overlaps(&geometry.cones[i], b),
+    }
+}
+
+/// The largest absolute coordinate of some points.
+fn scale_of(points: &[DVec3]) -> f64 {
+    points.iter().fold(0.0, |s, p| s.max(p.abs().max_element()))
+}
+
+/// Is there an axis among the 13 of Akenine-Möller (box normals, the polygon's
+/// normal, edge × box normal) along which the vertices `v` and the box separate?
+fn separated(v: &[DVec3], normal: DVec3, cell: &Cell) -> bool {
+    let c = (cell.lo + cell.hi) * 0.5;
+    let e = (cell.hi - cell.lo) * 0.5;
+    let apart = |axis: DVec3| {
+        let r = e.dot(axis.abs());
+        let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            let d = (*p - c).dot(axis);
+            (lo.min(d), hi.max(d))
+        });
+        lo > r || hi < -r
+    };
+    if DVec3::AXES.into_iter().any(apart) || apart(normal) {
+        return true;
+    }
+    (0..v.len()).any(|i| {
+        let f = v[(i + 1) % v.len()] - v[i];
+        DVec3::AXES.into_iter().any(|a| apart(a.cross(f)))
+    })
+}
+
+/// Does the triangle meet the closed box? Exact (the separating axis theorem).
+pub fn triangle_overlaps(tri: &Triangle, b: &Aabb) -> bool {
+    let v = tri.v.map(|p| v3(p).as_dvec3());
+    if !v.iter().all(|p| p.is_finite()) {
+        return true;
+    }
+    let cell = Cell::new(b, scale_of(&v));
+    !separated(&v, (v[1] - v[0]).cross(v[2] - v[0]), &cell)
+}
+
+/// Does the polygon meet the closed box? Exact for convex polygons; for concave
+/// ones, conservative where clipping leaves only edges that bridge a notch.
+///
+/// The vertices are taken in the polygon's plane (the dropped coordinate solved
+/// from `normal · x = offset`), as the intersection routine sees them.
+pub fn polygon_overlaps(poly: &Polygon, vertices: &[[f32; 3]], b: &Aabb) -> bool {
+    let Some(verts) = vertices.get(poly.first as usize..).and_then(|v| v.get(..poly.count as usize)) else {
+        return true;
+    };
+    let n = v3(poly.normal).as_dvec3();
+    let drop = v3(poly.normal).abs().max_position();
+    if !(n.is_finite() && n[drop] != 0.0 && (poly.offset as f64).is_finite()) {
+        return true;
+    }
+    let v: Vec<DVec3> = verts
+        .iter()
+        .map(|&p| {
+            let mut p = v3(p).as_dvec3();
+            p[drop] = 0.0;
+            p[drop] = (poly.offset as f64 - n.dot(p)) / n[drop];
+            p
+        })
+        .collect();
+    if v.len() < 3 || !v.iter().all(|p| p.is_finite()) {
+        return true;
+    }
+    let cell = Cell::new(b, scale_of(&v));
+    if separated(&v, n, &cell) {
+        return false;
+    }
+    is_convex(&v, n) || !clip(&v, &cell).is_empty()
+}
+
+/// Do all turns of the polygon go the same way about `n`?
+fn is_convex(v: &[DVec3], n: DVec3) -> bool {
+    let k = v.len();
+    let turns = (0..k).map(|i| (v[(i + 1) % k] - v[i]).cross(v[(i + 2) % k] - v[(i + 1) % k]).dot(n));
+    let (mut left, mut right) = (false, false);
+    for t in turns {
+        left |= t > 0.0;
+        right |= t < 0.0;
+    }
+    !(left && right)
+}
+
+/// The polygon clipped to the closed box (Sutherland–Hodgman): empty iff it misses
+/// the box. For a concave polygon the result may hold edges that bridge a notch
+/// along a box face, never fewer points than the true clipped region.
+fn clip(v: &[DVec3], cell: &Cell) -> Vec<DVec3> {
+    let mut poly = v.to_vec();
+    for a in 0..3 {
+        for (plane, keep_above) in [(cell.lo[a], true), (cell.hi[a], false)] {
+            let inside = |p: &DVec3| if keep_above { p[a] >= plane } else { p[a] <= plane };
+            let mut out = Vec::with_capacity(poly.len() + 4);
+            for i in 0..poly.len() {
+                let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
+                let (pin, qin) = (inside(&p), inside(&q));
+                if pin {
+                    out.push(p);
+                }
+                if pin != qin {
+                    let s = (plane - p[a]) / (q[a] - p[a]);
+                    let mut x = p + (q - p) * s;
+                    x[a] = plane;
+                    out.push(x);
+                }
+            }
+            poly = out;
+            if poly.is_empty() {
+                return poly;
+            }
+        }
+    }
+    poly
+}
+
+/// Does the sphere's surface meet the closed box? Arvo's test for the hollow
+/// sphere: the nearest point of the box within the radius, the farthest not.
+pub fn sphere_overlaps(center: DVec3, radius: f64, b: &Aabb) -> bool {
+    if !(center.is_finite() && radius.is_finite()) {
+        return true;
+    }
+    let r = radius.abs();
+    let cell = Cell::new(b, center.abs().max_element() + r);
+    let near = (center - center.clamp(cell.lo, cell.hi)).length();
+    let far = (center - cell.lo).abs().max((center - cell.hi).abs()).length();
+    let slack = ULPS * f32::EPSILON as f64 * (center.abs().max_element() + r);
+    near <= r + slack && far >= r - slack
+}
+
+/// The most patches the cone test examines before it gives up and says "meets".
+const CONE_PATCHES: usize = 4096;
+
+/// Does the wall of the open cone or cylinder meet the closed box? Conservative.
+pub fn cone_overlaps(c: &Cone, b: &Aabb) -> bool {
+    let (base, apex) = (v3(c.base).as_dvec3(), v3(c.apex).as_dvec3());
+    let axis = apex - base;
+    let h = axis.length();
+    let (rb, ra) = (c.base_radius as f64, c.apex_radius as f64);
+    if !(h > 0.0 && h.is_finite() && rb.is_finite() && ra.is_finite()) {
+        return true;
+    }
+    let w = axis / h;
+    let u = w.any_orthonormal_vector();
+    let wall = Wall { base, w, u, v: w.cross(u), rb, k: (ra - rb) / h };
+    let cell = Cell::new(b, base.abs().max_element().max(apex.abs().max_element()) + rb.abs().max(ra.abs()));
+    let mut budget = CONE_PATCHES;
+    wall.meets(&cell, [0.0, h], [0.0, std::f64::consts::TAU], &mut budget)
+}
+
+/// The wall of a cone: `base + z w + r(z) (u cos φ + v sin φ)`, `r(z) = rb + k z`.
+struct Wall {
+    base: DVec3,
+    w: DVec3,
+    u: DVec3,
+    v: DVec3,
+    rb: f64,
+    k: f64,
+}
+
+impl Wall {
+    fn point(&self, z: f64, phi: f64) -> DVec3 {
+        let (s, c) = phi.sin_cos();
+        self.base + self.w * z + (self.u * c + self.v * s) * (self.rb + self.k * z)
+    }
+
+    /// The exact box of the arc at height `z` over angles `phi`, a little widened
+    /// for the rounding of the trigonometry.
+    fn arc_box(&self, z: f64, phi: [f64; 2]) -> (DVec3, DVec3) {
+        let center = self.base + self.w * z;
+        let r = self.rb + self.k * z;
+        let (mut lo, mut hi) = (center, center);
+        for a in 0..3 {
+            // u_a cos φ + v_a sin φ peaks at φ* = atan2(v_a, u_a), bottoms at φ* + π.
+            let peak = self.v[a].atan2(self.u[a]);
+            let mut candidates = [phi[0], phi[1], f64::NAN, f64::NAN, f64::NAN, f64::NAN];
+            let mut k = 2;
+            for base in [peak, peak + std::f64::consts::PI] {
+                for turn in [-1.0, 0.0, 1.0, 2.0] {
+                    let x = base + turn * std::f64::consts::TAU;
+                    if x > phi[0] && x < phi[1] && k < candidates.len() {
+                        candidates[k] = x;
+                        k += 1;
+                    }
+                }
+            }
+            let (mut fmin, mut fmax) = (f64::INFINITY, f64::NEG_INFINITY);
+            for &x in &candidates[..k] {
+                let f = r * (self.u[a] * x.cos() + self.v[a] * x.sin());
+                fmin = fmin.min(f);
+                fmax = fmax.max(f);
+            }
+            let slack = 1e-12 * r.abs();
+            lo[a] += fmin - slack;
+            hi[a] += fmax + slack;
+        }
+        (lo, hi)
+    }
+
+    /// Does the patch of heights `z` and angles `phi` meet the cell?
+    fn meets(&self, cell: &Cell, z: [f64; 2], phi: [f64; 2], budget: &mut usize) -> bool {
+        if *budget == 0 {
+            return true;
+        }
+        *budget -= 1;
+        // The wall is linear in z for each φ, so the patch's box is that of its two arcs.
+        let (lo0, hi0) = self.arc_box(z[0], phi);
+        let (lo1, hi1) = self.arc_box(z[1], phi);
+        if !cell.meets(lo0.min(lo1), hi0.max(hi1)) {
+            return false;
+        }
+        let zm = (z[0] + z[1]) * 0.5;
+        let pm = (phi[0] + phi[1]) * 0.5;
+        let probes = [(z[0], phi[0]), (z[0], phi[1]), (z[1], phi[0]), (z[1], phi[1]), (zm, pm)];
+        if probes.iter().any(|&(z, p)| cell.contains(self.point(z, p))) {
+            return true;
+        }
+        // Halve the patch's longer side: its height, or its arc at the wider end.
+        let r = (self.rb + self.k * z[0]).abs().max((self.rb + self.k * z[1]).abs());
+        if (z[1] - z[0]).max(r * (phi[1] - phi[0])) <= (cell.hi - cell.lo).max_element() * 1e-9 {
+            return true;
+        }
+        if z[1] - z[0] >= r * (phi[1] - phi[0]) {
+            self.meets(cell, [z[0], zm], phi, budget) || self.meets(cell, [zm, z[1]], phi, budget)
+        } else {
+            self.meets(cell, z, [phi[0], pm], budget) || self.meets(cell, z, [pm, phi[1]], budget)
+        }
+    }
+}
