@@ -1,5 +1,6 @@
 //! `bspc check`: every traversal against brute force, ray for ray.
 
+use crate::methods::{GridArgs, check_all};
 use crate::options::{BuildArgs, Outcome, TerminationArg, describe, load_scene};
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -30,8 +31,13 @@ pub struct Args {
     /// When a node becomes a leaf.
     #[arg(long, value_enum, default_value = "both")]
     termination: TerminationArg,
+    /// Check only the SAH tree's traversals, not every method of Table 2.
+    #[arg(long)]
+    sah_only: bool,
     #[command(flatten)]
     build: BuildArgs,
+    #[command(flatten)]
+    grid: GridArgs,
 }
 
 pub fn run(a: Args) -> Outcome {
@@ -103,6 +109,9 @@ pub fn run(a: Args) -> Outcome {
                 }
             }
         }
+    }
+    if !a.sah_only {
+        failed |= check_all(&scene, &work, &a.build, &a.grid)?;
     }
     println!(
         "{}",

@@ -1,6 +1,7 @@
 //! `bspc`: build, check, inspect and benchmark ropebsp BSP trees.
 
 mod check;
+mod methods;
 mod options;
 mod stats;
 

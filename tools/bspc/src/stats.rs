@@ -1,5 +1,6 @@
 //! `bspc stats`: the numbers of a tree.
 
+use crate::methods::{GridArgs, print_stats};
 use crate::options::{BuildArgs, Outcome, TerminationArg, describe, load_scene};
 use clap::Args as ClapArgs;
 use ropebsp::build::stats::TreeStats;
@@ -16,14 +17,23 @@ pub struct Args {
     /// When a node becomes a leaf.
     #[arg(long, value_enum, default_value = "paper")]
     termination: TerminationArg,
+    /// Print the structure part of Table 2 for every method (A, B, BC, C, CC, G)
+    /// instead of the SAH tree's numbers.
+    #[arg(long)]
+    all_methods: bool,
     #[command(flatten)]
     build: BuildArgs,
+    #[command(flatten)]
+    grid: GridArgs,
 }
 
 pub fn run(a: Args) -> Outcome {
     a.build.init_threads()?;
     let scene = load_scene(&a.scene)?;
     println!("{}", describe(&scene));
+    if a.all_methods {
+        return print_stats(&scene, &a.build, &a.grid);
+    }
     let g = scene.view();
     for termination in a.termination.modes() {
         let t = Instant::now();
