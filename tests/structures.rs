@@ -1,0 +1,97 @@
+//! The other structures of Table 2 agree with brute force, ray for ray: Kaplan's
+//! median tree (A) with the stack, rope and rope-tree traversals, the SAH tree
+//! cleaned up (BC, CC), the uniform grid (G) raw and cleaned, each without and with
+//! both kinds of mailbox. On the built-in generators everywhere, and on the six SPD
+//! scenes of `../shared`.
+
+mod common;
+
+use ropebsp::build::clean::{clean_bsp, clean_grid};
+use ropebsp::build::grid::{self, Resolution};
+use ropebsp::build::{Bsp, Termination, median, ropes::add_ropes, sah};
+use ropebsp::check::{Workload, check};
+use ropebsp::scene::{Scene, load};
+use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
+use ropebsp::view::RopeMode;
+
+fn roped(base: &Bsp, mode: RopeMode) -> Bsp {
+    let mut b = base.clone();
+    add_ropes(&mut b, mode);
+    b
+}
+
+fn assert_agrees(scene: &Scene, work: &Workload, label: &str, tracer: &dyn Tracer) {
+    for t in check(tracer, work) {
+        assert!(
+            t.disagreements == 0 && t.errors == 0,
+            "{} {label} {} {}: {} disagreements, {} errors of {} rays; first: {}",
+            scene.name,
+            tracer.name(),
+            t.kind.name(),
+            t.disagreements,
+            t.errors,
+            t.rays,
+            t.first.as_deref().unwrap_or("-")
+        );
+    }
+}
+
+/// Every tracer of a tree: stack, ropes, rope trees; each plain and mailboxed.
+fn check_tree(scene: &Scene, work: &Workload, label: &str, base: &Bsp) {
+    let g = scene.view();
+    let (ropes, trees) = (roped(base, RopeMode::Ropes), roped(base, RopeMode::Trees));
+    assert_agrees(scene, work, label, &StackTracer(base.view(g)));
+    assert_agrees(scene, work, label, &RopeTracer(ropes.view(g)));
+    assert_agrees(scene, work, label, &RopeTracer(trees.view(g)));
+    for kind in [MailboxKind::Hashed, MailboxKind::Stamps] {
+        assert_agrees(scene, work, label, &Mailboxed::new(StackTracer(base.view(g)), kind));
+        assert_agrees(scene, work, label, &Mailboxed::new(RopeTracer(ropes.view(g)), kind));
+        assert_agrees(scene, work, label, &Mailboxed::new(RopeTracer(trees.view(g)), kind));
+    }
+}
+
+fn check_grid(scene: &Scene, work: &Workload, label: &str, grid: &grid::Grid) {
+    let g = scene.view();
+    assert_agrees(scene, work, label, &GridTracer(grid.view(g)));
+    for kind in [MailboxKind::Hashed, MailboxKind::Stamps] {
+        assert_agrees(scene, work, label, &Mailboxed::new(GridTracer(grid.view(g)), kind));
+    }
+}
+
+fn agree(scene: &Scene, size: u32, random: usize) {
+    let work = Workload::new(scene, size, random, 23);
+    let g = scene.view();
+    check_tree(scene, &work, "A", &median::build(&g, &median::MedianOptions::default()));
+    let b = sah::build(&g, &sah::SahOptions { termination: Termination::Paper, ..Default::default() });
+    let mut bc = b.clone();
+    let removed = clean_bsp(&mut bc, &g);
+    assert_eq!(bc.refs.len() + removed, b.refs.len());
+    assert_eq!(bc.nodes[..], b.nodes[..], "cleaning keeps the shape");
+    check_tree(scene, &work, "BC", &bc);
+    // Cleaning after the ropes keeps them valid.
+    let mut cc = roped(&b, RopeMode::Trees);
+    clean_bsp(&mut cc, &g);
+    assert_agrees(scene, &work, "CC", &RopeTracer(cc.view(g)));
+    for res in [Resolution::Density(2.0), Resolution::Density(16.0), Resolution::Cells([7, 1, 13])] {
+        let mut grid = grid::build(&g, res).unwrap();
+        check_grid(scene, &work, &format!("G {res:?}"), &grid);
+        clean_grid(&mut grid, &g);
+        check_grid(scene, &work, &format!("GC {res:?}"), &grid);
+    }
+}
+
+#[test]
+fn generated_scenes() {
+    for spec in ["spd:tetra:4", "spd:balls:2"] {
+        agree(&load(spec).unwrap(), 64, 3_000);
+    }
+}
+
+#[test]
+fn spd_scenes() {
+    let Some(dir) = common::shared_dir("spd_scenes") else { return };
+    for name in ["balls", "gears", "mount", "rings", "tetra", "tree"] {
+        let path = dir.join("spd").join(format!("{name}.nff"));
+        agree(&load(path.to_str().unwrap()).unwrap(), 64, 2_000);
+    }
+}
