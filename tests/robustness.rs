@@ -1,9 +1,10 @@
 //! The cases that break rope traversal: rays through cell edges and corners, rays
 //! in splitting planes, zero direction components of both signs, origins on leaf
-//! faces and outside the scene box, tiny and degenerate scenes, corrupted ropes.
+//! faces and outside the scene box, tiny and degenerate scenes, corrupted ropes;
+//! on SAH and spatial-median trees.
 
 use glam::Vec3;
-use ropebsp::build::{Bsp, Termination, ropes::add_ropes, sah};
+use ropebsp::build::{Bsp, Termination, median, ropes::add_ropes, sah};
 use ropebsp::geom::{Aabb, Ray};
 use ropebsp::layout::{Rope, Sphere};
 use ropebsp::rays::{Rng, random_rays};
@@ -11,16 +12,22 @@ use ropebsp::scene::{Scene, SceneBuilder};
 use ropebsp::trace::{NoCounters, TraceError, brute, rope, stack};
 use ropebsp::view::RopeMode;
 
-/// Trees of every kind for a scene.
+/// Trees of every kind for a scene: SAH and (with the paper's termination)
+/// spatial-median, with ropes and with rope trees.
 fn trees(scene: &Scene, termination: Termination) -> Vec<Bsp> {
     let g = scene.view();
-    let base = sah::build(&g, &sah::SahOptions { termination, ..Default::default() });
-    [RopeMode::Ropes, RopeMode::Trees]
-        .into_iter()
-        .map(|m| {
-            let mut b = base.clone();
-            add_ropes(&mut b, m);
-            b
+    let mut bases = vec![sah::build(&g, &sah::SahOptions { termination, ..Default::default() })];
+    if termination == Termination::Paper {
+        bases.push(median::build(&g, &median::MedianOptions::default()));
+    }
+    bases
+        .iter()
+        .flat_map(|base| {
+            [RopeMode::Ropes, RopeMode::Trees].map(|m| {
+                let mut b = base.clone();
+                add_ropes(&mut b, m);
+                b
+            })
         })
         .collect()
 }
