@@ -31,8 +31,10 @@ fn samples(g: &GeometryView<'_>, id: u32) -> Vec<Vec3> {
         }
         (PrimKind::Polygon, i) => {
             let p = g.polygons[i];
-            let verts: Vec<Vec3> =
-                g.polygon_vertices[p.first as usize..][..p.count as usize].iter().map(|&v| v.into()).collect();
+            let verts: Vec<Vec3> = g.polygon_vertices[p.first as usize..][..p.count as usize]
+                .iter()
+                .map(|&v| v.into())
+                .collect();
             let n = Vec3::from_array(p.normal);
             for k in 0..verts.len() {
                 let (a, b) = (verts[k], verts[(k + 1) % verts.len()]);
@@ -40,19 +42,18 @@ fn samples(g: &GeometryView<'_>, id: u32) -> Vec<Vec3> {
                     out.push(a + (b - a) * (s as f32 / 32.0));
                 }
             }
-            let bb = Aabb::from_points(verts.iter().copied());
+            // A grid in the polygon's plane about its centroid, kept where it holds the point.
+            let c = verts.iter().copied().sum::<Vec3>() / verts.len() as f32;
+            let reach = verts.iter().map(|v| v.distance(c)).fold(0.0, f32::max);
+            let (u, v) = (n.any_orthonormal_vector(), n.cross(n.any_orthonormal_vector()));
             let m = 64;
             for i in 0..=m {
                 for j in 0..=m {
-                    for k in [0.5f32] {
-                        let q = bb.min
-                            + bb.extent() * Vec3::new(i as f32 / m as f32, j as f32 / m as f32, k);
-                        // Project onto the plane and keep the points the polygon holds.
-                        let q = q - n * (n.dot(q) - p.offset);
-                        let ray = Ray::new(q + n, -n);
-                        if g.intersect(id, &ray).is_some() {
-                            out.push(q);
-                        }
+                    let (a, b) = (i as f32 / m as f32 * 2.0 - 1.0, j as f32 / m as f32 * 2.0 - 1.0);
+                    let q = c + (u * a + v * b) * reach;
+                    let q = q - n * (n.dot(q) - p.offset);
+                    if g.intersect(id, &Ray::new(q + n, -n)).is_some() {
+                        out.push(q);
                     }
                 }
             }
@@ -135,7 +136,10 @@ fn triangles() {
     let mut rng = Rng::new(1);
     let mut b = SceneBuilder::default();
     for _ in 0..60 {
-        b.triangle([point(&mut rng, 1.0), point(&mut rng, 1.0), point(&mut rng, 1.0)].map(|p| p.to_array()), 0);
+        b.triangle(
+            [point(&mut rng, 1.0), point(&mut rng, 1.0), point(&mut rng, 1.0)].map(|p| p.to_array()),
+            0,
+        );
     }
     // Axis-aligned edges, which a box can touch along the whole edge; slivers.
     b.triangle([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.3, -0.7, 0.2]], 0);
