@@ -6,6 +6,7 @@ mod check;
 mod info;
 mod measure;
 mod mem;
+mod methods;
 mod options;
 mod render;
 mod stats;

@@ -1,6 +1,7 @@
 //! `bspc stats`: the numbers of a tree.
 
 use crate::info::print_sections;
+use crate::methods::{GridArgs, print_stats as print_method_stats};
 use crate::options::{BuildArgs, Outcome, TerminationArg, describe, describe_geometry, is_bsp, load_scene};
 use clap::Args as ClapArgs;
 use ropebsp::build::stats::TreeStats;
@@ -17,8 +18,14 @@ pub struct Args {
     /// When a node becomes a leaf.
     #[arg(long, value_enum, default_value = "paper")]
     termination: TerminationArg,
+    /// Print the structure part of Table 2 for every method (A, B, BC, C, CC, G)
+    /// instead of the SAH tree's numbers.
+    #[arg(long)]
+    all_methods: bool,
     #[command(flatten)]
     build: BuildArgs,
+    #[command(flatten)]
+    grid: GridArgs,
 }
 
 pub fn run(a: Args) -> Outcome {
@@ -36,6 +43,9 @@ pub fn run(a: Args) -> Outcome {
     }
     let scene = load_scene(&a.scene)?;
     println!("{}", describe(&scene));
+    if a.all_methods {
+        return print_method_stats(&scene, &a.build, &a.grid);
+    }
     let g = scene.view();
     for termination in a.termination.modes() {
         let t = Instant::now();
