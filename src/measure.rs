@@ -2,7 +2,7 @@
 //! on one scene, and the paper's own Table 2 for comparison.
 //!
 //! The structure part comes from whatever the method built ([`CellStats`], e.g.
-//! from [`TreeStats`]); the rest from a rendering by the SPD rules
+//! from [`TreeStats`](crate::build::stats::TreeStats)); the rest from a rendering by the SPD rules
 //! ([`crate::render`]) with any [`Tracer`]:
 //!
 //! - NRPRT: intersection tests performed over the minimum needed, which is taken to
@@ -16,43 +16,12 @@
 //!   leaves, are then cast again with the tracer's uncounted methods, timed, with
 //!   no shading in between.
 
-use crate::build::stats::TreeStats;
 use crate::render::{RayCounts, RenderError, RenderOptions, cast_all, render};
 use crate::scene::Scene;
 use crate::trace::{Stats, TraceError, Tracer};
 use std::time::Instant;
 
-/// The cells of a spatial subdivision: what the Δ part of the measure is made of.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct CellStats {
-    /// Objects in the scene.
-    pub objects: usize,
-    /// Cells (leaves of a tree, voxels of a grid).
-    pub cells: usize,
-    /// Cells with no object.
-    pub empty_cells: usize,
-    /// The volume of the empty cells over the volume of the scene box.
-    pub empty_volume: f64,
-    /// Object references in all cells.
-    pub refs: usize,
-    /// The average number of neighbour leaves per leaf face, for rope traversals.
-    pub neighbours_per_face: Option<f64>,
-}
-
-impl CellStats {
-    /// The cells of a BSP tree; `ropes` says whether its traversal uses the ropes
-    /// (then the neighbours per face are reported, the x of C(x) in Table 2).
-    pub fn of_tree(t: &TreeStats, ropes: bool) -> CellStats {
-        CellStats {
-            objects: t.primitives,
-            cells: t.leaves,
-            empty_cells: t.empty_leaves,
-            empty_volume: t.empty_volume,
-            refs: t.refs,
-            neighbours_per_face: (ropes && t.rope_faces > 0).then(|| t.neighbours_per_face()),
-        }
-    }
-}
+pub use crate::build::stats::CellStats;
 
 /// One row of Table 2: the <Λ,Δ> n-tuple.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -102,13 +71,14 @@ pub enum MeasureError {
     },
 }
 
-/// Measures `tracer` on `scene`: `cells` and `build_seconds` are what its structure
-/// reports; `opts.size` and `opts.depth` set the rendering (the paper: 512, i.e.
+/// Measures `tracer` on `scene`: `cells`, `x` (the neighbour leaves per face of a
+/// rope method) and `build_seconds` are what its structure reports; `opts.size` and `opts.depth` set the rendering (the paper: 512, i.e.
 /// 513 × 513 eye rays, and 5 levels).
 pub fn measure(
     scene: &Scene,
     tracer: &dyn Tracer,
     cells: &CellStats,
+    x: Option<f64>,
     build_seconds: f64,
     opts: &RenderOptions,
 ) -> Result<Measure, MeasureError> {
@@ -120,15 +90,13 @@ pub fn measure(
     if hits != out.counts.hits() {
         return Err(MeasureError::Replay { expected: out.counts.hits(), got: hits });
     }
-    let ratio = |a: f64, b: usize| a / b.max(1) as f64;
-    let nonempty = cells.cells - cells.empty_cells.min(cells.cells);
     Ok(Measure {
-        x: cells.neighbours_per_face,
+        x,
         nc: cells.cells,
-        retnc: 100.0 * ratio(cells.empty_cells as f64, cells.cells),
-        revwv: 100.0 * cells.empty_volume,
-        nadc: ratio(cells.refs as f64, cells.objects) - 1.0,
-        naoifc: ratio(cells.refs as f64, nonempty),
+        retnc: cells.retnc(),
+        revwv: cells.revwv(),
+        nadc: cells.nadc(),
+        naoifc: cells.naoifc(),
         nrprt: out.stats.intersection_tests as f64 / out.counts.hits().max(1) as f64,
         nat: out.stats.traversal_steps as f64 / out.counts.total().max(1) as f64,
         tcb: build_seconds,
@@ -201,21 +169,5 @@ mod tests {
         assert_eq!((c.measure.x, c.measure.nc, c.measure.ttr), (Some(2.02), 8950, 56.7));
         assert_eq!(paper_row(&rows, "tree", "G").unwrap().measure.nrprt, 8916.0);
         assert_eq!(paper_row(&rows, "tetra", "B").unwrap().measure.x, None);
-    }
-
-    #[test]
-    fn cells_of_a_tree() {
-        let t = TreeStats {
-            primitives: 10,
-            leaves: 8,
-            empty_leaves: 2,
-            refs: 15,
-            rope_faces: 4,
-            neighbour_leaves: 6,
-            ..Default::default()
-        };
-        let c = CellStats::of_tree(&t, true);
-        assert_eq!((c.cells, c.empty_cells, c.refs, c.neighbours_per_face), (8, 2, 15, Some(1.5)));
-        assert_eq!(CellStats::of_tree(&t, false).neighbours_per_face, None);
     }
 }

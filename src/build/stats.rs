@@ -93,6 +93,11 @@ impl TreeStats {
         s
     }
 
+    /// The x of C(x) in Table 2 for a tree with ropes, `None` without.
+    pub fn neighbours(&self) -> Option<f64> {
+        (self.rope_faces > 0).then(|| self.neighbours_per_face())
+    }
+
     /// Average neighbour leaves per leaf face: the x of C(x) in Table 2.
     pub fn neighbours_per_face(&self) -> f64 {
         self.neighbour_leaves as f64 / self.rope_faces.max(1) as f64

@@ -5,13 +5,16 @@
 use crate::options::{BuildArgs, Outcome, TerminationArg, load_scene};
 use crate::render::print_counts;
 use clap::Args as ClapArgs;
+use ropebsp::build::clean::clean_bsp;
+use ropebsp::build::grid::{self, DENSITIES, Grid};
 use ropebsp::build::stats::TreeStats;
-use ropebsp::build::{Bsp, ropes::add_ropes, sah};
+use ropebsp::build::{Bsp, median, ropes::add_ropes, sah};
 use ropebsp::geom::GeometryView;
 use ropebsp::measure::{CellStats, Measure, PaperRow, RATIOS, measure, paper_row, paper_rows};
+use ropebsp::rays::random_rays;
 use ropebsp::render::{RayCounts, RenderOptions};
 use ropebsp::scene::Scene;
-use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
+use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
 use ropebsp::view::RopeMode;
 use std::error::Error;
 use std::path::PathBuf;
@@ -56,8 +59,8 @@ pub struct Args {
 trait Structure {
     /// The traversal over the structure.
     fn tracer(&self) -> Box<dyn Tracer + '_>;
-    /// The numbers of the structure.
-    fn cells(&self) -> CellStats;
+    /// The numbers of the structure, and the x of C(x) for rope methods.
+    fn cells(&self) -> (CellStats, Option<f64>);
 }
 
 /// A method of Table 2: its name and how to build its structure.
@@ -67,15 +70,31 @@ struct Method {
     /// One line about it.
     about: &'static str,
     /// Builds the structure over the scene's primitives.
-    build: for<'a> fn(GeometryView<'a>, &Settings) -> Box<dyn Structure + 'a>,
+    build: for<'a> fn(GeometryView<'a>, &Settings) -> Built<'a>,
 }
 
 /// The methods `--methods` can name. A new method is one more entry here.
+/// As in the paper, every method casts with a mailbox (the hashed one).
 const METHODS: &[Method] = &[
+    Method {
+        name: "A",
+        about: "Kaplan's spatial-median BSP tree, recursive (stack) traversal",
+        build: median_stack,
+    },
     Method { name: "B", about: "SAH BSP tree, recursive (stack) traversal", build: sah_stack },
+    Method { name: "BC", about: "B, cleaned up (section 5)", build: sah_stack_clean },
     Method { name: "C", about: "SAH BSP tree, rope-tree traversal", build: sah_rope_trees },
+    Method { name: "CC", about: "C, cleaned up (section 5)", build: sah_rope_trees_clean },
     Method { name: "R", about: "SAH BSP tree, plain ropes (not in the paper)", build: sah_ropes },
+    Method {
+        name: "G",
+        about: "uniform grid, 3D-DDA, the fastest density on sample rays",
+        build: uniform_grid,
+    },
 ];
+
+/// A built structure, or why it could not be built.
+type Built<'a> = Result<Box<dyn Structure + 'a>, Box<dyn Error>>;
 
 /// What every builder gets.
 struct Settings {
@@ -92,33 +111,76 @@ struct Tree<'a> {
 
 impl Structure for Tree<'_> {
     fn tracer(&self) -> Box<dyn Tracer + '_> {
+        let v = self.bsp.view(self.geometry);
         match self.bsp.rope_mode {
-            RopeMode::None => Box::new(StackTracer(self.bsp.view(self.geometry))),
-            _ => Box::new(RopeTracer(self.bsp.view(self.geometry))),
+            RopeMode::None => Box::new(Mailboxed::new(StackTracer(v), MailboxKind::Hashed)),
+            _ => Box::new(Mailboxed::new(RopeTracer(v), MailboxKind::Hashed)),
         }
     }
-    fn cells(&self) -> CellStats {
-        CellStats::of_tree(&self.stats, self.bsp.rope_mode != RopeMode::None)
+    fn cells(&self) -> (CellStats, Option<f64>) {
+        (CellStats::from(&self.stats), self.stats.neighbours())
     }
 }
 
-fn sah_tree<'a>(g: GeometryView<'a>, s: &Settings, mode: RopeMode) -> Box<dyn Structure + 'a> {
-    let mut bsp = sah::build(&g, &s.build.sah(s.termination));
+/// A tree from `bsp`, cleaned if asked, with ropes of `mode`.
+fn tree<'a>(g: GeometryView<'a>, s: &Settings, mut bsp: Bsp, clean: bool, mode: RopeMode) -> Built<'a> {
+    if clean {
+        clean_bsp(&mut bsp, &g);
+    }
     add_ropes(&mut bsp, mode);
     let stats = TreeStats::of(&bsp, g.len(), &s.build.cost());
-    Box::new(Tree { bsp, geometry: g, stats })
+    Ok(Box::new(Tree { bsp, geometry: g, stats }))
 }
 
-fn sah_stack<'a>(g: GeometryView<'a>, s: &Settings) -> Box<dyn Structure + 'a> {
-    sah_tree(g, s, RopeMode::None)
+fn sah_tree<'a>(g: GeometryView<'a>, s: &Settings, clean: bool, mode: RopeMode) -> Built<'a> {
+    tree(g, s, sah::build(&g, &s.build.sah(s.termination)), clean, mode)
 }
 
-fn sah_ropes<'a>(g: GeometryView<'a>, s: &Settings) -> Box<dyn Structure + 'a> {
-    sah_tree(g, s, RopeMode::Ropes)
+fn median_stack<'a>(g: GeometryView<'a>, s: &Settings) -> Built<'a> {
+    tree(g, s, median::build(&g, &median::MedianOptions::default()), false, RopeMode::None)
 }
 
-fn sah_rope_trees<'a>(g: GeometryView<'a>, s: &Settings) -> Box<dyn Structure + 'a> {
-    sah_tree(g, s, RopeMode::Trees)
+fn sah_stack<'a>(g: GeometryView<'a>, s: &Settings) -> Built<'a> {
+    sah_tree(g, s, false, RopeMode::None)
+}
+
+fn sah_stack_clean<'a>(g: GeometryView<'a>, s: &Settings) -> Built<'a> {
+    sah_tree(g, s, true, RopeMode::None)
+}
+
+fn sah_ropes<'a>(g: GeometryView<'a>, s: &Settings) -> Built<'a> {
+    sah_tree(g, s, false, RopeMode::Ropes)
+}
+
+fn sah_rope_trees<'a>(g: GeometryView<'a>, s: &Settings) -> Built<'a> {
+    sah_tree(g, s, false, RopeMode::Trees)
+}
+
+fn sah_rope_trees_clean<'a>(g: GeometryView<'a>, s: &Settings) -> Built<'a> {
+    sah_tree(g, s, true, RopeMode::Trees)
+}
+
+/// A uniform grid with its 3D-DDA traversal.
+struct UniformGrid<'a> {
+    grid: Grid,
+    geometry: GeometryView<'a>,
+}
+
+impl Structure for UniformGrid<'_> {
+    fn tracer(&self) -> Box<dyn Tracer + '_> {
+        Box::new(Mailboxed::new(GridTracer(self.grid.view(self.geometry)), MailboxKind::Hashed))
+    }
+    fn cells(&self) -> (CellStats, Option<f64>) {
+        (CellStats::of_grid(&self.grid, self.geometry.len()), None)
+    }
+}
+
+/// Method G: the density that traces 4,096 random rays about the scene fastest, as
+/// the paper chose each scene's grid by measurement.
+fn uniform_grid<'a>(g: GeometryView<'a>, _: &Settings) -> Built<'a> {
+    let rays = random_rays(&g.bounds_all(), 4096, 1);
+    let (grid, _) = grid::best(&g, &rays, &DENSITIES)?;
+    Ok(Box::new(UniformGrid { grid, geometry: g }))
 }
 
 /// The six SPD scenes of the paper.
@@ -249,10 +311,11 @@ fn measure_one(
     opts: &RenderOptions,
 ) -> Result<Measure, Box<dyn Error>> {
     let t = Instant::now();
-    let structure = (m.build)(scene.view(), s);
+    let structure = (m.build)(scene.view(), s)?;
     let tcb = t.elapsed().as_secs_f64();
     let tracer = structure.tracer();
-    Ok(measure(scene, tracer.as_ref(), &structure.cells(), tcb, opts)?)
+    let (cells, x) = structure.cells();
+    Ok(measure(scene, tracer.as_ref(), &cells, x, tcb, opts)?)
 }
 
 /// The six SPD files, from `$ROPEBSP_SHARED/spd` or `../shared/spd`.
