@@ -28,7 +28,7 @@ pub struct Args {
     scenes: Vec<String>,
     /// Methods, comma-separated, by the paper's letters where it has them (see
     /// `--list-methods`).
-    #[arg(long, value_delimiter = ',', default_value = "B,C")]
+    #[arg(long, value_delimiter = ',', default_value = "A,B,BC,C,CC,G")]
     methods: Vec<String>,
     /// Print the methods known and stop.
     #[arg(long)]
