@@ -108,3 +108,16 @@ fn tempdir(name: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+#[test]
+fn median_trees_round_trip() {
+    use ropebsp::build::median::{self, MedianOptions};
+    let scene = spd::generate("balls", 2).unwrap();
+    let opts = MedianOptions::default();
+    let mut bsp = median::build(&scene.view(), &opts);
+    add_ropes(&mut bsp, RopeMode::Trees);
+    let rec = BuildRecord::median(&opts, scene.len(), "test");
+    let f = BspFile::from_bytes(&file::to_bytes(&bsp, &scene, &rec).unwrap()).unwrap();
+    assert_eq!(f.build_record().map(|r| r.method_name()), Some("median"));
+    same_hits(&bsp.view(scene.view()), &f.view(), &scene);
+}

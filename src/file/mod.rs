@@ -14,7 +14,7 @@ mod write;
 pub use open::{BspFile, open};
 pub use write::{to_bytes, write};
 
-use crate::build::{CostModel, Termination, sah::SahOptions};
+use crate::build::{CostModel, Termination, median::MedianOptions, sah::SahOptions};
 use crate::layout::BuildRecord;
 use std::fmt;
 use std::path::PathBuf;
@@ -321,6 +321,25 @@ impl BuildRecord {
             primitives: primitives.min(u32::MAX as usize) as u32,
             leaf_size: opts.termination.leaf_size() as u32,
             tool: name,
+        }
+    }
+
+    /// The record of a spatial-median build (Kaplan, method A) by `tool`; it has
+    /// no cost model, and the paper's termination.
+    pub fn median(opts: &MedianOptions, primitives: usize, tool: &str) -> BuildRecord {
+        let sah = BuildRecord::sah(
+            &SahOptions { termination: Termination::Paper, ..Default::default() },
+            primitives,
+            tool,
+        );
+        BuildRecord {
+            method: 2,
+            cost_traversal: 0.0,
+            cost_intersection: 0.0,
+            cost_parent: 0.0,
+            max_depth: opts.max_depth as u32,
+            leaf_size: opts.leaf_size as u32,
+            ..sah
         }
     }
 

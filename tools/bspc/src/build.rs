@@ -4,6 +4,7 @@ use crate::info::print_sections;
 use crate::options::{BuildArgs, Outcome, describe, load_scene};
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
+use ropebsp::build::median::{self, MedianOptions};
 use ropebsp::build::{Termination, ropes::add_ropes, sah, stats::TreeStats};
 use ropebsp::file;
 use ropebsp::layout::BuildRecord;
@@ -68,11 +69,6 @@ enum OneTermination {
 }
 
 pub fn run(a: Args) -> Outcome {
-    if a.method == Method::Median {
-        return Err(
-            "--method median: the spatial-median builder is not implemented yet; use --method sah".into()
-        );
-    }
     a.build.init_threads()?;
     let (scene, load_s) = stage(a.quiet, "loading the scene", || load_scene(&a.scene));
     let scene = scene?;
@@ -82,14 +78,21 @@ pub fn run(a: Args) -> Outcome {
         OneTermination::Auto => Termination::Auto,
     };
     let opts = a.build.sah(termination);
-    let (mut bsp, build_s) = stage(a.quiet, "building the SAH tree", || sah::build(&scene.view(), &opts));
+    let tool = concat!("bspc ", env!("CARGO_PKG_VERSION"));
+    let (built, build_s) = stage(a.quiet, "building the tree", || match a.method {
+        Method::Sah => (sah::build(&scene.view(), &opts), BuildRecord::sah(&opts, scene.len(), tool)),
+        Method::Median => {
+            let m = MedianOptions::default();
+            (median::build(&scene.view(), &m), BuildRecord::median(&m, scene.len(), tool))
+        }
+    });
+    let (mut bsp, record) = built;
     let mode = match a.ropes {
         RopeArg::None => RopeMode::None,
         RopeArg::Ropes => RopeMode::Ropes,
         RopeArg::Trees => RopeMode::Trees,
     };
     let ((), ropes_s) = stage(a.quiet, "adding ropes", || add_ropes(&mut bsp, mode));
-    let record = BuildRecord::sah(&opts, scene.len(), concat!("bspc ", env!("CARGO_PKG_VERSION")));
     let (written, write_s) = stage(a.quiet, "writing", || file::write(&a.output, &bsp, &scene, &record));
     written?;
     let f = file::open(&a.output)?;
