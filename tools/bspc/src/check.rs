@@ -125,7 +125,7 @@ pub fn run(a: Args) -> Outcome {
 }
 
 /// The column heads of [`report`].
-fn print_header() {
+pub fn print_header() {
     println!(
         "{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9}",
         "method", "rays", "count", "hits", "disagree", "errors", "Mrays/s"
@@ -133,7 +133,7 @@ fn print_header() {
 }
 
 /// Prints one row per ray kind for `tracer`; `true` if it disagreed or failed.
-fn report(tracer: &dyn Tracer, label: &str, work: &Workload) -> bool {
+pub fn report(tracer: &dyn Tracer, label: &str, work: &Workload) -> bool {
     let mut failed = false;
     for t in check(tracer, work) {
         failed |= t.disagreements > 0 || t.errors > 0;

@@ -3,13 +3,14 @@
 //! grid, 3D-DDA; GC cleaned) — each without and with mailboxes, for `bspc check`
 //! and `bspc stats`.
 
+use crate::check::{print_header, report};
 use crate::options::{BuildArgs, Outcome};
 use clap::Args as ClapArgs;
 use ropebsp::build::clean::{clean_bsp, clean_grid};
 use ropebsp::build::grid::{self, DENSITIES, Grid, Resolution};
 use ropebsp::build::stats::{CellStats, TreeStats};
 use ropebsp::build::{Bsp, Termination, median, ropes::add_ropes, sah};
-use ropebsp::check::{Workload, camera_of, check};
+use ropebsp::check::{Workload, camera_of};
 use ropebsp::rays::eye_rays;
 use ropebsp::scene::Scene;
 use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
@@ -138,29 +139,10 @@ pub fn check_all(
         "methods of Table 2 (paper termination): grid {}x{}x{} ({}); cleaning removed {} BSP and {} grid references",
         r[0], r[1], r[2], m.grid_choice, m.removed.0, m.removed.1
     );
-    println!(
-        "{:<6} {:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9}",
-        "method", "traversal", "rays", "count", "hits", "disagree", "errors", "Mrays/s"
-    );
+    print_header();
     let mut failed = false;
     for (method, tracer) in m.tracers(scene) {
-        for t in check(tracer.as_ref(), work) {
-            failed |= t.disagreements > 0 || t.errors > 0;
-            println!(
-                "{:<6} {:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9.2}",
-                method,
-                tracer.name(),
-                t.kind.name(),
-                t.rays,
-                t.hits,
-                t.disagreements,
-                t.errors,
-                t.rays as f64 / t.seconds.max(1e-9) / 1e6
-            );
-            if let Some(first) = &t.first {
-                println!("    first: {first}");
-            }
-        }
+        failed |= report(tracer.as_ref(), method, work);
     }
     Ok(failed)
 }
