@@ -1,6 +1,6 @@
 //! The obvhs BVH2 and compressed wide BVH (CWBVH), built by its PLOC builder.
 //!
-//! Both are built over [`padded_bounds`] of every primitive; with a preset that
+//! Both are built over `padded_bounds` of every primitive; with a preset that
 //! pre-splits, the boxes of large triangles are split first (other kinds are never
 //! split). Traversal is obvhs's own; each leaf primitive is tested with
 //! [`GeometryView::intersect`].

@@ -2,8 +2,8 @@
 //! arrays of [`crate::layout`] written as they are, each on a 64-byte boundary.
 //!
 //! `format/SPEC.md` describes the file byte by byte. In short: a 64-byte
-//! [`FileHeader`], a table of 40-byte [`SectionEntry`]s, then the sections.
-//! [`write`] writes a file atomically; [`open`] maps one and checks, once and in
+//! [`FileHeader`](crate::layout::FileHeader), a table of 40-byte [`SectionEntry`](crate::layout::SectionEntry)s, then the sections.
+//! [`write()`] writes a file atomically; [`open`] maps one and checks, once and in
 //! O(n), everything traversal relies on, so that a [`BspFile`] hands out a
 //! [`BspView`](crate::view::BspView) over the mapping with no copy; [`BspFile::verify`]
 //! also checks the CRC32C checksums.

@@ -55,7 +55,7 @@ pub fn write(path: impl AsRef<Path>, bsp: &Bsp, scene: &Scene, build: &BuildReco
     Ok(())
 }
 
-/// The bytes [`write`] writes.
+/// The bytes [`write()`] writes.
 pub fn to_bytes(bsp: &Bsp, scene: &Scene, build: &BuildRecord) -> Result<Vec<u8>, FileError> {
     let tree = tree_record(bsp, scene);
     let plan = Plan::new(bsp, scene, build, &tree)?;

@@ -4,7 +4,7 @@
 //!
 //! Robust as the BSP traversals are: the best hit is kept beyond the current
 //! cell's exit, and the walk stops only when it is clearly before that exit
-//! ([`near_enough`]). Where the ray passes within rounding of a cell edge or corner
+//! (`near_enough`). Where the ray passes within rounding of a cell edge or corner
 //! (two planes crossed at nearly the same `t`), the cells it might pass through
 //! instead are tested too; a ray lying in a cell plane (a zero direction component)
 //! tests the cells on both sides; the entry cell on a moving axis is the one the
