@@ -3,6 +3,8 @@
 //! outside the grid, flat grids, an empty scene and a single primitive. Every
 //! answer is brute force's, with and without mailboxes, raw and cleaned.
 
+mod common;
+
 use glam::Vec3;
 use ropebsp::build::clean::clean_grid;
 use ropebsp::build::grid::{self, Resolution};
@@ -32,25 +34,6 @@ fn agree(scene: &Scene, res: Resolution, rays: &[Ray]) {
             assert_eq!(dda::occluded_in(&v, r, &mut stamps, &mut NoCounters), blocked, "stamps {r:?}");
         }
     }
-}
-
-/// Unit-spaced triangles and spheres: with one cell per unit, cell planes fall on
-/// coordinates rays can hit exactly.
-fn lattice() -> Scene {
-    let mut b = SceneBuilder::default();
-    for x in 0..6 {
-        for y in 0..6 {
-            for z in 0..3 {
-                let (fx, fy, fz) = (x as f32, y as f32, z as f32);
-                if (x + y + z) % 3 == 0 {
-                    b.sphere(Sphere { center: [fx + 0.5, fy + 0.5, fz + 0.5], radius: 0.5 }, 0);
-                } else {
-                    b.triangle([[fx, fy, fz], [fx + 1.0, fy, fz + 1.0], [fx, fy + 1.0, fz + 0.5]], 0);
-                }
-            }
-        }
-    }
-    b.finish("lattice")
 }
 
 /// Rays at and along the integer planes, edges and corners of `bounds`, from
@@ -93,7 +76,7 @@ fn plane_rays(bounds: &Aabb, rng: &mut Rng) -> Vec<Ray> {
 
 #[test]
 fn rays_on_cell_planes_edges_and_corners() {
-    let scene = lattice();
+    let scene = common::lattice();
     let mut rng = Rng::new(1);
     let rays = plane_rays(&scene.bounds(), &mut rng);
     agree(&scene, Resolution::Cells([6, 6, 3]), &rays);
@@ -104,7 +87,7 @@ fn rays_on_cell_planes_edges_and_corners() {
 
 #[test]
 fn random_rays_segments_and_distant_origins() {
-    let scene = lattice();
+    let scene = common::lattice();
     let mut rays = random_rays(&scene.bounds(), 4000, 3);
     let mut rng = Rng::new(5);
     for r in rays.iter_mut().step_by(3) {

@@ -3,6 +3,8 @@
 //! faces and outside the scene box, tiny and degenerate scenes, corrupted ropes;
 //! on SAH and spatial-median trees.
 
+mod common;
+
 use glam::Vec3;
 use ropebsp::build::{Bsp, Termination, median, ropes::add_ropes, sah};
 use ropebsp::geom::{Aabb, Ray};
@@ -58,25 +60,6 @@ fn agree(scene: &Scene, rays: &[Ray]) {
     }
 }
 
-/// A lattice of unit-spaced triangles and spheres, so that splitting planes fall on
-/// coordinates that rays can hit exactly.
-fn lattice() -> Scene {
-    let mut b = SceneBuilder::default();
-    for x in 0..6 {
-        for y in 0..6 {
-            for z in 0..3 {
-                let (fx, fy, fz) = (x as f32, y as f32, z as f32);
-                if (x + y + z) % 3 == 0 {
-                    b.sphere(Sphere { center: [fx + 0.5, fy + 0.5, fz + 0.5], radius: 0.5 }, 0);
-                } else {
-                    b.triangle([[fx, fy, fz], [fx + 1.0, fy, fz + 1.0], [fx, fy + 1.0, fz + 0.5]], 0);
-                }
-            }
-        }
-    }
-    b.finish("lattice")
-}
-
 /// Rays aimed at the corners and edge midpoints of every leaf cell, and rays
 /// lying in every splitting plane, with zero components of both signs.
 fn cell_rays(scene: &Scene, rng: &mut Rng) -> Vec<Ray> {
@@ -123,7 +106,7 @@ fn cell_rays(scene: &Scene, rng: &mut Rng) -> Vec<Ray> {
 
 #[test]
 fn edges_corners_and_planes_of_cells() {
-    let scene = lattice();
+    let scene = common::lattice();
     let mut rng = Rng::new(3);
     let rays = cell_rays(&scene, &mut rng);
     assert!(rays.len() > 1000);
@@ -132,7 +115,7 @@ fn edges_corners_and_planes_of_cells() {
 
 #[test]
 fn random_rays_with_segments_and_outside_origins() {
-    let scene = lattice();
+    let scene = common::lattice();
     let mut rays = random_rays(&scene.bounds(), 5000, 11);
     let mut rng = Rng::new(5);
     for r in rays.iter_mut().step_by(3) {
@@ -207,7 +190,7 @@ fn flat_scene_boxes() {
 
 #[test]
 fn corrupted_ropes_are_an_error_not_a_loop() {
-    let scene = lattice();
+    let scene = common::lattice();
     let g = scene.view();
     let mut bsp = sah::build(&g, &sah::SahOptions::default());
     add_ropes(&mut bsp, RopeMode::Ropes);
