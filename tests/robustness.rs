@@ -47,8 +47,9 @@ fn agree(scene: &Scene, rays: &[Ray]) {
                 assert_eq!(stack::closest(&v, r, &mut NoCounters), want, "stack {r:?}");
                 assert_eq!(stack::occluded(&v, r, &mut NoCounters), blocked, "stack {r:?}");
                 let inside = v.bounds.contains(r.origin);
-                let home =
-                    inside.then(|| rope::locate(v.nodes, 0, r.origin, Vec3::ZERO, &mut NoCounters)).flatten();
+                let home = inside
+                    .then(|| rope::locate(v.nodes, 0, r.origin.to_array(), [0.0; 3], &mut NoCounters))
+                    .flatten();
                 for start in [None, home, Some(0)] {
                     let got = rope::closest(&v, r, start, &mut NoCounters).unwrap();
                     assert_eq!(got.hit, want, "{:?} from {start:?}: {r:?}", v.rope_mode);

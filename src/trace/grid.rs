@@ -87,8 +87,9 @@ struct Dda {
     /// The end of the ray's interval inside the grid.
     t_end: f32,
     /// Origin and inverse direction.
-    origin: Vec3,
-    inv_dir: Vec3,
+    /// Arrays, not `Vec3`: indexing a `Vec3` by a run-time axis is a jump table.
+    origin: [f32; 3],
+    inv_dir: [f32; 3],
     /// Steps left: a walk crosses at most every cell plane once.
     steps_left: u32,
 }
@@ -112,8 +113,8 @@ impl Dda {
             t_next: [f32::INFINITY; 3],
             layers: [(0, 0); 3],
             t_end: t1,
-            origin: ray.origin,
-            inv_dir: ray.inv_dir,
+            origin: ray.origin.to_array(),
+            inv_dir: ray.inv_dir.to_array(),
             steps_left: h.resolution.iter().sum::<u32>() + 3,
         };
         for a in 0..3 {

@@ -137,7 +137,7 @@ fn walk<C: Counters>(
         None => {
             let Some((t0, _)) = bsp.bounds.clip(ray) else { return Ok(Walk::Done(None)) };
             let entry = ray.at(t0).clamp(bsp.bounds.min, bsp.bounds.max);
-            match locate(bsp.nodes, 0, entry, rounding(ray, t0), c) {
+            match locate(bsp.nodes, 0, entry.to_array(), rounding(ray, t0).to_array(), c) {
                 Some(l) => l,
                 None => return Ok(Walk::InPlane),
             }
@@ -158,6 +158,7 @@ fn walk<C: Counters>(
                 }
             }
         }
+        c.leaf_visited();
         if visit(leaf, t_exit, c) {
             return Ok(Walk::Done(Some(leaf)));
         }
@@ -166,10 +167,11 @@ fn walk<C: Counters>(
         }
         // The exit point, on the exit face's plane exactly; within rounding of an
         // edge of the face, the ray touches the cells across that edge too.
-        let (axis, tol) = (face / 2, rounding(ray, t_exit));
-        let mut exit = ray.at(t_exit);
+        // Arrays, not `Vec3`: indexing a `Vec3` by a run-time axis is a jump table.
+        let (axis, tol) = (face / 2, rounding(ray, t_exit).to_array());
+        let mut exit = ray.at(t_exit).to_array();
         exit[axis] = if exit_side[axis] == 1 { cell.max[axis] } else { cell.min[axis] };
-        let (lo, hi) = (Vec3::from_array(cell.min), Vec3::from_array(cell.max));
+        let (lo, hi) = (cell.min, cell.max);
         if (0..3).any(|b| b != axis && (exit[b] - lo[b] <= tol[b] || hi[b] - exit[b] <= tol[b])) {
             return Ok(Walk::InPlane);
         }
@@ -196,7 +198,13 @@ fn walk<C: Counters>(
 /// through (or lies in) the boundary of two cells and touches both, which one
 /// chain of cells cannot follow.
 #[inline(always)]
-pub fn locate<C: Counters>(nodes: &[Node], mut node: u32, p: Vec3, tol: Vec3, c: &mut C) -> Option<u32> {
+pub fn locate<C: Counters>(
+    nodes: &[Node],
+    mut node: u32,
+    p: [f32; 3],
+    tol: [f32; 3],
+    c: &mut C,
+) -> Option<u32> {
     loop {
         let n = nodes[node as usize];
         if n.is_leaf() {

@@ -50,6 +50,8 @@ pub fn occluded_in<C: Counters, M: Mailbox>(bsp: &BspView<'_>, ray: &Ray, mb: &m
 #[inline(always)]
 fn walk<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C, mut visit: impl FnMut(u32, &mut C) -> f32) {
     let Some((mut t0, mut t1)) = bsp.bounds.clip(ray) else { return };
+    // Arrays, not `Vec3`: indexing a `Vec3` by a run-time axis is a jump table.
+    let (origin, dir, inv_dir) = (ray.origin.to_array(), ray.dir.to_array(), ray.inv_dir.to_array());
     let mut stack = [(0u32, 0f32, 0f32); MAX_DEPTH];
     let mut top = 0;
     let mut node = 0u32;
@@ -72,7 +74,7 @@ fn walk<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C, mut visit: impl Fn
         }
         c.traversal_step();
         let axis = n.axis();
-        let (o, d) = (ray.origin[axis], ray.dir[axis]);
+        let (o, d) = (origin[axis], dir[axis]);
         // The child the ray starts in comes first; from a point on the plane, the
         // one it leaves (touched at that point only).
         let below_first = o < n.split || (o == n.split && d > 0.0);
@@ -85,7 +87,7 @@ fn walk<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C, mut visit: impl Fn
         }
         // Inclusive, and widened by the rounding of `t_split`: a child the ray
         // touches at one point, or within rounding of one, is visited.
-        let t_split = (n.split - o) * ray.inv_dir[axis];
+        let t_split = (n.split - o) * inv_dir[axis];
         let slack = (t_split.abs() * (8.0 * f32::EPSILON)).min(f32::MAX);
         if t_split - slack > t1 || t_split + slack < 0.0 {
             node = first;
