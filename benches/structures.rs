@@ -5,7 +5,7 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ropebsp::build::grid::{self, DENSITIES, Resolution};
-use ropebsp::build::{Termination, ropes::add_ropes, sah};
+use ropebsp::build::{ropes::add_ropes, sah};
 use ropebsp::check::camera_of;
 use ropebsp::geom::Ray;
 use ropebsp::rays::eye_rays;
@@ -36,7 +36,7 @@ fn structures(c: &mut Criterion) {
     for scene in scenes() {
         let g = scene.view();
         let eye = eye_rays(&camera_of(&scene), 128);
-        let base = sah::build(&g, &sah::SahOptions { termination: Termination::Paper, ..Default::default() });
+        let base = sah::build(&g, &sah::SahOptions::paper());
         let mut trees = base.clone();
         add_ropes(&mut trees, RopeMode::Trees);
         let grid = grid::build(&g, Resolution::Density(8.0)).expect("grid");

@@ -38,7 +38,7 @@ fn scene() -> Scene {
 
 fn bytes() -> Vec<u8> {
     let scene = scene();
-    let opts = sah::SahOptions::default();
+    let opts = sah::SahOptions { perfect_splits: false, ..Default::default() };
     let mut bsp = sah::build(&scene.view(), &opts);
     add_ropes(&mut bsp, RopeMode::Trees);
     file::to_bytes(&bsp, &scene, &BuildRecord::sah(&opts, scene.len(), "ropebsp golden")).unwrap()

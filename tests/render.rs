@@ -3,7 +3,7 @@
 
 mod common;
 
-use ropebsp::build::{Bsp, Termination, ropes::add_ropes, sah};
+use ropebsp::build::{Bsp, ropes::add_ropes, sah};
 use ropebsp::measure::{CellStats, measure};
 use ropebsp::render::{RayCounts, RenderError, RenderOptions, Rendered, render};
 use ropebsp::scene::{Scene, load};
@@ -14,7 +14,7 @@ use std::path::Path;
 /// The tree of `scene` bare, with ropes and with rope trees (the paper's termination).
 fn trees(scene: &Scene) -> [Bsp; 3] {
     let g = scene.view();
-    let base = sah::build(&g, &sah::SahOptions { termination: Termination::Paper, ..Default::default() });
+    let base = sah::build(&g, &sah::SahOptions::paper());
     let mut ropes = base.clone();
     add_ropes(&mut ropes, RopeMode::Ropes);
     let mut ropes_trees = base.clone();

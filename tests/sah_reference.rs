@@ -1,18 +1,21 @@
 //! The O(N log N) SAH builder makes exactly the tree of a naive reference builder
-//! that counts the primitives on each side of every candidate plane from scratch.
+//! that counts the primitives on each side of every candidate plane from scratch,
+//! with whole boxes and with perfect splits (straddlers clipped to each half).
 
 use glam::Vec3;
 use ropebsp::build::stats::TreeStats;
 use ropebsp::build::{CostModel, Termination, sah};
-use ropebsp::geom::Aabb;
+use ropebsp::geom::{Aabb, GeometryView, overlap};
 use ropebsp::layout::{Leaf, Node, Sphere};
 use ropebsp::rays::Rng;
 use ropebsp::scene::{Scene, SceneBuilder, load};
 
 /// The naive builder: every candidate plane of every axis, counted by a pass over
-/// all primitives of the cell. Same candidates, same tie rules, same layout.
+/// all primitives of the cell, each with its box in that cell. Same candidates,
+/// same tie rules, same layout.
 struct Naive<'a> {
-    boxes: &'a [Aabb],
+    /// The geometry, when straddlers are clipped to each half.
+    clip: Option<GeometryView<'a>>,
     cost: CostModel,
     termination: Termination,
     max_depth: usize,
@@ -22,7 +25,7 @@ struct Naive<'a> {
 }
 
 impl Naive<'_> {
-    fn build(&mut self, cell: Aabb, mut prims: Vec<u32>, depth: usize) {
+    fn build(&mut self, cell: Aabb, prims: Vec<(u32, Aabb)>, depth: usize) {
         let n = prims.len();
         let best = if n <= self.termination.leaf_size() || depth >= self.max_depth {
             None
@@ -30,30 +33,38 @@ impl Naive<'_> {
             self.best(cell, &prims).filter(|b| b.2 < self.cost.leaf(n))
         };
         let Some((axis, pos, _, flat_below)) = best else {
-            prims.sort_unstable();
+            let mut ids: Vec<u32> = prims.iter().map(|p| p.0).collect();
+            ids.sort_unstable();
             self.nodes.push(Node::leaf(self.leaves.len() as u32));
             self.leaves.push(Leaf { first: self.refs.len() as u32, count: n as u32 });
-            self.refs.extend(prims);
+            self.refs.extend(ids);
             return;
         };
-        let (mut below, mut above) = (Vec::new(), Vec::new());
-        for &p in &prims {
-            let b = self.boxes[p as usize];
-            let flat_here = b.min[axis] == b.max[axis] && b.min[axis] == pos;
-            if flat_here {
-                if flat_below { below.push(p) } else { above.push(p) }
-            } else {
-                if b.min[axis] < pos {
-                    below.push(p);
-                }
-                if b.max[axis] > pos {
-                    above.push(p);
-                }
-            }
-        }
         let (mut cb, mut ca) = (cell, cell);
         cb.max[axis] = pos;
         ca.min[axis] = pos;
+        let (mut below, mut above) = (Vec::new(), Vec::new());
+        for &(p, b) in &prims {
+            let flat_here = b.min[axis] == b.max[axis] && b.min[axis] == pos;
+            if flat_here {
+                if flat_below {
+                    below.push((p, b))
+                } else {
+                    above.push((p, b))
+                }
+                continue;
+            }
+            let straddles = b.min[axis] < pos && b.max[axis] > pos;
+            for (half, goes, out) in
+                [(cb, b.min[axis] < pos, &mut below), (ca, b.max[axis] > pos, &mut above)]
+            {
+                match self.clip {
+                    Some(g) if straddles => out.extend(overlap::clipped_bounds(&g, p, &half).map(|c| (p, c))),
+                    _ if goes => out.push((p, b)),
+                    _ => {}
+                }
+            }
+        }
         let me = self.nodes.len();
         self.nodes.push(Node::default());
         self.build(cb, below, depth + 1);
@@ -61,7 +72,7 @@ impl Naive<'_> {
         self.build(ca, above, depth + 1);
     }
 
-    fn best(&self, cell: Aabb, prims: &[u32]) -> Option<(usize, f32, f32, bool)> {
+    fn best(&self, cell: Aabb, prims: &[(u32, Aabb)]) -> Option<(usize, f32, f32, bool)> {
         let area = cell.surface_area();
         if area.is_nan() || area <= 0.0 {
             return None;
@@ -70,15 +81,14 @@ impl Naive<'_> {
         for axis in 0..3 {
             let mut cands: Vec<f32> = prims
                 .iter()
-                .flat_map(|&p| [self.boxes[p as usize].min[axis], self.boxes[p as usize].max[axis]])
+                .flat_map(|(_, b)| [b.min[axis], b.max[axis]])
                 .filter(|&x| x > cell.min[axis] && x < cell.max[axis])
                 .collect();
             cands.sort_by(f32::total_cmp);
             cands.dedup();
             for pos in cands {
                 let (mut b, mut a, mut flat) = (0, 0, 0);
-                for &p in prims {
-                    let bx = self.boxes[p as usize];
+                for &(_, bx) in prims {
                     if bx.min[axis] == bx.max[axis] && bx.min[axis] == pos {
                         flat += 1;
                         continue;
@@ -102,28 +112,36 @@ impl Naive<'_> {
     }
 }
 
-fn compare(scene: &Scene) {
+/// Compares the builders; returns the (nodes, references) of each tree built,
+/// whole boxes before perfect splits, per termination.
+fn compare(scene: &Scene) -> Vec<(usize, usize)> {
     let g = scene.view();
-    let boxes: Vec<Aabb> = (0..g.len() as u32).map(|i| g.bounds(i)).collect();
+    let prims: Vec<(u32, Aabb)> = (0..g.len() as u32).map(|i| (i, g.bounds(i))).collect();
+    let mut sizes = Vec::new();
     for termination in [Termination::Paper, Termination::Auto] {
-        let opts = sah::SahOptions { termination, ..Default::default() };
-        let fast = sah::build(&g, &opts);
-        let mut naive = Naive {
-            boxes: &boxes,
-            cost: opts.cost,
-            termination,
-            max_depth: termination.max_depth(g.len()),
-            nodes: vec![],
-            leaves: vec![],
-            refs: vec![],
-        };
-        naive.build(g.bounds_all(), (0..g.len() as u32).collect(), 0);
-        assert_eq!(&fast.nodes[..], &naive.nodes[..], "{} {termination:?}: nodes", scene.name);
-        assert_eq!(&fast.leaves[..], &naive.leaves[..]);
-        assert_eq!(&fast.refs[..], &naive.refs[..]);
-        let s = TreeStats::of(&fast, g.len(), &opts.cost);
-        assert!(s.sah_cost > 0.0 && s.sah_cost < opts.cost.leaf(g.len()) as f64);
+        for perfect_splits in [false, true] {
+            let opts = sah::SahOptions { termination, perfect_splits, ..Default::default() };
+            let fast = sah::build(&g, &opts);
+            let mut naive = Naive {
+                clip: perfect_splits.then_some(g),
+                cost: opts.cost,
+                termination,
+                max_depth: termination.max_depth(g.len()),
+                nodes: vec![],
+                leaves: vec![],
+                refs: vec![],
+            };
+            naive.build(g.bounds_all(), prims.clone(), 0);
+            let what = format!("{} {termination:?}, perfect splits {perfect_splits}", scene.name);
+            assert_eq!(&fast.nodes[..], &naive.nodes[..], "{what}: nodes");
+            assert_eq!(&fast.leaves[..], &naive.leaves[..], "{what}: leaves");
+            assert_eq!(&fast.refs[..], &naive.refs[..], "{what}: references");
+            let s = TreeStats::of(&fast, g.len(), &opts.cost);
+            assert!(s.sah_cost > 0.0 && s.sah_cost < opts.cost.leaf(g.len()) as f64);
+            sizes.push((s.nodes, s.refs));
+        }
     }
+    sizes
 }
 
 #[test]
@@ -147,7 +165,9 @@ fn matches_the_naive_builder_on_generated_scenes() {
             _ => b.triangle(std::array::from_fn(|_| (c + rng.unit_vector() * 0.2).to_array()), 0),
         }
     }
-    compare(&b.finish("mixed"));
+    let sizes = compare(&b.finish("mixed"));
+    // Clipping changes the trees: a straddler counts by its part in each half.
+    assert!(sizes[0] != sizes[1] && sizes[2] != sizes[3], "nodes and references {sizes:?}");
 }
 
 #[test]

@@ -8,7 +8,7 @@ mod common;
 
 use ropebsp::build::clean::{clean_bsp, clean_grid};
 use ropebsp::build::grid::{self, Resolution};
-use ropebsp::build::{Bsp, Termination, median, ropes::add_ropes, sah};
+use ropebsp::build::{Bsp, median, ropes::add_ropes, sah};
 use ropebsp::check::{Workload, check};
 use ropebsp::scene::{Scene, load};
 use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
@@ -62,7 +62,7 @@ fn agree(scene: &Scene, size: u32, random: usize) {
     let work = Workload::new(scene, size, random, 23);
     let g = scene.view();
     check_tree(scene, &work, "A", &median::build(&g, &median::MedianOptions::default()));
-    let b = sah::build(&g, &sah::SahOptions { termination: Termination::Paper, ..Default::default() });
+    let b = sah::build(&g, &sah::SahOptions::paper());
     let mut bc = b.clone();
     let removed = clean_bsp(&mut bc, &g);
     assert_eq!(bc.refs.len() + removed, b.refs.len());

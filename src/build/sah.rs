@@ -5,7 +5,7 @@
 
 use super::tree::{Layout, Tree};
 use super::{Boxes, Bsp, CostModel, Termination};
-use crate::geom::{Aabb, GeometryView};
+use crate::geom::{Aabb, GeometryView, overlap};
 
 /// How to build a SAH tree.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -17,11 +17,28 @@ pub struct SahOptions {
     /// Cells with at least this many primitives build their two halves in
     /// parallel. The tree does not depend on it, nor on the thread count.
     pub parallel_above: usize,
+    /// "Perfect splits" (Wald and Havran 2006): a primitive that straddles a
+    /// splitting plane is clipped to each half, which then counts it by the box of
+    /// its part inside and leaves it out where it does not meet the half at all.
+    /// Without them (the paper's method B), every cell counts whole boxes.
+    pub perfect_splits: bool,
+}
+
+impl SahOptions {
+    /// The paper's method B: its termination, whole boxes, the default costs.
+    pub fn paper() -> SahOptions {
+        SahOptions { termination: Termination::Paper, perfect_splits: false, ..SahOptions::default() }
+    }
 }
 
 impl Default for SahOptions {
     fn default() -> Self {
-        SahOptions { cost: CostModel::default(), termination: Termination::Auto, parallel_above: 4096 }
+        SahOptions {
+            cost: CostModel::default(),
+            termination: Termination::Auto,
+            parallel_above: 4096,
+            perfect_splits: true,
+        }
     }
 }
 
@@ -76,28 +93,43 @@ pub fn build(geometry: &GeometryView<'_>, opts: &SahOptions) -> Bsp {
     let events = std::array::from_fn(|axis| {
         let mut ev = Vec::with_capacity(2 * prims.len());
         for (i, &id) in prims.iter().enumerate() {
-            let b = boxes[id as usize];
-            if b.min[axis] == b.max[axis] {
-                ev.push(Event::new(b.min[axis], PLANAR, i));
-            } else {
-                ev.push(Event::new(b.min[axis], START, i));
-                ev.push(Event::new(b.max[axis], END, i));
-            }
+            push_events(&mut ev, &boxes[id as usize], axis, i);
         }
-        ev.sort_by(|a, b| a.pos.total_cmp(&b.pos).then(a.kind().cmp(&b.kind())));
+        sort_events(&mut ev);
         ev
     });
-    let builder = Builder { opts: *opts, max_depth: opts.termination.max_depth(prims.len()) };
+    let builder =
+        Builder { opts: *opts, max_depth: opts.termination.max_depth(prims.len()), geometry: *geometry };
     let tree = builder.subdivide(Cell { bounds, prims, events }, 0);
     Layout::bsp(tree, bounds)
 }
 
-struct Builder {
-    opts: SahOptions,
-    max_depth: usize,
+/// The events of box `b` of the cell's primitive `i` on `axis`.
+fn push_events(ev: &mut Vec<Event>, b: &Aabb, axis: usize, i: usize) {
+    if b.min[axis] == b.max[axis] {
+        ev.push(Event::new(b.min[axis], PLANAR, i));
+    } else {
+        ev.push(Event::new(b.min[axis], START, i));
+        ev.push(Event::new(b.max[axis], END, i));
+    }
 }
 
-impl Builder {
+/// The order of events: by position, then ends before flat boxes before starts.
+fn event_order(a: &Event, b: &Event) -> std::cmp::Ordering {
+    a.pos.total_cmp(&b.pos).then(a.kind().cmp(&b.kind()))
+}
+
+fn sort_events(ev: &mut [Event]) {
+    ev.sort_by(event_order);
+}
+
+struct Builder<'g> {
+    opts: SahOptions,
+    max_depth: usize,
+    geometry: GeometryView<'g>,
+}
+
+impl Builder<'_> {
     fn subdivide(&self, cell: Cell, depth: usize) -> Tree {
         let n = cell.prims.len();
         if n <= self.opts.termination.leaf_size() || depth >= self.max_depth {
@@ -107,7 +139,7 @@ impl Builder {
             Some(s) if s.cost < self.opts.cost.leaf(n) => s,
             _ => return leaf(cell),
         };
-        let [below, above] = divide(cell, split);
+        let [below, above] = divide(cell, split, self.opts.perfect_splits.then_some(&self.geometry));
         let children = if n >= self.opts.parallel_above {
             let (b, a) =
                 rayon::join(|| self.subdivide(below, depth + 1), || self.subdivide(above, depth + 1));
@@ -177,8 +209,9 @@ const BOTH: u8 = BELOW | ABOVE;
 
 /// Classifies the primitives by the split and divides the cell, keeping each
 /// event list sorted: a box that ends at the plane lies below it, one that starts
-/// there lies above, one that crosses it goes to both halves.
-fn divide(cell: Cell, s: Split) -> [Cell; 2] {
+/// there lies above, one that crosses it goes to both halves — clipped to each
+/// half, with new events merged in, when `clip` gives the geometry.
+fn divide(cell: Cell, s: Split, clip: Option<&GeometryView<'_>>) -> [Cell; 2] {
     let n = cell.prims.len();
     let mut side = vec![BOTH; n];
     for e in &cell.events[s.axis] {
@@ -194,24 +227,62 @@ fn divide(cell: Cell, s: Split) -> [Cell; 2] {
     let (b, a) = halves(cell.bounds, s.axis, s.pos);
     let mut out = [b, a].map(|bounds| Cell { bounds, prims: Vec::new(), events: Default::default() });
     let mut index = [vec![u32::MAX; n], vec![u32::MAX; n]];
+    // The clipped boxes of the straddlers in each half, by index in that half.
+    let mut clipped: [Vec<(u32, Aabb)>; 2] = Default::default();
     for (p, &sd) in side.iter().enumerate() {
         for (h, half) in [BELOW, ABOVE].into_iter().enumerate() {
-            if sd & half != 0 {
-                index[h][p] = out[h].prims.len() as u32;
-                out[h].prims.push(cell.prims[p]);
+            if sd & half == 0 {
+                continue;
             }
+            let id = cell.prims[p];
+            if sd == BOTH
+                && let Some(g) = clip
+            {
+                let Some(b) = overlap::clipped_bounds(g, id, &out[h].bounds) else { continue };
+                clipped[h].push((out[h].prims.len() as u32, b));
+                // Its old events are left out below; new ones come from `b`.
+                index[h][p] = CLIPPED;
+                out[h].prims.push(id);
+                continue;
+            }
+            index[h][p] = out[h].prims.len() as u32;
+            out[h].prims.push(id);
         }
     }
     for axis in 0..3 {
         for h in 0..2 {
-            out[h].events[axis] = cell.events[axis]
-                .iter()
-                .filter_map(|e| {
-                    let i = index[h][e.prim()];
-                    (i != u32::MAX).then(|| Event::new(e.pos, e.kind(), i as usize))
-                })
-                .collect();
+            let kept = cell.events[axis].iter().filter_map(|e| {
+                let i = index[h][e.prim()];
+                (i < CLIPPED).then(|| Event::new(e.pos, e.kind(), i as usize))
+            });
+            out[h].events[axis] = if clipped[h].is_empty() {
+                kept.collect()
+            } else {
+                let mut new = Vec::with_capacity(2 * clipped[h].len());
+                for (i, b) in &clipped[h] {
+                    push_events(&mut new, b, axis, *i as usize);
+                }
+                sort_events(&mut new);
+                merge(kept, new)
+            };
         }
     }
+    out
+}
+
+/// An index that marks a clipped primitive, whose old events are dropped.
+const CLIPPED: u32 = u32::MAX - 1;
+
+/// Merges two event sequences sorted by [`event_order`]; on ties, `a` first.
+fn merge(a: impl Iterator<Item = Event>, b: Vec<Event>) -> Vec<Event> {
+    let mut out = Vec::with_capacity(b.len() * 2);
+    let mut b = b.into_iter().peekable();
+    for e in a {
+        while let Some(x) = b.next_if(|x| event_order(x, &e).is_lt()) {
+            out.push(x);
+        }
+        out.push(e);
+    }
+    out.extend(b);
     out
 }

@@ -309,7 +309,7 @@ impl BuildRecord {
         let n = tool.len().min(32);
         name[..n].copy_from_slice(&tool.as_bytes()[..n]);
         BuildRecord {
-            method: 1,
+            method: if opts.perfect_splits { 4 } else { 1 },
             termination: match opts.termination {
                 Termination::Paper => 1,
                 Termination::Auto => 2,
@@ -327,11 +327,7 @@ impl BuildRecord {
     /// The record of a spatial-median build (Kaplan, method A) by `tool`; it has
     /// no cost model, and the paper's termination.
     pub fn median(opts: &MedianOptions, primitives: usize, tool: &str) -> BuildRecord {
-        let sah = BuildRecord::sah(
-            &SahOptions { termination: Termination::Paper, ..Default::default() },
-            primitives,
-            tool,
-        );
+        let sah = BuildRecord::sah(&SahOptions::paper(), primitives, tool);
         BuildRecord {
             method: 2,
             cost_traversal: 0.0,
@@ -357,6 +353,7 @@ impl BuildRecord {
         match self.method {
             1 => "sah",
             2 => "median",
+            4 => "sah-perfect-splits",
             _ => "unknown",
         }
     }

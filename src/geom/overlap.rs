@@ -104,17 +104,24 @@ pub fn triangle_overlaps(tri: &Triangle, b: &Aabb) -> bool {
 
 /// Does the polygon meet the closed box? Exact for convex polygons; for concave
 /// ones, conservative where clipping leaves only edges that bridge a notch.
-///
-/// The vertices are taken in the polygon's plane (the dropped coordinate solved
-/// from `normal · x = offset`), as the intersection routine sees them.
 pub fn polygon_overlaps(poly: &Polygon, vertices: &[[f32; 3]], b: &Aabb) -> bool {
-    let Some(verts) = vertices.get(poly.first as usize..).and_then(|v| v.get(..poly.count as usize)) else {
-        return true;
-    };
+    let Some((v, n)) = polygon_points(poly, vertices) else { return true };
+    let cell = Cell::new(b, scale_of(&v));
+    if separated(&v, n, &cell) {
+        return false;
+    }
+    is_convex(&v, n) || !clip(&v, &cell).is_empty()
+}
+
+/// The polygon's vertices in its plane (the dropped coordinate solved from
+/// `normal · x = offset`, as the intersection routine sees them) and its normal;
+/// `None` for degenerate or non-finite data.
+fn polygon_points(poly: &Polygon, vertices: &[[f32; 3]]) -> Option<(Vec<DVec3>, DVec3)> {
+    let verts = vertices.get(poly.first as usize..)?.get(..poly.count as usize)?;
     let n = v3(poly.normal).as_dvec3();
     let drop = v3(poly.normal).abs().max_position();
     if !(n.is_finite() && n[drop] != 0.0 && (poly.offset as f64).is_finite()) {
-        return true;
+        return None;
     }
     let v: Vec<DVec3> = verts
         .iter()
@@ -125,14 +132,47 @@ pub fn polygon_overlaps(poly: &Polygon, vertices: &[[f32; 3]], b: &Aabb) -> bool
             p
         })
         .collect();
-    if v.len() < 3 || !v.iter().all(|p| p.is_finite()) {
-        return true;
+    (v.len() >= 3 && v.iter().all(|p| p.is_finite())).then_some((v, n))
+}
+
+/// The box of the part of primitive `id` inside the closed box `b`, for the
+/// "perfect splits" of Wald and Havran (2006): `None` when the primitive does not
+/// meet `b` (by [`overlaps`]). For a triangle or polygon, the bounds of its clip
+/// to `b` (Sutherland–Hodgman, against `b` inflated as [`overlaps`] inflates it),
+/// rounded outward; for a sphere, cone or degenerate primitive, its whole box.
+/// Never smaller than the part inside `b`, never larger than the whole box.
+pub fn clipped_bounds(geometry: &GeometryView<'_>, id: u32, b: &Aabb) -> Option<Aabb> {
+    let whole = geometry.bounds(id);
+    let points = match geometry.locate(id) {
+        (PrimKind::Triangle, i) => {
+            let v = geometry.triangles[i].v.map(|p| v3(p).as_dvec3());
+            v.iter().all(|p| p.is_finite()).then(|| v.to_vec())
+        }
+        (PrimKind::Polygon, i) => {
+            polygon_points(&geometry.polygons[i], geometry.polygon_vertices).map(|(v, _)| v)
+        }
+        // The cone test subdivides, too slow to run at every split.
+        (PrimKind::Cone, _) => return Some(whole),
+        (PrimKind::Sphere, _) => return overlaps(geometry, id, b).then_some(whole),
+    };
+    let Some(v) = points else { return Some(whole) };
+    if !overlaps(geometry, id, b) {
+        return None;
     }
-    let cell = Cell::new(b, scale_of(&v));
-    if separated(&v, n, &cell) {
-        return false;
+    let clipped = clip(&v, &Cell::new(b, scale_of(&v)));
+    if clipped.is_empty() {
+        return Some(whole);
     }
-    is_convex(&v, n) || !clip(&v, &cell).is_empty()
+    let (lo, hi) =
+        clipped.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    // Rounded outward to `f32`.
+    let out = |x: f64, dir: f32| {
+        let f = x as f32;
+        f + dir * (f.abs() * f32::EPSILON + f32::MIN_POSITIVE)
+    };
+    let lo = glam::Vec3::from_array(lo.to_array().map(|x| out(x, -1.0)));
+    let hi = glam::Vec3::from_array(hi.to_array().map(|x| out(x, 1.0)));
+    Some(Aabb::new(lo, hi).intersection(whole))
 }
 
 /// Do all turns of the polygon go the same way about `n`?

@@ -16,9 +16,9 @@ pub fn intersect_polygon(poly: &Polygon, vertices: &[[f32; 3]], ray: &Ray) -> Op
     if !ray.accepts(t) {
         return None;
     }
-    let p = ray.at(t);
-    let drop = n.abs().max_position();
-    let (i, j) = ((drop + 1) % 3, (drop + 2) % 3);
+    // An array, not a `Vec3`: indexing a `Vec3` by a run-time axis is a jump table.
+    let p = ray.at(t).to_array();
+    let (i, j) = [(1, 2), (2, 0), (0, 1)][n.abs().max_position()];
     let (pi, pj) = (p[i], p[j]);
     let verts = &vertices[poly.first as usize..][..poly.count as usize];
     let mut inside = false;

@@ -143,38 +143,38 @@ fn walk<C: Counters>(
             }
         }
     };
-    // The face each axis exits through: the maximum where the ray goes up.
-    let exit_side = [0, 1, 2].map(|a| usize::from(ray.dir[a] > 0.0));
+    // Arrays, not `Vec3`: indexing a `Vec3` by a run-time axis is a jump table.
+    let (origin, inv_dir) = (ray.origin.to_array(), ray.inv_dir.to_array());
+    // The face each axis exits through, as an index into a cell's six planes (min
+    // then max): the maximum where the ray goes up. For a zero component, the face
+    // whose plane gives t = +∞ (or NaN, on it), which never comes first.
+    let exit_plane: [usize; 3] = std::array::from_fn(|a| a + 3 * usize::from(ray.dir[a].is_sign_positive()));
+    // `rounding(ray, t)` as `err_o + err_d · |t|`.
+    let err_o = (ray.origin.abs() * (4.0 * f32::EPSILON) + Vec3::splat(f32::MIN_POSITIVE)).to_array();
+    let err_d = (ray.dir.abs() * (4.0 * f32::EPSILON)).to_array();
     let limit = 2 * bsp.leaves.len() + 2;
     for _ in 0..limit {
-        let cell = &bsp.leaf_boxes[leaf as usize];
-        let (mut t_exit, mut face) = (f32::INFINITY, usize::MAX);
-        for (a, &side) in exit_side.iter().enumerate() {
-            if ray.dir[a] != 0.0 {
-                let plane = if side == 1 { cell.max[a] } else { cell.min[a] };
-                let t = (plane - ray.origin[a]) * ray.inv_dir[a];
-                if t < t_exit {
-                    (t_exit, face) = (t, 2 * a + side);
-                }
+        let planes: [f32; 6] = bytemuck::cast(bsp.leaf_boxes[leaf as usize]);
+        let (mut t_exit, mut axis) = (f32::INFINITY, usize::MAX);
+        for a in 0..3 {
+            let t = (planes[exit_plane[a]] - origin[a]) * inv_dir[a];
+            if t < t_exit {
+                (t_exit, axis) = (t, a);
             }
         }
         c.leaf_visited();
-        if visit(leaf, t_exit, c) {
-            return Ok(Walk::Done(Some(leaf)));
-        }
-        if t_exit >= ray.t_max || face == usize::MAX {
+        if visit(leaf, t_exit, c) || t_exit >= ray.t_max || axis == usize::MAX {
             return Ok(Walk::Done(Some(leaf)));
         }
         // The exit point, on the exit face's plane exactly; within rounding of an
         // edge of the face, the ray touches the cells across that edge too.
-        // Arrays, not `Vec3`: indexing a `Vec3` by a run-time axis is a jump table.
-        let (axis, tol) = (face / 2, rounding(ray, t_exit).to_array());
         let mut exit = ray.at(t_exit).to_array();
-        exit[axis] = if exit_side[axis] == 1 { cell.max[axis] } else { cell.min[axis] };
-        let (lo, hi) = (cell.min, cell.max);
-        if (0..3).any(|b| b != axis && (exit[b] - lo[b] <= tol[b] || hi[b] - exit[b] <= tol[b])) {
+        exit[axis] = planes[exit_plane[axis]];
+        let tol: [f32; 3] = std::array::from_fn(|b| err_o[b] + err_d[b] * t_exit.abs());
+        if (0..3).any(|b| b != axis && (exit[b] - planes[b] <= tol[b] || planes[b + 3] - exit[b] <= tol[b])) {
             return Ok(Walk::InPlane);
         }
+        let face = 2 * axis + usize::from(exit_plane[axis] >= 3);
         let rope = bsp.ropes[leaf as usize][face];
         if rope == Rope::NONE {
             return Ok(Walk::Done(Some(leaf)));

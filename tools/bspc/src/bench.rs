@@ -2,7 +2,7 @@
 //! same run: build time, bytes per primitive, and rays per second per ray kind at
 //! each thread count, structures traced in alternation, median of the repetitions.
 
-use crate::options::{BuildArgs, Outcome, describe, load_scene};
+use crate::options::{Outcome, TreeArgs, describe, load_scene};
 use clap::Args as ClapArgs;
 use rayon::prelude::*;
 use ropebsp::build::{Bsp, Termination, ropes::add_ropes, sah};
@@ -40,7 +40,7 @@ pub struct Args {
     #[arg(long)]
     json: bool,
     #[command(flatten)]
-    build: BuildArgs,
+    build: TreeArgs,
 }
 
 /// The ray kinds of a benchmark.

@@ -34,6 +34,16 @@ impl TerminationArg {
 /// How to build the tree.
 #[derive(Args, Clone, Debug)]
 pub struct BuildArgs {
+    #[command(flatten)]
+    pub tree: TreeArgs,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// The SAH tree's construction settings.
+#[derive(Args, Clone, Debug)]
+pub struct TreeArgs {
     /// T_T of formula 3: the cost of one traversal step.
     #[arg(long, default_value_t = CostModel::default().traversal)]
     pub cost_traversal: f32,
@@ -43,12 +53,23 @@ pub struct BuildArgs {
     /// T_P of formula 3: the cost of the decision in the parent node.
     #[arg(long, default_value_t = CostModel::default().parent)]
     pub cost_parent: f32,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    /// How a straddling primitive is counted: clipped to each half ("perfect
+    /// splits"), or by its whole box as in the paper's method B. Default: perfect
+    /// with the automatic termination, whole boxes with the paper's.
+    #[arg(long, value_enum)]
+    pub splits: Option<Splits>,
 }
 
-impl BuildArgs {
+/// How the SAH builder counts a primitive that straddles a candidate plane.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Splits {
+    /// Clipped to each half (Wald and Havran 2006).
+    Perfect,
+    /// By its whole bounding box (the paper).
+    Boxes,
+}
+
+impl TreeArgs {
     /// The cost model.
     pub fn cost(&self) -> CostModel {
         CostModel {
@@ -60,7 +81,23 @@ impl BuildArgs {
 
     /// The SAH options for one termination mode.
     pub fn sah(&self, termination: Termination) -> SahOptions {
-        SahOptions { cost: self.cost(), termination, ..SahOptions::default() }
+        let perfect_splits = match self.splits {
+            Some(s) => s == Splits::Perfect,
+            None => termination == Termination::Auto,
+        };
+        SahOptions { cost: self.cost(), termination, perfect_splits, ..SahOptions::default() }
+    }
+}
+
+impl BuildArgs {
+    /// The cost model.
+    pub fn cost(&self) -> CostModel {
+        self.tree.cost()
+    }
+
+    /// The SAH options for one termination mode.
+    pub fn sah(&self, termination: Termination) -> SahOptions {
+        self.tree.sah(termination)
     }
 
     /// Sets up the thread pool.
