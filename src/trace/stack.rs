@@ -5,6 +5,7 @@ use super::{Counters, Mailbox, NoMailbox, leaf_closest, near_enough, prims_any};
 use crate::build::MAX_DEPTH;
 use crate::geom::{Hit, Ray};
 use crate::view::BspView;
+use std::mem::MaybeUninit;
 
 /// The closest hit of `ray`, ties broken by the smaller primitive index.
 pub fn closest<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C) -> Option<Hit> {
@@ -52,7 +53,8 @@ fn walk<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C, mut visit: impl Fn
     let Some((mut t0, mut t1)) = bsp.bounds.clip(ray) else { return };
     // Arrays, not `Vec3`: indexing a `Vec3` by a run-time axis is a jump table.
     let (origin, dir, inv_dir) = (ray.origin.to_array(), ray.dir.to_array(), ray.inv_dir.to_array());
-    let mut stack = [(0u32, 0f32, 0f32); MAX_DEPTH];
+    // Left uninitialised: zeroing it would cost more than many a short ray.
+    let mut stack = [MaybeUninit::<(u32, f32, f32)>::uninit(); MAX_DEPTH];
     let mut top = 0;
     let mut node = 0u32;
     loop {
@@ -65,7 +67,8 @@ fn walk<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C, mut visit: impl Fn
                     return;
                 }
                 top -= 1;
-                (node, t0, t1) = stack[top];
+                // SAFETY: every entry below `top` was written when `top` passed it.
+                (node, t0, t1) = unsafe { stack[top].assume_init() };
                 if !near_enough(best, t0) {
                     break;
                 }
@@ -79,14 +82,10 @@ fn walk<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C, mut visit: impl Fn
         // one it leaves (touched at that point only).
         let below_first = o < n.split || (o == n.split && d > 0.0);
         let (first, second) = if below_first { (node + 1, n.index()) } else { (n.index(), node + 1) };
-        if o == n.split && d == 0.0 {
-            stack[top] = (second, t0, t1);
-            top += 1;
-            node = first;
-            continue;
-        }
         // Inclusive, and widened by the rounding of `t_split`: a child the ray
-        // touches at one point, or within rounding of one, is visited.
+        // touches at one point, or within rounding of one, is visited. A ray in
+        // the plane (`0 · ∞`: NaN) fails every test and visits both children over
+        // the same interval, since `min` and `max` pass NaN over.
         let t_split = (n.split - o) * inv_dir[axis];
         let slack = (t_split.abs() * (8.0 * f32::EPSILON)).min(f32::MAX);
         if t_split - slack > t1 || t_split + slack < 0.0 {
@@ -94,7 +93,7 @@ fn walk<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C, mut visit: impl Fn
         } else if t_split + slack < t0 {
             node = second;
         } else {
-            stack[top] = (second, t0.max(t_split - slack), t1);
+            stack[top] = MaybeUninit::new((second, t0.max(t_split - slack), t1));
             top += 1;
             node = first;
             t1 = t1.min(t_split + slack);
