@@ -171,7 +171,9 @@ fn walk<C: Counters>(
         let mut exit = ray.at(t_exit).to_array();
         exit[axis] = planes[exit_plane[axis]];
         let tol: [f32; 3] = std::array::from_fn(|b| err_o[b] + err_d[b] * t_exit.abs());
-        if (0..3).any(|b| b != axis && (exit[b] - planes[b] <= tol[b] || planes[b + 3] - exit[b] <= tol[b])) {
+        let near = |b: usize| (exit[b] - planes[b] <= tol[b]) | (planes[b + 3] - exit[b] <= tol[b]);
+        let (u, v) = [(1, 2), (0, 2), (0, 1)][axis];
+        if near(u) | near(v) {
             return Ok(Walk::InPlane);
         }
         let face = 2 * axis + usize::from(exit_plane[axis] >= 3);
