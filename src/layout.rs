@@ -110,6 +110,14 @@ packed! {
 }
 
 impl GridHeader {
+    /// The header of a grid over the box `min ..= max` with `resolution` cells per
+    /// axis: its cell size is `(max − min) / resolution`, computed here for the
+    /// builder and for `file::open`, which refuses any other.
+    pub fn new(min: [f32; 3], max: [f32; 3], resolution: [u32; 3]) -> GridHeader {
+        let cell_size = std::array::from_fn(|a| (max[a] - min[a]) / resolution[a] as f32);
+        GridHeader { min, max, resolution, cell_size }
+    }
+
     /// The number of cells.
     pub fn cells(&self) -> usize {
         self.resolution.iter().map(|&n| n as usize).product()

@@ -91,12 +91,7 @@ pub fn build(geometry: &GeometryView<'_>, resolution: Resolution) -> Result<Grid
         if bounds.is_empty() { (glam::Vec3::ZERO, glam::Vec3::ZERO) } else { (bounds.min, bounds.max) };
     // A flat axis has one cell of size zero.
     let res: [u32; 3] = std::array::from_fn(|a| if max[a] > min[a] { res[a] } else { 1 });
-    let header = GridHeader {
-        min: min.to_array(),
-        max: max.to_array(),
-        resolution: res,
-        cell_size: std::array::from_fn(|a| (max[a] - min[a]) / res[a] as f32),
-    };
+    let header = GridHeader::new(min.to_array(), max.to_array(), res);
     let ranges: Vec<[(u32, u32); 3]> = prims
         .iter()
         .map(|&p| {
