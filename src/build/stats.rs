@@ -2,13 +2,12 @@
 //! and the rope statistics of section 6, and the structure part of Table 2 for
 //! trees and grids ([`CellStats`]).
 
-use super::grid::Grid;
 use super::ropes::{face_rect, neighbour_leaves, subtree_leaves};
 use super::sah::halves;
 use super::{Bsp, CostModel};
 use crate::geom::{Aabb, GeometryView};
 use crate::layout::{ROPE_INDIRECT, Rope};
-use crate::view::{BspView, RopeMode};
+use crate::view::{BspView, GridView, RopeMode};
 
 /// What a tree is made of.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -169,13 +168,13 @@ impl From<&TreeStats> for CellStats {
 }
 
 impl CellStats {
-    /// The numbers of a grid over `primitives` primitives. Its cells are equal, so
+    /// The numbers of a grid, built or mapped from a file. Its cells are equal, so
     /// the empty volume is the share of empty cells.
-    pub fn of_grid(grid: &Grid, primitives: usize) -> CellStats {
+    pub fn of_grid(grid: &GridView<'_>) -> CellStats {
         let cells = grid.header.cells();
         let empty_cells = grid.cell_start.windows(2).filter(|w| w[0] == w[1]).count();
         CellStats {
-            primitives,
+            primitives: grid.geometry.len(),
             cells,
             empty_cells,
             empty_volume: empty_cells as f64 / cells.max(1) as f64,

@@ -171,7 +171,7 @@ impl Structure for UniformGrid<'_> {
         Box::new(Mailboxed::new(GridTracer(self.grid.view(self.geometry)), MailboxKind::Hashed))
     }
     fn cells(&self) -> (CellStats, Option<f64>) {
-        (CellStats::of_grid(&self.grid, self.geometry.len()), None)
+        (CellStats::of_grid(&self.grid.view(self.geometry)), None)
     }
 }
 

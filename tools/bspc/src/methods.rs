@@ -175,8 +175,8 @@ pub fn print_stats(scene: &Scene, build: &BuildArgs, grid_args: &GridArgs) -> Ou
         ("BC", tree(&m.bc), m.removed.0, None),
         ("C", tree(&m.c), 0, Some(c.neighbours_per_face())),
         ("CC", tree(&m.cc), m.removed.0, Some(TreeStats::of(&m.cc, n, &cost).neighbours_per_face())),
-        ("G", CellStats::of_grid(&m.g, n), 0, None),
-        ("GC", CellStats::of_grid(&m.gc, n), m.removed.1, None),
+        ("G", CellStats::of_grid(&m.g.view(scene.view())), 0, None),
+        ("GC", CellStats::of_grid(&m.gc.view(scene.view())), m.removed.1, None),
     ];
     for (name, s, removed, x) in rows {
         println!(
