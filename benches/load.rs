@@ -6,7 +6,7 @@
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
 use ropebsp::build::{ropes::add_ropes, sah};
-use ropebsp::file;
+use ropebsp::file::{self, Contents};
 use ropebsp::geom::Ray;
 use ropebsp::layout::BuildRecord;
 use ropebsp::scene::{Scene, load};
@@ -37,7 +37,8 @@ fn loading(c: &mut Criterion) {
     for scene in scenes() {
         let path: PathBuf = dir.join(format!("{}.bsp", scene.name));
         let record = BuildRecord::sah(&sah::SahOptions::default(), scene.len(), "bench");
-        file::write(&path, &build(&scene), &scene, &record).expect("writable temporary folder");
+        file::write(&path, &Contents::of_tree(&scene, &build(&scene), &record))
+            .expect("writable temporary folder");
         let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
         let b = scene.bounds();
         let ray = Ray::new(b.center() - b.extent(), b.extent());
@@ -53,7 +54,7 @@ fn loading(c: &mut Criterion) {
         group.bench_function("open+first-ray", |b| {
             b.iter(|| {
                 let f = file::open(&path).expect("valid file");
-                rope::closest(&f.view(), &ray, None, &mut NoCounters).map(|t| t.hit.is_some())
+                rope::closest(&f.tree().unwrap(), &ray, None, &mut NoCounters).map(|t| t.hit.is_some())
             })
         });
         group.bench_function(BenchmarkId::new("build", "sah+rope-trees"), |b| b.iter(|| build(&scene)));

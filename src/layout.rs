@@ -344,10 +344,11 @@ packed! {
 }
 
 packed! {
-    /// The tree record (`format/SPEC.md`, section kind 1): what the arrays alone do
-    /// not say.
+    /// The tree record (`format/SPEC.md`, section kind 1), in every file: what the
+    /// arrays alone do not say. A file without a tree has rope mode 0 and the
+    /// grid's box here.
     pub struct TreeRecord {
-        /// The box of the root cell.
+        /// The box of the root cell (of the grid, in a file without a tree).
         pub bounds: PackedAabb,
         /// What indirect ropes point to: 0 no ropes, 1 BSP nodes, 2 rope-tree roots.
         pub rope_mode: u32,
@@ -357,10 +358,11 @@ packed! {
 }
 
 packed! {
-    /// How a tree was built (`format/SPEC.md`, section kind 36). It holds no time
-    /// or date, so that the same input always gives the same file.
+    /// How the file's tree or grid was built (`format/SPEC.md`, section kind 36).
+    /// It holds no time or date, so that the same input always gives the same file.
     pub struct BuildRecord {
-        /// 1: surface-area heuristic (method B); 2: spatial median (method A).
+        /// 1: surface-area heuristic (method B); 2: spatial median (method A);
+        /// 3: uniform grid (method G), in a file without a tree.
         pub method: u32,
         /// 1: the paper's termination; 2: automatic.
         pub termination: u32,
@@ -376,8 +378,14 @@ packed! {
         pub primitives: u32,
         /// The largest primitive count that always made a leaf.
         pub leaf_size: u32,
-        /// The name and version of the writing tool, UTF-8, zero-padded.
-        pub tool: [u8; 32],
+        /// The name and version of the writing tool, UTF-8, at most 15 bytes,
+        /// zero-padded.
+        pub tool: [u8; 16],
+        /// The grid's cells per axis; zero without a grid.
+        pub grid_resolution: [u32; 3],
+        /// The density K the grid's resolution came from (about K · N cells),
+        /// given or chosen as the fastest; zero when the cells were given.
+        pub grid_density: f32,
     }
 }
 

@@ -1,14 +1,17 @@
 //! Bad files are refused with the error that says what is wrong, and never make
 //! `open`, traversal or the statistics panic or hang; a failed write leaves what
-//! was there before.
+//! was there before. Trees and grids alike.
 
-use ropebsp::build::{Bsp, CostModel, ropes::add_ropes, sah, stats::TreeStats};
-use ropebsp::file::{self, BspFile, FileError, Section, SectionKind};
-use ropebsp::layout::{BuildRecord, Node, SectionEntry};
+use ropebsp::build::grid::{self, Grid, Resolution};
+use ropebsp::build::stats::{CellStats, TreeStats};
+use ropebsp::build::{Bsp, CostModel, ropes::add_ropes, sah};
+use ropebsp::file::{self, BspFile, Contents, FileError, Section, SectionKind};
+use ropebsp::layout::{BuildRecord, GridHeader, Node, SectionEntry};
 use ropebsp::rays::{Rng, random_rays};
 use ropebsp::scene::{Scene, spd};
-use ropebsp::trace::{NoCounters, rope, stack};
-use ropebsp::view::RopeMode;
+use ropebsp::trace::mailbox::StampMailbox;
+use ropebsp::trace::{NoCounters, Stats, grid as dda, rope, stack};
+use ropebsp::view::{GridView, RopeMode};
 use zerocopy::{FromBytes, IntoBytes};
 
 fn tetra() -> (Bsp, Scene) {
@@ -20,11 +23,40 @@ fn tetra() -> (Bsp, Scene) {
 
 fn valid() -> Vec<u8> {
     let (bsp, scene) = tetra();
-    file::to_bytes(&bsp, &scene, &BuildRecord::sah(&Default::default(), scene.len(), "test")).unwrap()
+    file::to_bytes(&Contents::of_tree(
+        &scene,
+        &bsp,
+        &BuildRecord::sah(&Default::default(), scene.len(), "test"),
+    ))
+    .unwrap()
 }
 
 fn golden() -> Vec<u8> {
     std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/format/golden.bsp")).unwrap()
+}
+
+fn golden_grid() -> Vec<u8> {
+    std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/format/golden-grid.bsp")).unwrap()
+}
+
+/// A 4 × 4 × 4 grid over the tetrahedron.
+fn tetra_grid() -> (Grid, Scene) {
+    let scene = spd::generate("tetra", 4).unwrap();
+    (grid::build(&scene.view(), Resolution::Cells([4, 4, 4])).unwrap(), scene)
+}
+
+fn valid_grid() -> Vec<u8> {
+    let (grid, scene) = tetra_grid();
+    let rec = BuildRecord::grid(grid.header.resolution, None, scene.len(), "test");
+    file::to_bytes(&Contents::of_grid(&scene, &grid, &rec)).unwrap()
+}
+
+/// A file with the tetrahedron's rope-tree BSP and its grid.
+fn tree_and_grid() -> Vec<u8> {
+    let (bsp, scene) = tetra();
+    let (grid, _) = tetra_grid();
+    let rec = BuildRecord::sah(&Default::default(), scene.len(), "test").with_grid([4, 4, 4], None);
+    file::to_bytes(&Contents { scene: &scene, tree: Some(&bsp), grid: Some(&grid), build: &rec }).unwrap()
 }
 
 /// The table entry of `kind` and the byte position of the entry.
@@ -43,20 +75,70 @@ fn set_u32(bytes: &mut [u8], kind: SectionKind, index: usize, size: usize, field
     bytes[at..at + 4].copy_from_slice(&value.to_le_bytes());
 }
 
+/// Overwrites the `f32` at element `index` (of `size` bytes, at byte `field`) of section `kind`.
+fn set_f32(bytes: &mut [u8], kind: SectionKind, index: usize, size: usize, field: usize, value: f32) {
+    set_u32(bytes, kind, index, size, field, value.to_bits());
+}
+
+/// The kind of section `kind` in the table set to `to`.
+fn relabel(bytes: &[u8], kind: SectionKind, to: u32) -> Vec<u8> {
+    let mut b = bytes.to_vec();
+    let at = entry(bytes, kind).1;
+    b[at..at + 4].copy_from_slice(&to.to_le_bytes());
+    b
+}
+
+/// `bytes` with section `kind` holding `count` elements `data` instead: appended at
+/// the end of the file, its table entry moved last (sections come in table order).
+fn replace_section(bytes: &[u8], kind: SectionKind, data: &[u8], count: u64) -> Vec<u8> {
+    let n = u32::from_le_bytes(bytes[20..24].try_into().unwrap()) as usize;
+    let table = 64..64 + 40 * n;
+    let mut entries: Vec<SectionEntry> =
+        bytes[table.clone()].chunks(40).map(|e| SectionEntry::read_from_bytes(e).unwrap()).collect();
+    let i = entries.iter().position(|e| e.kind == kind.0).unwrap();
+    let offset = bytes.len().next_multiple_of(64);
+    let moved = SectionEntry { count, offset: offset as u64, length: data.len() as u64, ..entries.remove(i) };
+    entries.push(moved);
+    let mut b = bytes.to_vec();
+    b.resize(offset, 0);
+    b.extend_from_slice(data);
+    b[table].copy_from_slice(entries.as_bytes());
+    let length = b.len() as u64;
+    b[24..32].copy_from_slice(&length.to_le_bytes());
+    b
+}
+
 fn open(bytes: &[u8]) -> Result<BspFile, FileError> {
     BspFile::from_bytes(bytes)
+}
+
+/// The message of a [`FileError::BadValue`] in `section`, element `index`.
+fn bad_value(result: Result<BspFile, FileError>, section: SectionKind, index: u64) -> String {
+    match result {
+        Err(FileError::BadValue { section: Section::Data(k), index: i, message })
+            if k == section && i == index =>
+        {
+            message
+        }
+        other => panic!("expected a bad value in {} element {index}, got {:?}", section.name(), other.err()),
+    }
 }
 
 /// The first interior node of the BSP tree, and the node count.
 fn interior(bytes: &[u8]) -> (usize, usize) {
     let f = open(bytes).unwrap();
-    let nodes = f.view().nodes;
+    let nodes = f.tree().unwrap().nodes;
     (nodes.iter().position(|n| !n.is_leaf()).unwrap(), nodes.len())
 }
 
 #[test]
 fn truncated_files_are_refused() {
-    let bytes = valid();
+    for bytes in [valid(), valid_grid()] {
+        truncated_file_is_refused(bytes);
+    }
+}
+
+fn truncated_file_is_refused(bytes: Vec<u8>) {
     for cut in [0, 10, 63] {
         assert!(
             matches!(open(&bytes[..cut]), Err(FileError::Truncated { section: Section::Header, .. })),
@@ -158,26 +240,26 @@ fn tree_errors() {
     );
     // A second child forward but not where depth-first order puts it.
     let f = open(&bytes).unwrap();
-    let above = f.view().nodes[i].index();
+    let above = f.tree().unwrap().nodes[i].index();
     let mut b = bytes.clone();
-    set_u32(&mut b, nodes, i, node_size, 4, ((above + 1) << 2) | f.view().nodes[i].axis() as u32);
+    set_u32(&mut b, nodes, i, node_size, 4, ((above + 1) << 2) | f.tree().unwrap().nodes[i].axis() as u32);
     assert!(matches!(open(&b), Err(FileError::BadValue { section: Section::Data(SectionKind::NODES), .. })));
     // A NaN split.
     let mut b = bytes.clone();
     set_u32(&mut b, nodes, i, node_size, 0, f32::NAN.to_bits());
     assert!(matches!(open(&b), Err(FileError::BadValue { section: Section::Data(SectionKind::NODES), .. })));
     // A leaf index past the leaves.
-    let leaf = f.view().nodes.iter().position(|n| n.is_leaf()).unwrap();
+    let leaf = f.tree().unwrap().nodes.iter().position(|n| n.is_leaf()).unwrap();
     let mut b = bytes.clone();
-    set_u32(&mut b, nodes, leaf, node_size, 4, ((f.view().leaves.len() as u32) << 2) | 3);
+    set_u32(&mut b, nodes, leaf, node_size, 4, ((f.tree().unwrap().leaves.len() as u32) << 2) | 3);
     assert!(matches!(open(&b), Err(FileError::BadIndex { section: Section::Data(SectionKind::NODES), .. })));
     // A leaf range past the references.
     let mut b = bytes.clone();
-    set_u32(&mut b, SectionKind::LEAVES, 0, 8, 4, f.view().refs.len() as u32 + 1);
+    set_u32(&mut b, SectionKind::LEAVES, 0, 8, 4, f.tree().unwrap().refs.len() as u32 + 1);
     assert!(matches!(open(&b), Err(FileError::BadIndex { section: Section::Data(SectionKind::LEAVES), .. })));
     // A reference past the primitives.
     let mut b = bytes.clone();
-    set_u32(&mut b, SectionKind::REFS, 3, 4, 0, f.view().geometry.len() as u32);
+    set_u32(&mut b, SectionKind::REFS, 3, 4, 0, f.tree().unwrap().geometry.len() as u32);
     assert!(matches!(
         open(&b),
         Err(FileError::BadIndex { section: Section::Data(SectionKind::REFS), index: 3, .. })
@@ -188,7 +270,7 @@ fn tree_errors() {
 fn rope_errors() {
     let bytes = valid();
     let f = open(&bytes).unwrap();
-    let leaves = f.view().leaves.len() as u32;
+    let leaves = f.tree().unwrap().leaves.len() as u32;
     let mut b = bytes.clone();
     set_u32(&mut b, SectionKind::ROPES, 1, 24, 8, leaves);
     assert!(matches!(
@@ -196,10 +278,10 @@ fn rope_errors() {
         Err(FileError::BadIndex { section: Section::Data(SectionKind::ROPES), index: 8, .. })
     ));
     let mut b = bytes.clone();
-    set_u32(&mut b, SectionKind::ROPES, 0, 24, 0, (1 << 31) | f.view().rope_nodes.len() as u32);
+    set_u32(&mut b, SectionKind::ROPES, 0, 24, 0, (1 << 31) | f.tree().unwrap().rope_nodes.len() as u32);
     assert!(matches!(open(&b), Err(FileError::BadIndex { section: Section::Data(SectionKind::ROPES), .. })));
     // A rope-tree leaf past the BSP leaves.
-    let leaf = f.view().rope_nodes.iter().position(|n| n.is_leaf()).unwrap();
+    let leaf = f.tree().unwrap().rope_nodes.iter().position(|n| n.is_leaf()).unwrap();
     let mut b = bytes.clone();
     set_u32(&mut b, SectionKind::ROPE_NODES, leaf, 8, 4, (leaves << 2) | 3);
     assert!(matches!(
@@ -278,26 +360,40 @@ fn writer_refuses_what_open_would() {
     let deep =
         Bsp { nodes: nodes.into(), leaves: vec![Default::default(); depth + 1].into(), ..Default::default() };
     assert!(matches!(
-        file::to_bytes(&deep, &scene, &rec),
+        file::to_bytes(&Contents::of_tree(&scene, &deep, &rec)),
         Err(FileError::BadValue { section: Section::Data(SectionKind::NODES), .. })
     ));
     scene.material_of[0] = scene.materials.len() as u32;
-    assert!(matches!(file::to_bytes(&bsp, &scene, &rec), Err(FileError::BadIndex { .. })));
+    assert!(matches!(
+        file::to_bytes(&Contents::of_tree(&scene, &bsp, &rec)),
+        Err(FileError::BadIndex { .. })
+    ));
 }
 
-/// Opens `bytes`; if they are accepted, casts rays with every traversal and takes
-/// the statistics, none of which may panic.
+/// Opens `bytes`; if they are accepted, casts rays with every traversal of the
+/// tree and of the grid and takes the statistics, none of which may panic.
 fn exercise(bytes: &[u8], rays: &[ropebsp::geom::Ray]) -> bool {
     let Ok(f) = open(bytes) else { return false };
-    let v = f.view();
-    for r in rays {
-        let c = &mut NoCounters;
-        stack::closest(&v, r, c);
-        stack::occluded(&v, r, c);
-        let _ = rope::closest(&v, r, Some(0), c);
-        let _ = rope::occluded(&v, r, None, c);
+    if let Some(v) = f.tree() {
+        for r in rays {
+            let c = &mut NoCounters;
+            stack::closest(&v, r, c);
+            stack::occluded(&v, r, c);
+            let _ = rope::closest(&v, r, Some(0), c);
+            let _ = rope::occluded(&v, r, None, c);
+        }
+        TreeStats::of_view(&v, v.geometry.len(), &CostModel::default());
     }
-    TreeStats::of_view(&v, v.geometry.len(), &CostModel::default());
+    if let Some(g) = f.grid() {
+        let mut stamps = StampMailbox::new(g.geometry.len());
+        for r in rays {
+            let c = &mut NoCounters;
+            dda::closest(&g, r, c);
+            dda::occluded(&g, r, c);
+            dda::closest_in(&g, r, &mut stamps, c);
+        }
+        CellStats::of_grid(&g);
+    }
     let _ = f.verify();
     true
 }
@@ -309,10 +405,17 @@ fn random_mutations_never_panic() {
     let rec = BuildRecord::sah(&Default::default(), scene.len(), "test");
     let mut plain = bsp.clone();
     add_ropes(&mut plain, RopeMode::Ropes);
-    let files = [valid(), file::to_bytes(&plain, &scene, &rec).unwrap(), golden()];
+    let files = [
+        valid(),
+        file::to_bytes(&Contents::of_tree(&scene, &plain, &rec)).unwrap(),
+        golden(),
+        valid_grid(),
+        tree_and_grid(),
+        golden_grid(),
+    ];
     let mut rng = Rng::new(2024);
-    let (mut accepted, mut tries) = (0, 0);
-    for i in 0..2000 {
+    let (mut accepted, mut tries) = ([0; 6], 0);
+    for i in 0..3000 {
         let mut b = files[i % files.len()].clone();
         match rng.next_u64() % 4 {
             0 => b.truncate((rng.next_u64() % b.len() as u64) as usize),
@@ -334,10 +437,220 @@ fn random_mutations_never_panic() {
             }
         }
         tries += 1;
-        accepted += usize::from(exercise(&b, &rays));
+        accepted[i % files.len()] += usize::from(exercise(&b, &rays));
     }
-    println!("{accepted} of {tries} mutated files accepted and traced");
-    assert!(accepted > 100, "the mutations should mostly hit data that traversal tolerates");
+    println!("{accepted:?} of {tries} mutated files accepted and traced, by original");
+    assert!(
+        accepted.iter().all(|&n| n > 50),
+        "the mutations should mostly hit data that traversal tolerates: {accepted:?}"
+    );
+}
+
+#[test]
+fn grid_header_errors() {
+    let bytes = valid_grid();
+    let header = SectionKind::GRID_HEADER;
+    let size = size_of::<GridHeader>();
+    let (min, max, res, cell) = (0, 12, 24, 36);
+    let with = |field: usize, value: u32| {
+        let mut b = bytes.clone();
+        set_u32(&mut b, header, 0, size, field, value);
+        open(&b)
+    };
+    assert!(bad_value(with(res + 4, 0), header, 0).contains("at least one cell"));
+    // 1024 × 4 × 4 cells: the cell starts no longer fit, but the header is checked first.
+    let too_many = {
+        let mut b = bytes.clone();
+        for (a, n) in [1024u32, 1024, 256].into_iter().enumerate() {
+            set_u32(&mut b, header, 0, size, res + 4 * a, n);
+        }
+        open(&b)
+    };
+    assert!(bad_value(too_many, header, 0).contains("at most 134217728"));
+    for (field, value) in [(min, f32::NAN), (max + 4, f32::INFINITY), (min + 8, f32::NEG_INFINITY)] {
+        assert!(bad_value(with(field, value.to_bits()), header, 0).contains("not finite and ordered"));
+    }
+    // min above max.
+    let f = open(&bytes).unwrap();
+    let h = f.grid().unwrap().header;
+    assert!(bad_value(with(min, (h.max[0] + 1.0).to_bits()), header, 0).contains("not finite and ordered"));
+    // A cell size one ulp off, not finite, and NaN.
+    let off = f32::from_bits(h.cell_size[1].to_bits() + 1);
+    assert!(bad_value(with(cell + 4, off.to_bits()), header, 0).contains("the box and the resolution give"));
+    assert!(bad_value(with(cell, f32::INFINITY.to_bits()), header, 0).contains("not finite"));
+    assert!(bad_value(with(cell + 8, f32::NAN.to_bits()), header, 0).contains("not finite"));
+    // A box whose cell size overflows f32.
+    let mut b = bytes.clone();
+    set_f32(&mut b, header, 0, size, min, -3e38);
+    set_f32(&mut b, header, 0, size, max, 3e38);
+    set_f32(&mut b, header, 0, size, cell, f32::INFINITY);
+    assert!(bad_value(open(&b), header, 0).contains("not finite"));
+    // A flat axis with four cells (of size zero).
+    let mut b = bytes.clone();
+    set_f32(&mut b, header, 0, size, max + 8, h.min[2]);
+    set_f32(&mut b, header, 0, size, cell + 8, 0.0);
+    assert!(bad_value(open(&b), header, 0).contains("flat"));
+}
+
+#[test]
+fn grid_cell_errors() {
+    let bytes = valid_grid();
+    let f = open(&bytes).unwrap();
+    let g = f.grid().unwrap();
+    let (cells, refs, prims) = (g.header.cells(), g.refs.len() as u32, g.geometry.len() as u32);
+    let starts = SectionKind::GRID_CELL_STARTS;
+    let with = |index: usize, value: u32| {
+        let mut b = bytes.clone();
+        set_u32(&mut b, starts, index, 4, 0, value);
+        open(&b)
+    };
+    assert!(bad_value(with(0, 1), starts, 0).contains("not 0"));
+    // A start below the one before it.
+    let i = g.cell_start.iter().position(|&s| s > 0).unwrap() + 1;
+    assert!(bad_value(with(i, 0), starts, i as u64).contains("below the entry before it"));
+    // The last start past, or short of, the references.
+    assert!(bad_value(with(cells, refs + 1), starts, cells as u64).contains("references"));
+    let short = with(cells, refs - 1);
+    if g.cell_start[cells - 1] < refs {
+        assert!(bad_value(short, starts, cells as u64).contains("references"));
+    } else {
+        assert!(short.is_err());
+    }
+    // One start too few (the table entry says so, the bytes agree).
+    let (e, at) = entry(&bytes, starts);
+    let mut b = bytes.clone();
+    b[at + 8..at + 16].copy_from_slice(&(e.count - 1).to_le_bytes());
+    b[at + 24..at + 32].copy_from_slice(&(e.length - 4).to_le_bytes());
+    assert!(bad_value(open(&b), starts, 0).contains(&format!("{cells} entries")));
+    // A reference past the primitives.
+    let mut b = bytes.clone();
+    set_u32(&mut b, SectionKind::GRID_CELL_REFS, 3, 4, 0, prims);
+    assert!(matches!(
+        open(&b),
+        Err(FileError::BadIndex { section: Section::Data(SectionKind::GRID_CELL_REFS), index: 3, value, limit })
+            if value == prims as u64 && limit == prims as u64
+    ));
+}
+
+#[test]
+fn grid_section_errors() {
+    let bytes = valid_grid();
+    let header = SectionKind::GRID_HEADER;
+    // Element sizes.
+    let (_, at) = entry(&bytes, header);
+    let mut b = bytes.clone();
+    b[at + 4..at + 8].copy_from_slice(&44u32.to_le_bytes());
+    assert!(matches!(
+        open(&b),
+        Err(FileError::ElementSize {
+            section: Section::Data(SectionKind::GRID_HEADER),
+            expected: 48,
+            found: 44
+        })
+    ));
+    let (_, at) = entry(&bytes, SectionKind::GRID_CELL_STARTS);
+    let mut b = bytes.clone();
+    b[at + 4..at + 8].copy_from_slice(&8u32.to_le_bytes());
+    assert!(matches!(open(&b), Err(FileError::ElementSize { expected: 4, found: 8, .. })));
+    // Two grid headers, and none.
+    let h = open(&bytes).unwrap().grid().unwrap().header;
+    assert!(
+        bad_value(open(&replace_section(&bytes, header, [h, h].as_bytes(), 2)), header, 1)
+            .contains("2 records")
+    );
+    let none = open(&replace_section(&bytes, header, &[], 0));
+    assert!(matches!(none, Err(FileError::Missing { section: Section::Data(SectionKind::GRID_HEADER) })));
+    // Missing sections: the cell starts, the header, everything.
+    let missing = |b: Vec<u8>| match open(&b) {
+        Err(FileError::Missing { section: Section::Data(k) }) => k,
+        other => panic!("expected a missing section, got {:?}", other.err()),
+    };
+    assert_eq!(missing(relabel(&bytes, SectionKind::GRID_CELL_STARTS, 99)), SectionKind::GRID_CELL_STARTS);
+    assert_eq!(missing(relabel(&bytes, header, 99)), header);
+    let mut neither = bytes.clone();
+    for (kind, to) in [(header, 97), (SectionKind::GRID_CELL_STARTS, 98), (SectionKind::GRID_CELL_REFS, 99)] {
+        neither = relabel(&neither, kind, to);
+    }
+    assert!(matches!(open(&neither), Err(FileError::NoStructure)));
+    // A tree file without its nodes, and a file with a tree and a grid without either.
+    assert_eq!(missing(relabel(&valid(), SectionKind::NODES, 99)), SectionKind::NODES);
+    let both = tree_and_grid();
+    assert_eq!(missing(relabel(&both, SectionKind::NODES, 99)), SectionKind::NODES);
+    let grid_only = open(&relabel(&relabel(&both, header, 97), SectionKind::GRID_CELL_STARTS, 98));
+    assert!(matches!(
+        grid_only,
+        Err(FileError::Missing { section: Section::Data(SectionKind::GRID_HEADER) })
+    ));
+    // The grid's sections unknown: what is left is a tree file that opens.
+    let mut tree_only = both.clone();
+    for (kind, to) in [(header, 97), (SectionKind::GRID_CELL_STARTS, 98), (SectionKind::GRID_CELL_REFS, 99)] {
+        tree_only = relabel(&tree_only, kind, to);
+    }
+    let f = open(&tree_only).unwrap();
+    assert!(f.tree().is_some() && f.grid().is_none());
+}
+
+#[test]
+fn writer_refuses_bad_grids() {
+    let (grid, scene) = tetra_grid();
+    let rec = BuildRecord::grid(grid.header.resolution, None, scene.len(), "test");
+    let mut refs = grid.refs.to_vec();
+    refs[0] = scene.len() as u32;
+    let bad = Grid { refs: refs.into(), ..grid.clone() };
+    assert!(matches!(
+        file::to_bytes(&Contents::of_grid(&scene, &bad, &rec)),
+        Err(FileError::BadIndex { section: Section::Data(SectionKind::GRID_CELL_REFS), index: 0, .. })
+    ));
+    let mut bad = grid.clone();
+    bad.header.resolution[2] = 0;
+    assert!(matches!(
+        file::to_bytes(&Contents::of_grid(&scene, &bad, &rec)),
+        Err(FileError::BadValue { section: Section::Data(SectionKind::GRID_HEADER), .. })
+    ));
+    let mut bad = grid.clone();
+    bad.cell_start = grid.cell_start[1..].to_vec().into();
+    assert!(matches!(
+        file::to_bytes(&Contents::of_grid(&scene, &bad, &rec)),
+        Err(FileError::BadValue { section: Section::Data(SectionKind::GRID_CELL_STARTS), .. })
+    ));
+}
+
+/// Grids that `open` accepts but no builder makes: cells of size zero on an axis
+/// that is not flat, a box near the largest `f32`, a long thin grid; every cell
+/// referencing primitives. Traversal ends on every ray, in at most `nx + ny + nz`
+/// steps.
+#[test]
+fn odd_but_valid_grids_trace_and_stop() {
+    let scene = spd::generate("tetra", 2).unwrap();
+    let tiny = f32::from_bits(1);
+    let headers = [
+        GridHeader::new([0.0; 3], [tiny, 1.0, 1.0], [1000, 3, 1]),
+        GridHeader::new([-1e38; 3], [1e38; 3], [40, 40, 40]),
+        GridHeader::new([-1.0; 3], [1.0; 3], [1 << 16, 2, 1]),
+    ];
+    let prims = scene.len() as u32;
+    for header in headers {
+        assert!(header.cell_size.iter().all(|s| s.is_finite()));
+        let cells = header.cells();
+        let grid = Grid {
+            header,
+            cell_start: (0..=cells as u32).map(|c| c * 2).collect::<Vec<_>>().into(),
+            refs: (0..2 * cells as u32).map(|r| r % prims).collect::<Vec<_>>().into(),
+        };
+        let rec = BuildRecord::grid(header.resolution, None, scene.len(), "test");
+        let f = open(&file::to_bytes(&Contents::of_grid(&scene, &grid, &rec)).unwrap()).unwrap();
+        let g: GridView<'_> = f.grid().unwrap();
+        let bound = header.resolution.iter().map(|&n| n as u64).sum::<u64>();
+        let b = ropebsp::geom::Aabb::new(header.min.into(), header.max.into());
+        let mut rays = random_rays(&b, 200, 9);
+        rays.extend(random_rays(&scene.bounds(), 200, 10));
+        for r in &rays {
+            let mut c = Stats::default();
+            dda::closest(&g, r, &mut c);
+            dda::occluded(&g, r, &mut c);
+            assert!(c.traversal_steps <= 2 * bound, "{header:?} {r:?}: {} steps", c.traversal_steps);
+        }
+    }
 }
 
 #[test]
@@ -354,14 +667,17 @@ fn failed_writes_leave_no_trace() {
     };
     // No such folder.
     assert!(matches!(
-        file::write(dir.join("missing/out.bsp"), &bsp, &scene, &rec),
+        file::write(dir.join("missing/out.bsp"), &Contents::of_tree(&scene, &bsp, &rec)),
         Err(FileError::Io { .. })
     ));
     assert!(listing().is_empty());
     // The final name is a folder: the rename fails after the data were written.
     std::fs::create_dir(dir.join("taken.bsp")).unwrap();
     std::fs::write(dir.join("taken.bsp/keep"), b"x").unwrap();
-    assert!(matches!(file::write(dir.join("taken.bsp"), &bsp, &scene, &rec), Err(FileError::Io { .. })));
+    assert!(matches!(
+        file::write(dir.join("taken.bsp"), &Contents::of_tree(&scene, &bsp, &rec)),
+        Err(FileError::Io { .. })
+    ));
     assert_eq!(listing(), ["taken.bsp"]);
     assert_eq!(std::fs::read(dir.join("taken.bsp/keep")).unwrap(), b"x");
     // An existing file survives a write that fails, and is replaced by one that succeeds.
@@ -369,10 +685,10 @@ fn failed_writes_leave_no_trace() {
     std::fs::write(&out, b"old").unwrap();
     let good = scene.clone();
     scene.material_of[0] = u32::MAX;
-    assert!(file::write(&out, &bsp, &scene, &rec).is_err());
+    assert!(file::write(&out, &Contents::of_tree(&scene, &bsp, &rec)).is_err());
     assert_eq!(std::fs::read(&out).unwrap(), b"old");
     assert_eq!(listing(), ["out.bsp", "taken.bsp"]);
-    file::write(&out, &bsp, &good, &rec).unwrap();
+    file::write(&out, &Contents::of_tree(&good, &bsp, &rec)).unwrap();
     assert!(file::open(&out).is_ok());
     assert_eq!(listing(), ["out.bsp", "taken.bsp"]);
     std::fs::remove_dir_all(&dir).unwrap();

@@ -1,47 +1,39 @@
 //! `format/golden.bsp`: a small file of format 1.0 with every primitive kind and
-//! rope trees. It opens, traverses to known hits, and today's writer still writes
-//! it byte for byte (set `ROPEBSP_BLESS_GOLDEN=1` to rewrite it after a deliberate
-//! format change, with a new version number).
+//! rope trees; `format/golden-grid.bsp`: the same scene with a uniform grid and no
+//! tree, format 1.1. They open, traverse to known hits, and today's writer still
+//! writes them byte for byte (set `ROPEBSP_BLESS_GOLDEN=1` to rewrite them after a
+//! deliberate format change, with a new version number).
+
+mod common;
 
 use glam::Vec3;
+use ropebsp::build::grid::{self, Resolution};
 use ropebsp::build::{ropes::add_ropes, sah};
-use ropebsp::file;
+use ropebsp::file::{self, Contents};
 use ropebsp::geom::{Hit, Ray};
-use ropebsp::layout::{BuildRecord, Camera, Cone, Light, Sphere};
-use ropebsp::scene::{DEFAULT_MATERIAL, Scene, SceneBuilder};
-use ropebsp::trace::{NoCounters, brute, rope, stack};
+use ropebsp::layout::BuildRecord;
+use ropebsp::trace::mailbox::StampMailbox;
+use ropebsp::trace::{NoCounters, brute, grid as dda, rope, stack};
 use ropebsp::view::RopeMode;
 
 const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/format/golden.bsp");
-
-/// Two triangles, a square, a sphere and a cylinder, two materials, a light, a camera.
-fn scene() -> Scene {
-    let mut b = SceneBuilder::default();
-    b.materials =
-        vec![DEFAULT_MATERIAL, ropebsp::layout::Material { color: [1.0, 0.2, 0.1], ..DEFAULT_MATERIAL }];
-    b.triangle([[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [0.0, 0.0, 4.0]], 0);
-    b.triangle([[4.0, 0.0, 0.0], [4.0, 0.0, 4.0], [0.0, 0.0, 4.0]], 0);
-    b.polygon(&[[0.0, 0.0, 0.0], [0.0, 4.0, 0.0], [0.0, 4.0, 4.0], [0.0, 0.0, 4.0]], 1);
-    b.sphere(Sphere { center: [2.0, 1.0, 2.0], radius: 1.0 }, 1);
-    b.cone(Cone { base: [3.0, 0.0, 1.0], base_radius: 0.5, apex: [3.0, 3.0, 1.0], apex_radius: 0.25 }, 0);
-    b.lights = vec![Light { position: [5.0, 5.0, 5.0], color: [1.0; 3] }];
-    b.camera = Some(Camera {
-        from: [8.0, 6.0, 9.0],
-        at: [2.0, 1.0, 2.0],
-        up: [0.0, 1.0, 0.0],
-        angle: 40.0,
-        resolution: [64, 64],
-    });
-    b.background = [0.1, 0.2, 0.3];
-    b.finish("golden")
-}
+const GOLDEN_GRID: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/format/golden-grid.bsp");
 
 fn bytes() -> Vec<u8> {
-    let scene = scene();
+    let scene = common::every_kind();
     let opts = sah::SahOptions::default();
     let mut bsp = sah::build(&scene.view(), &opts);
     add_ropes(&mut bsp, RopeMode::Trees);
-    file::to_bytes(&bsp, &scene, &BuildRecord::sah(&opts, scene.len(), "ropebsp golden")).unwrap()
+    let record = BuildRecord::sah(&opts, scene.len(), "ropebsp golden");
+    file::to_bytes(&Contents::of_tree(&scene, &bsp, &record)).unwrap()
+}
+
+/// The grid file: 4 × 3 × 4 cells.
+fn grid_bytes() -> Vec<u8> {
+    let scene = common::every_kind();
+    let grid = grid::build(&scene.view(), Resolution::Cells([4, 3, 4])).unwrap();
+    let record = BuildRecord::grid(grid.header.resolution, None, scene.len(), "ropebsp golden");
+    file::to_bytes(&Contents::of_grid(&scene, &grid, &record)).unwrap()
 }
 
 /// Rays and the hits brute force found for them when the file was made: (t, primitive).
@@ -59,18 +51,22 @@ fn known() -> Vec<(Ray, Option<(f32, u32)>)> {
     ]
 }
 
+/// The file at `path` is what `bytes` gives (or becomes it, when blessing).
+fn same_as_writer(path: &str, bytes: Vec<u8>) {
+    if std::env::var("ROPEBSP_BLESS_GOLDEN").as_deref() == Ok("1") {
+        std::fs::write(path, &bytes).unwrap();
+    }
+    assert!(std::fs::read(path).unwrap() == bytes, "{path} differs from what the writer writes");
+}
+
 #[test]
 fn golden_file_opens_and_traces_to_known_hits() {
-    if std::env::var("ROPEBSP_BLESS_GOLDEN").as_deref() == Ok("1") {
-        std::fs::write(GOLDEN, bytes()).unwrap();
-    }
-    assert!(
-        std::fs::read(GOLDEN).unwrap() == bytes(),
-        "format/golden.bsp differs from what the writer writes"
-    );
+    same_as_writer(GOLDEN, bytes());
     let f = file::open(GOLDEN).unwrap();
     f.verify().unwrap();
-    let v = f.view();
+    assert_eq!((f.header().major, f.header().minor), (1, 0));
+    assert!(f.grid().is_none());
+    let v = f.tree().unwrap();
     assert_eq!(v.rope_mode, RopeMode::Trees);
     assert_eq!(v.geometry.len(), 5);
     assert_eq!(f.lights().len(), 1);
@@ -83,5 +79,31 @@ fn golden_file_opens_and_traces_to_known_hits() {
         assert_eq!(brute, want, "brute force, {ray:?}");
         assert_eq!(stack::closest(&v, &ray, c), want, "stack, {ray:?}");
         assert_eq!(rope::closest(&v, &ray, None, c).unwrap().hit, want, "rope trees, {ray:?}");
+    }
+}
+
+#[test]
+fn golden_grid_file_opens_and_traces_to_known_hits() {
+    same_as_writer(GOLDEN_GRID, grid_bytes());
+    let f = file::open(GOLDEN_GRID).unwrap();
+    f.verify().unwrap();
+    assert_eq!((f.header().major, f.header().minor), (1, 1));
+    assert!(f.tree().is_none());
+    let g = f.grid().unwrap();
+    assert_eq!(g.header.resolution, [4, 3, 4]);
+    assert_eq!(g.cell_start.len(), 4 * 3 * 4 + 1);
+    assert_eq!(g.geometry.len(), 5);
+    assert_eq!(f.tree_record().rope_mode, 0);
+    assert_eq!(f.tree_record().background, [0.1, 0.2, 0.3]);
+    let record = f.build_record().unwrap();
+    assert_eq!((record.method_name(), record.tool_name()), ("grid", "ropebsp golden".to_string()));
+    assert_eq!(record.grid_parameters(), Some(([4, 3, 4], None)));
+    let mut stamps = StampMailbox::new(g.geometry.len());
+    for (ray, want) in known() {
+        let want = want.map(|(t, prim)| Hit { t, prim });
+        let c = &mut NoCounters;
+        assert_eq!(dda::closest(&g, &ray, c), want, "3D-DDA, {ray:?}");
+        assert_eq!(dda::closest_in(&g, &ray, &mut stamps, c), want, "3D-DDA with mailbox, {ray:?}");
+        assert_eq!(dda::occluded(&g, &ray, c), want.is_some(), "3D-DDA, any hit, {ray:?}");
     }
 }

@@ -4,7 +4,7 @@
 mod common;
 
 use ropebsp::build::{Bsp, ropes::add_ropes, sah};
-use ropebsp::file::{self, BspFile};
+use ropebsp::file::{self, BspFile, Contents};
 use ropebsp::layout::BuildRecord;
 use ropebsp::rays::random_rays;
 use ropebsp::scene::{Scene, spd};
@@ -38,10 +38,10 @@ fn mapped_file_traces_like_memory() {
         for mode in [RopeMode::None, RopeMode::Ropes, RopeMode::Trees] {
             let (bsp, rec) = built(&scene, mode);
             let path = dir.join(format!("{}-{mode:?}.bsp", scene.name.replace(':', "_")));
-            file::write(&path, &bsp, &scene, &rec).unwrap();
+            file::write(&path, &Contents::of_tree(&scene, &bsp, &rec)).unwrap();
             let f = file::open(&path).unwrap();
             f.verify().unwrap();
-            let v = f.view();
+            let v = f.tree().unwrap();
             assert_eq!(v.nodes, &bsp.nodes[..]);
             assert_eq!(v.rope_mode, mode);
             assert_eq!(f.material_of(), &scene.material_of[..]);
@@ -65,7 +65,8 @@ fn writes_are_byte_identical_with_any_thread_count() {
             let opts = sah::SahOptions { parallel_above: 64, ..Default::default() };
             let mut bsp = sah::build(&scene.view(), &opts);
             add_ropes(&mut bsp, RopeMode::Trees);
-            file::to_bytes(&bsp, &scene, &BuildRecord::sah(&opts, scene.len(), "test")).unwrap()
+            file::to_bytes(&Contents::of_tree(&scene, &bsp, &BuildRecord::sah(&opts, scene.len(), "test")))
+                .unwrap()
         })
     };
     let one = bytes(1);
@@ -75,11 +76,11 @@ fn writes_are_byte_identical_with_any_thread_count() {
     let dir = tempdir("identical");
     let (bsp, rec) = built(&scene, RopeMode::Trees);
     for name in ["a.bsp", "b.bsp"] {
-        file::write(dir.join(name), &bsp, &scene, &rec).unwrap();
+        file::write(dir.join(name), &Contents::of_tree(&scene, &bsp, &rec)).unwrap();
     }
     let a = std::fs::read(dir.join("a.bsp")).unwrap();
     assert_eq!(a, std::fs::read(dir.join("b.bsp")).unwrap());
-    assert_eq!(a, file::to_bytes(&bsp, &scene, &rec).unwrap());
+    assert_eq!(a, file::to_bytes(&Contents::of_tree(&scene, &bsp, &rec)).unwrap());
     assert!(BspFile::from_bytes(&a).is_ok());
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -92,11 +93,11 @@ fn shared_scenes_round_trip() {
         let scene = ropebsp::scene::load(shared.join(name).to_str().unwrap()).unwrap();
         let (bsp, rec) = built(&scene, RopeMode::Trees);
         let path = dir.join("scene.bsp");
-        file::write(&path, &bsp, &scene, &rec).unwrap();
+        file::write(&path, &Contents::of_tree(&scene, &bsp, &rec)).unwrap();
         let f = file::open(&path).unwrap();
         f.verify().unwrap();
         assert_eq!(f.geometry().polygons, &scene.geometry.polygons[..], "{name}");
-        same_hits(&bsp.view(scene.view()), &f.view(), &scene);
+        same_hits(&bsp.view(scene.view()), &f.tree().unwrap(), &scene);
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -117,7 +118,7 @@ fn median_trees_round_trip() {
     let mut bsp = median::build(&scene.view(), &opts);
     add_ropes(&mut bsp, RopeMode::Trees);
     let rec = BuildRecord::median(&opts, scene.len(), "test");
-    let f = BspFile::from_bytes(&file::to_bytes(&bsp, &scene, &rec).unwrap()).unwrap();
+    let f = BspFile::from_bytes(&file::to_bytes(&Contents::of_tree(&scene, &bsp, &rec)).unwrap()).unwrap();
     assert_eq!(f.build_record().map(|r| r.method_name()), Some("median"));
-    same_hits(&bsp.view(scene.view()), &f.view(), &scene);
+    same_hits(&bsp.view(scene.view()), &f.tree().unwrap(), &scene);
 }

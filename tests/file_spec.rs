@@ -100,9 +100,12 @@ fn record_tables_match_layout() {
                 max_depth,
                 primitives,
                 leaf_size,
-                tool
+                tool,
+                grid_resolution,
+                grid_density
             }),
         ),
+        ("GridHeader", record!(GridHeader { min, max, resolution, cell_size })),
     ]);
     assert_eq!(spec.keys().map(String::as_str).collect::<Vec<_>>(), rust.keys().copied().collect::<Vec<_>>());
     for (name, want) in &rust {
@@ -127,24 +130,35 @@ fn section_kinds_match() {
     for k in SectionKind::KNOWN {
         assert!(seen.contains(&k), "kind {} ({}) is not in SPEC.md", k.0, k.name());
     }
-    assert!(seen.contains(&SectionKind::GRID_CELL_REFS));
+    for (k, size) in [
+        (SectionKind::GRID_HEADER, size_of::<GridHeader>()),
+        (SectionKind::GRID_CELL_STARTS, size_of::<u32>()),
+        (SectionKind::GRID_CELL_REFS, size_of::<u32>()),
+    ] {
+        assert!(SectionKind::KNOWN.contains(&k), "kind {} is read", k.0);
+        assert_eq!(k.element_size(), Some(size), "kind {}", k.0);
+    }
+    assert!(spec.contains(&format!("`2^{}` cells", ropebsp::build::grid::MAX_CELLS.trailing_zeros())));
 }
 
 #[test]
 fn checksum_is_crc32c_as_specified() {
     assert!(spec().contains("`123456789` is `0xE3069283`"));
     assert_eq!(crc32c::crc32c(b"123456789"), 0xE306_9283);
-    // The golden file's checksums, computed as the spec says.
-    let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/format/golden.bsp")).unwrap();
-    let u32_at = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().unwrap());
-    let u64_at = |i: usize| u64::from_le_bytes(bytes[i..i + 8].try_into().unwrap());
-    let table_end = 64 + 40 * u32_at(20) as usize;
-    let mut head = bytes[..table_end].to_vec();
-    head[32..36].fill(0);
-    assert_eq!(crc32c::crc32c(&head), u32_at(32), "header_crc");
-    for e in (64..table_end).step_by(40) {
-        let (offset, length) = (u64_at(e + 16) as usize, u64_at(e + 24) as usize);
-        assert_eq!(offset % 64, 0);
-        assert_eq!(crc32c::crc32c(&bytes[offset..offset + length]), u32_at(e + 32), "kind {}", u32_at(e));
+    // The golden files' checksums, computed as the spec says.
+    for name in ["golden.bsp", "golden-grid.bsp"] {
+        let bytes = std::fs::read(format!("{}/format/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+        let u32_at = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().unwrap());
+        let u64_at = |i: usize| u64::from_le_bytes(bytes[i..i + 8].try_into().unwrap());
+        let table_end = 64 + 40 * u32_at(20) as usize;
+        let mut head = bytes[..table_end].to_vec();
+        head[32..36].fill(0);
+        assert_eq!(crc32c::crc32c(&head), u32_at(32), "{name}: header_crc");
+        for e in (64..table_end).step_by(40) {
+            let (offset, length) = (u64_at(e + 16) as usize, u64_at(e + 24) as usize);
+            assert_eq!(offset % 64, 0);
+            let crc = crc32c::crc32c(&bytes[offset..offset + length]);
+            assert_eq!(crc, u32_at(e + 32), "{name}: kind {}", u32_at(e));
+        }
     }
 }

@@ -189,6 +189,10 @@ pub fn best(geometry: &GeometryView<'_>, rays: &[Ray], densities: &[f32]) -> Res
 /// The densities `best` tries by default: 1 to 32 cells per primitive.
 pub const DENSITIES: [f32; 6] = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0];
 
+/// A density for a grid built without measuring, in the middle of
+/// [`DENSITIES`]: unlike `best`'s choice, it gives the same grid on every run.
+pub const DEFAULT_DENSITY: f32 = 8.0;
+
 #[cfg(test)]
 mod tests {
     use super::*;

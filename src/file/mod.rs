@@ -1,18 +1,19 @@
-//! The versioned binary `.bsp` file: a tree, its ropes and its scene, as the packed
-//! arrays of [`crate::layout`] written as they are, each on a 64-byte boundary.
+//! The versioned binary `.bsp` file: a tree with its ropes, a uniform grid, or
+//! both, and their scene, as the packed arrays of [`crate::layout`] written as they
+//! are, each on a 64-byte boundary.
 //!
 //! `format/SPEC.md` describes the file byte by byte. In short: a 64-byte
 //! [`FileHeader`](crate::layout::FileHeader), a table of 40-byte [`SectionEntry`](crate::layout::SectionEntry)s, then the sections.
 //! [`write()`] writes a file atomically; [`open`] maps one and checks, once and in
 //! O(n), everything traversal relies on, so that a [`BspFile`] hands out a
-//! [`BspView`](crate::view::BspView) over the mapping with no copy; [`BspFile::verify`]
-//! also checks the CRC32C checksums.
+//! [`BspView`](crate::view::BspView) and a [`GridView`](crate::view::GridView) over
+//! the mapping with no copy; [`BspFile::verify`] also checks the CRC32C checksums.
 
 mod open;
 mod write;
 
 pub use open::{BspFile, open};
-pub use write::{to_bytes, write};
+pub use write::{Contents, to_bytes, write};
 
 use crate::build::{CostModel, Termination, median::MedianOptions, sah::SahOptions};
 use crate::layout::BuildRecord;
@@ -23,8 +24,9 @@ use std::path::PathBuf;
 pub const MAGIC: [u8; 8] = *b"ROPEBSP\0";
 /// The major version this crate reads and writes.
 pub const VERSION_MAJOR: u16 = 1;
-/// The minor version this crate writes.
-pub const VERSION_MINOR: u16 = 0;
+/// The newest minor version this crate writes: 1.1 adds the uniform grid. A file
+/// without a grid is written as 1.0, which it is byte for byte.
+pub const VERSION_MINOR: u16 = 1;
 /// The endianness mark, `0x0102_0304`: the bytes `04 03 02 01` in a little-endian file.
 pub const ENDIAN_MARK: u32 = 0x0102_0304;
 /// The header flags a reader must understand (the high 16 bits); none are defined in 1.0.
@@ -42,7 +44,7 @@ pub struct SectionKind(pub u32);
 impl SectionKind {
     /// One [`crate::layout::TreeRecord`] (required).
     pub const TREE: SectionKind = SectionKind(1);
-    /// BSP nodes (required, at least one).
+    /// BSP nodes (at least one in a file with a tree).
     pub const NODES: SectionKind = SectionKind(2);
     /// Leaf records.
     pub const LEAVES: SectionKind = SectionKind(3);
@@ -74,15 +76,16 @@ impl SectionKind {
     pub const CAMERA: SectionKind = SectionKind(35);
     /// One [`BuildRecord`].
     pub const BUILD: SectionKind = SectionKind(36);
-    /// Reserved: the uniform grid's header.
+    /// The uniform grid's [`GridHeader`](crate::layout::GridHeader) (one in a
+    /// file with a grid).
     pub const GRID_HEADER: SectionKind = SectionKind(64);
-    /// Reserved: the uniform grid's cell-start array.
+    /// Where each grid cell's references start (`u32`, the cell count plus one).
     pub const GRID_CELL_STARTS: SectionKind = SectionKind(65);
-    /// Reserved: the uniform grid's cell references.
+    /// The grid cells' primitive references (`u32`).
     pub const GRID_CELL_REFS: SectionKind = SectionKind(66);
 
     /// Every kind this version reads, in the order it writes them.
-    pub const KNOWN: [SectionKind; 17] = [
+    pub const KNOWN: [SectionKind; 20] = [
         Self::TREE,
         Self::BUILD,
         Self::NODES,
@@ -91,6 +94,9 @@ impl SectionKind {
         Self::ROPES,
         Self::LEAF_BOXES,
         Self::ROPE_NODES,
+        Self::GRID_HEADER,
+        Self::GRID_CELL_STARTS,
+        Self::GRID_CELL_REFS,
         Self::TRIANGLES,
         Self::POLYGONS,
         Self::POLYGON_VERTICES,
@@ -122,9 +128,9 @@ impl SectionKind {
             Self::LIGHTS => "lights",
             Self::CAMERA => "camera",
             Self::BUILD => "build record",
-            Self::GRID_HEADER => "grid header (reserved)",
-            Self::GRID_CELL_STARTS => "grid cell starts (reserved)",
-            Self::GRID_CELL_REFS => "grid cell references (reserved)",
+            Self::GRID_HEADER => "grid header",
+            Self::GRID_CELL_STARTS => "grid cell starts",
+            Self::GRID_CELL_REFS => "grid cell references",
             _ => "unknown",
         }
     }
@@ -137,7 +143,9 @@ impl SectionKind {
             Self::TREE => size_of::<TreeRecord>(),
             Self::NODES | Self::ROPE_NODES => size_of::<Node>(),
             Self::LEAVES => size_of::<Leaf>(),
-            Self::REFS | Self::MATERIAL_OF => size_of::<u32>(),
+            Self::REFS | Self::MATERIAL_OF | Self::GRID_CELL_STARTS | Self::GRID_CELL_REFS => {
+                size_of::<u32>()
+            }
             Self::ROPES => size_of::<crate::view::LeafRopes>(),
             Self::LEAF_BOXES => size_of::<PackedAabb>(),
             Self::TRIANGLES => size_of::<Triangle>(),
@@ -149,6 +157,7 @@ impl SectionKind {
             Self::LIGHTS => size_of::<Light>(),
             Self::CAMERA => size_of::<Camera>(),
             Self::BUILD => size_of::<BuildRecord>(),
+            Self::GRID_HEADER => size_of::<GridHeader>(),
             _ => return None,
         })
     }
@@ -260,6 +269,13 @@ pub enum FileError {
         /// The section.
         section: Section,
     },
+    /// The file holds neither a tree nor a grid.
+    #[error(
+        "the file holds neither a tree ({} missing) nor a grid ({} missing)",
+        Section::Data(SectionKind::NODES),
+        Section::Data(SectionKind::GRID_HEADER)
+    )]
+    NoStructure,
     /// An index that points outside the array it indexes, or not after its parent.
     #[error("{section}: element {index} holds {value}, which must be below {limit}")]
     BadIndex {
@@ -302,14 +318,18 @@ impl FileError {
 }
 
 impl BuildRecord {
+    /// `method` of a SAH tree (method B).
+    pub const SAH: u32 = 1;
+    /// `method` of a spatial-median tree (method A).
+    pub const MEDIAN: u32 = 2;
+    /// `method` of a uniform grid (method G) in a file without a tree.
+    pub const GRID: u32 = 3;
+
     /// The record of a SAH build over `primitives` primitives by `tool`
-    /// (truncated to 32 bytes).
+    /// (truncated to 15 bytes).
     pub fn sah(opts: &SahOptions, primitives: usize, tool: &str) -> BuildRecord {
-        let mut name = [0u8; 32];
-        let n = tool.len().min(32);
-        name[..n].copy_from_slice(&tool.as_bytes()[..n]);
         BuildRecord {
-            method: 1,
+            method: Self::SAH,
             termination: match opts.termination {
                 Termination::Paper => 1,
                 Termination::Auto => 2,
@@ -318,29 +338,45 @@ impl BuildRecord {
             cost_intersection: opts.cost.intersection,
             cost_parent: opts.cost.parent,
             max_depth: opts.termination.max_depth(primitives) as u32,
-            primitives: primitives.min(u32::MAX as usize) as u32,
             leaf_size: opts.termination.leaf_size() as u32,
-            tool: name,
+            ..BuildRecord::of(primitives, tool)
         }
     }
 
     /// The record of a spatial-median build (Kaplan, method A) by `tool`; it has
     /// no cost model, and the paper's termination.
     pub fn median(opts: &MedianOptions, primitives: usize, tool: &str) -> BuildRecord {
-        let sah = BuildRecord::sah(
-            &SahOptions { termination: Termination::Paper, ..Default::default() },
-            primitives,
-            tool,
-        );
         BuildRecord {
-            method: 2,
-            cost_traversal: 0.0,
-            cost_intersection: 0.0,
-            cost_parent: 0.0,
+            method: Self::MEDIAN,
+            termination: 1,
             max_depth: opts.max_depth as u32,
             leaf_size: opts.leaf_size as u32,
-            ..sah
+            ..BuildRecord::of(primitives, tool)
         }
+    }
+
+    /// The record of a uniform grid (method G, section 6) of `resolution` cells
+    /// per axis, from `density` when it came from one, in a file without a tree.
+    pub fn grid(resolution: [u32; 3], density: Option<f32>, primitives: usize, tool: &str) -> BuildRecord {
+        BuildRecord { method: Self::GRID, ..BuildRecord::of(primitives, tool) }.with_grid(resolution, density)
+    }
+
+    /// This record with the grid's resolution and density added, for a file that
+    /// holds a grid beside its tree.
+    pub fn with_grid(self, resolution: [u32; 3], density: Option<f32>) -> BuildRecord {
+        BuildRecord { grid_resolution: resolution, grid_density: density.unwrap_or(0.0), ..self }
+    }
+
+    /// A record with only the primitive count and the tool's name: at most 15
+    /// bytes of it, cut at a character boundary, so that a zero byte ends it.
+    fn of(primitives: usize, tool: &str) -> BuildRecord {
+        let mut n = tool.len().min(15);
+        while !tool.is_char_boundary(n) {
+            n -= 1;
+        }
+        let mut name = [0u8; 16];
+        name[..n].copy_from_slice(&tool.as_bytes()[..n]);
+        BuildRecord { primitives: primitives.min(u32::MAX as usize) as u32, tool: name, ..Default::default() }
     }
 
     /// The cost model of formula 3 the builder used.
@@ -355,8 +391,9 @@ impl BuildRecord {
     /// The method's name.
     pub fn method_name(&self) -> &'static str {
         match self.method {
-            1 => "sah",
-            2 => "median",
+            Self::SAH => "sah",
+            Self::MEDIAN => "median",
+            Self::GRID => "grid",
             _ => "unknown",
         }
     }
@@ -364,10 +401,18 @@ impl BuildRecord {
     /// The termination mode's name.
     pub fn termination_name(&self) -> &'static str {
         match self.termination {
+            0 => "none",
             1 => "paper",
             2 => "auto",
             _ => "unknown",
         }
+    }
+
+    /// The grid's resolution and density (`None` when the cells were given), if
+    /// the record describes a grid.
+    pub fn grid_parameters(&self) -> Option<([u32; 3], Option<f32>)> {
+        (self.grid_resolution != [0; 3])
+            .then(|| (self.grid_resolution, (self.grid_density != 0.0).then_some(self.grid_density)))
     }
 
     /// The writing tool, up to its first zero byte (invalid UTF-8 replaced).

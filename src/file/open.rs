@@ -5,14 +5,14 @@ use super::{
     ENDIAN_MARK, ENTRY_LEN, FileError, HEADER_LEN, MAGIC, REQUIRED_FLAGS, Section, SectionKind, VERSION_MAJOR,
 };
 use crate::aligned::{ALIGN, AlignedVec};
-use crate::build::MAX_DEPTH;
+use crate::build::{MAX_DEPTH, grid::MAX_CELLS};
 use crate::geom::{Aabb, Geometry, GeometryView};
 use crate::layout::{
-    BuildRecord, Camera, FileHeader, Leaf, Light, Material, Node, PackedAabb, ROPE_INDIRECT, Rope,
-    SectionEntry, TreeRecord,
+    BuildRecord, Camera, FileHeader, GridHeader, Leaf, Light, Material, Node, PackedAabb, ROPE_INDIRECT,
+    Rope, SectionEntry, TreeRecord,
 };
 use crate::scene::Scene;
-use crate::view::{BspView, LeafRopes, RopeMode};
+use crate::view::{BspView, GridView, LeafRopes, RopeMode};
 use memmap2::Mmap;
 use std::ops::Range;
 use std::path::Path;
@@ -38,13 +38,13 @@ type Ranges = [Option<Range<usize>>; SectionKind::KNOWN.len()];
 
 /// An opened `.bsp` file whose structure has been checked: every view it hands out
 /// borrows its bytes, and no traversal over them can read out of bounds, panic or
-/// loop.
+/// loop. It holds a tree ([`BspFile::tree`]), a grid ([`BspFile::grid`]) or both.
 pub struct BspFile {
     bytes: Bytes,
     header: FileHeader,
     ranges: Ranges,
     tree: TreeRecord,
-    rope_mode: RopeMode,
+    checked: Checked,
 }
 
 /// Maps the file at `path` and checks its structure (not its checksums: see
@@ -82,7 +82,7 @@ impl BspFile {
         }
         let (header, ranges) = read_table(bytes.get())?;
         let mut file =
-            BspFile { bytes, header, ranges, tree: TreeRecord::default(), rope_mode: RopeMode::None };
+            BspFile { bytes, header, ranges, tree: TreeRecord::default(), checked: Checked::default() };
         let trees: &[TreeRecord] = file.slice(SectionKind::TREE);
         let [tree] = trees else {
             return Err(match trees.len() {
@@ -93,14 +93,14 @@ impl BspFile {
             });
         };
         file.tree = *tree;
-        file.rope_mode = check(&file.parts())?;
+        file.checked = check(&file.parts())?;
         Ok(file)
     }
 
-    /// The tree, borrowing the file's bytes.
-    pub fn view(&self) -> BspView<'_> {
+    /// The tree, borrowing the file's bytes; `None` if the file holds only a grid.
+    pub fn tree(&self) -> Option<BspView<'_>> {
         let p = self.parts();
-        BspView {
+        self.checked.tree.then(|| BspView {
             bounds: Aabb::from(self.tree.bounds),
             nodes: p.nodes,
             leaves: p.leaves,
@@ -108,9 +108,21 @@ impl BspFile {
             ropes: p.ropes,
             leaf_boxes: p.leaf_boxes,
             rope_nodes: p.rope_nodes,
-            rope_mode: self.rope_mode,
-            geometry: self.geometry(),
-        }
+            rope_mode: self.checked.rope_mode,
+            geometry: p.geometry,
+        })
+    }
+
+    /// The uniform grid, borrowing the file's bytes; `None` if the file holds only
+    /// a tree.
+    pub fn grid(&self) -> Option<GridView<'_>> {
+        let p = self.parts();
+        self.checked.grid.map(|header| GridView {
+            header,
+            cell_start: p.cell_start,
+            refs: p.cell_refs,
+            geometry: p.geometry,
+        })
     }
 
     /// The primitives, borrowing the file's bytes.
@@ -144,12 +156,12 @@ impl BspFile {
         self.slice::<Camera>(SectionKind::CAMERA).first().copied()
     }
 
-    /// How the tree was built, if the file says.
+    /// How the tree or the grid was built, if the file says.
     pub fn build_record(&self) -> Option<BuildRecord> {
         self.slice::<BuildRecord>(SectionKind::BUILD).first().copied()
     }
 
-    /// The tree record: scene box, rope mode, background.
+    /// The tree record: scene box, rope mode, background (in every file).
     pub fn tree_record(&self) -> TreeRecord {
         self.tree
     }
@@ -238,6 +250,9 @@ impl BspFile {
             ropes: self.slice(SectionKind::ROPES),
             leaf_boxes: self.slice(SectionKind::LEAF_BOXES),
             rope_nodes: self.slice(SectionKind::ROPE_NODES),
+            grid_headers: self.slice(SectionKind::GRID_HEADER),
+            cell_start: self.slice(SectionKind::GRID_CELL_STARTS),
+            cell_refs: self.slice(SectionKind::GRID_CELL_REFS),
             geometry: self.geometry(),
             material_of: self.material_of(),
             materials: self.materials().len(),
@@ -343,6 +358,9 @@ pub(super) struct Parts<'a> {
     pub ropes: &'a [LeafRopes],
     pub leaf_boxes: &'a [PackedAabb],
     pub rope_nodes: &'a [Node],
+    pub grid_headers: &'a [GridHeader],
+    pub cell_start: &'a [u32],
+    pub cell_refs: &'a [u32],
     pub geometry: GeometryView<'a>,
     pub material_of: &'a [u32],
     pub materials: usize,
@@ -350,9 +368,20 @@ pub(super) struct Parts<'a> {
     pub builds: usize,
 }
 
+/// What [`check`] found.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Checked {
+    /// Does the file hold a tree?
+    pub tree: bool,
+    /// What the tree's indirect ropes point to.
+    pub rope_mode: RopeMode,
+    /// The grid's header, if the file holds a grid.
+    pub grid: Option<GridHeader>,
+}
+
 /// Checks everything traversal and intersection rely on (`format/SPEC.md`, "What
-/// a reader checks"), in one pass over each array. Returns the rope mode.
-pub(super) fn check(p: &Parts<'_>) -> Result<RopeMode, FileError> {
+/// a reader checks"), in one pass over each array.
+pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
     let data = Section::Data;
     let tree = data(SectionKind::TREE);
     if !finite_box(&p.tree.bounds) {
@@ -373,8 +402,16 @@ pub(super) fn check(p: &Parts<'_>) -> Result<RopeMode, FileError> {
             return Err(FileError::value(data(kind), 1, format!("{n} records, at most 1 allowed")));
         }
     }
-    if p.nodes.is_empty() {
+    // A tree is its nodes; a grid is its header. A file holds one or both.
+    let tree = !p.nodes.is_empty();
+    if !tree && (mode != RopeMode::None || !p.leaves.is_empty() || !p.refs.is_empty()) {
         return Err(FileError::Missing { section: data(SectionKind::NODES) });
+    }
+    if p.grid_headers.is_empty() && !(p.cell_start.is_empty() && p.cell_refs.is_empty()) {
+        return Err(FileError::Missing { section: data(SectionKind::GRID_HEADER) });
+    }
+    if !tree && p.grid_headers.is_empty() {
+        return Err(FileError::NoStructure);
     }
     let leaves = p.leaves.len() as u64;
     check_nodes(SectionKind::NODES, p.nodes, leaves, false)?;
@@ -455,6 +492,7 @@ pub(super) fn check(p: &Parts<'_>) -> Result<RopeMode, FileError> {
         return Err(FileError::value(data(SectionKind::LEAF_BOXES), i as u64, message));
     }
     check_nodes(SectionKind::ROPE_NODES, p.rope_nodes, leaves, true)?;
+    let grid = check_grid(p.grid_headers, p.cell_start, p.cell_refs, prims)?;
 
     if !p.material_of.is_empty() && p.material_of.len() as u64 != prims {
         let message = format!("{} entries for {prims} primitives", p.material_of.len());
@@ -463,7 +501,83 @@ pub(super) fn check(p: &Parts<'_>) -> Result<RopeMode, FileError> {
     if let Some(i) = first_at_least(p.material_of, p.materials as u64) {
         return Err(bad_index(SectionKind::MATERIAL_OF, i, p.material_of[i] as u64, p.materials as u64));
     }
-    Ok(mode)
+    Ok(Checked { tree, rope_mode: mode, grid })
+}
+
+/// Checks a uniform grid (`format/SPEC.md`, "What a reader checks"): one header,
+/// one that the builder could have made (at least one cell per axis, one on a flat
+/// axis, at most [`MAX_CELLS`], a finite ordered box, the cell size that
+/// [`GridHeader::new`] computes); one cell start per cell and one more, from 0 to
+/// the reference count, never decreasing; every reference below `prims`. Then
+/// every cell's references are a range of the reference array, and the 3D-DDA's
+/// cells and planes are those of a built grid.
+fn check_grid(
+    headers: &[GridHeader],
+    cell_start: &[u32],
+    refs: &[u32],
+    prims: u64,
+) -> Result<Option<GridHeader>, FileError> {
+    let section = Section::Data(SectionKind::GRID_HEADER);
+    let h = match headers {
+        [] => return Ok(None),
+        [h] => *h,
+        _ => return Err(FileError::value(section, 1, format!("{} records, expected 1", headers.len()))),
+    };
+    let bad = |message: String| Err(FileError::value(section, 0, message));
+    let res = h.resolution;
+    if res.contains(&0) {
+        return bad(format!("resolution {res:?}: every axis needs at least one cell"));
+    }
+    let cells = res.iter().map(|&n| n as u64).product::<u64>();
+    if cells > MAX_CELLS as u64 {
+        return bad(format!("resolution {res:?}: {cells} cells, at most {MAX_CELLS}"));
+    }
+    if !finite_box(&PackedAabb { min: h.min, max: h.max }) {
+        return bad(format!("the box {:?} .. {:?} is not finite and ordered", h.min, h.max));
+    }
+    let want = GridHeader::new(h.min, h.max, res).cell_size;
+    for a in 0..3 {
+        if h.min[a] == h.max[a] && res[a] != 1 {
+            return bad(format!("axis {a} is flat and has {} cells; a flat axis has one", res[a]));
+        }
+        if !h.cell_size[a].is_finite() {
+            return bad(format!("cell size {} on axis {a} is not finite", h.cell_size[a]));
+        }
+        if h.cell_size[a].to_bits() != want[a].to_bits() {
+            return bad(format!(
+                "cell size {} on axis {a}; the box and the resolution give {}",
+                h.cell_size[a], want[a]
+            ));
+        }
+    }
+    let starts = Section::Data(SectionKind::GRID_CELL_STARTS);
+    if cell_start.is_empty() {
+        return Err(FileError::Missing { section: starts });
+    }
+    if cell_start.len() as u64 != cells + 1 {
+        let message = format!("{} entries, the grid's {cells} cells need {}", cell_start.len(), cells + 1);
+        return Err(FileError::value(starts, 0, message));
+    }
+    if cell_start[0] != 0 {
+        return Err(FileError::value(
+            starts,
+            0,
+            format!("the first cell starts at {}, not 0", cell_start[0]),
+        ));
+    }
+    if let Some(i) = cell_start.windows(2).position(|w| w[1] < w[0]) {
+        let message = format!("{} is below the entry before it, {}", cell_start[i + 1], cell_start[i]);
+        return Err(FileError::value(starts, i as u64 + 1, message));
+    }
+    let end = cell_start[cells as usize];
+    if end as usize != refs.len() {
+        let message = format!("the cells end at reference {end}, the grid has {} references", refs.len());
+        return Err(FileError::value(starts, cells, message));
+    }
+    if let Some(i) = first_at_least(refs, prims) {
+        return Err(bad_index(SectionKind::GRID_CELL_REFS, i, refs[i] as u64, prims));
+    }
+    Ok(Some(h))
 }
 
 /// Checks a node array laid out depth first (`format/SPEC.md`, "Nodes"): every

@@ -6,28 +6,72 @@ use super::{
     ENDIAN_MARK, ENTRY_LEN, FileError, HEADER_LEN, MAGIC, SectionKind, VERSION_MAJOR, VERSION_MINOR,
 };
 use crate::aligned::ALIGN;
-use crate::build::Bsp;
-use crate::layout::{BuildRecord, FileHeader, SectionEntry, TreeRecord};
+use crate::build::{Bsp, grid::Grid};
+use crate::layout::{BuildRecord, FileHeader, Leaf, Node, PackedAabb, SectionEntry, TreeRecord};
 use crate::scene::Scene;
-use crate::view::RopeMode;
+use crate::view::{LeafRopes, RopeMode};
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Write};
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use zerocopy::IntoBytes;
 
-/// Writes `bsp` over the primitives, materials, lights and camera of `scene`, with
-/// `build`, to `path`.
+/// What a `.bsp` file holds: the primitives, materials, lights and camera of a
+/// scene, a tree over them, a uniform grid over them, or both (at least one), and
+/// how they were built.
+#[derive(Clone, Copy, Debug)]
+pub struct Contents<'a> {
+    /// The scene the structures were built over.
+    pub scene: &'a Scene,
+    /// The BSP tree with its ropes, if any.
+    pub tree: Option<&'a Bsp>,
+    /// The uniform grid, if any.
+    pub grid: Option<&'a Grid>,
+    /// How they were built.
+    pub build: &'a BuildRecord,
+}
+
+impl<'a> Contents<'a> {
+    /// A file with a tree.
+    pub fn of_tree(scene: &'a Scene, tree: &'a Bsp, build: &'a BuildRecord) -> Contents<'a> {
+        Contents { scene, tree: Some(tree), grid: None, build }
+    }
+
+    /// A file with a grid.
+    pub fn of_grid(scene: &'a Scene, grid: &'a Grid, build: &'a BuildRecord) -> Contents<'a> {
+        Contents { scene, tree: None, grid: Some(grid), build }
+    }
+
+    /// The tree record: the tree's box and rope mode, or the grid's box and rope
+    /// mode 0 without a tree; the scene's background.
+    fn tree_record(&self) -> TreeRecord {
+        let (bounds, rope_mode) = match (self.tree, self.grid) {
+            (Some(bsp), _) => (
+                bsp.bounds,
+                match bsp.rope_mode {
+                    RopeMode::None => 0,
+                    RopeMode::Ropes => 1,
+                    RopeMode::Trees => 2,
+                },
+            ),
+            (None, Some(g)) => (PackedAabb { min: g.header.min, max: g.header.max }, 0),
+            (None, None) => (PackedAabb::default(), 0),
+        };
+        TreeRecord { bounds, rope_mode, background: self.scene.background }
+    }
+}
+
+/// Writes `contents` to `path`.
 ///
 /// The bytes go to a temporary file in the same folder, which is flushed, synced
 /// and renamed to `path`: a failure at any point (a full disk, a crash) leaves
 /// whatever was at `path` before untouched, and the temporary file is removed on
 /// error. The same input gives the same bytes. The arrays are checked as `open`
 /// checks them first, so a file that `write` writes always opens.
-pub fn write(path: impl AsRef<Path>, bsp: &Bsp, scene: &Scene, build: &BuildRecord) -> Result<(), FileError> {
+pub fn write(path: impl AsRef<Path>, contents: &Contents<'_>) -> Result<(), FileError> {
     let path = path.as_ref();
-    let tree = tree_record(bsp, scene);
-    let plan = Plan::new(bsp, scene, build, &tree)?;
+    let tree = contents.tree_record();
+    let plan = Plan::new(contents, &tree)?;
     let io = |source| FileError::Io { path: path.to_path_buf(), source };
     let name =
         path.file_name().ok_or_else(|| io(io::Error::new(io::ErrorKind::InvalidInput, "no file name")))?;
@@ -56,21 +100,12 @@ pub fn write(path: impl AsRef<Path>, bsp: &Bsp, scene: &Scene, build: &BuildReco
 }
 
 /// The bytes [`write()`] writes.
-pub fn to_bytes(bsp: &Bsp, scene: &Scene, build: &BuildRecord) -> Result<Vec<u8>, FileError> {
-    let tree = tree_record(bsp, scene);
-    let plan = Plan::new(bsp, scene, build, &tree)?;
+pub fn to_bytes(contents: &Contents<'_>) -> Result<Vec<u8>, FileError> {
+    let tree = contents.tree_record();
+    let plan = Plan::new(contents, &tree)?;
     let mut out = Vec::with_capacity(plan.header.file_length as usize);
     plan.write_to(&mut out).map_err(|source| FileError::Io { path: "memory".into(), source })?;
     Ok(out)
-}
-
-fn tree_record(bsp: &Bsp, scene: &Scene) -> TreeRecord {
-    let rope_mode = match bsp.rope_mode {
-        RopeMode::None => 0,
-        RopeMode::Ropes => 1,
-        RopeMode::Trees => 2,
-    };
-    TreeRecord { bounds: bsp.bounds, rope_mode, background: scene.background }
 }
 
 /// The header, the table and the bytes of every section, laid out.
@@ -81,25 +116,32 @@ struct Plan<'a> {
 }
 
 impl<'a> Plan<'a> {
-    fn new(
-        bsp: &'a Bsp,
-        scene: &'a Scene,
-        build: &'a BuildRecord,
-        tree: &'a TreeRecord,
-    ) -> Result<Self, FileError> {
+    fn new(c: &Contents<'a>, tree: &'a TreeRecord) -> Result<Self, FileError> {
         if cfg!(target_endian = "big") {
             return Err(FileError::BigEndian);
         }
+        let (scene, build) = (c.scene, c.build);
+        let nodes: &[Node] = c.tree.map_or(&[], |b| &b.nodes);
+        let leaves: &[Leaf] = c.tree.map_or(&[], |b| &b.leaves);
+        let refs: &[u32] = c.tree.map_or(&[], |b| &b.refs);
+        let ropes: &[LeafRopes] = c.tree.map_or(&[], |b| &b.ropes);
+        let leaf_boxes: &[PackedAabb] = c.tree.map_or(&[], |b| &b.leaf_boxes);
+        let rope_nodes: &[Node] = c.tree.map_or(&[], |b| &b.rope_nodes);
+        let grid_header = c.grid.map(|g| std::slice::from_ref(&g.header)).unwrap_or_default();
+        let (cell_start, cell_refs) = c.grid.map_or((&[][..], &[][..]), |g| (&g.cell_start[..], &g.refs[..]));
         let g = &scene.geometry;
         let camera = scene.camera.as_slice();
         check(&Parts {
             tree: *tree,
-            nodes: &bsp.nodes,
-            leaves: &bsp.leaves,
-            refs: &bsp.refs,
-            ropes: &bsp.ropes,
-            leaf_boxes: &bsp.leaf_boxes,
-            rope_nodes: &bsp.rope_nodes,
+            nodes,
+            leaves,
+            refs,
+            ropes,
+            leaf_boxes,
+            rope_nodes,
+            grid_headers: grid_header,
+            cell_start,
+            cell_refs,
             geometry: g.view(),
             material_of: &scene.material_of,
             materials: scene.materials.len(),
@@ -109,12 +151,15 @@ impl<'a> Plan<'a> {
         let sections: [(SectionKind, usize, &[u8]); SectionKind::KNOWN.len()] = [
             (SectionKind::TREE, 1, tree.as_bytes()),
             (SectionKind::BUILD, 1, build.as_bytes()),
-            (SectionKind::NODES, bsp.nodes.len(), bsp.nodes.as_bytes()),
-            (SectionKind::LEAVES, bsp.leaves.len(), bsp.leaves.as_bytes()),
-            (SectionKind::REFS, bsp.refs.len(), bsp.refs.as_bytes()),
-            (SectionKind::ROPES, bsp.ropes.len(), bsp.ropes.as_bytes()),
-            (SectionKind::LEAF_BOXES, bsp.leaf_boxes.len(), bsp.leaf_boxes.as_bytes()),
-            (SectionKind::ROPE_NODES, bsp.rope_nodes.len(), bsp.rope_nodes.as_bytes()),
+            (SectionKind::NODES, nodes.len(), nodes.as_bytes()),
+            (SectionKind::LEAVES, leaves.len(), leaves.as_bytes()),
+            (SectionKind::REFS, refs.len(), refs.as_bytes()),
+            (SectionKind::ROPES, ropes.len(), ropes.as_bytes()),
+            (SectionKind::LEAF_BOXES, leaf_boxes.len(), leaf_boxes.as_bytes()),
+            (SectionKind::ROPE_NODES, rope_nodes.len(), rope_nodes.as_bytes()),
+            (SectionKind::GRID_HEADER, grid_header.len(), grid_header.as_bytes()),
+            (SectionKind::GRID_CELL_STARTS, cell_start.len(), cell_start.as_bytes()),
+            (SectionKind::GRID_CELL_REFS, cell_refs.len(), cell_refs.as_bytes()),
             (SectionKind::TRIANGLES, g.triangles.len(), g.triangles.as_bytes()),
             (SectionKind::POLYGONS, g.polygons.len(), g.polygons.as_bytes()),
             (SectionKind::POLYGON_VERTICES, g.polygon_vertices.len(), g.polygon_vertices.as_bytes()),
@@ -148,7 +193,8 @@ impl<'a> Plan<'a> {
         let mut header = FileHeader {
             magic: MAGIC,
             major: VERSION_MAJOR,
-            minor: VERSION_MINOR,
+            // A file without a grid uses nothing of 1.1: it is a 1.0 file.
+            minor: if c.grid.is_some() { VERSION_MINOR } else { 0 },
             endian: ENDIAN_MARK,
             flags: 0,
             section_count: table.len() as u32,

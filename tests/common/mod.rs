@@ -1,8 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use ropebsp::layout::Sphere;
-use ropebsp::scene::{Scene, SceneBuilder};
+use ropebsp::layout::{Camera, Cone, Light, Material, Sphere};
+use ropebsp::scene::{DEFAULT_MATERIAL, Scene, SceneBuilder};
 use std::path::PathBuf;
 
 /// The reference data folder `../shared` beside the checkout (or `$ROPEBSP_SHARED`).
@@ -25,9 +25,10 @@ pub fn shared_dir(test: &str) -> Option<PathBuf> {
 }
 
 /// A lattice of unit-spaced triangles and spheres, so that splitting planes and
-/// grid cell planes fall on coordinates that rays can hit exactly.
+/// grid cell planes fall on coordinates that rays can hit exactly; one material.
 pub fn lattice() -> Scene {
     let mut b = SceneBuilder::default();
+    b.materials = vec![DEFAULT_MATERIAL];
     for x in 0..6 {
         for y in 0..6 {
             for z in 0..3 {
@@ -41,4 +42,25 @@ pub fn lattice() -> Scene {
         }
     }
     b.finish("lattice")
+}
+
+/// Two triangles, a square, a sphere and a cylinder, two materials, a light, a camera.
+pub fn every_kind() -> Scene {
+    let mut b = SceneBuilder::default();
+    b.materials = vec![DEFAULT_MATERIAL, Material { color: [1.0, 0.2, 0.1], ..DEFAULT_MATERIAL }];
+    b.triangle([[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [0.0, 0.0, 4.0]], 0);
+    b.triangle([[4.0, 0.0, 0.0], [4.0, 0.0, 4.0], [0.0, 0.0, 4.0]], 0);
+    b.polygon(&[[0.0, 0.0, 0.0], [0.0, 4.0, 0.0], [0.0, 4.0, 4.0], [0.0, 0.0, 4.0]], 1);
+    b.sphere(Sphere { center: [2.0, 1.0, 2.0], radius: 1.0 }, 1);
+    b.cone(Cone { base: [3.0, 0.0, 1.0], base_radius: 0.5, apex: [3.0, 3.0, 1.0], apex_radius: 0.25 }, 0);
+    b.lights = vec![Light { position: [5.0, 5.0, 5.0], color: [1.0; 3] }];
+    b.camera = Some(Camera {
+        from: [8.0, 6.0, 9.0],
+        at: [2.0, 1.0, 2.0],
+        up: [0.0, 1.0, 0.0],
+        angle: 40.0,
+        resolution: [64, 64],
+    });
+    b.background = [0.1, 0.2, 0.3];
+    b.finish("golden")
 }

@@ -6,7 +6,7 @@ use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use ropebsp::build::median::{self, MedianOptions};
 use ropebsp::build::{Termination, ropes::add_ropes, sah, stats::TreeStats};
-use ropebsp::file;
+use ropebsp::file::{self, Contents};
 use ropebsp::layout::BuildRecord;
 use ropebsp::view::RopeMode;
 use std::io::IsTerminal;
@@ -93,10 +93,11 @@ pub fn run(a: Args) -> Outcome {
         RopeArg::Trees => RopeMode::Trees,
     };
     let ((), ropes_s) = stage(a.quiet, "adding ropes", || add_ropes(&mut bsp, mode));
-    let (written, write_s) = stage(a.quiet, "writing", || file::write(&a.output, &bsp, &scene, &record));
+    let (written, write_s) =
+        stage(a.quiet, "writing", || file::write(&a.output, &Contents::of_tree(&scene, &bsp, &record)));
     written?;
     let f = file::open(&a.output)?;
-    let s = TreeStats::of_view(&f.view(), scene.len(), &opts.cost);
+    let s = TreeStats::of_view(&f.tree().ok_or("the file written holds no tree")?, scene.len(), &opts.cost);
     println!(
         "tree: {} nodes ({} interior), {} leaves ({} empty), depth {}, {} references ({:.3} per primitive), {mode:?} ropes",
         s.nodes,

@@ -73,8 +73,7 @@ pub fn run(a: Args) -> Outcome {
     );
     let g = scene.view();
     let mut failed = false;
-    if let Some(f) = &file {
-        let v = f.view();
+    if let Some(v) = file.as_ref().and_then(|f| f.tree()) {
         println!("tree (file): {} nodes, {} leaves, {:?} ropes", v.nodes.len(), v.leaves.len(), v.rope_mode);
         print_header();
         let mut tracers: Vec<Box<dyn Tracer + '_>> = vec![Box::new(StackTracer(v))];

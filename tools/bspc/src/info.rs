@@ -34,7 +34,7 @@ pub fn run(a: Args) -> Outcome {
     let tree = f.tree_record();
     let build = f.build_record();
     let cost = build.map_or(CostModel::default(), |b| b.cost());
-    let v = f.view();
+    let v = f.tree().ok_or("the file holds no tree")?;
     let s = TreeStats::of_view(&v, g.len(), &cost);
     let gbps = |secs: f64| f.bytes().len() as f64 / secs.max(1e-9) / 1e9;
     if a.json {

@@ -32,7 +32,7 @@ pub fn run(a: Args) -> Outcome {
     a.build.init_threads()?;
     if is_bsp(&a.scene) {
         let f = ropebsp::file::open(&a.scene)?;
-        let v = f.view();
+        let v = f.tree().ok_or("the file holds no tree")?;
         println!("{}", describe_geometry(&a.scene, &v.geometry));
         let cost = f.build_record().map_or(a.build.cost(), |b| b.cost());
         let s = TreeStats::of_view(&v, v.geometry.len(), &cost);

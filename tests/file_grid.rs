@@ -1,0 +1,200 @@
+//! Uniform grids in `.bsp` files: the mapped grid answers every ray as the grid in
+//! memory and brute force do, with and without mailboxes; the same input gives
+//! the same bytes with any thread count; a file holds a tree, a grid or both, and
+//! never neither.
+
+mod common;
+
+use ropebsp::build::clean::clean_grid;
+use ropebsp::build::grid::{self, DEFAULT_DENSITY, Grid, Resolution};
+use ropebsp::build::{ropes::add_ropes, sah};
+use ropebsp::check::{Workload, check};
+use ropebsp::file::{self, BspFile, Contents, FileError};
+use ropebsp::geom::Ray;
+use ropebsp::layout::BuildRecord;
+use ropebsp::scene::{Scene, spd};
+use ropebsp::trace::mailbox::StampMailbox;
+use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, NoCounters, Tracer, grid as dda, rope, stack};
+use ropebsp::view::{GridView, RopeMode};
+
+/// The grids of a scene: by density, by cells on every axis, and cleaned.
+fn grids(scene: &Scene) -> Vec<(String, Grid, Option<f32>)> {
+    let g = scene.view();
+    let by_density = grid::build(&g, Resolution::Density(DEFAULT_DENSITY)).unwrap();
+    let by_cells = grid::build(&g, Resolution::Cells([7, 5, 3])).unwrap();
+    let mut cleaned = by_density.clone();
+    clean_grid(&mut cleaned, &g);
+    vec![
+        ("density".into(), by_density, Some(DEFAULT_DENSITY)),
+        ("7x5x3".into(), by_cells, None),
+        ("cleaned".into(), cleaned, Some(DEFAULT_DENSITY)),
+    ]
+}
+
+fn record(scene: &Scene, grid: &Grid, density: Option<f32>) -> BuildRecord {
+    BuildRecord::grid(grid.header.resolution, density, scene.len(), "test")
+}
+
+/// Every ray of `work`: eye, random, shadow and reflection.
+fn rays(work: &Workload) -> Vec<Ray> {
+    let eye = work.eye.iter().map(|w| w.0);
+    let random = work.random.iter().map(|w| w.0);
+    let shadow = work.shadow.iter().map(|w| w.0);
+    eye.chain(random).chain(shadow).chain(work.reflection.iter().map(|w| w.0)).collect()
+}
+
+/// The mapped grid agrees with brute force on every ray of `work` (closest and
+/// any hit), plain and with each mailbox, and with the built grid ray for ray.
+fn same_answers(label: &str, built: &GridView<'_>, mapped: &GridView<'_>, work: &Workload) {
+    assert_eq!(mapped.header, built.header, "{label}");
+    assert_eq!(mapped.cell_start, built.cell_start, "{label}");
+    assert_eq!(mapped.refs, built.refs, "{label}");
+    let tracers: Vec<Box<dyn Tracer + '_>> = vec![
+        Box::new(GridTracer(*mapped)),
+        Box::new(Mailboxed::new(GridTracer(*mapped), MailboxKind::Hashed)),
+        Box::new(Mailboxed::new(GridTracer(*mapped), MailboxKind::Stamps)),
+    ];
+    for tracer in &tracers {
+        for t in check(tracer.as_ref(), work) {
+            assert_eq!((t.disagreements, t.errors), (0, 0), "{label}, {}: {:?}", t.kind.name(), t.first);
+        }
+    }
+    let mut stamps = StampMailbox::new(mapped.geometry.len());
+    for r in rays(work) {
+        let c = &mut NoCounters;
+        assert_eq!(dda::closest(mapped, &r, c), dda::closest(built, &r, c), "{label} {r:?}");
+        assert_eq!(dda::occluded(mapped, &r, c), dda::occluded(built, &r, c), "{label} {r:?}");
+        let mailboxed = dda::occluded_in(mapped, &r, &mut stamps, c);
+        assert_eq!(mailboxed, dda::occluded(built, &r, c), "{label} {r:?}");
+    }
+}
+
+/// Writes each grid of `scene` to a file, maps it and compares.
+fn round_trip(scene: &Scene, work: &Workload) {
+    let dir = tempdir(&scene.name.replace(':', "_"));
+    for (name, grid, density) in grids(scene) {
+        let rec = record(scene, &grid, density);
+        let path = dir.join(format!("{name}.bsp"));
+        file::write(&path, &Contents::of_grid(scene, &grid, &rec)).unwrap();
+        let f = file::open(&path).unwrap();
+        f.verify().unwrap();
+        assert!(f.tree().is_none());
+        assert_eq!((f.header().major, f.header().minor), (1, 1));
+        assert_eq!(f.build_record(), Some(rec));
+        assert_eq!(f.build_record().unwrap().grid_parameters(), Some((grid.header.resolution, density)));
+        assert_eq!(f.material_of(), &scene.material_of[..]);
+        assert_eq!(f.camera(), scene.camera);
+        assert_eq!(f.tree_record().background, scene.background);
+        assert_eq!(f.bytes().as_ptr() as usize % 64, 0);
+        let label = format!("{} {name}", scene.name);
+        same_answers(&label, &grid.view(scene.view()), &f.grid().unwrap(), work);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn mapped_grids_trace_like_memory_and_brute_force() {
+    let scenes = [
+        spd::generate("balls", 2).unwrap(),
+        spd::generate("tetra", 4).unwrap(),
+        common::every_kind(),
+        common::lattice(),
+    ];
+    for scene in scenes {
+        let work = Workload::new(&scene, 48, 3000, 11);
+        round_trip(&scene, &work);
+    }
+}
+
+#[test]
+fn shared_grids_round_trip() {
+    let Some(shared) = common::shared_dir("shared_grids_round_trip") else { return };
+    // Polygons (gears), spheres and cones (rings), on fewer rays than a full check.
+    for name in ["spd/gears.nff", "spd/rings.nff"] {
+        let scene = ropebsp::scene::load(shared.join(name).to_str().unwrap()).unwrap();
+        let work = Workload::new(&scene, 24, 1000, 3);
+        round_trip(&scene, &work);
+    }
+}
+
+#[test]
+fn grid_files_are_byte_identical_with_any_thread_count() {
+    let scene = spd::generate("balls", 2).unwrap();
+    let bytes = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut grid = grid::build(&scene.view(), Resolution::Density(DEFAULT_DENSITY)).unwrap();
+            clean_grid(&mut grid, &scene.view());
+            let rec = record(&scene, &grid, Some(DEFAULT_DENSITY));
+            file::to_bytes(&Contents::of_grid(&scene, &grid, &rec)).unwrap()
+        })
+    };
+    let one = bytes(1);
+    assert_eq!(one, bytes(1));
+    assert_eq!(one, bytes(2));
+    assert_eq!(one, bytes(4));
+    let dir = tempdir("identical");
+    let grid = grid::build(&scene.view(), Resolution::Density(DEFAULT_DENSITY)).unwrap();
+    let rec = record(&scene, &grid, Some(DEFAULT_DENSITY));
+    for name in ["a.bsp", "b.bsp"] {
+        file::write(dir.join(name), &Contents::of_grid(&scene, &grid, &rec)).unwrap();
+    }
+    let a = std::fs::read(dir.join("a.bsp")).unwrap();
+    assert_eq!(a, std::fs::read(dir.join("b.bsp")).unwrap());
+    assert_eq!(a, file::to_bytes(&Contents::of_grid(&scene, &grid, &rec)).unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_file_holds_a_tree_and_a_grid() {
+    let scene = spd::generate("balls", 2).unwrap();
+    let g = scene.view();
+    let opts = sah::SahOptions::default();
+    let mut bsp = sah::build(&g, &opts);
+    add_ropes(&mut bsp, RopeMode::Trees);
+    let grid = grid::build(&g, Resolution::Cells([9, 9, 2])).unwrap();
+    let rec = BuildRecord::sah(&opts, scene.len(), "test").with_grid(grid.header.resolution, None);
+    let contents = Contents { scene: &scene, tree: Some(&bsp), grid: Some(&grid), build: &rec };
+    let bytes = file::to_bytes(&contents).unwrap();
+    assert_eq!(bytes, file::to_bytes(&contents).unwrap());
+    let f = BspFile::from_bytes(&bytes).unwrap();
+    f.verify().unwrap();
+    assert_eq!(f.header().minor, 1);
+    let record = f.build_record().unwrap();
+    assert_eq!(record.method_name(), "sah");
+    assert_eq!(record.grid_parameters(), Some(([9, 9, 2], None)));
+    assert_eq!(f.tree_record().bounds, bsp.bounds);
+    let (tree, mapped) = (f.tree().unwrap(), f.grid().unwrap());
+    assert_eq!(tree.nodes, &bsp.nodes[..]);
+    let work = Workload::new(&scene, 32, 2000, 5);
+    same_answers("tree and grid", &grid.view(g), &mapped, &work);
+    let built = bsp.view(g);
+    for r in rays(&work) {
+        let c = &mut NoCounters;
+        assert_eq!(stack::closest(&tree, &r, c), stack::closest(&built, &r, c), "{r:?}");
+        assert_eq!(rope::closest(&tree, &r, None, c), rope::closest(&built, &r, None, c), "{r:?}");
+    }
+    // The same tree alone is a 1.0 file, the grid alone a 1.1 file.
+    let tree_rec = BuildRecord::sah(&opts, scene.len(), "test");
+    let alone = BspFile::from_bytes(&file::to_bytes(&Contents::of_tree(&scene, &bsp, &tree_rec)).unwrap());
+    assert_eq!(alone.unwrap().header().minor, 0);
+}
+
+#[test]
+fn a_file_with_neither_is_refused() {
+    let scene = spd::generate("tetra", 2).unwrap();
+    let rec = BuildRecord::sah(&Default::default(), scene.len(), "test");
+    let neither = Contents { scene: &scene, tree: None, grid: None, build: &rec };
+    let e = file::to_bytes(&neither).unwrap_err();
+    assert!(matches!(e, FileError::NoStructure));
+    let message = e.to_string();
+    assert!(message.contains("nodes section (kind 2)") && message.contains("grid header section (kind 64)"));
+}
+
+/// A fresh folder under the target directory.
+fn tempdir(name: &str) -> std::path::PathBuf {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("file_grid-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
