@@ -466,7 +466,13 @@ fn grid_header_errors() {
         }
         open(&b)
     };
-    assert!(bad_value(too_many, header, 0).contains("at most 134217728"));
+    assert!(bad_value(too_many, header, 0).contains("more than 134217728 cells"));
+    // So many that their number overflows 64 bits.
+    let mut b = bytes.clone();
+    for a in 0..3 {
+        set_u32(&mut b, header, 0, size, res + 4 * a, u32::MAX);
+    }
+    assert!(bad_value(open(&b), header, 0).contains("more than 134217728 cells"));
     for (field, value) in [(min, f32::NAN), (max + 4, f32::INFINITY), (min + 8, f32::NEG_INFINITY)] {
         assert!(bad_value(with(field, value.to_bits()), header, 0).contains("not finite and ordered"));
     }

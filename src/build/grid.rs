@@ -84,7 +84,7 @@ pub fn build(geometry: &GeometryView<'_>, resolution: Resolution) -> Result<Grid
         Resolution::Cells(r) => r,
         Resolution::Density(k) => density_resolution(&bounds, prims.len(), k)?,
     };
-    if res.contains(&0) || res.iter().map(|&n| n as u64).product::<u64>() > MAX_CELLS as u64 {
+    if res.contains(&0) || cell_count(res) > MAX_CELLS as u64 {
         return Err(GridError::Resolution(res));
     }
     let (min, max) =
@@ -122,6 +122,11 @@ pub fn build(geometry: &GeometryView<'_>, resolution: Resolution) -> Result<Grid
     Ok(Grid { header, cell_start: counts.into(), refs: refs.into() })
 }
 
+/// The number of cells of a resolution, `u64::MAX` if more (any three `u32`s).
+pub fn cell_count(resolution: [u32; 3]) -> u64 {
+    resolution.iter().try_fold(1u64, |cells, &n| cells.checked_mul(n as u64)).unwrap_or(u64::MAX)
+}
+
 /// Calls `f` with the index of every cell of the block `r` (per axis, first and
 /// last cell).
 fn each_cell(h: &GridHeader, r: &[(u32, u32); 3], mut f: impl FnMut(usize)) {
@@ -154,7 +159,7 @@ pub fn density_resolution(bounds: &Aabb, n: usize, k: f32) -> Result<[u32; 3], G
         res[a] = (e[a] * s).round().clamp(1.0, MAX_CELLS as f64) as u32;
     }
     // Rounding up on every axis may overshoot the bound; shrink the longest.
-    while res.iter().map(|&r| r as u64).product::<u64>() > MAX_CELLS as u64 {
+    while cell_count(res) > MAX_CELLS as u64 {
         let a = (0..3).max_by_key(|&a| res[a]).unwrap_or(0);
         res[a] = (res[a] / 2).max(1);
     }
@@ -220,7 +225,7 @@ mod tests {
         assert!(density_resolution(&b, 8, 0.0).is_err());
         assert!(density_resolution(&b, 8, f32::NAN).is_err());
         let huge = density_resolution(&b, 1 << 30, 1e9).unwrap();
-        assert!(huge.iter().map(|&r| r as u64).product::<u64>() <= MAX_CELLS as u64);
+        assert!(cell_count(huge) <= MAX_CELLS as u64);
     }
 
     #[test]
@@ -228,6 +233,8 @@ mod tests {
         let scene = SceneBuilder::default().finish("empty");
         assert!(build(&scene.view(), Resolution::Cells([0, 1, 1])).is_err());
         assert!(build(&scene.view(), Resolution::Cells([1 << 10, 1 << 10, 1 << 10])).is_err());
+        assert!(build(&scene.view(), Resolution::Cells([u32::MAX; 3])).is_err());
+        assert_eq!(cell_count([u32::MAX; 3]), u64::MAX);
         let grid = build(&scene.view(), Resolution::Cells([3, 3, 3])).unwrap();
         assert_eq!(grid.header.resolution, [1, 1, 1]);
         assert_eq!((grid.cell_start.len(), grid.refs.len()), (2, 0));

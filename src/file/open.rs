@@ -5,7 +5,8 @@ use super::{
     ENDIAN_MARK, ENTRY_LEN, FileError, HEADER_LEN, MAGIC, REQUIRED_FLAGS, Section, SectionKind, VERSION_MAJOR,
 };
 use crate::aligned::{ALIGN, AlignedVec};
-use crate::build::{MAX_DEPTH, grid::MAX_CELLS};
+use crate::build::MAX_DEPTH;
+use crate::build::grid::{MAX_CELLS, cell_count};
 use crate::geom::{Aabb, Geometry, GeometryView};
 use crate::layout::{
     BuildRecord, Camera, FileHeader, GridHeader, Leaf, Light, Material, Node, PackedAabb, ROPE_INDIRECT,
@@ -528,9 +529,9 @@ fn check_grid(
     if res.contains(&0) {
         return bad(format!("resolution {res:?}: every axis needs at least one cell"));
     }
-    let cells = res.iter().map(|&n| n as u64).product::<u64>();
+    let cells = cell_count(res);
     if cells > MAX_CELLS as u64 {
-        return bad(format!("resolution {res:?}: {cells} cells, at most {MAX_CELLS}"));
+        return bad(format!("resolution {res:?}: more than {MAX_CELLS} cells"));
     }
     if !finite_box(&PackedAabb { min: h.min, max: h.max }) {
         return bad(format!("the box {:?} .. {:?} is not finite and ordered", h.min, h.max));
