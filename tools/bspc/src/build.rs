@@ -1,13 +1,20 @@
-//! `bspc build`: compile a scene into a `.bsp` file (`format/SPEC.md`).
+//! `bspc build`: compile a scene into a `.bsp` file (`format/SPEC.md`): a BSP tree
+//! with ropes or rope trees, or a uniform grid.
 
 use crate::info::print_sections;
-use crate::options::{BuildArgs, Outcome, describe, load_scene};
+use crate::methods::GridChoice;
+use crate::options::{
+    BuildArgs, Outcome, describe, describe_grid, load_scene, parse_resolution, usage_error,
+};
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
+use ropebsp::build::clean::{clean_bsp, clean_grid};
+use ropebsp::build::grid::DEFAULT_DENSITY;
 use ropebsp::build::median::{self, MedianOptions};
 use ropebsp::build::{Termination, ropes::add_ropes, sah, stats::TreeStats};
-use ropebsp::file::{self, Contents};
+use ropebsp::file::{self, BspFile, Contents};
 use ropebsp::layout::BuildRecord;
+use ropebsp::scene::Scene;
 use ropebsp::view::RopeMode;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -23,20 +30,63 @@ pub struct Args {
     /// The file to write.
     #[arg(short, long)]
     output: PathBuf,
-    /// How to choose the splitting planes.
+    /// What to build: a tree by the SAH or the spatial median, or a uniform grid.
     #[arg(long, value_enum, default_value = "sah")]
     method: Method,
-    /// What to link the leaves with: nothing, ropes, or rope trees.
-    #[arg(long, value_enum, default_value = "trees")]
-    ropes: RopeArg,
-    /// When a node becomes a leaf.
-    #[arg(long, value_enum, default_value = "auto")]
-    termination: OneTermination,
+    /// Trees: what to link the leaves with [default: trees].
+    #[arg(long, value_enum)]
+    ropes: Option<RopeArg>,
+    /// Trees: when a node becomes a leaf [default: auto].
+    #[arg(long, value_enum)]
+    termination: Option<OneTermination>,
+    /// Remove from every leaf or grid cell the primitives that do not meet it
+    /// (cleaning up, section 5).
+    #[arg(long)]
+    clean: bool,
+    #[command(flatten)]
+    grid: GridFlags,
     /// Say nothing while working.
     #[arg(long)]
     quiet: bool,
     #[command(flatten)]
     build: BuildArgs,
+}
+
+/// The resolution of `--method grid`: at most one of these.
+#[derive(ClapArgs)]
+#[group(multiple = false)]
+struct GridFlags {
+    /// Grid: X × Y × Z cells, written X,Y,Z.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_resolution)]
+    grid_res: Option<[u32; 3]>,
+    /// Grid: about K · N cells for N primitives [default: 8].
+    #[arg(long, value_name = "K")]
+    grid_density: Option<f32>,
+    /// Grid: the fastest density of K = 1, 2, 4 … 32 on the scene's 65 × 65 eye rays.
+    #[arg(long)]
+    grid_best: bool,
+}
+
+impl GridFlags {
+    /// The first grid flag given, by name.
+    fn given(&self) -> Option<&'static str> {
+        if self.grid_res.is_some() {
+            Some("--grid-res")
+        } else if self.grid_density.is_some() {
+            Some("--grid-density")
+        } else {
+            self.grid_best.then_some("--grid-best")
+        }
+    }
+
+    fn choice(&self) -> GridChoice {
+        match (self.grid_res, self.grid_density) {
+            (Some(r), _) => GridChoice::Cells(r),
+            (None, Some(k)) => GridChoice::Density(k),
+            (None, None) if self.grid_best => GridChoice::Fastest,
+            (None, None) => GridChoice::Density(DEFAULT_DENSITY),
+        }
+    }
 }
 
 /// The construction methods.
@@ -46,6 +96,8 @@ enum Method {
     Sah,
     /// Kaplan's spatial median (method A).
     Median,
+    /// A uniform grid (method G), traversed by the 3D-DDA.
+    Grid,
 }
 
 /// The rope kinds.
@@ -68,36 +120,86 @@ enum OneTermination {
     Auto,
 }
 
+/// The name of a method on the command line.
+fn method_flag(m: Method) -> String {
+    format!("--method {}", m.to_possible_value().map_or("?".into(), |v| v.get_name().to_string()))
+}
+
 pub fn run(a: Args) -> Outcome {
+    match (a.method, a.grid.given()) {
+        (Method::Grid, _) => {
+            let tree_only = [("--ropes", a.ropes.is_some()), ("--termination", a.termination.is_some())];
+            if let Some((flag, _)) = tree_only.iter().find(|f| f.1) {
+                usage_error("build", format!("{flag} applies to trees, not to {}", method_flag(a.method)));
+            }
+        }
+        (m, Some(flag)) => {
+            usage_error("build", format!("{flag} applies to --method grid, not to {}", method_flag(m)))
+        }
+        _ => {}
+    }
     a.build.init_threads()?;
     let (scene, load_s) = stage(a.quiet, "loading the scene", || load_scene(&a.scene));
     let scene = scene?;
     println!("{}", describe(&scene));
-    let termination = match a.termination {
+    let built = if a.method == Method::Grid { build_grid(&a, &scene)? } else { build_tree(&a, &scene)? };
+    let times: Vec<String> = [("load", load_s)]
+        .into_iter()
+        .chain(built.times)
+        .map(|(stage, s)| format!("{stage} {:.1} ms", s * 1e3))
+        .collect();
+    println!("time: {}", times.join(", "));
+    let bytes = built.file.bytes().len();
+    println!(
+        "{}: {bytes} bytes, {:.1} bytes per primitive",
+        a.output.display(),
+        bytes as f64 / scene.len().max(1) as f64
+    );
+    print_sections(&built.file);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The file written, and the seconds each stage took.
+struct Built {
+    file: BspFile,
+    times: Vec<(&'static str, f64)>,
+}
+
+/// The name and version of this tool, for the build record.
+const TOOL: &str = concat!("bspc ", env!("CARGO_PKG_VERSION"));
+
+fn build_tree(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Error>> {
+    let termination = match a.termination.unwrap_or(OneTermination::Auto) {
         OneTermination::Paper => Termination::Paper,
         OneTermination::Auto => Termination::Auto,
     };
     let opts = a.build.sah(termination);
-    let tool = concat!("bspc ", env!("CARGO_PKG_VERSION"));
-    let (built, build_s) = stage(a.quiet, "building the tree", || match a.method {
-        Method::Sah => (sah::build(&scene.view(), &opts), BuildRecord::sah(&opts, scene.len(), tool)),
-        Method::Median => {
+    let (built, build_s) = stage(a.quiet, "building the tree", || {
+        if a.method == Method::Median {
             let m = MedianOptions::default();
-            (median::build(&scene.view(), &m), BuildRecord::median(&m, scene.len(), tool))
+            (median::build(&scene.view(), &m), BuildRecord::median(&m, scene.len(), TOOL))
+        } else {
+            (sah::build(&scene.view(), &opts), BuildRecord::sah(&opts, scene.len(), TOOL))
         }
     });
     let (mut bsp, record) = built;
-    let mode = match a.ropes {
+    let mode = match a.ropes.unwrap_or(RopeArg::Trees) {
         RopeArg::None => RopeMode::None,
         RopeArg::Ropes => RopeMode::Ropes,
         RopeArg::Trees => RopeMode::Trees,
     };
-    let ((), ropes_s) = stage(a.quiet, "adding ropes", || add_ropes(&mut bsp, mode));
+    let ropes = if a.clean { "clean and ropes" } else { "ropes" };
+    let (removed, ropes_s) = stage(a.quiet, "adding ropes", || {
+        let removed = a.clean.then(|| clean_bsp(&mut bsp, &scene.view()));
+        add_ropes(&mut bsp, mode);
+        removed
+    });
     let (written, write_s) =
-        stage(a.quiet, "writing", || file::write(&a.output, &Contents::of_tree(&scene, &bsp, &record)));
+        stage(a.quiet, "writing", || file::write(&a.output, &Contents::of_tree(scene, &bsp, &record)));
     written?;
     let f = file::open(&a.output)?;
-    let s = TreeStats::of_view(&f.tree().ok_or("the file written holds no tree")?, scene.len(), &opts.cost);
+    let v = f.tree().ok_or("the file written holds no tree")?;
+    let s = TreeStats::of_view(&v, scene.len(), &opts.cost);
     println!(
         "tree: {} nodes ({} interior), {} leaves ({} empty), depth {}, {} references ({:.3} per primitive), {mode:?} ropes",
         s.nodes,
@@ -108,21 +210,33 @@ pub fn run(a: Args) -> Outcome {
         s.refs,
         s.refs_per_primitive()
     );
-    println!(
-        "time: load {:.1} ms, build {:.1} ms, ropes {:.1} ms, write {:.1} ms",
-        load_s * 1e3,
-        build_s * 1e3,
-        ropes_s * 1e3,
-        write_s * 1e3
-    );
-    let bytes = f.bytes().len();
-    println!(
-        "{}: {bytes} bytes, {:.1} bytes per primitive",
-        a.output.display(),
-        bytes as f64 / scene.len().max(1) as f64
-    );
-    print_sections(&f);
-    Ok(ExitCode::SUCCESS)
+    if let Some(n) = removed {
+        println!("cleaning removed {n} references");
+    }
+    Ok(Built { file: f, times: vec![("build", build_s), (ropes, ropes_s), ("write", write_s)] })
+}
+
+fn build_grid(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Error>> {
+    let (built, build_s) = stage(a.quiet, "building the grid", || a.grid.choice().build(scene));
+    let (mut grid, density, how) = built?;
+    let (removed, clean_s) =
+        stage(a.quiet, "cleaning", || a.clean.then(|| clean_grid(&mut grid, &scene.view())));
+    let r = grid.header.resolution;
+    let record = BuildRecord::grid(r, density, scene.len(), TOOL);
+    let (written, write_s) =
+        stage(a.quiet, "writing", || file::write(&a.output, &Contents::of_grid(scene, &grid, &record)));
+    written?;
+    let f = file::open(&a.output)?;
+    println!("grid chosen: {how}, resolution {},{},{}", r[0], r[1], r[2]);
+    println!("{}", describe_grid(&f.grid().ok_or("the file written holds no grid")?));
+    if let Some(n) = removed {
+        println!("cleaning removed {n} references");
+    }
+    let mut times = vec![("build", build_s), ("write", write_s)];
+    if a.clean {
+        times.insert(1, ("clean", clean_s));
+    }
+    Ok(Built { file: f, times })
 }
 
 /// Runs `f`, with a spinner on stderr if it takes longer than a moment (and

@@ -1,12 +1,12 @@
 //! `bspc check`: every traversal against brute force, ray for ray.
 
 use crate::methods::{GridArgs, check_all};
-use crate::options::{BuildArgs, Outcome, TerminationArg, describe, is_bsp, load_scene};
+use crate::options::{BuildArgs, Outcome, TerminationArg, describe, describe_grid, is_bsp, load_scene};
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
 use ropebsp::build::{ropes::add_ropes, sah};
 use ropebsp::check::{Workload, check};
-use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
+use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
 use ropebsp::view::RopeMode;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -80,6 +80,19 @@ pub fn run(a: Args) -> Outcome {
         if v.rope_mode != RopeMode::None {
             tracers.push(Box::new(RopeTracer(v)));
         }
+        for tracer in &tracers {
+            failed |= report(tracer.as_ref(), "file", &work);
+        }
+    }
+    if let Some(v) = file.as_ref().and_then(|f| f.grid()) {
+        // Method G, without and with each kind of mailbox.
+        println!("{} (file)", describe_grid(&v));
+        print_header();
+        let tracers: Vec<Box<dyn Tracer + '_>> = vec![
+            Box::new(GridTracer(v)),
+            Box::new(Mailboxed::new(GridTracer(v), MailboxKind::Hashed)),
+            Box::new(Mailboxed::new(GridTracer(v), MailboxKind::Stamps)),
+        ];
         for tracer in &tracers {
             failed |= report(tracer.as_ref(), "file", &work);
         }

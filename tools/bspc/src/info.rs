@@ -1,9 +1,12 @@
 //! `bspc info`: what a `.bsp` file holds and how it was made (`format/SPEC.md`).
 
-use crate::options::{Outcome, describe_geometry};
+use crate::options::{Outcome, describe_geometry, describe_grid};
 use clap::Args as ClapArgs;
-use ropebsp::build::{CostModel, stats::TreeStats};
+use ropebsp::build::CostModel;
+use ropebsp::build::stats::{CellStats, TreeStats};
 use ropebsp::file::{self, BspFile, SectionKind};
+use ropebsp::layout::BuildRecord;
+use ropebsp::view::RopeMode;
 use std::fmt::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -34,8 +37,8 @@ pub fn run(a: Args) -> Outcome {
     let tree = f.tree_record();
     let build = f.build_record();
     let cost = build.map_or(CostModel::default(), |b| b.cost());
-    let v = f.tree().ok_or("the file holds no tree")?;
-    let s = TreeStats::of_view(&v, g.len(), &cost);
+    let tree_stats = f.tree().map(|v| TreeStats::of_view(&v, g.len(), &cost));
+    let grid = f.grid();
     let gbps = |secs: f64| f.bytes().len() as f64 / secs.max(1e-9) / 1e9;
     if a.json {
         let mut o = Json::default();
@@ -52,7 +55,8 @@ pub fn run(a: Args) -> Outcome {
         o.raw("materials", f.materials().len().to_string());
         o.raw("camera", f.camera().is_some().to_string());
         o.raw("bounds", format!("[{:?}, {:?}]", tree.bounds.min, tree.bounds.max));
-        o.str("rope_mode", &format!("{:?}", v.rope_mode).to_lowercase());
+        let rope_mode = f.tree().map_or(RopeMode::None, |v| v.rope_mode);
+        o.str("rope_mode", &format!("{rope_mode:?}").to_lowercase());
         if let Some(b) = build {
             let mut r = Json::default();
             r.str("method", b.method_name());
@@ -63,6 +67,10 @@ pub fn run(a: Args) -> Outcome {
             r.raw("max_depth", b.max_depth.to_string());
             r.raw("leaf_size", b.leaf_size.to_string());
             r.raw("primitives", b.primitives.to_string());
+            if let Some((res, density)) = b.grid_parameters() {
+                r.raw("grid_resolution", format!("{res:?}"));
+                r.raw("grid_density", density.map_or("null".into(), number));
+            }
             r.str("tool", &b.tool_name());
             o.raw("build", r.finish());
         }
@@ -79,16 +87,33 @@ pub fn run(a: Args) -> Outcome {
             })
             .collect();
         o.raw("sections", format!("[{}]", sections.join(", ")));
-        let mut t = Json::default();
-        t.raw("nodes", s.nodes.to_string());
-        t.raw("leaves", s.leaves.to_string());
-        t.raw("empty_leaves", s.empty_leaves.to_string());
-        t.raw("depth", s.depth.to_string());
-        t.raw("references", s.refs.to_string());
-        t.raw("sah_cost", format!("{:.6}", s.sah_cost));
-        t.raw("neighbours_per_face", format!("{:.6}", s.neighbours_per_face()));
-        t.raw("rope_tree_interior", s.rope_tree_interior.to_string());
-        o.raw("tree", t.finish());
+        let tree_json = tree_stats.as_ref().map_or("null".into(), |s| {
+            let mut t = Json::default();
+            t.raw("nodes", s.nodes.to_string());
+            t.raw("leaves", s.leaves.to_string());
+            t.raw("empty_leaves", s.empty_leaves.to_string());
+            t.raw("depth", s.depth.to_string());
+            t.raw("references", s.refs.to_string());
+            t.raw("sah_cost", format!("{:.6}", s.sah_cost));
+            t.raw("neighbours_per_face", format!("{:.6}", s.neighbours_per_face()));
+            t.raw("rope_tree_interior", s.rope_tree_interior.to_string());
+            t.finish()
+        });
+        o.raw("tree", tree_json);
+        let grid_json = grid.as_ref().map_or("null".into(), |v| {
+            let h = v.header;
+            let s = CellStats::of_grid(v);
+            let mut j = Json::default();
+            j.raw("resolution", format!("{:?}", h.resolution));
+            j.raw("min", format!("{:?}", h.min));
+            j.raw("max", format!("{:?}", h.max));
+            j.raw("cell_size", format!("{:?}", h.cell_size));
+            j.raw("cells", s.cells.to_string());
+            j.raw("empty_cells", s.empty_cells.to_string());
+            j.raw("references", s.refs.to_string());
+            j.finish()
+        });
+        o.raw("grid", grid_json);
         o.raw("open_seconds", format!("{open_s:.6}"));
         if let Some(r) = &verified {
             o.raw("checksums_ok", r.is_ok().to_string());
@@ -119,35 +144,54 @@ pub fn run(a: Args) -> Outcome {
             if f.camera().is_some() { "a camera" } else { "no camera" }
         );
         match build {
-            Some(b) => println!(
-                "built by {}: method {}, termination {} (depth bound {}, leaf size {}), T_T {} T_i {} T_P {}, {} primitives",
-                b.tool_name(),
-                b.method_name(),
-                b.termination_name(),
-                b.max_depth,
-                b.leaf_size,
-                b.cost_traversal,
-                b.cost_intersection,
-                b.cost_parent,
-                b.primitives
-            ),
+            Some(b) => {
+                let mut line = format!("built by {}: method {}", b.tool_name(), b.method_name());
+                if b.method != BuildRecord::GRID {
+                    line += &format!(
+                        ", termination {} (depth bound {}, leaf size {}), T_T {} T_i {} T_P {}",
+                        b.termination_name(),
+                        b.max_depth,
+                        b.leaf_size,
+                        b.cost_traversal,
+                        b.cost_intersection,
+                        b.cost_parent,
+                    );
+                }
+                if let Some((r, density)) = b.grid_parameters() {
+                    line += &format!(", grid resolution {},{},{}", r[0], r[1], r[2]);
+                    if let Some(k) = density {
+                        line += &format!(" from density K = {k}");
+                    }
+                }
+                println!("{line}, {} primitives", b.primitives);
+            }
             None => println!("no build record"),
         }
-        println!(
-            "tree: {} nodes ({} interior), {} leaves ({} empty), depth {}, {} references ({:.3} per primitive), \
-             SAH cost {:.3}, {:?} ropes, {:.3} neighbours per face, {} interior rope-tree nodes",
-            s.nodes,
-            s.nodes - s.leaves,
-            s.leaves,
-            s.empty_leaves,
-            s.depth,
-            s.refs,
-            s.refs_per_primitive(),
-            s.sah_cost,
-            v.rope_mode,
-            s.neighbours_per_face(),
-            s.rope_tree_interior
-        );
+        if let (Some(s), Some(v)) = (&tree_stats, f.tree()) {
+            println!(
+                "tree: {} nodes ({} interior), {} leaves ({} empty), depth {}, {} references ({:.3} per primitive), \
+                 SAH cost {:.3}, {:?} ropes, {:.3} neighbours per face, {} interior rope-tree nodes",
+                s.nodes,
+                s.nodes - s.leaves,
+                s.leaves,
+                s.empty_leaves,
+                s.depth,
+                s.refs,
+                s.refs_per_primitive(),
+                s.sah_cost,
+                v.rope_mode,
+                s.neighbours_per_face(),
+                s.rope_tree_interior
+            );
+        }
+        if let Some(v) = &grid {
+            let h = v.header;
+            println!("{}", describe_grid(v));
+            println!(
+                "grid box ({:.4}, {:.4}, {:.4}) .. ({:.4}, {:.4}, {:.4})",
+                h.min[0], h.min[1], h.min[2], h.max[0], h.max[1], h.max[2]
+            );
+        }
         print_sections(&f);
         if let Some(r) = &verified {
             match r {

@@ -4,10 +4,10 @@
 //! and `bspc stats`.
 
 use crate::check::{print_header, report};
-use crate::options::{BuildArgs, Outcome};
+use crate::options::{BuildArgs, Outcome, parse_resolution};
 use clap::Args as ClapArgs;
 use ropebsp::build::clean::{clean_bsp, clean_grid};
-use ropebsp::build::grid::{self, DENSITIES, Grid, Resolution};
+use ropebsp::build::grid::{self, DENSITIES, Grid, GridError, Resolution};
 use ropebsp::build::stats::{CellStats, TreeStats};
 use ropebsp::build::{Bsp, Termination, median, ropes::add_ropes, sah};
 use ropebsp::check::{Workload, camera_of};
@@ -25,17 +25,41 @@ pub struct GridArgs {
     /// Grid of about K · N cells (default: the fastest of K = 1, 2, 4 … 32 on 65 × 65 eye rays).
     #[arg(long, value_name = "K")]
     pub grid_density: Option<f32>,
-    /// Grid of X × Y × Z cells, written XxYxZ.
-    #[arg(long, value_name = "XxYxZ", value_parser = parse_resolution, conflicts_with = "grid_density")]
-    pub grid_resolution: Option<[u32; 3]>,
+    /// Grid of X × Y × Z cells, written X,Y,Z.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_resolution, conflicts_with = "grid_density", alias = "grid-resolution")]
+    pub grid_res: Option<[u32; 3]>,
 }
 
-fn parse_resolution(s: &str) -> Result<[u32; 3], String> {
-    let parts: Vec<&str> = s.split(['x', 'X', '*']).collect();
-    let bad = || format!("`{s}` is not a resolution such as 64x64x32");
-    let [x, y, z] = parts[..] else { return Err(bad()) };
-    let n = |p: &str| p.trim().parse::<u32>().map_err(|_| bad());
-    Ok([n(x)?, n(y)?, n(z)?])
+/// How the resolution of a grid is chosen.
+#[derive(Clone, Copy, Debug)]
+pub enum GridChoice {
+    /// Cells per axis.
+    Cells([u32; 3]),
+    /// About K · N cells.
+    Density(f32),
+    /// The fastest of [`DENSITIES`] on the scene's 65 × 65 eye rays (section 6:
+    /// the paper chose each grid by measurement).
+    Fastest,
+}
+
+impl GridChoice {
+    /// Builds the grid over `scene`: the grid, the density its resolution came
+    /// from, and how it was chosen, in words.
+    pub fn build(self, scene: &Scene) -> Result<(Grid, Option<f32>, String), GridError> {
+        let g = scene.view();
+        Ok(match self {
+            GridChoice::Cells(r) => (grid::build(&g, Resolution::Cells(r))?, None, "as given".to_string()),
+            GridChoice::Density(k) => {
+                (grid::build(&g, Resolution::Density(k))?, Some(k), format!("density K = {k}"))
+            }
+            GridChoice::Fastest => {
+                let rays = eye_rays(&camera_of(scene), 64);
+                let (grid, k) = grid::best(&g, &rays, &DENSITIES)?;
+                let how = format!("fastest density K = {k} of {DENSITIES:?} on {} eye rays", rays.len());
+                (grid, Some(k), how)
+            }
+        })
+    }
 }
 
 /// Every structure of Table 2, built over one scene.
@@ -67,15 +91,12 @@ impl Methods {
         let b = sah::build(&g, &build.sah(Termination::Paper));
         let tb = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let (grid, grid_choice) = match (grid_args.grid_resolution, grid_args.grid_density) {
-            (Some(r), _) => (grid::build(&g, Resolution::Cells(r))?, "as given".to_string()),
-            (None, Some(k)) => (grid::build(&g, Resolution::Density(k))?, format!("density K = {k}")),
-            (None, None) => {
-                let rays = eye_rays(&camera_of(scene), 64);
-                let (grid, k) = grid::best(&g, &rays, &DENSITIES)?;
-                (grid, format!("fastest density K = {k} of {DENSITIES:?}"))
-            }
+        let choice = match (grid_args.grid_res, grid_args.grid_density) {
+            (Some(r), _) => GridChoice::Cells(r),
+            (None, Some(k)) => GridChoice::Density(k),
+            (None, None) => GridChoice::Fastest,
         };
+        let (grid, _, grid_choice) = choice.build(scene)?;
         let tg = t.elapsed().as_secs_f64();
         let mut bc = b.clone();
         let removed_b = clean_bsp(&mut bc, &g);

@@ -1,10 +1,13 @@
-//! Options shared by the subcommands: how to build a tree.
+//! Options shared by the subcommands: how to build a tree, a grid's resolution.
 
-use clap::{Args, ValueEnum};
+use clap::{Args, CommandFactory, ValueEnum, error::ErrorKind};
+use ropebsp::build::stats::CellStats;
 use ropebsp::build::{CostModel, Termination, sah::SahOptions};
 use ropebsp::geom::GeometryView;
 use ropebsp::scene::Scene;
+use ropebsp::view::GridView;
 use std::error::Error;
+use std::fmt::Display;
 
 /// The result of a subcommand: an exit code, or an error to print.
 pub type Outcome = Result<std::process::ExitCode, Box<dyn Error>>;
@@ -122,5 +125,46 @@ pub fn describe_geometry(name: &str, g: &GeometryView<'_>) -> String {
         b.max.x,
         b.max.y,
         b.max.z
+    )
+}
+
+/// A grid resolution on the command line: `X,Y,Z` (or `XxYxZ`, `X*Y*Z`).
+pub fn parse_resolution(s: &str) -> Result<[u32; 3], String> {
+    let parts: Vec<&str> = s.split([',', 'x', 'X', '*']).collect();
+    let bad = || format!("`{s}` is not a resolution such as 64,64,32");
+    let [x, y, z] = parts[..] else { return Err(bad()) };
+    let n = |p: &str| p.trim().parse::<u32>().map_err(|_| bad());
+    Ok([n(x)?, n(y)?, n(z)?])
+}
+
+/// Stops with a usage error of the subcommand `name`, as clap reports its own
+/// (exit code 2).
+pub fn usage_error(name: &str, message: impl Display) -> ! {
+    let mut cli = crate::Cli::command();
+    let error = match cli.find_subcommand(name).cloned() {
+        Some(sub) => sub.bin_name(format!("bspc {name}")).error(ErrorKind::ArgumentConflict, message),
+        None => cli.error(ErrorKind::ArgumentConflict, message),
+    };
+    error.exit()
+}
+
+/// One line about a grid: resolution, cell size, cells, empty cells, references.
+pub fn describe_grid(g: &GridView<'_>) -> String {
+    let h = g.header;
+    let s = CellStats::of_grid(g);
+    format!(
+        "grid: {}x{}x{} cells of {:.4} x {:.4} x {:.4}, {} cells ({} empty, {:.1}%), {} references \
+         ({:.3} per primitive)",
+        h.resolution[0],
+        h.resolution[1],
+        h.resolution[2],
+        h.cell_size[0],
+        h.cell_size[1],
+        h.cell_size[2],
+        s.cells,
+        s.empty_cells,
+        s.retnc(),
+        s.refs,
+        s.refs as f64 / s.primitives.max(1) as f64
     )
 }

@@ -4,9 +4,9 @@ use crate::info::print_sections;
 use crate::methods::{GridArgs, print_stats as print_method_stats};
 use crate::options::{BuildArgs, Outcome, TerminationArg, describe, describe_geometry, is_bsp, load_scene};
 use clap::Args as ClapArgs;
-use ropebsp::build::stats::TreeStats;
+use ropebsp::build::stats::{CellStats, TreeStats};
 use ropebsp::build::{ropes::add_ropes, sah};
-use ropebsp::view::RopeMode;
+use ropebsp::view::{GridView, RopeMode};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -32,12 +32,16 @@ pub fn run(a: Args) -> Outcome {
     a.build.init_threads()?;
     if is_bsp(&a.scene) {
         let f = ropebsp::file::open(&a.scene)?;
-        let v = f.tree().ok_or("the file holds no tree")?;
-        println!("{}", describe_geometry(&a.scene, &v.geometry));
-        let cost = f.build_record().map_or(a.build.cost(), |b| b.cost());
-        let s = TreeStats::of_view(&v, v.geometry.len(), &cost);
-        println!("file ({:?} ropes):", v.rope_mode);
-        print_stats(&s);
+        println!("{}", describe_geometry(&a.scene, &f.geometry()));
+        if let Some(v) = f.tree() {
+            let cost = f.build_record().map_or(a.build.cost(), |b| b.cost());
+            let s = TreeStats::of_view(&v, v.geometry.len(), &cost);
+            println!("file ({:?} ropes):", v.rope_mode);
+            print_stats(&s);
+        }
+        if let Some(g) = f.grid() {
+            print_grid_stats(&g);
+        }
         print_sections(&f);
         return Ok(ExitCode::SUCCESS);
     }
@@ -90,4 +94,17 @@ fn print_stats(s: &TreeStats) {
         s.rope_tree_interior,
         s.rope_tree_ratio()
     );
+}
+
+/// The structure numbers of a grid (method G), as the columns of Table 2.
+fn print_grid_stats(g: &GridView<'_>) {
+    let h = g.header;
+    let s = CellStats::of_grid(g);
+    println!("file (uniform grid):");
+    println!("  resolution       {}x{}x{}", h.resolution[0], h.resolution[1], h.resolution[2]);
+    println!("  cell size        {} x {} x {}", h.cell_size[0], h.cell_size[1], h.cell_size[2]);
+    println!("  box              {:?} .. {:?}", h.min, h.max);
+    println!("  cells (NC)       {} ({} empty, {:.1}%)", s.cells, s.empty_cells, s.retnc());
+    println!("  references       {} ({:.3} per primitive)", s.refs, s.nadc() + 1.0);
+    println!("  per full cell    {:.2} primitives (NAOIFC)", s.naoifc());
 }

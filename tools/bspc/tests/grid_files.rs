@@ -1,0 +1,120 @@
+//! `bspc build --method grid` and the commands that read its files: `info`, `check`
+//! and `stats`; flags that do not go together are usage errors; a corrupt grid
+//! file is refused with the section and element at fault.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn bspc(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs")
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+/// A fresh folder under the target directory.
+fn tempdir(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("bspc-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn grid_files_are_built_described_and_checked() {
+    let dir = tempdir("grid");
+    let out = dir.join("balls.bsp");
+    let path = out.to_str().unwrap();
+    let built =
+        bspc(&["build", "spd:balls:2", "-o", path, "--method", "grid", "--grid-res", "9,9,2", "--clean"]);
+    assert!(built.status.success(), "{}", text(&built));
+    let t = text(&built);
+    assert!(t.contains("grid chosen: as given, resolution 9,9,2"), "{t}");
+    assert!(t.contains("grid: 9x9x2 cells") && t.contains("cleaning removed"), "{t}");
+
+    let info = bspc(&["info", path, "--json", "--verify"]);
+    assert!(info.status.success(), "{}", text(&info));
+    let t = text(&info);
+    assert!(t.contains("\"version\": \"1.1\"") && t.contains("\"tree\": null"), "{t}");
+    assert!(t.contains("\"method\": \"grid\"") && t.contains("\"grid_resolution\": [9, 9, 2]"), "{t}");
+    assert!(
+        t.contains("\"grid\": {\"resolution\": [9, 9, 2]") && t.contains("\"checksums_ok\": true"),
+        "{t}"
+    );
+
+    let check = bspc(&["check", path, "--size", "16", "--rays", "500", "--sah-only", "--quiet"]);
+    assert!(check.status.success(), "{}", text(&check));
+    let t = text(&check);
+    assert_eq!(t.lines().filter(|l| l.starts_with("grid") && l.contains("/file")).count(), 12, "{t}");
+    assert!(t.contains("all methods agree with brute force"), "{t}");
+
+    let stats = bspc(&["stats", path]);
+    assert!(stats.status.success(), "{}", text(&stats));
+    assert!(text(&stats).contains("resolution       9x9x2"), "{}", text(&stats));
+
+    // The default density, and the fastest one, with the density in the build record.
+    for (flags, density) in [(&[][..], "\"grid_density\": 8"), (&["--grid-best"][..], "\"grid_density\": ")] {
+        let mut args = vec!["build", "spd:tetra:3", "-o", path, "--method", "grid", "--quiet"];
+        args.extend_from_slice(flags);
+        let built = bspc(&args);
+        assert!(built.status.success(), "{}", text(&built));
+        let t = text(&bspc(&["info", path, "--json"]));
+        assert!(t.contains(density) && !t.contains("\"grid_density\": null"), "{t}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn flags_that_do_not_go_together_are_usage_errors() {
+    let dir = tempdir("flags");
+    let out = dir.join("x.bsp");
+    let path = out.to_str().unwrap();
+    for (args, says) in [
+        (
+            &["--method", "sah", "--grid-res", "4,4,4"][..],
+            "--grid-res applies to --method grid, not to --method sah",
+        ),
+        (&["--grid-best"][..], "--grid-best applies to --method grid"),
+        (&["--method", "median", "--grid-density", "2"][..], "--grid-density applies to --method grid"),
+        (&["--method", "grid", "--ropes", "none"][..], "--ropes applies to trees, not to --method grid"),
+        (&["--method", "grid", "--termination", "paper"][..], "--termination applies to trees"),
+        (&["--method", "grid", "--grid-res", "4,4,4", "--grid-best"][..], "cannot be used with"),
+        (&["--method", "grid", "--grid-res", "4,4"][..], "is not a resolution such as 64,64,32"),
+    ] {
+        let mut all = vec!["build", "spd:tetra:2", "-o", path];
+        all.extend_from_slice(args);
+        let o = bspc(&all);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(text(&o).contains(says), "{args:?}: {}", text(&o));
+        // clap's own value errors show no usage line; the combinations do.
+        assert!(says.contains("resolution") || text(&o).contains("Usage: bspc build"), "{}", text(&o));
+        assert!(!out.exists(), "{args:?} wrote a file");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_corrupt_grid_file_is_refused_by_name() {
+    let dir = tempdir("corrupt");
+    let out = dir.join("g.bsp");
+    let path = out.to_str().unwrap();
+    let built =
+        bspc(&["build", "spd:tetra:2", "-o", path, "--method", "grid", "--grid-res", "3,3,3", "--quiet"]);
+    assert!(built.status.success(), "{}", text(&built));
+    // The first cell start, from the section table's entry of kind 65.
+    let mut bytes = std::fs::read(&out).unwrap();
+    let n = u32::from_le_bytes(bytes[20..24].try_into().unwrap()) as usize;
+    let entry = (0..n).map(|i| 64 + 40 * i).find(|&e| bytes[e..e + 4] == 65u32.to_le_bytes()).unwrap();
+    let offset = u64::from_le_bytes(bytes[entry + 16..entry + 24].try_into().unwrap()) as usize;
+    bytes[offset..offset + 4].copy_from_slice(&7u32.to_le_bytes());
+    std::fs::write(&out, &bytes).unwrap();
+    let o = bspc(&["info", path]);
+    assert_eq!(o.status.code(), Some(2));
+    let t = text(&o);
+    assert!(
+        t.contains("grid cell starts section (kind 65): element 0: the first cell starts at 7, not 0"),
+        "{t}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
