@@ -191,6 +191,27 @@ fn a_file_with_neither_is_refused() {
     assert!(message.contains("nodes section (kind 2)") && message.contains("grid header section (kind 64)"));
 }
 
+#[test]
+fn a_1_0_build_record_has_no_grid_fields() {
+    // A 1.0 writer could fill all 32 bytes of the tool name; bytes 48..64 are the
+    // grid fields of 1.1 and must not read as a grid in a 1.0 file.
+    let scene = spd::generate("tetra", 2).unwrap();
+    let bsp = sah::build(&scene.view(), &Default::default());
+    let rec = BuildRecord::sah(&Default::default(), scene.len(), "test");
+    let mut bytes = file::to_bytes(&Contents::of_tree(&scene, &bsp, &rec)).unwrap();
+    let f = BspFile::from_bytes(&bytes).unwrap();
+    assert_eq!(f.header().minor, 0);
+    let at = f.sections().find(|e| e.kind == 36).unwrap().offset as usize;
+    bytes[at + 32..at + 64].copy_from_slice(b"a tool of 1.0 with a long name..");
+    let f = BspFile::from_bytes(&bytes).unwrap();
+    let record = f.build_record().unwrap();
+    assert_eq!(record.grid_parameters(), None);
+    assert_eq!(record.tool_name(), "a tool of 1.0 wi");
+    // The same bytes in a 1.1 file are grid fields.
+    bytes[10..12].copy_from_slice(&1u16.to_le_bytes());
+    assert!(BspFile::from_bytes(&bytes).unwrap().build_record().unwrap().grid_parameters().is_some());
+}
+
 /// A fresh folder under the target directory.
 fn tempdir(name: &str) -> std::path::PathBuf {
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("file_grid-{name}"));

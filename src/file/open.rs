@@ -157,9 +157,15 @@ impl BspFile {
         self.slice::<Camera>(SectionKind::CAMERA).first().copied()
     }
 
-    /// How the tree or the grid was built, if the file says.
+    /// How the tree or the grid was built, if the file says. In a 1.0 file the
+    /// grid fields are the rest of a tool name of up to 32 bytes: they read as
+    /// zero, and the name as its first 16 bytes.
     pub fn build_record(&self) -> Option<BuildRecord> {
-        self.slice::<BuildRecord>(SectionKind::BUILD).first().copied()
+        let record = self.slice::<BuildRecord>(SectionKind::BUILD).first().copied()?;
+        Some(match self.header.minor {
+            0 => BuildRecord { grid_resolution: [0; 3], grid_density: 0.0, ..record },
+            _ => record,
+        })
     }
 
     /// The tree record: scene box, rope mode, background (in every file).
