@@ -58,7 +58,9 @@ impl<'a> BspView<'a> {
 ///
 /// `cell_start` has one entry per cell and one more: the references of cell `i`
 /// are `refs[cell_start[i] .. cell_start[i + 1]]`, sorted by primitive index. The
-/// entries never decrease and the last is `refs.len()`.
+/// entries start at 0, never decrease and the last is `refs.len()`; every reference
+/// is below the primitive count. `file::open` checks these invariants, and the
+/// header's, for untrusted files.
 #[derive(Clone, Copy, Debug)]
 pub struct GridView<'a> {
     /// Box, resolution and cell size.

@@ -10,6 +10,10 @@
 //! tests the cells on both sides; the entry cell on a moving axis is the one the
 //! ray could be in first. Cells are closed, so every point of the ray lies in a
 //! tested cell, and every primitive whose box holds it is referenced there.
+//!
+//! Each step moves one cell along one axis, never back, so a walk takes fewer than
+//! `nx + ny + nz` steps, and a step budget of that size stops it in any case: over
+//! a built grid or one that `file::open` accepted, it always ends.
 
 use super::mailbox::TraverseMailbox;
 use super::rope::{TraceError, Traced};
