@@ -110,6 +110,14 @@ packed! {
 }
 
 impl GridHeader {
+    /// The header of a grid over the box `min ..= max` with `resolution` cells per
+    /// axis: its cell size is `(max − min) / resolution`, computed here for the
+    /// builder and for `file::open`, which refuses any other.
+    pub fn new(min: [f32; 3], max: [f32; 3], resolution: [u32; 3]) -> GridHeader {
+        let cell_size = std::array::from_fn(|a| (max[a] - min[a]) / resolution[a] as f32);
+        GridHeader { min, max, resolution, cell_size }
+    }
+
     /// The number of cells.
     pub fn cells(&self) -> usize {
         self.resolution.iter().map(|&n| n as usize).product()
@@ -336,10 +344,11 @@ packed! {
 }
 
 packed! {
-    /// The tree record (`format/SPEC.md`, section kind 1): what the arrays alone do
-    /// not say.
+    /// The tree record (`format/SPEC.md`, section kind 1), in every file: what the
+    /// arrays alone do not say. A file without a tree has rope mode 0 and the
+    /// grid's box here.
     pub struct TreeRecord {
-        /// The box of the root cell.
+        /// The box of the root cell (of the grid, in a file without a tree).
         pub bounds: PackedAabb,
         /// What indirect ropes point to: 0 no ropes, 1 BSP nodes, 2 rope-tree roots.
         pub rope_mode: u32,
@@ -349,10 +358,11 @@ packed! {
 }
 
 packed! {
-    /// How a tree was built (`format/SPEC.md`, section kind 36). It holds no time
-    /// or date, so that the same input always gives the same file.
+    /// How the file's tree or grid was built (`format/SPEC.md`, section kind 36).
+    /// It holds no time or date, so that the same input always gives the same file.
     pub struct BuildRecord {
-        /// 1: surface-area heuristic (method B); 2: spatial median (method A).
+        /// 1: surface-area heuristic (method B); 2: spatial median (method A);
+        /// 3: uniform grid (method G), in a file without a tree.
         pub method: u32,
         /// 1: the paper's termination; 2: automatic.
         pub termination: u32,
@@ -368,8 +378,14 @@ packed! {
         pub primitives: u32,
         /// The largest primitive count that always made a leaf.
         pub leaf_size: u32,
-        /// The name and version of the writing tool, UTF-8, zero-padded.
-        pub tool: [u8; 32],
+        /// The name and version of the writing tool, UTF-8, at most 15 bytes,
+        /// zero-padded.
+        pub tool: [u8; 16],
+        /// The grid's cells per axis; zero without a grid.
+        pub grid_resolution: [u32; 3],
+        /// The density K the grid's resolution came from (about K · N cells),
+        /// given or chosen as the fastest; zero when the cells were given.
+        pub grid_density: f32,
     }
 }
 
