@@ -2,9 +2,10 @@
 //! primitive finds a point inside the box: random boxes and primitives, boxes that
 //! touch a primitive only at a point or along an edge, thin cones through box
 //! corners. And they are not vacuous: they reject boxes the primitive misses.
+//! The clipped boxes of perfect splits hold every sampled point inside the box.
 
 use glam::Vec3;
-use ropebsp::geom::overlap::overlaps;
+use ropebsp::geom::overlap::{clipped_bounds, overlaps};
 use ropebsp::geom::{Aabb, GeometryView, Ray};
 use ropebsp::layout::{Cone, Sphere};
 use ropebsp::rays::Rng;
@@ -100,8 +101,15 @@ fn check(scene: &Scene, boxes: &[Aabb]) -> usize {
         let pts = samples(&g, id);
         for b in boxes {
             let meets = overlaps(&g, id, b);
-            if let Some(p) = pts.iter().find(|p| b.contains(**p)) {
+            let (clipped, whole) = (clipped_bounds(&g, id, b), g.bounds(id));
+            for p in pts.iter().filter(|p| b.contains(**p)) {
                 assert!(meets, "primitive {id} ({:?}) misses {b:?}, but {p} on it is inside", g.locate(id));
+                // A sample outside the primitive's own box is off it by rounding.
+                assert!(
+                    clipped.is_some_and(|c| c.contains(*p)) || !whole.contains(*p),
+                    "primitive {id} ({:?}) clipped to {b:?} is {clipped:?}, without {p} on it",
+                    g.locate(id)
+                );
             }
             rejected += usize::from(!meets);
         }

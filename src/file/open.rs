@@ -421,6 +421,30 @@ pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
         return Err(FileError::NoStructure);
     }
     let leaves = p.leaves.len() as u64;
+    // The rope-tree nodes, often the largest array, are checked on a second thread;
+    // an error found before them in this order is reported first.
+    let (rope_nodes, before) = rayon::join(
+        || check_nodes(SectionKind::ROPE_NODES, p.rope_nodes, leaves, true),
+        || check_before_rope_nodes(p, mode, leaves),
+    );
+    let prims = before?;
+    rope_nodes?;
+    let grid = check_grid(p.grid_headers, p.cell_start, p.cell_refs, prims)?;
+
+    if !p.material_of.is_empty() && p.material_of.len() as u64 != prims {
+        let message = format!("{} entries for {prims} primitives", p.material_of.len());
+        return Err(FileError::value(data(SectionKind::MATERIAL_OF), 0, message));
+    }
+    if let Some(i) = first_at_least(p.material_of, p.materials as u64) {
+        return Err(bad_index(SectionKind::MATERIAL_OF, i, p.material_of[i] as u64, p.materials as u64));
+    }
+    Ok(Checked { tree, rope_mode: mode, grid })
+}
+
+/// The checks of [`check`] before the rope-tree nodes: the BSP nodes, leaves,
+/// references, polygons, ropes and leaf boxes. Returns the primitive count.
+fn check_before_rope_nodes(p: &Parts<'_>, mode: RopeMode, leaves: u64) -> Result<u64, FileError> {
+    let data = Section::Data;
     check_nodes(SectionKind::NODES, p.nodes, leaves, false)?;
 
     let refs = p.refs.len() as u64;
@@ -498,17 +522,7 @@ pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
         let message = format!("the cell box {:?} is not finite and ordered", p.leaf_boxes[i]);
         return Err(FileError::value(data(SectionKind::LEAF_BOXES), i as u64, message));
     }
-    check_nodes(SectionKind::ROPE_NODES, p.rope_nodes, leaves, true)?;
-    let grid = check_grid(p.grid_headers, p.cell_start, p.cell_refs, prims)?;
-
-    if !p.material_of.is_empty() && p.material_of.len() as u64 != prims {
-        let message = format!("{} entries for {prims} primitives", p.material_of.len());
-        return Err(FileError::value(data(SectionKind::MATERIAL_OF), 0, message));
-    }
-    if let Some(i) = first_at_least(p.material_of, p.materials as u64) {
-        return Err(bad_index(SectionKind::MATERIAL_OF, i, p.material_of[i] as u64, p.materials as u64));
-    }
-    Ok(Checked { tree, rope_mode: mode, grid })
+    Ok(prims)
 }
 
 /// Checks a uniform grid (`format/SPEC.md`, "What a reader checks"): one header,

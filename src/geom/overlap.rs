@@ -137,10 +137,11 @@ fn polygon_points(poly: &Polygon, vertices: &[[f32; 3]]) -> Option<(Vec<DVec3>, 
 
 /// The box of the part of primitive `id` inside the closed box `b`, for the
 /// "perfect splits" of Wald and Havran (2006): `None` when the primitive does not
-/// meet `b` (by [`overlaps`]). For a triangle or polygon, the bounds of its clip
-/// to `b` (Sutherland–Hodgman, against `b` inflated as [`overlaps`] inflates it),
-/// rounded outward; for a sphere, cone or degenerate primitive, its whole box.
-/// Never smaller than the part inside `b`, never larger than the whole box.
+/// meet `b`. For a triangle or polygon, the bounds of its clip to `b`
+/// (Sutherland–Hodgman, against `b` inflated as [`overlaps`] inflates it: an empty
+/// clip proves a miss), rounded outward; for a sphere, its whole box when
+/// [`sphere_overlaps`] says it meets `b`; for a cone or degenerate primitive, its
+/// whole box. Never smaller than the part inside `b`, never larger than the whole box.
 pub fn clipped_bounds(geometry: &GeometryView<'_>, id: u32, b: &Aabb) -> Option<Aabb> {
     let whole = geometry.bounds(id);
     let points = match geometry.locate(id) {
@@ -156,22 +157,22 @@ pub fn clipped_bounds(geometry: &GeometryView<'_>, id: u32, b: &Aabb) -> Option<
         (PrimKind::Sphere, _) => return overlaps(geometry, id, b).then_some(whole),
     };
     let Some(v) = points else { return Some(whole) };
-    if !overlaps(geometry, id, b) {
-        return None;
-    }
-    let clipped = clip(&v, &Cell::new(b, scale_of(&v)));
+    let cell = Cell::new(b, scale_of(&v));
+    let clipped = clip(&v, &cell);
     if clipped.is_empty() {
-        return Some(whole);
+        return None;
     }
     let (lo, hi) =
         clipped.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
-    // Rounded outward to `f32`.
+    // Widened by the cell's margin (points within rounding of the surface), then
+    // rounded outward to `f32`.
+    let margin = cell.hi - b.max.as_dvec3();
     let out = |x: f64, dir: f32| {
         let f = x as f32;
         f + dir * (f.abs() * f32::EPSILON + f32::MIN_POSITIVE)
     };
-    let lo = glam::Vec3::from_array(lo.to_array().map(|x| out(x, -1.0)));
-    let hi = glam::Vec3::from_array(hi.to_array().map(|x| out(x, 1.0)));
+    let lo = glam::Vec3::from_array((lo - margin).to_array().map(|x| out(x, -1.0)));
+    let hi = glam::Vec3::from_array((hi + margin).to_array().map(|x| out(x, 1.0)));
     Some(Aabb::new(lo, hi).intersection(whole))
 }
 

@@ -5,9 +5,11 @@
 use crate::options::{Outcome, TreeArgs, describe, load_scene};
 use clap::Args as ClapArgs;
 use rayon::prelude::*;
-use ropebsp::build::{Bsp, Termination, ropes::add_ropes, sah};
+use ropebsp::build::{Bsp, Termination, ropes::add_ropes, sah, sah::SahOptions};
 use ropebsp::check::{camera_of, lights_of, ray_bounds};
+use ropebsp::file::{self, Contents};
 use ropebsp::geom::{GeometryView, Hit, Ray};
+use ropebsp::layout::BuildRecord;
 use ropebsp::rays::{eye_rays, random_rays};
 use ropebsp::scene::Scene;
 use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
@@ -87,6 +89,8 @@ impl Rays {
 struct Subject<'a> {
     name: String,
     build_ms: f64,
+    /// Opening our file of the structure: mapping and checking, as a renderer loads it.
+    load_ms: Option<f64>,
     bytes: usize,
     geometry_bytes: usize,
     query: Box<dyn Query + 'a>,
@@ -138,6 +142,30 @@ fn trace(q: &dyn Query, rays: &Rays, kind: usize) -> usize {
             .map(|c| c.iter().filter(|r| q.closest(r, None).is_some()).count())
             .sum(),
     }
+}
+
+/// Writes `bsp` to a temporary file and times opening it (mapping and checking
+/// everything, as a renderer loads it): the median of `reps`, in milliseconds.
+fn load_ms(
+    scene: &Scene,
+    bsp: &Bsp,
+    opts: &SahOptions,
+    reps: usize,
+) -> Result<f64, Box<dyn std::error::Error>> {
+    let path = std::env::temp_dir().join(format!("bspc-bench-{}.bsp", std::process::id()));
+    let record = BuildRecord::sah(opts, scene.len(), concat!("bspc ", env!("CARGO_PKG_VERSION")));
+    file::write(&path, &Contents::of_tree(scene, bsp, &record))?;
+    let times: Result<Vec<f64>, file::FileError> = (0..reps.max(1))
+        .map(|_| {
+            let t = Instant::now();
+            file::open(&path).map(|f| {
+                std::hint::black_box(f.tree().is_some());
+                t.elapsed().as_secs_f64() * 1e3
+            })
+        })
+        .collect();
+    let _ = std::fs::remove_file(&path);
+    Ok(median(times?))
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -249,7 +277,14 @@ fn timed_build<'g, B, E: std::error::Error + 'static>(
     }
     let b = last.expect("at least one repetition");
     let (name, bytes, geometry_bytes) = info(&b);
-    Ok(Subject { name: name.to_string(), build_ms: median(times), bytes, geometry_bytes, query: wrap(b) })
+    Ok(Subject {
+        name: name.to_string(),
+        build_ms: median(times),
+        load_ms: None,
+        bytes,
+        geometry_bytes,
+        query: wrap(b),
+    })
 }
 
 pub fn run(a: Args) -> Outcome {
@@ -260,10 +295,13 @@ pub fn run(a: Args) -> Outcome {
         let ([base, ropes, trees], build_ms) = ours(&g, &a);
         let rays = Rays::new(&scene, &RopeTracer(trees.view(g)), a.size, a.rays);
         let geo = g.bytes();
+        let opts = a.build.sah(Termination::Auto);
+        let load = |bsp: &Bsp| load_ms(&scene, bsp, &opts, a.reps);
         let mut subjects = vec![
             Subject {
                 name: "stack".into(),
                 build_ms: build_ms[0],
+                load_ms: Some(load(&base)?),
                 bytes: base.bytes(),
                 geometry_bytes: 0,
                 query: Box::new(StackTracer(base.view(g))),
@@ -271,6 +309,7 @@ pub fn run(a: Args) -> Outcome {
             Subject {
                 name: "ropes".into(),
                 build_ms: build_ms[1],
+                load_ms: Some(load(&ropes)?),
                 bytes: ropes.bytes(),
                 geometry_bytes: 0,
                 query: Box::new(RopeTracer(ropes.view(g))),
@@ -278,6 +317,7 @@ pub fn run(a: Args) -> Outcome {
             Subject {
                 name: "rope-trees".into(),
                 build_ms: build_ms[2],
+                load_ms: Some(load(&trees)?),
                 bytes: trees.bytes(),
                 geometry_bytes: 0,
                 query: Box::new(RopeTracer(trees.view(g))),
@@ -319,7 +359,7 @@ pub fn run(a: Args) -> Outcome {
             rays.len(3),
             if agree { "agree" } else { "DIFFER" }
         );
-        print!("{:<24} {:>9} {:>8} {:>8}", "structure", "build ms", "B/prim", "+geom");
+        print!("{:<24} {:>9} {:>8} {:>8} {:>8}", "structure", "build ms", "load ms", "B/prim", "+geom");
         for &t in &a.threads {
             for k in KINDS {
                 print!(" {:>9}", format!("{k}@{t}"));
@@ -328,9 +368,10 @@ pub fn run(a: Args) -> Outcome {
         println!("   (Mrays/s)");
         for (si, s) in subjects.iter().enumerate() {
             print!(
-                "{:<24} {:>9.1} {:>8.1} {:>8.1}",
+                "{:<24} {:>9.1} {:>8} {:>8.1} {:>8.1}",
                 s.name,
                 s.build_ms,
+                s.load_ms.map_or("-".into(), |ms| format!("{ms:.2}")),
                 s.bytes as f64 / n,
                 (s.bytes + s.geometry_bytes.max(geo)) as f64 / n
             );
@@ -341,21 +382,34 @@ pub fn run(a: Args) -> Outcome {
             }
             println!();
         }
-        if subjects.len() > ours_count {
-            print!("{:<24} {:>9} {:>8} {:>8}", "ratio to best baseline", "", "", "");
+        // Per baseline library (obvhs, embree): the slowest of ours over its fastest.
+        let mut libraries: Vec<&str> =
+            subjects[ours_count..].iter().map(|s| s.name.split('-').next().unwrap_or("")).collect();
+        libraries.dedup();
+        for lib in libraries {
+            let theirs: Vec<usize> =
+                (ours_count..subjects.len()).filter(|&si| subjects[si].name.starts_with(lib)).collect();
+            print!("{:<24} {:>9} {:>8} {:>8} {:>8}", format!("ratio to best {lib}"), "", "", "", "");
             for ti in 0..a.threads.len() {
                 for k in 0..KINDS.len() {
-                    let best = (ours_count..subjects.len()).map(|si| mrays(si, ti, k)).fold(0.0, f64::max);
-                    print!(
-                        " {:>9}",
-                        format!(
-                            "{:.2}",
-                            (0..ours_count).map(|si| mrays(si, ti, k)).fold(f64::INFINITY, f64::min) / best
-                        )
-                    );
+                    let best = theirs.iter().map(|&si| mrays(si, ti, k)).fold(0.0, f64::max);
+                    let slowest = (0..ours_count).map(|si| mrays(si, ti, k)).fold(f64::INFINITY, f64::min);
+                    print!(" {:>9}", format!("{:.2}", slowest / best));
                 }
             }
-            println!("   (the slowest of ours / the fastest baseline)");
+            println!("   (the slowest of ours / the fastest {lib})");
+        }
+        if let Some((fastest, open_ms)) = (ours_count..subjects.len())
+            .map(|si| &subjects[si])
+            .min_by(|x, y| x.build_ms.total_cmp(&y.build_ms))
+            .zip(subjects[ours_count - 1].load_ms)
+        {
+            println!(
+                "opening the rope-tree file: {:.1}x faster than the fastest baseline build, {} ({:.1} ms)",
+                fastest.build_ms / open_ms,
+                fastest.name,
+                fastest.build_ms
+            );
         }
         for (si, s) in subjects.iter().enumerate() {
             if hits[si] != hits[0] {
@@ -393,8 +447,12 @@ fn print_json(
             out.push(',');
         }
         out += &format!(
-            "{{\"name\":{:?},\"build_ms\":{:.3},\"bytes\":{},\"hits\":{:?},\"mrays_per_s\":{{",
-            s.name, s.build_ms, s.bytes, hits[si]
+            "{{\"name\":{:?},\"build_ms\":{:.3},\"load_ms\":{},\"bytes\":{},\"hits\":{:?},\"mrays_per_s\":{{",
+            s.name,
+            s.build_ms,
+            s.load_ms.map_or("null".into(), |ms| format!("{ms:.3}")),
+            s.bytes,
+            hits[si]
         );
         for (ti, t) in a.threads.iter().enumerate() {
             if ti > 0 {
