@@ -154,7 +154,7 @@ fn walk<C: Counters>(
     let err_d = (ray.dir.abs() * (4.0 * f32::EPSILON)).to_array();
     let limit = 2 * bsp.leaves.len() + 2;
     for _ in 0..limit {
-        let planes: [f32; 6] = bytemuck::cast(bsp.leaf_boxes[leaf as usize]);
+        let planes: &[f32; 6] = bytemuck::cast_ref(&bsp.leaf_boxes[leaf as usize]);
         let (mut t_exit, mut axis) = (f32::INFINITY, usize::MAX);
         for a in 0..3 {
             let t = (planes[exit_plane[a]] - origin[a]) * inv_dir[a];
