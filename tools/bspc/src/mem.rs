@@ -4,8 +4,10 @@
 
 use crate::options::{BuildArgs, Outcome, describe, load_scene};
 use clap::Args as ClapArgs;
-use ropebsp::build::{Termination, ropes::add_ropes, sah};
+use ropebsp::build::grid::{self, Resolution};
+use ropebsp::build::{Termination, median, ropes::add_ropes, sah};
 use ropebsp::view::RopeMode;
+use std::mem::size_of_val;
 use std::process::ExitCode;
 
 /// Arguments of `bspc mem`.
@@ -76,6 +78,24 @@ pub fn run(a: Args) -> Outcome {
             peak,
         });
     }
+    let (median, peak) = peak_of(|| median::build(&g, &median::MedianOptions::default()));
+    rows.push(Row {
+        name: "median kd-tree (method A)".into(),
+        arrays: median.arrays().into_iter().filter(|x| x.1 > 0).collect(),
+        peak,
+    });
+    let (built, peak) = peak_of(|| grid::build(&g, Resolution::Density(grid::DEFAULT_DENSITY)));
+    let grid = built?;
+    let [x, y, z] = grid.header.resolution;
+    rows.push(Row {
+        name: format!("grid {x}x{y}x{z} (method G)"),
+        arrays: vec![
+            ("header", size_of_val(&grid.header)),
+            ("cell starts", size_of_val(&grid.cell_start[..])),
+            ("references", size_of_val(&grid.refs[..])),
+        ],
+        peak,
+    });
     baselines(&g, &mut rows);
     if a.json {
         let items: Vec<String> = rows
