@@ -12,7 +12,7 @@ use ropebsp::geom::{GeometryView, Hit, Ray};
 use ropebsp::layout::BuildRecord;
 use ropebsp::rays::{eye_rays, random_rays};
 use ropebsp::scene::Scene;
-use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
+use ropebsp::trace::{MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
 use ropebsp::view::RopeMode;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -44,6 +44,10 @@ pub struct Args {
     #[command(flatten)]
     build: TreeArgs,
 }
+
+/// Our plain traversals (stack, ropes, rope trees), the first subjects; the
+/// mailboxed ones follow.
+const PLAIN: usize = 3;
 
 /// The ray kinds of a benchmark.
 const KINDS: [&str; 4] = ["eye", "shadow", "reflection", "random"];
@@ -323,6 +327,24 @@ pub fn run(a: Args) -> Outcome {
                 query: Box::new(RopeTracer(trees.view(g))),
             },
         ];
+        // The same two traversals with the paper's per-ray hashed mailbox.
+        for (i, bsp, query) in [
+            (
+                0,
+                &base,
+                Box::new(Mailboxed::new(StackTracer(base.view(g)), MailboxKind::Hashed)) as Box<dyn Query>,
+            ),
+            (2, &trees, Box::new(Mailboxed::new(RopeTracer(trees.view(g)), MailboxKind::Hashed))),
+        ] {
+            subjects.push(Subject {
+                name: format!("{}+hashed", subjects[i].name),
+                build_ms: build_ms[i],
+                load_ms: subjects[i].load_ms,
+                bytes: bsp.bytes(),
+                geometry_bytes: 0,
+                query,
+            });
+        }
         let ours_count = subjects.len();
         subjects.extend(baselines(&g, &a)?);
         // samples[subject][threads][kind]: seconds per repetition; hits likewise.
@@ -382,33 +404,40 @@ pub fn run(a: Args) -> Outcome {
             }
             println!();
         }
-        // Per baseline library (obvhs, embree): the slowest of ours over its fastest.
+        // Per baseline library (obvhs, embree): the slowest of our three plain
+        // traversals, and the fastest of all ours, over its fastest.
         let mut libraries: Vec<&str> =
             subjects[ours_count..].iter().map(|s| s.name.split('-').next().unwrap_or("")).collect();
         libraries.dedup();
         for lib in libraries {
             let theirs: Vec<usize> =
                 (ours_count..subjects.len()).filter(|&si| subjects[si].name.starts_with(lib)).collect();
-            print!("{:<24} {:>9} {:>8} {:>8} {:>8}", format!("ratio to best {lib}"), "", "", "", "");
-            for ti in 0..a.threads.len() {
-                for k in 0..KINDS.len() {
-                    let best = theirs.iter().map(|&si| mrays(si, ti, k)).fold(0.0, f64::max);
-                    let slowest = (0..ours_count).map(|si| mrays(si, ti, k)).fold(f64::INFINITY, f64::min);
-                    print!(" {:>9}", format!("{:.2}", slowest / best));
+            for (label, ours, pick) in
+                [("slowest", 0..PLAIN, f64::min as fn(f64, f64) -> f64), ("fastest", 0..ours_count, f64::max)]
+            {
+                print!("{:<24} {:>9} {:>8} {:>8} {:>8}", format!("{label} / best {lib}"), "", "", "", "");
+                for ti in 0..a.threads.len() {
+                    for k in 0..KINDS.len() {
+                        let best = theirs.iter().map(|&si| mrays(si, ti, k)).fold(0.0, f64::max);
+                        let init = if label == "slowest" { f64::INFINITY } else { 0.0 };
+                        let mine = ours.clone().map(|si| mrays(si, ti, k)).fold(init, pick);
+                        print!(" {:>9}", format!("{:.2}", mine / best));
+                    }
                 }
+                println!("   ({label} of ours / the fastest {lib})");
             }
-            println!("   (the slowest of ours / the fastest {lib})");
         }
         if let Some((fastest, open_ms)) = (ours_count..subjects.len())
             .map(|si| &subjects[si])
             .min_by(|x, y| x.build_ms.total_cmp(&y.build_ms))
-            .zip(subjects[ours_count - 1].load_ms)
+            .zip(subjects[PLAIN - 1].load_ms)
         {
             println!(
-                "opening the rope-tree file: {:.1}x faster than the fastest baseline build, {} ({:.1} ms)",
-                fastest.build_ms / open_ms,
+                "building {} takes {:.1}x as long as opening the rope-tree file ({:.1} ms vs {:.2} ms)",
                 fastest.name,
-                fastest.build_ms
+                fastest.build_ms / open_ms,
+                fastest.build_ms,
+                open_ms
             );
         }
         for (si, s) in subjects.iter().enumerate() {
