@@ -1,7 +1,8 @@
 //! Opening a `.bsp` file (memory map plus full validation), and opening it and
 //! casting a first ray, against building the same tree from the scene and building
-//! the obvhs BVHs over the same primitives: the Sierpinski tetrahedron of size 9
-//! (262,144 triangles) and the largest mesh of `../shared/models` when present.
+//! the obvhs BVHs over the same primitives: the Sierpinski tetrahedron of sizes 9
+//! and 10 (262,144 and 1,048,576 triangles) and the bunny of `../shared/models`
+//! when present.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
@@ -16,7 +17,10 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 fn scenes() -> Vec<Scene> {
-    let mut out = vec![load("spd:tetra:9").expect("the generator takes size 9")];
+    let mut out: Vec<Scene> = [9, 10]
+        .iter()
+        .map(|n| load(&format!("spd:tetra:{n}")).expect("the generator takes sizes 9 and 10"))
+        .collect();
     let bunny = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models/stanford-bunny.obj");
     match bunny.to_str().map(load) {
         Some(Ok(s)) => out.push(s),
