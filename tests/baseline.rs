@@ -302,3 +302,29 @@ fn obvhs_rejects_non_finite_bounds() {
         assert!(matches!(ObvhsCwBvh::build(&g.view(), preset), Err(BaselineError::NonFiniteBounds(1))));
     }
 }
+
+/// Shadow rays as renderers cast them: from points on the surface toward distant
+/// lights, as segments `(ε, 1)` of a long direction, blocked by neighbours at tiny
+/// `t`. obvhs's CWBVH misses some of these unless handed a unit direction.
+#[test]
+fn shadow_segments_with_long_directions() {
+    use ropebsp::check::{camera_of, lights_of};
+    let scene = ropebsp::scene::load("spd:tetra:6").unwrap();
+    let g = scene.view();
+    let eye = ropebsp::rays::eye_rays(&camera_of(&scene), 256);
+    let eps = 1e-4 * scene.bounds().extent().length();
+    let mut rays = Vec::new();
+    for r in &eye {
+        let Some(h) = brute::closest(&g, r, &mut NoCounters) else { continue };
+        let p = r.at(h.t);
+        for l in lights_of(&scene) {
+            let d = l - p;
+            rays.push(Ray::segment(p, d, eps / d.length().max(eps), 1.0));
+        }
+    }
+    let oracle = Oracle::new(&g, &rays);
+    assert!(oracle.occluded.iter().filter(|&&o| o).count() > 1000);
+    for b in baselines(&g) {
+        assert_agrees(b.as_ref(), &rays, &oracle);
+    }
+}

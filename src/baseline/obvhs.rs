@@ -189,7 +189,7 @@ impl Baseline for ObvhsCwBvh<'_> {
 
     fn closest(&self, ray: &Ray) -> Option<Hit> {
         let bvh = &self.bvh;
-        let mut oray = obvhs_ray(ray);
+        let (mut oray, scale) = unit_obvhs_ray(ray);
         let mut state = bvh.new_traversal(oray.direction);
         let mut node: &CwBvhNode;
         let mut best = None;
@@ -198,7 +198,7 @@ impl Baseline for ObvhsCwBvh<'_> {
             if let Some(hit) = hit_of(&self.geometry, prim, ray)
                 && keep_first(&mut best, hit)
             {
-                oray.tmax = next_up(hit.t);
+                oray.tmax = next_up(next_up(hit.t * scale));
             }
         });
         best
@@ -206,7 +206,7 @@ impl Baseline for ObvhsCwBvh<'_> {
 
     fn occluded(&self, ray: &Ray) -> bool {
         let bvh = &self.bvh;
-        let oray = obvhs_ray(ray);
+        let (oray, _) = unit_obvhs_ray(ray);
         let mut state = bvh.new_traversal(oray.direction);
         let mut node: &CwBvhNode;
         'search: {
@@ -250,6 +250,20 @@ fn obvhs_ray(ray: &Ray) -> ORay {
         tmin: ray.t_min,
         tmax: ray.t_max,
     }
+}
+
+/// [`obvhs_ray`] of `ray` with a unit direction, its interval scaled to match,
+/// and the scale (the length of `ray.dir`): obvhs's CWBVH traversal misses boxes
+/// for long directions (shadow segments `(ε, 1)` toward a distant light, blocked
+/// at tiny `t`), found by `tests/baseline.rs`. Hits are still computed on `ray`.
+#[inline(always)]
+fn unit_obvhs_ray(ray: &Ray) -> (ORay, f32) {
+    let scale = ray.dir.length();
+    let unit = Ray::segment(ray.origin, ray.dir / scale, ray.t_min * scale, ray.t_max * scale);
+    // The scaled interval rounds; widened by an ulp, so that no box at its ends is lost.
+    let unit =
+        Ray { t_min: unit.t_min - unit.t_min.abs() * f32::EPSILON, t_max: next_up(unit.t_max), ..unit };
+    (obvhs_ray(&unit), scale)
 }
 
 /// obvhs's PLOC BVH2 over the padded boxes (large triangles pre-split when the
