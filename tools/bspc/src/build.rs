@@ -128,7 +128,14 @@ fn method_flag(m: Method) -> String {
 pub fn run(a: Args) -> Outcome {
     match (a.method, a.grid.given()) {
         (Method::Grid, _) => {
-            let tree_only = [("--ropes", a.ropes.is_some()), ("--termination", a.termination.is_some())];
+            let t = &a.build.tree;
+            let cost = t.cost() != ropebsp::build::CostModel::default();
+            let tree_only = [
+                ("--ropes", a.ropes.is_some()),
+                ("--termination", a.termination.is_some()),
+                ("--splits", t.splits.is_some()),
+                ("a --cost-* flag", cost),
+            ];
             if let Some((flag, _)) = tree_only.iter().find(|f| f.1) {
                 usage_error("build", format!("{flag} applies to trees, not to {}", method_flag(a.method)));
             }
