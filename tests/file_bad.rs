@@ -382,7 +382,7 @@ fn exercise(bytes: &[u8], rays: &[ropebsp::geom::Ray]) -> bool {
             let _ = rope::closest(&v, r, Some(0), c);
             let _ = rope::occluded(&v, r, None, c);
         }
-        TreeStats::of_view(&v, v.geometry.len(), &CostModel::default());
+        TreeStats::of_view(&v, v.geometry.len(), &CostModel::AUTO);
     }
     if let Some(g) = f.grid() {
         let mut stamps = StampMailbox::new(g.geometry.len());

@@ -8,7 +8,7 @@ mod common;
 
 use glam::Vec3;
 use ropebsp::build::grid::{self, Resolution};
-use ropebsp::build::{ropes::add_ropes, sah};
+use ropebsp::build::{CostModel, ropes::add_ropes, sah};
 use ropebsp::file::{self, Contents};
 use ropebsp::geom::{Hit, Ray};
 use ropebsp::layout::BuildRecord;
@@ -21,7 +21,7 @@ const GOLDEN_GRID: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/format/golden-gr
 
 fn bytes() -> Vec<u8> {
     let scene = common::every_kind();
-    let opts = sah::SahOptions { perfect_splits: false, ..Default::default() };
+    let opts = sah::SahOptions { perfect_splits: false, cost: CostModel::PAPER, ..Default::default() };
     let mut bsp = sah::build(&scene.view(), &opts);
     add_ropes(&mut bsp, RopeMode::Trees);
     let record = BuildRecord::sah(&opts, scene.len(), "ropebsp golden");

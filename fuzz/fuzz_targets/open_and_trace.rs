@@ -24,7 +24,7 @@ fuzz_target!(|data: &[u8]| {
             let _ = rope::closest(&v, r, Some(0), c);
             let _ = rope::occluded(&v, r, None, c);
         }
-        TreeStats::of_view(&v, v.geometry.len(), &CostModel::default());
+        TreeStats::of_view(&v, v.geometry.len(), &CostModel::AUTO);
     }
     if let Some(g) = f.grid() {
         let mut stamps = StampMailbox::new(g.geometry.len());

@@ -28,13 +28,16 @@ pub struct CostModel {
     pub parent: f32,
 }
 
-impl Default for CostModel {
-    fn default() -> Self {
-        CostModel { traversal: 1.0, intersection: 1.5, parent: 0.0 }
-    }
-}
-
 impl CostModel {
+    /// The costs of the paper's termination (method B): `T_T = 1`, `T_i = 1.5`.
+    pub const PAPER: CostModel = CostModel { traversal: 1.0, intersection: 1.5, parent: 0.0 };
+
+    /// The costs of the automatic termination: `T_T = 1`, `T_i = 0.75`. A
+    /// traversal step of this engine costs more, relative to a test, than the
+    /// paper's ratio says: against 1.5, this ratio halves the tree's bytes at the
+    /// same speed (`docs/bench.md`, "The cost ratio").
+    pub const AUTO: CostModel = CostModel { traversal: 1.0, intersection: 0.75, parent: 0.0 };
+
     /// The cost of a leaf with `n` primitives, formula 2.
     pub fn leaf(&self, n: usize) -> f32 {
         n as f32 * self.intersection
@@ -66,6 +69,14 @@ impl Termination {
             Termination::Auto => (8.0 + 1.3 * (n.max(1) as f64).log2()).round() as usize,
         }
         .min(MAX_DEPTH)
+    }
+
+    /// The cost model the termination builds with unless told otherwise.
+    pub fn cost(self) -> CostModel {
+        match self {
+            Termination::Paper => CostModel::PAPER,
+            Termination::Auto => CostModel::AUTO,
+        }
     }
 
     /// The largest primitive count that always makes a leaf.

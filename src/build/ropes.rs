@@ -8,7 +8,10 @@
 //! per face. An indirect rope (one that points to an interior node) can then be
 //! replaced by a rope tree: the neighbour subtree pruned by the constrained
 //! depth-first search of section 3 to the splitting planes that cut the face,
-//! clipped to it (figure 4).
+//! clipped to it (figure 4). Faces whose pruned trees come out the same share one
+//! stored tree.
+
+use std::collections::HashMap;
 
 use super::Bsp;
 use super::sah::halves;
@@ -28,7 +31,7 @@ pub fn add_ropes(bsp: &mut Bsp, mode: RopeMode) {
     if mode != RopeMode::None && !nodes.is_empty() {
         descend(nodes, 0, Aabb::from(bsp.bounds), [NO_NODE; 6], &mut ropes, &mut boxes);
     }
-    let mut rope_nodes = Vec::new();
+    let mut forest = Forest::default();
     let leaf_ropes: Vec<LeafRopes> = ropes
         .iter()
         .zip(&boxes)
@@ -36,11 +39,7 @@ pub fn add_ropes(bsp: &mut Bsp, mode: RopeMode) {
             std::array::from_fn(|f| match faces[f] {
                 NO_NODE => Rope::NONE,
                 n if nodes[n as usize].is_leaf() => Rope::leaf(nodes[n as usize].index()),
-                n if mode == RopeMode::Trees => {
-                    let root = rope_nodes.len() as u32;
-                    rope_tree(nodes, n, &face_rect(cell.into(), f), &mut rope_nodes);
-                    Rope::node(root)
-                }
+                n if mode == RopeMode::Trees => Rope::node(forest.add(nodes, n, &face_rect(cell.into(), f))),
                 n => Rope::node(n),
             })
         })
@@ -48,7 +47,7 @@ pub fn add_ropes(bsp: &mut Bsp, mode: RopeMode) {
     let keep = mode != RopeMode::None;
     bsp.ropes = if keep { leaf_ropes.into() } else { Default::default() };
     bsp.leaf_boxes = if keep { boxes.into() } else { Default::default() };
-    bsp.rope_nodes = rope_nodes.into();
+    bsp.rope_nodes = forest.nodes.into();
     bsp.rope_mode = mode;
 }
 
@@ -109,6 +108,34 @@ fn neighbour(nodes: &[Node], mut node: u32, rect: &Aabb) -> u32 {
         }
     }
     node
+}
+
+/// The rope trees, one after another, each distinct tree stored once.
+#[derive(Default)]
+struct Forest {
+    nodes: Vec<Node>,
+    /// The root of every tree stored, by its nodes (indices relative to the root).
+    roots: HashMap<Vec<u64>, u32>,
+    /// The tree being built, rooted at 0.
+    tree: Vec<Node>,
+}
+
+impl Forest {
+    /// The root of the rope tree of the face `rect` whose neighbour is the interior
+    /// node `node`: an equal tree already stored, or a new one.
+    fn add(&mut self, nodes: &[Node], node: u32, rect: &Aabb) -> u32 {
+        self.tree.clear();
+        rope_tree(nodes, node, rect, &mut self.tree);
+        let Forest { nodes: stored, roots, tree } = self;
+        let key = bytemuck::cast_slice::<Node, u64>(tree).to_vec();
+        *roots.entry(key).or_insert_with(|| {
+            let root = stored.len() as u32;
+            let moved =
+                |n: &Node| if n.is_leaf() { *n } else { Node::interior(n.axis(), n.split, n.index() + root) };
+            stored.extend(tree.iter().map(moved));
+            root
+        })
+    }
 }
 
 /// Appends the rope tree of the face `rect` whose neighbour is the interior node

@@ -25,16 +25,17 @@ pub struct SahOptions {
 }
 
 impl SahOptions {
-    /// The paper's method B: its termination, whole boxes, the default costs.
+    /// The paper's method B: its termination and costs, whole boxes.
     pub fn paper() -> SahOptions {
-        SahOptions { termination: Termination::Paper, perfect_splits: false, ..SahOptions::default() }
+        let termination = Termination::Paper;
+        SahOptions { cost: termination.cost(), termination, perfect_splits: false, ..SahOptions::default() }
     }
 }
 
 impl Default for SahOptions {
     fn default() -> Self {
         SahOptions {
-            cost: CostModel::default(),
+            cost: CostModel::AUTO,
             termination: Termination::Auto,
             parallel_above: 4096,
             perfect_splits: true,

@@ -32,7 +32,8 @@ pub struct TreeStats {
     pub rope_faces: usize,
     /// Neighbour leaves over all those faces (C(x) of Table 2 is their ratio).
     pub neighbour_leaves: usize,
-    /// Interior rope-tree nodes.
+    /// Interior nodes of the rope trees of all faces, a tree that several faces
+    /// share counted for each (as the paper counts them).
     pub rope_tree_interior: usize,
 }
 
@@ -77,18 +78,23 @@ impl TreeStats {
                     continue;
                 }
                 s.rope_faces += 1;
-                s.neighbour_leaves += if rope.0 & ROPE_INDIRECT == 0 {
-                    1
-                } else {
-                    let k = rope.0 & !ROPE_INDIRECT;
-                    match bsp.rope_mode {
-                        RopeMode::Trees => subtree_leaves(bsp.rope_nodes, k),
-                        _ => neighbour_leaves(bsp.nodes, k, &face_rect(Aabb::from(*cell), f)),
-                    }
+                if rope.0 & ROPE_INDIRECT == 0 {
+                    s.neighbour_leaves += 1;
+                    continue;
+                }
+                let k = rope.0 & !ROPE_INDIRECT;
+                let leaves = match bsp.rope_mode {
+                    RopeMode::Trees => subtree_leaves(bsp.rope_nodes, k),
+                    _ => neighbour_leaves(bsp.nodes, k, &face_rect(Aabb::from(*cell), f)),
                 };
+                s.neighbour_leaves += leaves;
+                // A binary tree has one interior node fewer than leaves; a tree
+                // shared by several faces counts once for each, as in the paper.
+                if bsp.rope_mode == RopeMode::Trees {
+                    s.rope_tree_interior += leaves - 1;
+                }
             }
         }
-        s.rope_tree_interior = bsp.rope_nodes.iter().filter(|n| !n.is_leaf()).count();
         s
     }
 

@@ -129,7 +129,7 @@ pub fn run(a: Args) -> Outcome {
     match (a.method, a.grid.given()) {
         (Method::Grid, _) => {
             let t = &a.build.tree;
-            let cost = t.cost() != ropebsp::build::CostModel::default();
+            let cost = t.cost_given();
             let tree_only = [
                 ("--ropes", a.ropes.is_some()),
                 ("--termination", a.termination.is_some()),

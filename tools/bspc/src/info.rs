@@ -36,7 +36,7 @@ pub fn run(a: Args) -> Outcome {
     let g = f.geometry();
     let tree = f.tree_record();
     let build = f.build_record();
-    let cost = build.map_or(CostModel::default(), |b| b.cost());
+    let cost = build.map_or(CostModel::AUTO, |b| b.cost());
     let tree_stats = f.tree().map(|v| TreeStats::of_view(&v, g.len(), &cost));
     let grid = f.grid();
     let gbps = |secs: f64| f.bytes().len() as f64 / secs.max(1e-9) / 1e9;

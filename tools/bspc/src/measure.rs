@@ -128,7 +128,7 @@ fn tree<'a>(g: GeometryView<'a>, s: &Settings, mut bsp: Bsp, clean: bool, mode: 
         clean_bsp(&mut bsp, &g);
     }
     add_ropes(&mut bsp, mode);
-    let stats = TreeStats::of(&bsp, g.len(), &s.build.cost());
+    let stats = TreeStats::of(&bsp, g.len(), &s.build.cost(s.termination));
     Ok(Box::new(Tree { bsp, geometry: g, stats }))
 }
 

@@ -172,7 +172,7 @@ pub fn check_all(
 pub fn print_stats(scene: &Scene, build: &BuildArgs, grid_args: &GridArgs) -> Outcome {
     let m = Methods::build(scene, build, grid_args)?;
     let n = scene.len();
-    let cost = build.cost();
+    let cost = build.cost(Termination::Paper);
     let tree = |b: &Bsp| CellStats::from(&TreeStats::of(b, n, &cost));
     let c = TreeStats::of(&m.c, n, &cost);
     let r = m.g.header.resolution;

@@ -47,15 +47,16 @@ pub struct BuildArgs {
 /// The SAH tree's construction settings.
 #[derive(Args, Clone, Debug)]
 pub struct TreeArgs {
-    /// T_T of formula 3: the cost of one traversal step.
-    #[arg(long, default_value_t = CostModel::default().traversal)]
-    pub cost_traversal: f32,
-    /// T_i of formula 3: the cost of one intersection test.
-    #[arg(long, default_value_t = CostModel::default().intersection)]
-    pub cost_intersection: f32,
-    /// T_P of formula 3: the cost of the decision in the parent node.
-    #[arg(long, default_value_t = CostModel::default().parent)]
-    pub cost_parent: f32,
+    /// T_T of formula 3: the cost of one traversal step [default: 1].
+    #[arg(long)]
+    pub cost_traversal: Option<f32>,
+    /// T_i of formula 3: the cost of one intersection test [default: 0.75 with the
+    /// automatic termination, 1.5 with the paper's].
+    #[arg(long)]
+    pub cost_intersection: Option<f32>,
+    /// T_P of formula 3: the cost of the decision in the parent node [default: 0].
+    #[arg(long)]
+    pub cost_parent: Option<f32>,
     /// How a straddling primitive is counted: clipped to each half ("perfect
     /// splits"), or by its whole box as in the paper's method B. Default: perfect
     /// with the automatic termination, whole boxes with the paper's.
@@ -73,13 +74,19 @@ pub enum Splits {
 }
 
 impl TreeArgs {
-    /// The cost model.
-    pub fn cost(&self) -> CostModel {
+    /// The cost model for `termination`: the flags given, its defaults for the rest.
+    pub fn cost(&self, termination: Termination) -> CostModel {
+        let d = termination.cost();
         CostModel {
-            traversal: self.cost_traversal,
-            intersection: self.cost_intersection,
-            parent: self.cost_parent,
+            traversal: self.cost_traversal.unwrap_or(d.traversal),
+            intersection: self.cost_intersection.unwrap_or(d.intersection),
+            parent: self.cost_parent.unwrap_or(d.parent),
         }
+    }
+
+    /// Was any cost given on the command line?
+    pub fn cost_given(&self) -> bool {
+        [self.cost_traversal, self.cost_intersection, self.cost_parent].iter().any(Option::is_some)
     }
 
     /// The SAH options for one termination mode.
@@ -88,14 +95,14 @@ impl TreeArgs {
             Some(s) => s == Splits::Perfect,
             None => termination == Termination::Auto,
         };
-        SahOptions { cost: self.cost(), termination, perfect_splits, ..SahOptions::default() }
+        SahOptions { cost: self.cost(termination), termination, perfect_splits, ..SahOptions::default() }
     }
 }
 
 impl BuildArgs {
-    /// The cost model.
-    pub fn cost(&self) -> CostModel {
-        self.tree.cost()
+    /// The cost model for `termination`.
+    pub fn cost(&self, termination: Termination) -> CostModel {
+        self.tree.cost(termination)
     }
 
     /// The SAH options for one termination mode.

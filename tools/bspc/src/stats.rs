@@ -5,7 +5,7 @@ use crate::methods::{GridArgs, print_stats as print_method_stats};
 use crate::options::{BuildArgs, Outcome, TerminationArg, describe, describe_geometry, is_bsp, load_scene};
 use clap::Args as ClapArgs;
 use ropebsp::build::stats::{CellStats, TreeStats};
-use ropebsp::build::{ropes::add_ropes, sah};
+use ropebsp::build::{CostModel, ropes::add_ropes, sah};
 use ropebsp::view::{GridView, RopeMode};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -34,7 +34,7 @@ pub fn run(a: Args) -> Outcome {
         let f = ropebsp::file::open(&a.scene)?;
         println!("{}", describe_geometry(&a.scene, &f.geometry()));
         if let Some(v) = f.tree() {
-            let cost = f.build_record().map_or(a.build.cost(), |b| b.cost());
+            let cost = f.build_record().map_or(CostModel::AUTO, |b| b.cost());
             let s = TreeStats::of_view(&v, v.geometry.len(), &cost);
             println!("file ({:?} ropes):", v.rope_mode);
             print_stats(&s);
@@ -59,7 +59,7 @@ pub fn run(a: Args) -> Outcome {
         let t = Instant::now();
         add_ropes(&mut bsp, RopeMode::Trees);
         let roped = t.elapsed().as_secs_f64();
-        let s = TreeStats::of(&bsp, scene.len(), &a.build.cost());
+        let s = TreeStats::of(&bsp, scene.len(), &a.build.cost(termination));
         println!("termination {termination:?}:");
         println!("  build            {:.1} ms (+ {:.1} ms ropes and rope trees)", built * 1e3, roped * 1e3);
         print_stats(&s);

@@ -1,0 +1,107 @@
+//! The rope trees (section 3): every face's rope tree, though faces share stored
+//! trees, is its neighbour subtree pruned to that face, and no tree is stored twice.
+
+mod common;
+
+use std::collections::HashSet;
+
+use ropebsp::build::ropes::{add_ropes, face_rect};
+use ropebsp::build::{Bsp, sah};
+use ropebsp::geom::Aabb;
+use ropebsp::layout::{Node, ROPE_INDIRECT, Rope};
+use ropebsp::scene::{Scene, load};
+use ropebsp::view::RopeMode;
+
+/// The leaves of the subtree of `node` whose cells meet the face `rect`, in order.
+fn leaves_at(nodes: &[Node], node: u32, rect: Aabb, out: &mut Vec<u32>) {
+    let n = nodes[node as usize];
+    if n.is_leaf() {
+        out.push(n.index());
+        return;
+    }
+    let (axis, split) = (n.axis(), n.split);
+    if rect.max[axis] <= split {
+        leaves_at(nodes, node + 1, rect, out);
+    } else if rect.min[axis] >= split {
+        leaves_at(nodes, n.index(), rect, out);
+    } else {
+        let (mut below, mut above) = (rect, rect);
+        below.max[axis] = split;
+        above.min[axis] = split;
+        leaves_at(nodes, node + 1, below, out);
+        leaves_at(nodes, n.index(), above, out);
+    }
+}
+
+/// The leaves of the rope tree rooted at `root`, in order.
+fn tree_leaves(forest: &[Node], root: u32, out: &mut Vec<u32>) {
+    let n = forest[root as usize];
+    if n.is_leaf() {
+        out.push(n.index());
+    } else {
+        tree_leaves(forest, root + 1, out);
+        tree_leaves(forest, n.index(), out);
+    }
+}
+
+/// The node count of the rope tree rooted at `root`.
+fn tree_len(forest: &[Node], root: u32) -> u32 {
+    let n = forest[root as usize];
+    if n.is_leaf() { 1 } else { 1 + tree_len(forest, root + 1) + tree_len(forest, n.index()) }
+}
+
+fn check(scene: &Scene) {
+    let base = sah::build(&scene.view(), &sah::SahOptions::default());
+    let roped = |mode| {
+        let mut b: Bsp = base.clone();
+        add_ropes(&mut b, mode);
+        b
+    };
+    let (ropes, trees) = (roped(RopeMode::Ropes), roped(RopeMode::Trees));
+    let (mut indirect, mut roots) = (0, HashSet::new());
+    for (leaf, (plain, shared)) in ropes.ropes.iter().zip(trees.ropes.iter()).enumerate() {
+        for f in 0..6 {
+            let (Rope(p), Rope(t)) = (plain[f], shared[f]);
+            if plain[f] == Rope::NONE || p & ROPE_INDIRECT == 0 {
+                assert_eq!(p, t, "{}: leaf {leaf} face {f}: no rope, or a direct one", scene.name);
+                continue;
+            }
+            assert!(t & ROPE_INDIRECT != 0, "{}: leaf {leaf} face {f}: no rope tree", scene.name);
+            let rect = face_rect(Aabb::from(ropes.leaf_boxes[leaf]), f);
+            let (mut want, mut got) = (Vec::new(), Vec::new());
+            leaves_at(&ropes.nodes, p & !ROPE_INDIRECT, rect, &mut want);
+            tree_leaves(&trees.rope_nodes, t & !ROPE_INDIRECT, &mut got);
+            assert_eq!(got, want, "{}: leaf {leaf} face {f}: the rope tree's leaves", scene.name);
+            indirect += 1;
+            roots.insert(t & !ROPE_INDIRECT);
+        }
+    }
+    // The stored trees tile the forest, each different from every other.
+    let mut stored: Vec<u32> = roots.iter().copied().collect();
+    stored.sort();
+    let (mut end, mut distinct) = (0, HashSet::new());
+    for &root in &stored {
+        assert_eq!(root, end, "{}: the stored trees follow one another", scene.name);
+        end = root + tree_len(&trees.rope_nodes, root);
+        let nodes: Vec<(u32, u32)> = (root..end)
+            .map(|i| trees.rope_nodes[i as usize])
+            .map(|n| (n.split.to_bits(), if n.is_leaf() { n.bits } else { n.bits - (root << 2) }))
+            .collect();
+        assert!(distinct.insert(nodes), "{}: the tree at {root} is stored twice", scene.name);
+    }
+    assert_eq!(end as usize, trees.rope_nodes.len(), "{}: nothing else in the forest", scene.name);
+    assert!(indirect > roots.len(), "{}: {indirect} rope trees, none shared", scene.name);
+}
+
+#[test]
+fn every_face_gets_its_pruned_subtree_and_trees_are_stored_once() {
+    for spec in ["spd:balls:2", "spd:tetra:5"] {
+        check(&load(spec).unwrap());
+    }
+    check(&common::lattice());
+    if let Some(dir) = common::shared_dir("rope trees on the SPD scenes") {
+        for name in ["gears", "rings", "tree"] {
+            check(&load(dir.join("spd").join(format!("{name}.nff")).to_str().unwrap()).unwrap());
+        }
+    }
+}
