@@ -41,6 +41,8 @@ impl RayKind {
 
 /// The rays of a check and what the oracle says of them.
 pub struct Workload {
+    /// The camera's eye, where the eye rays start.
+    pub viewpoint: Vec3,
     /// Eye rays and the oracle's closest hits.
     pub eye: Vec<(Ray, Option<Hit>)>,
     /// Random rays and the oracle's closest hits.
@@ -75,7 +77,8 @@ impl Workload {
         let closest = |r: &Ray| oracle.closest(r, None).ok().and_then(|t| t.hit);
         let bounds = ray_bounds(scene);
         let answer = |rays: Vec<Ray>| rays.into_par_iter().map(|r| (r, closest(&r))).collect::<Vec<_>>();
-        let eye = answer(eye_rays(&camera_of(scene), size));
+        let camera = camera_of(scene);
+        let eye = answer(eye_rays(&camera, size));
         let random = answer(random_rays(&bounds, random, seed));
         let lights = lights_of(scene);
         let eps = 1e-4 * bounds.extent().length().max(f32::MIN_POSITIVE);
@@ -98,7 +101,7 @@ impl Workload {
         let shadow =
             shadow.into_par_iter().map(|(r, i)| (r, i, oracle.occluded(&r, None).unwrap_or(false))).collect();
         let reflection = reflection.into_par_iter().map(|(r, i)| (r, i, closest(&r))).collect();
-        Workload { eye, random, shadow, reflection }
+        Workload { viewpoint: Vec3::from_array(camera.from), eye, random, shadow, reflection }
     }
 
     /// The number of rays of a kind.
@@ -131,11 +134,14 @@ pub struct Tally {
     pub first: Option<String>,
 }
 
-/// Casts every ray of `work` with `tracer` and compares with the oracle. Shadow and
-/// reflection rays start from the leaf where this tracer's eye ray terminated.
+/// Casts every ray of `work` with `tracer` and compares with the oracle. Eye rays
+/// start from the viewpoint's leaf, when the tracer takes one and the viewpoint lies
+/// in the scene; shadow and reflection rays from the leaf where this tracer's eye
+/// ray terminated.
 pub fn check(tracer: &dyn Tracer, work: &Workload) -> Vec<Tally> {
+    let start = tracer.leaf_at(work.viewpoint);
     let (eye_s, eye) =
-        timed(|| work.eye.par_iter().map(|(r, _)| tracer.closest(r, None)).collect::<Vec<_>>());
+        timed(|| work.eye.par_iter().map(|(r, _)| tracer.closest(r, start)).collect::<Vec<_>>());
     let leaf = |i: &u32| eye[*i as usize].as_ref().ok().and_then(|t| t.leaf);
     let hits = |r: Result<Traced, TraceError>| r.map(|t| t.hit);
     let (random_s, random) =

@@ -1,15 +1,18 @@
 //! The rope trees (section 3): every face's rope tree, though faces share stored
 //! trees, is its neighbour subtree pruned to that face, and no tree is stored twice.
+//! Rays from a point inside the scene start in that point's leaf (section 4).
 
 mod common;
 
 use std::collections::HashSet;
 
+use glam::Vec3;
 use ropebsp::build::ropes::{add_ropes, face_rect};
 use ropebsp::build::{Bsp, sah};
-use ropebsp::geom::Aabb;
+use ropebsp::geom::{Aabb, Ray};
 use ropebsp::layout::{Node, ROPE_INDIRECT, Rope};
 use ropebsp::scene::{Scene, load};
+use ropebsp::trace::{NoCounters, Stats, brute, rope};
 use ropebsp::view::RopeMode;
 
 /// The leaves of the subtree of `node` whose cells meet the face `rect`, in order.
@@ -103,5 +106,44 @@ fn every_face_gets_its_pruned_subtree_and_trees_are_stored_once() {
         for name in ["gears", "rings", "tree"] {
             check(&load(dir.join("spd").join(format!("{name}.nff")).to_str().unwrap()).unwrap());
         }
+    }
+}
+
+#[test]
+fn rays_from_a_viewpoint_inside_start_in_its_leaf() {
+    for spec in ["spd:balls:2", "spd:tetra:5"] {
+        let scene = load(spec).unwrap();
+        let g = scene.view();
+        let mut bsp = sah::build(&g, &sah::SahOptions::default());
+        add_ropes(&mut bsp, RopeMode::Trees);
+        let v = bsp.view(g);
+        let b = Aabb::from(bsp.bounds);
+        assert_eq!(rope::leaf_at(&v, b.max + Vec3::ONE), None, "{spec}: a point outside the scene");
+        let (mut from_root, mut from_leaf) = (Stats::default(), Stats::default());
+        for k in 1..8 {
+            let p = b.min + (b.max - b.min) * Vec3::new((k as f32 + 0.29) / 8.3, 0.37, 0.61);
+            let leaf = rope::leaf_at(&v, p).unwrap();
+            assert!(
+                Aabb::from(bsp.leaf_boxes[leaf as usize]).contains(p),
+                "{spec}: {p} is not in leaf {leaf}"
+            );
+            for i in 0..400 {
+                let (a, z) = (i as f32 * 2.399_963, 1.0 - (i as f32 + 0.5) / 200.0);
+                let r = (1.0 - z * z).sqrt();
+                let ray = Ray::new(p, Vec3::new(r * a.cos(), r * a.sin(), z));
+                let want = brute::closest(&v.geometry, &ray, &mut NoCounters);
+                let got = rope::closest(&v, &ray, Some(leaf), &mut from_leaf).unwrap().hit;
+                assert_eq!(got, want, "{spec}: {ray:?} from leaf {leaf}");
+                assert_eq!(
+                    rope::closest(&v, &ray, None, &mut from_root).unwrap().hit,
+                    want,
+                    "{spec}: {ray:?}"
+                );
+            }
+        }
+        assert!(
+            from_leaf.traversal_steps < from_root.traversal_steps,
+            "{spec}: {from_leaf:?} from the leaf, {from_root:?} from the root"
+        );
     }
 }

@@ -192,6 +192,8 @@ pub fn render(
     }
     let shader = Shader::new(scene, tracer, opts.depth);
     let frame = Frame::new(&camera_of(scene));
+    // Eye rays start in the viewpoint's leaf when it lies in the scene (section 4).
+    let eye_leaf = tracer.leaf_at(frame.eye);
     let n = opts.size;
     let rows = (0..=n)
         .into_par_iter()
@@ -202,7 +204,7 @@ pub fn render(
             for i in 0..=n {
                 let before = tally.stats;
                 tally.counts.eye += 1;
-                colors.push(shader.trace(&frame.corner_ray(i, j, n), None, 1, &mut tally)?);
+                colors.push(shader.trace(&frame.corner_ray(i, j, n), eye_leaf, 1, &mut tally)?);
                 if opts.count {
                     stats.push(difference(tally.stats, before));
                 }

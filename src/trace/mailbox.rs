@@ -13,6 +13,7 @@
 use super::rope::{TraceError, Traced};
 use super::{Counters, Traverse};
 use crate::geom::Ray;
+use glam::Vec3;
 use std::cell::RefCell;
 
 /// Remembers the primitives tested for the current ray.
@@ -153,6 +154,10 @@ pub trait TraverseMailbox: Sync {
         mb: &mut M,
         c: &mut C,
     ) -> Result<bool, TraceError>;
+    /// See [`super::Tracer::leaf_at`].
+    fn leaf_at(&self, _: Vec3) -> Option<u32> {
+        None
+    }
 }
 
 thread_local! {
@@ -212,6 +217,9 @@ impl<T: TraverseMailbox> Traverse for Mailboxed<T> {
                 self.inner.occluded_in(ray, start, mb, c)
             }),
         }
+    }
+    fn leaf_at(&self, p: Vec3) -> Option<u32> {
+        self.inner.leaf_at(p)
     }
 }
 

@@ -125,6 +125,8 @@ fn walk<C: Counters>(
         RopeMode::Ropes => bsp.nodes,
         RopeMode::Trees => bsp.rope_nodes,
     };
+    // The interval outside the scene box holds no hit, wherever the ray starts.
+    let Some((t0, _)) = bsp.bounds.clip(ray) else { return Ok(Walk::Done(None)) };
     let known = start
         .filter(|&l| bsp.leaf_boxes.get(l as usize).is_some_and(|b| Aabb::from(*b).contains(ray.origin)));
     let mut leaf = match known {
@@ -135,7 +137,6 @@ fn walk<C: Counters>(
             l
         }
         None => {
-            let Some((t0, _)) = bsp.bounds.clip(ray) else { return Ok(Walk::Done(None)) };
             let entry = ray.at(t0).clamp(bsp.bounds.min, bsp.bounds.max);
             match locate(bsp.nodes, 0, entry.to_array(), rounding(ray, t0).to_array(), c) {
                 Some(l) => l,
@@ -162,8 +163,16 @@ fn walk<C: Counters>(
                 (t_exit, axis) = (t, a);
             }
         }
-        c.leaf_visited();
-        if visit(leaf, t_exit, c) || t_exit >= ray.t_max || axis == usize::MAX {
+        // A cell the ray leaves clearly before its interval starts (a segment from a
+        // point on a face, outward) holds no hit: skipped, as the stack skips it.
+        let before = t_exit + t_exit.abs() * (8.0 * f32::EPSILON) < ray.t_min;
+        if !before {
+            c.leaf_visited();
+            if visit(leaf, t_exit, c) {
+                return Ok(Walk::Done(Some(leaf)));
+            }
+        }
+        if t_exit >= ray.t_max || axis == usize::MAX {
             return Ok(Walk::Done(Some(leaf)));
         }
         // The exit point, on the exit face's plane exactly; within rounding of an
@@ -192,6 +201,16 @@ fn walk<C: Counters>(
         };
     }
     Err(TraceError::StepLimit { limit })
+}
+
+/// The leaf whose cell holds `p`, from which rays with origin `p` can start: `None`
+/// outside the scene box, or within rounding of a splitting plane.
+pub fn leaf_at(bsp: &BspView<'_>, p: Vec3) -> Option<u32> {
+    if bsp.rope_mode == RopeMode::None || bsp.nodes.is_empty() || !bsp.bounds.contains(p) {
+        return None;
+    }
+    let tol = p.abs() * (4.0 * f32::EPSILON) + Vec3::splat(f32::MIN_POSITIVE);
+    locate(bsp.nodes, 0, p.to_array(), tol.to_array(), &mut super::NoCounters)
 }
 
 /// Point location: the leaf of the subtree of `node` whose cell holds `p`.

@@ -2,6 +2,7 @@ use super::rope::{TraceError, Traced};
 use super::{Counters, Mailbox, NoCounters, NoMailbox, Stats, TraverseMailbox, brute, rope, stack};
 use crate::geom::{GeometryView, Ray};
 use crate::view::BspView;
+use glam::Vec3;
 
 /// A structure with its traversal, as checks, renderers and the measure use it.
 /// Every query comes uncounted (the timed path, at no cost) and counted.
@@ -16,6 +17,9 @@ pub trait Tracer: Sync {
     fn closest_stats(&self, ray: &Ray, start: Option<u32>, stats: &mut Stats) -> Result<Traced, TraceError>;
     /// [`Tracer::occluded`], counted into `stats`.
     fn occluded_stats(&self, ray: &Ray, start: Option<u32>, stats: &mut Stats) -> Result<bool, TraceError>;
+    /// The start leaf for rays from `p` (section 4: the viewpoint's leaf, for the
+    /// eye rays when it lies in the scene box), for a traversal that takes one.
+    fn leaf_at(&self, p: Vec3) -> Option<u32>;
 }
 
 /// A traversal generic over its counters; every `Traverse` is a [`Tracer`].
@@ -36,6 +40,10 @@ pub trait Traverse: Sync {
         start: Option<u32>,
         c: &mut C,
     ) -> Result<bool, TraceError>;
+    /// See [`Tracer::leaf_at`].
+    fn leaf_at(&self, _: Vec3) -> Option<u32> {
+        None
+    }
 }
 
 impl<T: Traverse> Tracer for T {
@@ -53,6 +61,9 @@ impl<T: Traverse> Tracer for T {
     }
     fn occluded_stats(&self, ray: &Ray, start: Option<u32>, stats: &mut Stats) -> Result<bool, TraceError> {
         self.occluded_with(ray, start, stats)
+    }
+    fn leaf_at(&self, p: Vec3) -> Option<u32> {
+        Traverse::leaf_at(self, p)
     }
 }
 
@@ -78,6 +89,9 @@ macro_rules! traverse_without_mailbox {
                 c: &mut C,
             ) -> Result<bool, TraceError> {
                 self.occluded_in(ray, start, &mut NoMailbox, c)
+            }
+            fn leaf_at(&self, p: Vec3) -> Option<u32> {
+                TraverseMailbox::leaf_at(self, p)
             }
         }
     };
@@ -146,6 +160,9 @@ impl TraverseMailbox for RopeTracer<'_> {
         c: &mut C,
     ) -> Result<bool, TraceError> {
         rope::occluded_in(&self.0, ray, start, mb, c)
+    }
+    fn leaf_at(&self, p: Vec3) -> Option<u32> {
+        rope::leaf_at(&self.0, p)
     }
 }
 

@@ -4,6 +4,7 @@
 
 use crate::options::{Outcome, TreeArgs, describe, load_scene};
 use clap::Args as ClapArgs;
+use glam::Vec3;
 use rayon::prelude::*;
 use ropebsp::build::{Bsp, Termination, ropes::add_ropes, sah, sah::SahOptions};
 use ropebsp::check::{camera_of, lights_of, ray_bounds};
@@ -55,6 +56,8 @@ const KINDS: [&str; 4] = ["eye", "shadow", "reflection", "random"];
 /// The rays of one scene: eye and random rays, and the shadow and reflection rays of
 /// the eye-ray hits with the leaf each parent ray terminated in.
 struct Rays {
+    /// Where the eye rays start; ours start in its leaf, when it lies in the scene.
+    viewpoint: Vec3,
     eye: Vec<Ray>,
     random: Vec<Ray>,
     shadow: Vec<(Ray, Option<u32>)>,
@@ -64,13 +67,15 @@ struct Rays {
 impl Rays {
     fn new(scene: &Scene, trees: &dyn Tracer, size: u32, random: usize) -> Rays {
         let g = scene.view();
-        let eye = eye_rays(&camera_of(scene), size);
+        let camera = camera_of(scene);
+        let eye = eye_rays(&camera, size);
+        let viewpoint = Vec3::from_array(camera.from);
         let bounds = ray_bounds(scene);
         let eps = 1e-4 * bounds.extent().length();
         let lights = lights_of(scene);
         let (mut shadow, mut reflection) = (Vec::new(), Vec::new());
         for r in &eye {
-            let Ok(t) = trees.closest(r, None) else { continue };
+            let Ok(t) = trees.closest(r, trees.leaf_at(viewpoint)) else { continue };
             let Some(h) = t.hit else { continue };
             let p = r.at(h.t);
             for &l in &lights {
@@ -81,7 +86,7 @@ impl Rays {
             let d = r.dir.normalize();
             reflection.push((Ray::segment(p, d - n * 2.0 * d.dot(n), eps, f32::INFINITY), t.leaf));
         }
-        Rays { eye, random: random_rays(&bounds, random, 1), shadow, reflection }
+        Rays { viewpoint, eye, random: random_rays(&bounds, random, 1), shadow, reflection }
     }
 
     fn len(&self, kind: usize) -> usize {
@@ -104,6 +109,10 @@ struct Subject<'a> {
 trait Query: Sync {
     fn closest(&self, ray: &Ray, start: Option<u32>) -> Option<Hit>;
     fn occluded(&self, ray: &Ray, start: Option<u32>) -> bool;
+    /// The start leaf of rays from `p`.
+    fn leaf_at(&self, _: Vec3) -> Option<u32> {
+        None
+    }
 }
 
 impl<T: Tracer> Query for T {
@@ -112,6 +121,9 @@ impl<T: Tracer> Query for T {
     }
     fn occluded(&self, ray: &Ray, start: Option<u32>) -> bool {
         Tracer::occluded(self, ray, start).unwrap_or(false)
+    }
+    fn leaf_at(&self, p: Vec3) -> Option<u32> {
+        Tracer::leaf_at(self, p)
     }
 }
 
@@ -132,7 +144,8 @@ impl<B: ropebsp::baseline::Baseline> Query for Base<B> {
 fn trace(q: &dyn Query, rays: &Rays, kind: usize) -> usize {
     match kind {
         0 => {
-            rays.eye.par_chunks(256).map(|c| c.iter().filter(|r| q.closest(r, None).is_some()).count()).sum()
+            let start = q.leaf_at(rays.viewpoint);
+            rays.eye.par_chunks(256).map(|c| c.iter().filter(|r| q.closest(r, start).is_some()).count()).sum()
         }
         1 => rays.shadow.par_chunks(256).map(|c| c.iter().filter(|(r, l)| q.occluded(r, *l)).count()).sum(),
         2 => rays
