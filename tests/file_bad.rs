@@ -6,7 +6,7 @@ use ropebsp::build::grid::{self, Grid, Resolution};
 use ropebsp::build::stats::{CellStats, TreeStats};
 use ropebsp::build::{Bsp, CostModel, ropes::add_ropes, sah};
 use ropebsp::file::{self, BspFile, Contents, FileError, Section, SectionKind};
-use ropebsp::layout::{BuildRecord, GridHeader, Node, SectionEntry};
+use ropebsp::layout::{BuildRecord, GridHeader, Node, ROPE_INDIRECT, Rope, SectionEntry};
 use ropebsp::rays::{Rng, random_rays};
 use ropebsp::scene::{Scene, spd};
 use ropebsp::trace::mailbox::StampMailbox;
@@ -264,6 +264,40 @@ fn tree_errors() {
         open(&b),
         Err(FileError::BadIndex { section: Section::Data(SectionKind::REFS), index: 3, .. })
     ));
+}
+
+/// The rope-tree nodes are checked in two halves, split at a tree a middle leaf's
+/// rope names: an error in either half is found and named, and a rope into the
+/// middle of a tree (no split between trees) still gives a valid file.
+#[test]
+fn rope_tree_halves() {
+    let bytes = valid();
+    let f = open(&bytes).unwrap();
+    let t = f.tree().unwrap();
+    let (n, half) = (t.rope_nodes.len(), t.rope_nodes.len() / 2);
+    // The rope the check splits at, as it finds it.
+    let at = t.ropes.len() / 2 * 6;
+    let (k, root) = t.ropes.as_flattened()[at..]
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.0 & ROPE_INDIRECT != 0 && **r != Rope::NONE)
+        .map(|(k, r)| (at + k, (r.0 & !ROPE_INDIRECT) as usize))
+        .find(|&(_, root)| root >= half && root < n)
+        .unwrap();
+    assert!(!t.rope_nodes[root].is_leaf(), "a rope tree with one node");
+    for bad in [1, root - 1, root + 1, n - 1] {
+        let interior = (bad..n).find(|&i| !t.rope_nodes[i].is_leaf()).unwrap_or(bad);
+        let mut b = bytes.clone();
+        set_f32(&mut b, SectionKind::ROPE_NODES, interior, 8, 0, f32::NAN);
+        if !t.rope_nodes[interior].is_leaf() {
+            bad_value(open(&b), SectionKind::ROPE_NODES, interior as u64);
+        }
+    }
+    // The split rope into the tree's second node: the halves do not hold whole
+    // trees, so the check falls back to one pass, and the file is still valid.
+    let mut b = bytes.clone();
+    set_u32(&mut b, SectionKind::ROPES, k, 4, 0, ROPE_INDIRECT | (root as u32 + 1));
+    open(&b).unwrap();
 }
 
 #[test]

@@ -421,13 +421,20 @@ pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
         return Err(FileError::NoStructure);
     }
     let leaves = p.leaves.len() as u64;
-    // The rope-tree nodes, often the largest array, are checked on a second thread;
-    // an error found before them in this order is reported first.
-    let (rope_nodes, before) = rayon::join(
-        || check_nodes(SectionKind::ROPE_NODES, p.rope_nodes, leaves, true),
-        || check_before_rope_nodes(p, mode, leaves),
+    // The rope-tree nodes (often the largest array, in two halves), the BSP nodes
+    // and the other arrays are checked in parallel; errors are reported in the
+    // order below.
+    let (rope_nodes, (nodes, rest)) = rayon::join(
+        || check_forest(p, leaves),
+        || {
+            rayon::join(
+                || check_nodes(SectionKind::NODES, p.nodes, 0, leaves, false),
+                || check_arrays(p, mode, leaves),
+            )
+        },
     );
-    let prims = before?;
+    nodes?;
+    let prims = rest?;
     rope_nodes?;
     let grid = check_grid(p.grid_headers, p.cell_start, p.cell_refs, prims)?;
 
@@ -441,11 +448,35 @@ pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
     Ok(Checked { tree, rope_mode: mode, grid })
 }
 
-/// The checks of [`check`] before the rope-tree nodes: the BSP nodes, leaves,
-/// references, polygons, ropes and leaf boxes. Returns the primitive count.
-fn check_before_rope_nodes(p: &Parts<'_>, mode: RopeMode, leaves: u64) -> Result<u64, FileError> {
+/// The rope-tree nodes: trees one after another. Checked in two halves at once,
+/// split at a tree that a rope of a middle leaf points to; if that split is not
+/// between two trees (or either half fails), in one pass, for the first error.
+fn check_forest(p: &Parts<'_>, leaves: u64) -> Result<(), FileError> {
+    let (kind, forest) = (SectionKind::ROPE_NODES, p.rope_nodes);
+    let half = forest.len() / 2;
+    // Trees are written in the order of the leaves that first need them.
+    let split = p.ropes[p.ropes.len() / 2..]
+        .iter()
+        .flatten()
+        .filter(|r| r.0 & ROPE_INDIRECT != 0 && **r != Rope::NONE)
+        .map(|r| (r.0 & !ROPE_INDIRECT) as usize)
+        .find(|&root| root >= half && root < forest.len());
+    if let Some(m) = split {
+        let (a, b) = rayon::join(
+            || check_nodes(kind, &forest[..m], 0, leaves, true),
+            || check_nodes(kind, &forest[m..], m, leaves, true),
+        );
+        if a.is_ok() && b.is_ok() {
+            return Ok(());
+        }
+    }
+    check_nodes(kind, forest, 0, leaves, true)
+}
+
+/// The checks of [`check`] besides the node arrays: leaves, references, polygons,
+/// ropes and leaf boxes. Returns the primitive count.
+fn check_arrays(p: &Parts<'_>, mode: RopeMode, leaves: u64) -> Result<u64, FileError> {
     let data = Section::Data;
-    check_nodes(SectionKind::NODES, p.nodes, leaves, false)?;
 
     let refs = p.refs.len() as u64;
     for (i, l) in p.leaves.iter().enumerate() {
@@ -506,19 +537,14 @@ fn check_before_rope_nodes(p: &Parts<'_>, mode: RopeMode, leaves: u64) -> Result
         RopeMode::Trees => p.rope_nodes.len(),
         _ => p.nodes.len(),
     } as u64;
-    for (i, ropes) in p.ropes.iter().enumerate() {
-        for (f, &Rope(r)) in ropes.iter().enumerate() {
-            let (target, limit) = if r & ROPE_INDIRECT == 0 {
-                (r as u64, leaves)
-            } else {
-                ((r & !ROPE_INDIRECT) as u64, indirect_limit)
-            };
-            if Rope(r) != Rope::NONE && target >= limit {
-                return Err(bad_index(SectionKind::ROPES, 6 * i + f, r as u64, limit));
-            }
-        }
+    // Without a branch per element: whole blocks first, the element after.
+    let rope_limit = |r: u32| if r & ROPE_INDIRECT == 0 { leaves } else { indirect_limit };
+    let bad_rope = |&Rope(r): &Rope| Rope(r) != Rope::NONE && (r & !ROPE_INDIRECT) as u64 >= rope_limit(r);
+    let ropes: &[Rope] = p.ropes.as_flattened();
+    if let Some(i) = first_where(ropes, bad_rope) {
+        return Err(bad_index(SectionKind::ROPES, i, ropes[i].0 as u64, rope_limit(ropes[i].0)));
     }
-    if let Some(i) = p.leaf_boxes.iter().position(|b| !finite_box(b)) {
+    if let Some(i) = first_where(p.leaf_boxes, |b| !finite_box(b)) {
         let message = format!("the cell box {:?} is not finite and ordered", p.leaf_boxes[i]);
         return Err(FileError::value(data(SectionKind::LEAF_BOXES), i as u64, message));
     }
@@ -605,14 +631,21 @@ fn check_grid(
 /// interior node's first child right after it, its second child right after the
 /// first child's subtree, splits finite, leaves below `leaves`, depth at most
 /// [`MAX_DEPTH`]. The BSP nodes are one tree; rope-tree nodes (`forest`) are trees
-/// one after another. So every index points forward and inside the array.
-fn check_nodes(kind: SectionKind, nodes: &[Node], leaves: u64, forest: bool) -> Result<(), FileError> {
-    let n = nodes.len() as u64;
+/// one after another. So every index points forward and inside the array. `nodes`
+/// is the part of the array from index `base` on, whole trees.
+fn check_nodes(
+    kind: SectionKind,
+    nodes: &[Node],
+    base: usize,
+    leaves: u64,
+    forest: bool,
+) -> Result<(), FileError> {
+    let n = (base + nodes.len()) as u64;
     // The second children still to come, with their parent and depth; one entry per
     // ancestor of the current node, so never more than MAX_DEPTH.
     let mut pending = [(0u32, 0u32, 0u8); MAX_DEPTH];
     let (mut top, mut depth) = (0usize, 0usize);
-    for (i, node) in nodes.iter().enumerate() {
+    for (i, node) in (base..).zip(nodes) {
         if node.is_leaf() {
             if node.index() as u64 >= leaves {
                 return Err(bad_index(kind, i, node.index() as u64, leaves));
@@ -672,7 +705,17 @@ fn bad_index(kind: SectionKind, index: usize, value: u64, limit: u64) -> FileErr
 
 /// Is the box finite, with `min <= max` on every axis?
 fn finite_box(b: &PackedAabb) -> bool {
-    (0..3).all(|a| b.min[a].is_finite() && b.max[a].is_finite() && b.min[a] <= b.max[a])
+    (0..3).fold(true, |ok, a| ok & b.min[a].is_finite() & b.max[a].is_finite() & (b.min[a] <= b.max[a]))
+}
+
+/// The first element for which `bad` holds, fast: blocks of 4096 tested without a
+/// branch per element first.
+fn first_where<T>(values: &[T], bad: impl Fn(&T) -> bool) -> Option<usize> {
+    values
+        .chunks(4096)
+        .enumerate()
+        .find(|(_, c)| c.iter().fold(false, |any, v| any | bad(v)))
+        .and_then(|(k, c)| c.iter().position(&bad).map(|i| k * 4096 + i))
 }
 
 /// The first value not below `limit`, fast: the maximum of each block of 4096 first.
