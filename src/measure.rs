@@ -14,9 +14,9 @@
 //! - TTR: the time of intersections and traversals only. The rendering is done once
 //!   with counting and every ray it casts kept; the same rays, with the same start
 //!   leaves, are then cast again with the tracer's uncounted methods, timed, with
-//!   no shading in between.
+//!   no shading in between; the fastest of several such replays.
 
-use crate::render::{RayCounts, RenderError, RenderOptions, cast_all, render};
+use crate::render::{Cast, RayCounts, RenderError, RenderOptions, cast_all, render};
 use crate::scene::Scene;
 use crate::trace::{Stats, TraceError, Tracer};
 use std::time::Instant;
@@ -72,8 +72,9 @@ pub enum MeasureError {
 }
 
 /// Measures `tracer` on `scene`: `cells`, `x` (the neighbour leaves per face of a
-/// rope method) and `build_seconds` are what its structure reports; `opts.size` and `opts.depth` set the rendering (the paper: 512, i.e.
-/// 513 × 513 eye rays, and 5 levels).
+/// rope method) and `build_seconds` are what its structure reports; `opts.size`
+/// and `opts.depth` set the rendering (the paper: 512, i.e. 513 × 513 eye rays,
+/// and 5 levels). TTR is the fastest of `replays` casts (at least one).
 pub fn measure(
     scene: &Scene,
     tracer: &dyn Tracer,
@@ -81,16 +82,28 @@ pub fn measure(
     x: Option<f64>,
     build_seconds: f64,
     opts: &RenderOptions,
+    replays: usize,
 ) -> Result<Measure, MeasureError> {
+    let (mut m, casts) = count(scene, tracer, cells, x, build_seconds, opts)?;
+    for _ in 0..replays.max(1) {
+        m.ttr = m.ttr.min(replay(tracer, &casts, m.counts.hits())?);
+    }
+    Ok(m)
+}
+
+/// The counted rendering of [`measure`]: every figure but TTR (left at +∞), and
+/// the rays it cast, for [`replay`].
+pub fn count(
+    scene: &Scene,
+    tracer: &dyn Tracer,
+    cells: &CellStats,
+    x: Option<f64>,
+    build_seconds: f64,
+    opts: &RenderOptions,
+) -> Result<(Measure, Vec<Cast>), MeasureError> {
     let opts = RenderOptions { count: true, record: true, ..*opts };
     let out = render(scene, tracer, &opts, &|| {})?;
-    let t = Instant::now();
-    let hits = cast_all(tracer, &out.casts)?;
-    let ttr = t.elapsed().as_secs_f64();
-    if hits != out.counts.hits() {
-        return Err(MeasureError::Replay { expected: out.counts.hits(), got: hits });
-    }
-    Ok(Measure {
+    let m = Measure {
         x,
         nc: cells.cells,
         retnc: cells.retnc(),
@@ -100,10 +113,24 @@ pub fn measure(
         nrprt: out.stats.intersection_tests as f64 / out.counts.hits().max(1) as f64,
         nat: out.stats.traversal_steps as f64 / out.counts.total().max(1) as f64,
         tcb: build_seconds,
-        ttr,
+        ttr: f64::INFINITY,
         counts: out.counts,
         stats: out.stats,
-    })
+    };
+    Ok((m, out.casts))
+}
+
+/// One timed cast of `casts` with the tracer's uncounted methods: TTR, in seconds.
+/// Fails when they find other than `hits` hits. On a shared machine, replays of
+/// several methods in alternation, the fastest of each kept, compare best.
+pub fn replay(tracer: &dyn Tracer, casts: &[Cast], hits: u64) -> Result<f64, MeasureError> {
+    let t = Instant::now();
+    let got = cast_all(tracer, casts)?;
+    let seconds = t.elapsed().as_secs_f64();
+    if got != hits {
+        return Err(MeasureError::Replay { expected: hits, got });
+    }
+    Ok(seconds)
 }
 
 /// A row of the paper's Table 2 (`data/table2.tsv`).

@@ -149,7 +149,7 @@ fn the_measure_counts_and_replays_the_rays() {
         [(&base, &StackTracer(base.view(g)) as &dyn Tracer), (&ropes_trees, &RopeTracer(ropes_trees.view(g)))]
     {
         let stats = ropebsp::build::stats::TreeStats::of(bsp, scene.len(), &ropebsp::build::CostModel::AUTO);
-        let m = measure(&scene, tracer, &CellStats::from(&stats), stats.neighbours(), 0.0, &opts).unwrap();
+        let m = measure(&scene, tracer, &CellStats::from(&stats), stats.neighbours(), 0.0, &opts, 2).unwrap();
         assert_eq!(m.nc, bsp.leaves.len());
         assert!(m.nrprt >= 1.0 && m.nat > 0.0 && m.ttr >= 0.0, "{m:?}");
         assert_eq!(m.x.is_some(), bsp.rope_mode == RopeMode::Trees);

@@ -10,9 +10,9 @@ use ropebsp::build::grid::{self, DENSITIES, Grid};
 use ropebsp::build::stats::TreeStats;
 use ropebsp::build::{Bsp, median, ropes::add_ropes, sah};
 use ropebsp::geom::GeometryView;
-use ropebsp::measure::{CellStats, Measure, PaperRow, RATIOS, measure, paper_row, paper_rows};
+use ropebsp::measure::{CellStats, Measure, PaperRow, RATIOS, count, paper_row, paper_rows, replay};
 use ropebsp::rays::random_rays;
-use ropebsp::render::{RayCounts, RenderOptions};
+use ropebsp::render::{Cast, RayCounts, RenderOptions};
 use ropebsp::scene::Scene;
 use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
 use ropebsp::view::RopeMode;
@@ -48,6 +48,10 @@ pub struct Args {
     /// Levels of the ray tree, the eye ray being level 1.
     #[arg(long, default_value_t = 5)]
     depth: u32,
+    /// Rounds of casting every method's rays again in alternation; TTR is the
+    /// fastest of each method's.
+    #[arg(long, default_value_t = 3)]
+    reps: usize,
     /// When a node becomes a leaf (the paper's: depth 18, 2 primitives).
     #[arg(long, value_enum, default_value = "paper")]
     termination: TerminationArg,
@@ -238,9 +242,19 @@ pub fn run(a: Args) -> Outcome {
             println!("{name}: {} objects, {} × {} eye rays", scene.len(), a.size + 1, a.size + 1);
             println!("{}", header());
         }
+        // Every method built and counted; then the rays of each cast again in
+        // alternation, round after round, the fastest of each kept, so that the
+        // machine's drift falls on all methods alike.
+        let counted =
+            methods.iter().map(|m| count_one(&scene, m, &settings, &opts)).collect::<Result<Vec<_>, _>>()?;
+        let mut measures: Vec<Measure> = counted.iter().map(|c| c.1.clone()).collect();
+        for _ in 0..a.reps.max(1) {
+            for ((structure, _, casts), m) in counted.iter().zip(&mut measures) {
+                m.ttr = m.ttr.min(replay(structure.tracer().as_ref(), casts, m.counts.hits())?);
+            }
+        }
         let mut first: Option<(&str, RayCounts)> = None;
-        for m in &methods {
-            let row = measure_one(&scene, m, &settings, &opts)?;
+        for (m, row) in methods.iter().zip(measures) {
             match first {
                 None => first = Some((m.name, row.counts)),
                 Some((other, counts)) if counts != row.counts => {
@@ -303,19 +317,19 @@ pub fn run(a: Args) -> Outcome {
     }
 }
 
-/// Builds and measures one method on one scene.
-fn measure_one(
-    scene: &Scene,
+/// Builds one method on one scene and makes its counted rendering.
+fn count_one<'a>(
+    scene: &'a Scene,
     m: &Method,
     s: &Settings,
     opts: &RenderOptions,
-) -> Result<Measure, Box<dyn Error>> {
+) -> Result<(Box<dyn Structure + 'a>, Measure, Vec<Cast>), Box<dyn Error>> {
     let t = Instant::now();
     let structure = (m.build)(scene.view(), s)?;
     let tcb = t.elapsed().as_secs_f64();
-    let tracer = structure.tracer();
     let (cells, x) = structure.cells();
-    Ok(measure(scene, tracer.as_ref(), &cells, x, tcb, opts)?)
+    let (measure, casts) = count(scene, structure.tracer().as_ref(), &cells, x, tcb, opts)?;
+    Ok((structure, measure, casts))
 }
 
 /// The six SPD files, from `$ROPEBSP_SHARED/spd` or `../shared/spd`.
