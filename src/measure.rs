@@ -71,28 +71,11 @@ pub enum MeasureError {
     },
 }
 
-/// Measures `tracer` on `scene`: `cells`, `x` (the neighbour leaves per face of a
-/// rope method) and `build_seconds` are what its structure reports; `opts.size`
-/// and `opts.depth` set the rendering (the paper: 512, i.e. 513 × 513 eye rays,
-/// and 5 levels). TTR is the fastest of `replays` casts (at least one).
-pub fn measure(
-    scene: &Scene,
-    tracer: &dyn Tracer,
-    cells: &CellStats,
-    x: Option<f64>,
-    build_seconds: f64,
-    opts: &RenderOptions,
-    replays: usize,
-) -> Result<Measure, MeasureError> {
-    let (mut m, casts) = count(scene, tracer, cells, x, build_seconds, opts)?;
-    for _ in 0..replays.max(1) {
-        m.ttr = m.ttr.min(replay(tracer, &casts, m.counts.hits())?);
-    }
-    Ok(m)
-}
-
-/// The counted rendering of [`measure`]: every figure but TTR (left at +∞), and
-/// the rays it cast, for [`replay`].
+/// Measures `tracer` on `scene`, all but TTR (left at +∞, for [`replay`] to
+/// set), and returns the rays the rendering cast. `cells`, `x` (the neighbour
+/// leaves per face of a rope method) and `build_seconds` are what its structure
+/// reports; `opts.size` and `opts.depth` set the rendering (the paper: 512, i.e.
+/// 513 × 513 eye rays, and 5 levels).
 pub fn count(
     scene: &Scene,
     tracer: &dyn Tracer,

@@ -6,7 +6,7 @@
 mod common;
 
 use ropebsp::build::{Termination, ropes::add_ropes, sah};
-use ropebsp::check::{Workload, check};
+use ropebsp::check::Workload;
 use ropebsp::scene::{Scene, load};
 use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
 use ropebsp::view::RopeMode;
@@ -23,19 +23,7 @@ fn agree(scene: &Scene, size: u32, random: usize) {
         let tracers: [&dyn Tracer; 3] =
             [&StackTracer(base.view(g)), &RopeTracer(ropes.view(g)), &RopeTracer(trees.view(g))];
         for tracer in tracers {
-            for t in check(tracer, &work) {
-                assert!(
-                    t.disagreements == 0 && t.errors == 0,
-                    "{} {termination:?} {} {}: {} disagreements, {} errors of {} rays; first: {}",
-                    scene.name,
-                    tracer.name(),
-                    t.kind.name(),
-                    t.disagreements,
-                    t.errors,
-                    t.rays,
-                    t.first.as_deref().unwrap_or("-")
-                );
-            }
+            common::assert_agrees(scene, &work, &format!("{termination:?}"), tracer);
         }
     }
 }
@@ -51,8 +39,7 @@ fn generated_scenes() {
 fn spd_scenes() {
     let Some(dir) = common::shared_dir("spd_scenes") else { return };
     for name in ["balls", "gears", "mount", "rings", "tetra", "tree"] {
-        let path = dir.join("spd").join(format!("{name}.nff"));
-        agree(&load(path.to_str().unwrap()).unwrap(), 96, 5_000);
+        agree(&common::spd_scene(&dir, name), 96, 5_000);
     }
 }
 

@@ -88,17 +88,7 @@ fn rays_on_cell_planes_edges_and_corners() {
 #[test]
 fn random_rays_segments_and_distant_origins() {
     let scene = common::lattice();
-    let mut rays = random_rays(&scene.bounds(), 4000, 3);
-    let mut rng = Rng::new(5);
-    for r in rays.iter_mut().step_by(3) {
-        *r = Ray::segment(r.origin, r.dir, rng.range(0.0, 1.0), rng.range(1.0, 8.0));
-    }
-    let c = scene.bounds().center();
-    for _ in 0..500 {
-        let o = c + rng.unit_vector() * 100.0;
-        rays.push(Ray::new(o, c - o + rng.unit_vector()));
-        rays.push(Ray::new(o, o - c));
-    }
+    let rays = common::mixed_rays(&scene, 4000, 3);
     agree(&scene, Resolution::Cells([6, 6, 3]), &rays);
     agree(&scene, Resolution::Density(3.0), &rays);
 }

@@ -4,7 +4,7 @@
 mod common;
 
 use ropebsp::build::{Bsp, ropes::add_ropes, sah};
-use ropebsp::measure::{CellStats, measure};
+use ropebsp::measure::{CellStats, count, replay};
 use ropebsp::render::{RayCounts, RenderError, RenderOptions, Rendered, render};
 use ropebsp::scene::{Scene, load};
 use ropebsp::trace::{RopeTracer, StackTracer, TraceError, Tracer};
@@ -149,7 +149,11 @@ fn the_measure_counts_and_replays_the_rays() {
         [(&base, &StackTracer(base.view(g)) as &dyn Tracer), (&ropes_trees, &RopeTracer(ropes_trees.view(g)))]
     {
         let stats = ropebsp::build::stats::TreeStats::of(bsp, scene.len(), &ropebsp::build::CostModel::AUTO);
-        let m = measure(&scene, tracer, &CellStats::from(&stats), stats.neighbours(), 0.0, &opts, 2).unwrap();
+        let (mut m, casts) =
+            count(&scene, tracer, &CellStats::from(&stats), stats.neighbours(), 0.0, &opts).unwrap();
+        m.ttr = replay(tracer, &casts, m.counts.hits()).unwrap();
+        // A replay that finds other than the rendering's hits says so.
+        assert!(replay(tracer, &casts, m.counts.hits() + 1).is_err());
         assert_eq!(m.nc, bsp.leaves.len());
         assert!(m.nrprt >= 1.0 && m.nat > 0.0 && m.ttr >= 0.0, "{m:?}");
         assert_eq!(m.x.is_some(), bsp.rope_mode == RopeMode::Trees);

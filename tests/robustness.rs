@@ -117,18 +117,7 @@ fn edges_corners_and_planes_of_cells() {
 #[test]
 fn random_rays_with_segments_and_outside_origins() {
     let scene = common::lattice();
-    let mut rays = random_rays(&scene.bounds(), 5000, 11);
-    let mut rng = Rng::new(5);
-    for r in rays.iter_mut().step_by(3) {
-        *r = Ray::segment(r.origin, r.dir, rng.range(0.0, 1.0), rng.range(1.0, 8.0));
-    }
-    // Far outside, pointing at the scene and away from it.
-    let c = scene.bounds().center();
-    for _ in 0..500 {
-        let o = c + rng.unit_vector() * 100.0;
-        rays.push(Ray::new(o, c - o + rng.unit_vector()));
-        rays.push(Ray::new(o, o - c));
-    }
+    let rays = common::mixed_rays(&scene, 5000, 11);
     agree(&scene, &rays);
 }
 

@@ -9,9 +9,9 @@ mod common;
 use ropebsp::build::clean::{clean_bsp, clean_grid};
 use ropebsp::build::grid::{self, Resolution};
 use ropebsp::build::{Bsp, median, ropes::add_ropes, sah};
-use ropebsp::check::{Workload, check};
+use ropebsp::check::Workload;
 use ropebsp::scene::{Scene, load};
-use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
+use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer};
 use ropebsp::view::RopeMode;
 
 fn roped(base: &Bsp, mode: RopeMode) -> Bsp {
@@ -20,41 +20,25 @@ fn roped(base: &Bsp, mode: RopeMode) -> Bsp {
     b
 }
 
-fn assert_agrees(scene: &Scene, work: &Workload, label: &str, tracer: &dyn Tracer) {
-    for t in check(tracer, work) {
-        assert!(
-            t.disagreements == 0 && t.errors == 0,
-            "{} {label} {} {}: {} disagreements, {} errors of {} rays; first: {}",
-            scene.name,
-            tracer.name(),
-            t.kind.name(),
-            t.disagreements,
-            t.errors,
-            t.rays,
-            t.first.as_deref().unwrap_or("-")
-        );
-    }
-}
-
 /// Every tracer of a tree: stack, ropes, rope trees; each plain and mailboxed.
 fn check_tree(scene: &Scene, work: &Workload, label: &str, base: &Bsp) {
     let g = scene.view();
     let (ropes, trees) = (roped(base, RopeMode::Ropes), roped(base, RopeMode::Trees));
-    assert_agrees(scene, work, label, &StackTracer(base.view(g)));
-    assert_agrees(scene, work, label, &RopeTracer(ropes.view(g)));
-    assert_agrees(scene, work, label, &RopeTracer(trees.view(g)));
+    common::assert_agrees(scene, work, label, &StackTracer(base.view(g)));
+    common::assert_agrees(scene, work, label, &RopeTracer(ropes.view(g)));
+    common::assert_agrees(scene, work, label, &RopeTracer(trees.view(g)));
     for kind in [MailboxKind::Hashed, MailboxKind::Stamps] {
-        assert_agrees(scene, work, label, &Mailboxed::new(StackTracer(base.view(g)), kind));
-        assert_agrees(scene, work, label, &Mailboxed::new(RopeTracer(ropes.view(g)), kind));
-        assert_agrees(scene, work, label, &Mailboxed::new(RopeTracer(trees.view(g)), kind));
+        common::assert_agrees(scene, work, label, &Mailboxed::new(StackTracer(base.view(g)), kind));
+        common::assert_agrees(scene, work, label, &Mailboxed::new(RopeTracer(ropes.view(g)), kind));
+        common::assert_agrees(scene, work, label, &Mailboxed::new(RopeTracer(trees.view(g)), kind));
     }
 }
 
 fn check_grid(scene: &Scene, work: &Workload, label: &str, grid: &grid::Grid) {
     let g = scene.view();
-    assert_agrees(scene, work, label, &GridTracer(grid.view(g)));
+    common::assert_agrees(scene, work, label, &GridTracer(grid.view(g)));
     for kind in [MailboxKind::Hashed, MailboxKind::Stamps] {
-        assert_agrees(scene, work, label, &Mailboxed::new(GridTracer(grid.view(g)), kind));
+        common::assert_agrees(scene, work, label, &Mailboxed::new(GridTracer(grid.view(g)), kind));
     }
 }
 
@@ -71,7 +55,7 @@ fn agree(scene: &Scene, size: u32, random: usize) {
     // Cleaning after the ropes keeps them valid.
     let mut cc = roped(&b, RopeMode::Trees);
     clean_bsp(&mut cc, &g);
-    assert_agrees(scene, &work, "CC", &RopeTracer(cc.view(g)));
+    common::assert_agrees(scene, &work, "CC", &RopeTracer(cc.view(g)));
     for res in [Resolution::Density(2.0), Resolution::Density(16.0), Resolution::Cells([7, 1, 13])] {
         let mut grid = grid::build(&g, res).unwrap();
         check_grid(scene, &work, &format!("G {res:?}"), &grid);
@@ -91,7 +75,6 @@ fn generated_scenes() {
 fn spd_scenes() {
     let Some(dir) = common::shared_dir("spd_scenes") else { return };
     for name in ["balls", "gears", "mount", "rings", "tetra", "tree"] {
-        let path = dir.join("spd").join(format!("{name}.nff"));
-        agree(&load(path.to_str().unwrap()).unwrap(), 64, 2_000);
+        agree(&common::spd_scene(&dir, name), 64, 2_000);
     }
 }

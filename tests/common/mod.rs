@@ -1,9 +1,13 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+use ropebsp::check::{Workload, check};
+use ropebsp::geom::Ray;
 use ropebsp::layout::{Camera, Cone, Light, Material, Sphere};
-use ropebsp::scene::{DEFAULT_MATERIAL, Scene, SceneBuilder};
-use std::path::PathBuf;
+use ropebsp::rays::{Rng, random_rays};
+use ropebsp::scene::{DEFAULT_MATERIAL, Scene, SceneBuilder, load};
+use ropebsp::trace::Tracer;
+use std::path::{Path, PathBuf};
 
 /// The reference data folder `../shared` beside the checkout (or `$ROPEBSP_SHARED`).
 ///
@@ -63,4 +67,43 @@ pub fn every_kind() -> Scene {
     });
     b.background = [0.1, 0.2, 0.3];
     b.finish("golden")
+}
+
+/// The SPD scene `name` (balls, gears, …) from the reference data folder `dir`.
+pub fn spd_scene(dir: &Path, name: &str) -> Scene {
+    load(dir.join("spd").join(format!("{name}.nff")).to_str().unwrap()).unwrap()
+}
+
+/// `n` random rays about `scene` from `seed`, every third cut to a segment, and
+/// 1,000 more from far outside, half pointing at the scene and half away.
+pub fn mixed_rays(scene: &Scene, n: usize, seed: u64) -> Vec<Ray> {
+    let mut rays = random_rays(&scene.bounds(), n, seed);
+    let mut rng = Rng::new(5);
+    for r in rays.iter_mut().step_by(3) {
+        *r = Ray::segment(r.origin, r.dir, rng.range(0.0, 1.0), rng.range(1.0, 8.0));
+    }
+    let c = scene.bounds().center();
+    for _ in 0..500 {
+        let o = c + rng.unit_vector() * 100.0;
+        rays.push(Ray::new(o, c - o + rng.unit_vector()));
+        rays.push(Ray::new(o, o - c));
+    }
+    rays
+}
+
+/// `tracer` agrees with the oracle on every ray of `work`.
+pub fn assert_agrees(scene: &Scene, work: &Workload, label: &str, tracer: &dyn Tracer) {
+    for t in check(tracer, work) {
+        assert!(
+            t.disagreements == 0 && t.errors == 0,
+            "{} {label} {} {}: {} disagreements, {} errors of {} rays; first: {}",
+            scene.name,
+            tracer.name(),
+            t.kind.name(),
+            t.disagreements,
+            t.errors,
+            t.rays,
+            t.first.as_deref().unwrap_or("-")
+        );
+    }
 }
