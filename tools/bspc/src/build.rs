@@ -1,7 +1,7 @@
 //! `bspc build`: compile a scene into a `.bsp` file (`format/SPEC.md`): a BSP tree
 //! with ropes or rope trees, or a uniform grid.
 
-use crate::info::print_sections;
+use crate::info::{describe_tree, print_sections};
 use crate::methods::GridChoice;
 use crate::options::{
     BuildArgs, Outcome, describe, describe_grid, load_scene, parse_resolution, usage_error,
@@ -207,16 +207,7 @@ fn build_tree(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Erro
     let f = file::open(&a.output)?;
     let v = f.tree().ok_or("the file written holds no tree")?;
     let s = TreeStats::of_view(&v, scene.len(), &opts.cost);
-    println!(
-        "tree: {} nodes ({} interior), {} leaves ({} empty), depth {}, {} references ({:.3} per primitive), {mode:?} ropes",
-        s.nodes,
-        s.nodes - s.leaves,
-        s.leaves,
-        s.empty_leaves,
-        s.depth,
-        s.refs,
-        s.refs_per_primitive()
-    );
+    println!("{}", describe_tree(&s, mode));
     if let Some(n) = removed {
         println!("cleaning removed {n} references");
     }

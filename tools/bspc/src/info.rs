@@ -168,21 +168,7 @@ pub fn run(a: Args) -> Outcome {
             None => println!("no build record"),
         }
         if let (Some(s), Some(v)) = (&tree_stats, f.tree()) {
-            println!(
-                "tree: {} nodes ({} interior), {} leaves ({} empty), depth {}, {} references ({:.3} per primitive), \
-                 SAH cost {:.3}, {:?} ropes, {:.3} neighbours per face, {} interior rope-tree nodes",
-                s.nodes,
-                s.nodes - s.leaves,
-                s.leaves,
-                s.empty_leaves,
-                s.depth,
-                s.refs,
-                s.refs_per_primitive(),
-                s.sah_cost,
-                v.rope_mode,
-                s.neighbours_per_face(),
-                s.rope_tree_interior
-            );
+            println!("{}", describe_tree(s, v.rope_mode));
         }
         if let Some(v) = &grid {
             let h = v.header;
@@ -258,4 +244,22 @@ impl Json {
     fn finish(self) -> String {
         format!("{{{}}}", self.0)
     }
+}
+
+/// One line about a tree: nodes, leaves, depth, references, cost and ropes.
+pub fn describe_tree(s: &TreeStats, mode: RopeMode) -> String {
+    format!(
+        "tree: {} nodes ({} interior), {} leaves ({} empty), depth {}, {} references ({:.3} per primitive), \
+         SAH cost {:.3}, {mode:?} ropes, {:.3} neighbours per face, {} interior rope-tree nodes",
+        s.nodes,
+        s.nodes - s.leaves,
+        s.leaves,
+        s.empty_leaves,
+        s.depth,
+        s.refs,
+        s.refs_per_primitive(),
+        s.sah_cost,
+        s.neighbours_per_face(),
+        s.rope_tree_interior
+    )
 }

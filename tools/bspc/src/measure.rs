@@ -317,13 +317,16 @@ pub fn run(a: Args) -> Outcome {
     }
 }
 
+/// A method's structure, its measure but TTR, and the rays its rendering cast.
+type Counted<'a> = (Box<dyn Structure + 'a>, Measure, Vec<Cast>);
+
 /// Builds one method on one scene and makes its counted rendering.
 fn count_one<'a>(
     scene: &'a Scene,
     m: &Method,
     s: &Settings,
     opts: &RenderOptions,
-) -> Result<(Box<dyn Structure + 'a>, Measure, Vec<Cast>), Box<dyn Error>> {
+) -> Result<Counted<'a>, Box<dyn Error>> {
     let t = Instant::now();
     let structure = (m.build)(scene.view(), s)?;
     let tcb = t.elapsed().as_secs_f64();
