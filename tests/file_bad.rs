@@ -6,7 +6,7 @@ use ropebsp::build::grid::{self, Grid, Resolution};
 use ropebsp::build::stats::{CellStats, TreeStats};
 use ropebsp::build::{Bsp, CostModel, ropes::add_ropes, sah};
 use ropebsp::file::{self, BspFile, Contents, FileError, Section, SectionKind};
-use ropebsp::layout::{BuildRecord, GridHeader, Node, ROPE_INDIRECT, Rope, SectionEntry};
+use ropebsp::layout::{BuildRecord, GridHeader, Node, SectionEntry};
 use ropebsp::rays::{Rng, random_rays};
 use ropebsp::scene::{Scene, spd};
 use ropebsp::trace::mailbox::StampMailbox;
@@ -266,38 +266,90 @@ fn tree_errors() {
     ));
 }
 
-/// The rope-tree nodes are checked in two halves, split at a tree a middle leaf's
-/// rope names: an error in either half is found and named, and a rope into the
-/// middle of a tree (no split between trees) still gives a valid file.
+/// The 65,536-triangle tetrahedron's rope-tree BSP, and its file: large enough
+/// for the node checks to run in parallel.
+fn large() -> (Scene, Bsp, Vec<u8>) {
+    let scene = spd::generate("tetra", 8).unwrap();
+    let mut bsp = sah::build(&scene.view(), &sah::SahOptions::default());
+    add_ropes(&mut bsp, RopeMode::Trees);
+    let rec = BuildRecord::sah(&Default::default(), scene.len(), "test");
+    let bytes = file::to_bytes(&Contents::of_tree(&scene, &bsp, &rec)).unwrap();
+    (scene, bsp, bytes)
+}
+
+/// The BSP nodes of a large tree are checked subtree by subtree in parallel: an
+/// error in either subtree of the root is found, and of two the first in order.
 #[test]
-fn rope_tree_halves() {
-    let bytes = valid();
-    let f = open(&bytes).unwrap();
-    let t = f.tree().unwrap();
-    let (n, half) = (t.rope_nodes.len(), t.rope_nodes.len() / 2);
-    // The rope the check splits at, as it finds it.
-    let at = t.ropes.len() / 2 * 6;
-    let (k, root) = t.ropes.as_flattened()[at..]
-        .iter()
-        .enumerate()
-        .filter(|(_, r)| r.0 & ROPE_INDIRECT != 0 && **r != Rope::NONE)
-        .map(|(k, r)| (at + k, (r.0 & !ROPE_INDIRECT) as usize))
-        .find(|&(_, root)| root >= half && root < n)
-        .unwrap();
-    assert!(!t.rope_nodes[root].is_leaf(), "a rope tree with one node");
-    for bad in [1, root - 1, root + 1, n - 1] {
-        let interior = (bad..n).find(|&i| !t.rope_nodes[i].is_leaf()).unwrap_or(bad);
+fn large_tree_errors() {
+    let (_, bsp, bytes) = large();
+    let nodes = &bsp.nodes;
+    let kind = SectionKind::NODES;
+    let second = nodes[0].index() as usize;
+    assert!(second > 1 << 15 && nodes.len() - second > 1 << 15, "subtrees too small to check in parallel");
+    let interior_from = |i: usize| (i..nodes.len()).find(|&k| !nodes[k].is_leaf()).unwrap();
+    let (left, right) = (interior_from(second / 2), interior_from(second + (nodes.len() - second) / 2));
+    for i in [left, right] {
         let mut b = bytes.clone();
-        set_f32(&mut b, SectionKind::ROPE_NODES, interior, 8, 0, f32::NAN);
-        if !t.rope_nodes[interior].is_leaf() {
-            bad_value(open(&b), SectionKind::ROPE_NODES, interior as u64);
-        }
+        set_f32(&mut b, kind, i, 8, 0, f32::NAN);
+        assert!(bad_value(open(&b), kind, i as u64).contains("split NaN"));
+        // A second child forward, but not where its sibling's subtree ends.
+        let mut b = bytes.clone();
+        set_u32(&mut b, kind, i, 8, 4, ((nodes[i].index() + 2) << 2) | nodes[i].axis() as u32);
+        assert!(bad_value(open(&b), kind, i as u64).contains("depth-first order"));
     }
-    // The split rope into the tree's second node: the halves do not hold whole
-    // trees, so the check falls back to one pass, and the file is still valid.
     let mut b = bytes.clone();
-    set_u32(&mut b, SectionKind::ROPES, k, 4, 0, ROPE_INDIRECT | (root as u32 + 1));
-    open(&b).unwrap();
+    set_f32(&mut b, kind, right, 8, 0, f32::NAN);
+    set_f32(&mut b, kind, left, 8, 0, f32::NAN);
+    bad_value(open(&b), kind, left as u64);
+}
+
+/// The rope-tree nodes are checked in blocks, in parallel: an error anywhere,
+/// in the first block, the last one or across a block's edge, is found and named,
+/// and of two errors the first in order. Trees that share subtrees (a second child
+/// anywhere after the first) are valid: a descent needs no depth-first order.
+#[test]
+fn rope_forest_errors() {
+    let (scene, bsp, bytes) = large();
+    let forest = &bsp.rope_nodes;
+    let n = forest.len();
+    assert!(n > 3 << 16, "{n} rope-tree nodes: fewer than three blocks");
+    let kind = SectionKind::ROPE_NODES;
+    let interior_from = |i: usize| (i..n).find(|&k| !forest[k].is_leaf()).unwrap();
+    let last_interior = (0..n).rev().find(|&k| !forest[k].is_leaf()).unwrap();
+    let at = [interior_from(0), interior_from((1 << 16) - 2), interior_from(n / 2), last_interior];
+    for &i in &at {
+        let mut b = bytes.clone();
+        set_f32(&mut b, kind, i, 8, 0, f32::NAN);
+        assert!(bad_value(open(&b), kind, i as u64).contains("split NaN"));
+        // A second child back at its first child, and one past the end.
+        let axis = forest[i].axis() as u32;
+        let mut b = bytes.clone();
+        set_u32(&mut b, kind, i, 8, 4, ((i as u32 + 1) << 2) | axis);
+        assert!(bad_value(open(&b), kind, i as u64).contains("does not come after"));
+        let mut b = bytes.clone();
+        set_u32(&mut b, kind, i, 8, 4, ((n as u32) << 2) | axis);
+        assert!(matches!(
+            open(&b),
+            Err(FileError::BadIndex { section: Section::Data(k), index, limit, .. })
+                if k == kind && index == i as u64 && limit == n as u64
+        ));
+    }
+    // Of two errors, the first.
+    let mut b = bytes.clone();
+    set_f32(&mut b, kind, at[3], 8, 0, f32::INFINITY);
+    set_f32(&mut b, kind, at[1], 8, 0, f32::INFINITY);
+    bad_value(open(&b), kind, at[1] as u64);
+    // Every second child moved to the node after next: trees that share all but
+    // their first node. Valid, and traversal and statistics finish.
+    let mut b = bytes.clone();
+    for i in (0..n - 2).filter(|&i| !forest[i].is_leaf()) {
+        set_u32(&mut b, kind, i, 8, 4, ((i as u32 + 2) << 2) | forest[i].axis() as u32);
+    }
+    let rays = random_rays(&scene.bounds(), 200, 5);
+    assert!(exercise(&b, &rays), "shared subtrees refused");
+    let shared = open(&b).unwrap();
+    let stats = TreeStats::of_view(&shared.tree().unwrap(), scene.len(), &CostModel::AUTO);
+    assert!(stats.rope_tree_interior > 0);
 }
 
 #[test]

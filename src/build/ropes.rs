@@ -171,8 +171,14 @@ pub fn neighbour_leaves(nodes: &[Node], node: u32, rect: &Aabb) -> usize {
     neighbour_leaves(nodes, node + 1, &below) + neighbour_leaves(nodes, n.index(), &above)
 }
 
-/// The number of leaves of the subtree of `node`.
-pub fn subtree_leaves(nodes: &[Node], node: u32) -> usize {
-    let n = nodes[node as usize];
-    if n.is_leaf() { 1 } else { subtree_leaves(nodes, node + 1) + subtree_leaves(nodes, n.index()) }
+/// The number of leaves below each node of `nodes`, in one pass from the last
+/// node. Every second child lies after its first child (as `open` checks
+/// rope-tree nodes), so no recursion is needed; a subtree that two parents share
+/// counts under both, saturating.
+pub fn subtree_leaves(nodes: &[Node]) -> Vec<usize> {
+    let mut leaves = vec![0usize; nodes.len()];
+    for (i, n) in nodes.iter().enumerate().rev() {
+        leaves[i] = if n.is_leaf() { 1 } else { leaves[i + 1].saturating_add(leaves[n.index() as usize]) };
+    }
+    leaves
 }

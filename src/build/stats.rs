@@ -72,6 +72,10 @@ impl TreeStats {
         if volume > 0.0 {
             s.empty_volume /= volume;
         }
+        let tree_leaves = match bsp.rope_mode {
+            RopeMode::Trees => subtree_leaves(bsp.rope_nodes),
+            _ => Vec::new(),
+        };
         for (ropes, cell) in bsp.ropes.iter().zip(bsp.leaf_boxes.iter()) {
             for (f, &rope) in ropes.iter().enumerate() {
                 if rope == Rope::NONE {
@@ -84,14 +88,14 @@ impl TreeStats {
                 }
                 let k = rope.0 & !ROPE_INDIRECT;
                 let leaves = match bsp.rope_mode {
-                    RopeMode::Trees => subtree_leaves(bsp.rope_nodes, k),
+                    RopeMode::Trees => tree_leaves[k as usize],
                     _ => neighbour_leaves(bsp.nodes, k, &face_rect(Aabb::from(*cell), f)),
                 };
-                s.neighbour_leaves += leaves;
+                s.neighbour_leaves = s.neighbour_leaves.saturating_add(leaves);
                 // A binary tree has one interior node fewer than leaves; a tree
                 // shared by several faces counts once for each, as in the paper.
                 if bsp.rope_mode == RopeMode::Trees {
-                    s.rope_tree_interior += leaves - 1;
+                    s.rope_tree_interior = s.rope_tree_interior.saturating_add(leaves - 1);
                 }
             }
         }

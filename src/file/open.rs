@@ -15,6 +15,7 @@ use crate::layout::{
 use crate::scene::Scene;
 use crate::view::{BspView, GridView, LeafRopes, RopeMode};
 use memmap2::Mmap;
+use rayon::prelude::*;
 use std::ops::Range;
 use std::path::Path;
 use zerocopy::{FromBytes, Immutable, KnownLayout};
@@ -421,17 +422,11 @@ pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
         return Err(FileError::NoStructure);
     }
     let leaves = p.leaves.len() as u64;
-    // The rope-tree nodes (often the largest array, in two halves), the BSP nodes
-    // and the other arrays are checked in parallel; errors are reported in the
-    // order below.
+    // The rope-tree nodes (often the largest array), the BSP nodes and the other
+    // arrays are checked in parallel; errors are reported in the order below.
     let (rope_nodes, (nodes, rest)) = rayon::join(
-        || check_forest(p, leaves),
-        || {
-            rayon::join(
-                || check_nodes(SectionKind::NODES, p.nodes, 0, leaves, false),
-                || check_arrays(p, mode, leaves),
-            )
-        },
+        || check_forest(p.rope_nodes, leaves),
+        || rayon::join(|| check_nodes(p.nodes, leaves), || check_arrays(p, mode, leaves)),
     );
     nodes?;
     let prims = rest?;
@@ -448,29 +443,19 @@ pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
     Ok(Checked { tree, rope_mode: mode, grid })
 }
 
-/// The rope-tree nodes: trees one after another. Checked in two halves at once,
-/// split at a tree that a rope of a middle leaf points to; if that split is not
-/// between two trees (or either half fails), in one pass, for the first error.
-fn check_forest(p: &Parts<'_>, leaves: u64) -> Result<(), FileError> {
-    let (kind, forest) = (SectionKind::ROPE_NODES, p.rope_nodes);
-    let half = forest.len() / 2;
-    // Trees are written in the order of the leaves that first need them.
-    let split = p.ropes[p.ropes.len() / 2..]
-        .iter()
-        .flatten()
-        .filter(|r| r.0 & ROPE_INDIRECT != 0 && **r != Rope::NONE)
-        .map(|r| (r.0 & !ROPE_INDIRECT) as usize)
-        .find(|&root| root >= half && root < forest.len());
-    if let Some(m) = split {
-        let (a, b) = rayon::join(
-            || check_nodes(kind, &forest[..m], 0, leaves, true),
-            || check_nodes(kind, &forest[m..], m, leaves, true),
-        );
-        if a.is_ok() && b.is_ok() {
-            return Ok(());
-        }
-    }
-    check_nodes(kind, forest, 0, leaves, true)
+/// The rope-tree nodes (`format/SPEC.md`, "What a reader checks", 8): each node
+/// as [`node_fault`] checks it, so every descent moves forward to a leaf. A
+/// descent needs no stack, so, unlike the BSP nodes, neither the trees' order nor
+/// their depth matters; the check runs in parallel blocks, without a branch per node.
+fn check_forest(nodes: &[Node], leaves: u64) -> Result<(), FileError> {
+    const BLOCK: usize = 1 << 16;
+    let n = nodes.len() as u64;
+    let fault = |i: usize, node: &Node| node_fault(SectionKind::ROPE_NODES, i, node, n, leaves);
+    let bad_block = nodes.par_chunks(BLOCK).enumerate().position_first(|(b, c)| {
+        (b * BLOCK..).zip(c).fold(false, |any, (i, node)| any | !node_ok(i, node, n, leaves))
+    });
+    let Some(b) = bad_block else { return Ok(()) };
+    Err((b * BLOCK..).zip(&nodes[b * BLOCK..]).find_map(|(i, node)| fault(i, node)).expect("a bad node"))
 }
 
 /// The checks of [`check`] besides the node arrays: leaves, references, polygons,
@@ -627,36 +612,59 @@ fn check_grid(
     Ok(Some(h))
 }
 
-/// Checks a node array laid out depth first (`format/SPEC.md`, "Nodes"): every
-/// interior node's first child right after it, its second child right after the
-/// first child's subtree, splits finite, leaves below `leaves`, depth at most
-/// [`MAX_DEPTH`]. The BSP nodes are one tree; rope-tree nodes (`forest`) are trees
-/// one after another. So every index points forward and inside the array. `nodes`
-/// is the part of the array from index `base` on, whole trees.
-fn check_nodes(
-    kind: SectionKind,
-    nodes: &[Node],
-    base: usize,
-    leaves: u64,
-    forest: bool,
-) -> Result<(), FileError> {
-    let n = (base + nodes.len()) as u64;
+/// Checks the BSP nodes (`format/SPEC.md`, "Nodes") as [`check_tree`] does, the
+/// two subtrees of a large tree in parallel; after a failure, once more in one
+/// pass, for the first error in order.
+fn check_nodes(nodes: &[Node], leaves: u64) -> Result<(), FileError> {
+    const PARALLEL_ABOVE: usize = 1 << 15;
+    fn valid(nodes: &[Node], range: Range<usize>, depth: usize, leaves: u64) -> bool {
+        let (root, end) = (range.start, range.end);
+        let node = &nodes[root];
+        let above = node.index() as usize;
+        if end - root < PARALLEL_ABOVE
+            || node.is_leaf()
+            || depth >= MAX_DEPTH
+            || !node_ok(root, node, end as u64, leaves)
+        {
+            return check_tree(nodes, range, depth, leaves).is_ok();
+        }
+        let (below, above) = rayon::join(
+            || valid(nodes, root + 1..above, depth + 1, leaves),
+            || valid(nodes, above..end, depth + 1, leaves),
+        );
+        below & above
+    }
+    let all = 0..nodes.len();
+    if nodes.is_empty() || valid(nodes, all.clone(), 0, leaves) {
+        Ok(())
+    } else {
+        check_tree(nodes, all, 0, leaves)
+    }
+}
+
+/// Checks that the nodes in `range` are one tree laid out depth first, its root
+/// at `depth`: every node as [`node_fault`] checks it (indices below the range's
+/// end); every interior node's second child right after its first child's
+/// subtree; depth at most [`MAX_DEPTH`], the stack traversal's stack.
+fn check_tree(nodes: &[Node], range: Range<usize>, mut depth: usize, leaves: u64) -> Result<(), FileError> {
+    let kind = SectionKind::NODES;
+    let n = range.end as u64;
     // The second children still to come, with their parent and depth; one entry per
     // ancestor of the current node, so never more than MAX_DEPTH.
     let mut pending = [(0u32, 0u32, 0u8); MAX_DEPTH];
-    let (mut top, mut depth) = (0usize, 0usize);
-    for (i, node) in (base..).zip(nodes) {
+    let mut top = 0;
+    for (i, node) in range.clone().zip(&nodes[range]) {
+        let fault = || Err(node_fault(kind, i, node, n, leaves).expect("a bad node"));
         if node.is_leaf() {
             if node.index() as u64 >= leaves {
-                return Err(bad_index(kind, i, node.index() as u64, leaves));
+                return fault();
             }
             if top == 0 {
-                if !forest && i as u64 + 1 != n {
+                if i as u64 + 1 != n {
                     let message =
                         format!("the tree ends here, {} nodes before the end of the array", n - i as u64 - 1);
                     return Err(FileError::value(Section::Data(kind), i as u64, message));
                 }
-                depth = 0;
                 continue;
             }
             top -= 1;
@@ -671,15 +679,8 @@ fn check_nodes(
             depth = d as usize;
         } else {
             let above = node.index() as u64;
-            if above >= n {
-                return Err(bad_index(kind, i, above, n));
-            }
-            if above <= i as u64 + 1 {
-                let message = format!("second child {above} does not come after the first child {}", i + 1);
-                return Err(FileError::value(Section::Data(kind), i as u64, message));
-            }
-            if !node.split.is_finite() {
-                return Err(FileError::value(Section::Data(kind), i as u64, format!("split {}", node.split)));
+            if above >= n || above <= i as u64 + 1 || !node.split.is_finite() {
+                return fault();
             }
             if depth >= MAX_DEPTH {
                 let message = format!("deeper than {MAX_DEPTH}, the depth traversal supports");
@@ -698,6 +699,32 @@ fn check_nodes(
     Ok(())
 }
 
+/// What every node of a node array must be, wherever it lies: a leaf index below
+/// `leaves`; or a second child after the first child (node `i + 1`) and below
+/// `n`, and a finite split. As one expression, without branches.
+#[inline(always)]
+fn node_ok(i: usize, node: &Node, n: u64, leaves: u64) -> bool {
+    let (index, i, leaf) = (node.index() as u64, i as u64, node.is_leaf());
+    (leaf & (index < leaves)) | (!leaf & (index > i + 1) & (index < n) & node.split.is_finite())
+}
+
+/// The error [`node_ok`] finds in node `i` of a `kind` array, if any.
+fn node_fault(kind: SectionKind, i: usize, node: &Node, n: u64, leaves: u64) -> Option<FileError> {
+    let index = node.index() as u64;
+    let value = |message: String| Some(FileError::value(Section::Data(kind), i as u64, message));
+    if node.is_leaf() {
+        (index >= leaves).then(|| bad_index(kind, i, index, leaves))
+    } else if index >= n {
+        Some(bad_index(kind, i, index, n))
+    } else if index <= i as u64 + 1 {
+        value(format!("second child {index} does not come after the first child {}", i + 1))
+    } else if !node.split.is_finite() {
+        value(format!("split {}", node.split))
+    } else {
+        None
+    }
+}
+
 /// A [`FileError::BadIndex`] in element `index` of a section.
 fn bad_index(kind: SectionKind, index: usize, value: u64, limit: u64) -> FileError {
     FileError::BadIndex { section: Section::Data(kind), index: index as u64, value, limit }
@@ -708,21 +735,14 @@ fn finite_box(b: &PackedAabb) -> bool {
     (0..3).fold(true, |ok, a| ok & b.min[a].is_finite() & b.max[a].is_finite() & (b.min[a] <= b.max[a]))
 }
 
-/// The first element for which `bad` holds, fast: blocks of 4096 tested without a
-/// branch per element first.
-fn first_where<T>(values: &[T], bad: impl Fn(&T) -> bool) -> Option<usize> {
-    values
-        .chunks(4096)
-        .enumerate()
-        .find(|(_, c)| c.iter().fold(false, |any, v| any | bad(v)))
-        .and_then(|(k, c)| c.iter().position(&bad).map(|i| k * 4096 + i))
+/// The first element for which `bad` holds, fast: blocks of 4096 in parallel,
+/// each tested without a branch per element, then the element in the first bad block.
+fn first_where<T: Sync>(values: &[T], bad: impl Fn(&T) -> bool + Sync) -> Option<usize> {
+    let block = values.par_chunks(4096).position_first(|c| c.iter().fold(false, |any, v| any | bad(v)))?;
+    values[block * 4096..].iter().position(&bad).map(|i| block * 4096 + i)
 }
 
-/// The first value not below `limit`, fast: the maximum of each block of 4096 first.
+/// The first value not below `limit`.
 fn first_at_least(values: &[u32], limit: u64) -> Option<usize> {
-    values
-        .chunks(4096)
-        .enumerate()
-        .find(|(_, c)| c.iter().fold(0u32, |m, &v| m.max(v)) as u64 >= limit)
-        .and_then(|(k, c)| c.iter().position(|&v| v as u64 >= limit).map(|i| k * 4096 + i))
+    first_where(values, |&v| v as u64 >= limit)
 }
