@@ -1,10 +1,11 @@
-//! The rope trees (section 3): every face's rope tree, though faces share stored
-//! trees, is its neighbour subtree pruned to that face, and no tree is stored twice.
+//! The rope trees (section 3): every face's rope tree, though faces and trees share
+//! stored subtrees, is its neighbour subtree pruned to that face, and no subtree a
+//! pointer can reach is stored twice.
 //! Rays from a point inside the scene start in that point's leaf (section 4).
 
 mod common;
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
 use glam::Vec3;
 use ropebsp::build::ropes::{add_ropes, face_rect};
@@ -79,25 +80,47 @@ fn check(scene: &Scene) {
             roots.insert(t & !ROPE_INDIRECT);
         }
     }
-    // The stored trees tile the forest, each different from every other.
-    let mut stored: Vec<u32> = roots.iter().copied().collect();
-    stored.sort();
-    let (mut end, mut distinct) = (0, HashSet::new());
-    for &root in &stored {
-        assert_eq!(root, end, "{}: the stored trees follow one another", scene.name);
-        end = root + tree_len(&trees.rope_nodes, root);
-        let nodes: Vec<(u32, u32)> = (root..end)
-            .map(|i| trees.rope_nodes[i as usize])
-            .map(|n| (n.split.to_bits(), if n.is_leaf() { n.bits } else { n.bits - (root << 2) }))
-            .collect();
-        assert!(distinct.insert(nodes), "{}: the tree at {root} is stored twice", scene.name);
+    // Equal subtrees are stored once wherever a pointer can reach them: no two of
+    // the nodes that ropes and second children point to hold equal subtrees.
+    let forest = &trees.rope_nodes;
+    for (i, n) in forest.iter().enumerate().filter(|(_, n)| !n.is_leaf()) {
+        assert!(n.index() as usize > i + 1, "{}: rope-tree node {i} points back", scene.name);
     }
-    assert_eq!(end as usize, trees.rope_nodes.len(), "{}: nothing else in the forest", scene.name);
+    let mut shape = vec![0u32; forest.len()];
+    let mut shapes = HashMap::new();
+    for (i, n) in forest.iter().enumerate().rev() {
+        let key = if n.is_leaf() {
+            (n.bits, 0, u32::MAX, u32::MAX)
+        } else {
+            (n.axis() as u32, n.split.to_bits(), shape[i + 1], shape[n.index() as usize])
+        };
+        let next = shapes.len() as u32;
+        shape[i] = *shapes.entry(key).or_insert(next);
+    }
+    let pointed: HashSet<u32> =
+        roots.iter().copied().chain(forest.iter().filter(|n| !n.is_leaf()).map(|n| n.index())).collect();
+    let mut stored_at = HashMap::new();
+    for &at in &pointed {
+        let first = *stored_at.entry(shape[at as usize]).or_insert(at);
+        assert_eq!(first, at, "{}: equal subtrees stored at {first} and {at}", scene.name);
+    }
+    // Every node belongs to some face's tree, and shared subtrees make the forest
+    // smaller than its trees one after another.
+    let mut reached = vec![false; forest.len()];
+    let mut todo: Vec<u32> = roots.iter().copied().collect();
+    while let Some(i) = todo.pop() {
+        if !std::mem::replace(&mut reached[i as usize], true) && !forest[i as usize].is_leaf() {
+            todo.extend([i + 1, forest[i as usize].index()]);
+        }
+    }
+    assert!(reached.iter().all(|&r| r), "{}: nodes no rope tree reaches", scene.name);
+    let unshared: u32 = roots.iter().map(|&r| tree_len(forest, r)).sum();
     assert!(indirect > roots.len(), "{}: {indirect} rope trees, none shared", scene.name);
+    assert!((forest.len() as u32) < unshared, "{}: no subtree shared", scene.name);
 }
 
 #[test]
-fn every_face_gets_its_pruned_subtree_and_trees_are_stored_once() {
+fn every_face_gets_its_pruned_subtree_and_subtrees_are_stored_once() {
     for spec in ["spd:balls:2", "spd:tetra:5"] {
         check(&load(spec).unwrap());
     }

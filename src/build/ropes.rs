@@ -8,15 +8,15 @@
 //! per face. An indirect rope (one that points to an interior node) can then be
 //! replaced by a rope tree: the neighbour subtree pruned by the constrained
 //! depth-first search of section 3 to the splitting planes that cut the face,
-//! clipped to it (figure 4). Faces whose pruned trees come out the same share one
-//! stored tree.
+//! clipped to it (figure 4). Equal pruned subtrees, within a face's tree or
+//! across faces, are stored once where the node encoding allows.
 
 use std::collections::HashMap;
 
 use super::Bsp;
 use super::sah::halves;
 use crate::geom::Aabb;
-use crate::layout::{LeafFace, Node, PackedAabb, Rope};
+use crate::layout::{LeafFace, Node, PackedAabb, ROPE_INDIRECT, Rope};
 use crate::view::{LeafRopes, RopeMode};
 
 /// "No node": a face on the scene boundary, while building.
@@ -32,7 +32,7 @@ pub fn add_ropes(bsp: &mut Bsp, mode: RopeMode) {
         descend(nodes, 0, Aabb::from(bsp.bounds), [NO_NODE; 6], &mut ropes, &mut boxes);
     }
     let mut forest = Forest::default();
-    let leaf_ropes: Vec<LeafRopes> = ropes
+    let mut leaf_ropes: Vec<LeafRopes> = ropes
         .iter()
         .zip(&boxes)
         .map(|(faces, &cell)| {
@@ -44,10 +44,14 @@ pub fn add_ropes(bsp: &mut Bsp, mode: RopeMode) {
             })
         })
         .collect();
+    if mode == RopeMode::Trees {
+        bsp.rope_nodes = forest.finish(&mut leaf_ropes).into();
+    } else {
+        bsp.rope_nodes = Default::default();
+    }
     let keep = mode != RopeMode::None;
     bsp.ropes = if keep { leaf_ropes.into() } else { Default::default() };
     bsp.leaf_boxes = if keep { boxes.into() } else { Default::default() };
-    bsp.rope_nodes = forest.nodes.into();
     bsp.rope_mode = mode;
 }
 
@@ -110,53 +114,100 @@ fn neighbour(nodes: &[Node], mut node: u32, rect: &Aabb) -> u32 {
     node
 }
 
-/// The rope trees, one after another, each distinct tree stored once.
+/// The rope trees, every distinct subtree stored once where the node encoding
+/// allows it. A rope or a second child may point to any node after its parent,
+/// but a first child is the node right after it, so a subtree met again as a
+/// first child is stored again (its own second children still shared). Nodes are
+/// stored back to front, so that what is shared lies after what points to it.
 #[derive(Default)]
 struct Forest {
+    /// The nodes in the order stored, the last first; second children and roots
+    /// as positions in this order until [`Forest::finish`].
     nodes: Vec<Node>,
-    /// The root of every tree stored, by its nodes (indices relative to the root).
-    roots: HashMap<Vec<u64>, u32>,
-    /// The tree being built, rooted at 0.
-    tree: Vec<Node>,
+    /// Every distinct subtree so far, by its root node and its children's ids.
+    ids: HashMap<(u64, u32, u32), u32>,
+    /// By id: the subtree's root, its children's ids, and where it is stored.
+    shapes: Vec<Shape>,
+}
+
+#[derive(Clone, Copy)]
+struct Shape {
+    node: Node,
+    below: u32,
+    above: u32,
+    at: Option<u32>,
 }
 
 impl Forest {
     /// The root of the rope tree of the face `rect` whose neighbour is the interior
-    /// node `node`: an equal tree already stored, or a new one.
+    /// node `node`: an equal subtree already stored, or a new tree.
     fn add(&mut self, nodes: &[Node], node: u32, rect: &Aabb) -> u32 {
-        self.tree.clear();
-        rope_tree(nodes, node, rect, &mut self.tree);
-        let Forest { nodes: stored, roots, tree } = self;
-        let key = bytemuck::cast_slice::<Node, u64>(tree).to_vec();
-        *roots.entry(key).or_insert_with(|| {
-            let root = stored.len() as u32;
-            let moved =
-                |n: &Node| if n.is_leaf() { *n } else { Node::interior(n.axis(), n.split, n.index() + root) };
-            stored.extend(tree.iter().map(moved));
-            root
-        })
+        let id = self.rope_tree(nodes, node, rect);
+        self.place(id)
     }
-}
 
-/// Appends the rope tree of the face `rect` whose neighbour is the interior node
-/// `node`: a splitting plane is kept only where it cuts the face (a plane parallel
-/// to the face, or one that misses it, leaves the face on one side), and the face
-/// is clipped by every plane kept. Rope-tree nodes use the [`Node`] encoding; a
-/// leaf holds a BSP leaf index.
-fn rope_tree(nodes: &[Node], node: u32, rect: &Aabb, out: &mut Vec<Node>) {
-    let node = neighbour(nodes, node, rect);
-    let n = nodes[node as usize];
-    if n.is_leaf() {
-        out.push(Node::leaf(n.index()));
-        return;
+    /// The id of the rope tree of the face `rect` whose neighbour is `node`: a
+    /// splitting plane is kept only where it cuts the face (a plane parallel to
+    /// the face, or one that misses it, leaves the face on one side), and the face
+    /// is clipped by every plane kept. Rope-tree nodes use the [`Node`] encoding; a
+    /// leaf holds a BSP leaf index.
+    fn rope_tree(&mut self, nodes: &[Node], node: u32, rect: &Aabb) -> u32 {
+        let node = neighbour(nodes, node, rect);
+        let n = nodes[node as usize];
+        if n.is_leaf() {
+            return self.intern(Node::leaf(n.index()), u32::MAX, u32::MAX);
+        }
+        let (below, above) = halves(*rect, n.axis(), n.split);
+        let below = self.rope_tree(nodes, node + 1, &below);
+        let above = self.rope_tree(nodes, n.index(), &above);
+        self.intern(Node::interior(n.axis(), n.split, 0), below, above)
     }
-    let axis = n.axis();
-    let me = out.len();
-    out.push(Node::default());
-    let (below, above) = halves(*rect, axis, n.split);
-    rope_tree(nodes, node + 1, &below, out);
-    out[me] = Node::interior(axis, n.split, out.len() as u32);
-    rope_tree(nodes, n.index(), &above, out);
+
+    fn intern(&mut self, node: Node, below: u32, above: u32) -> u32 {
+        let next = self.shapes.len() as u32;
+        let id = *self.ids.entry((bytemuck::cast(node), below, above)).or_insert(next);
+        if id == next {
+            self.shapes.push(Shape { node, below, above, at: None });
+        }
+        id
+    }
+
+    /// Where subtree `id` is stored, storing it first if it is not.
+    fn place(&mut self, id: u32) -> u32 {
+        match self.shapes[id as usize].at {
+            Some(at) => at,
+            None => self.store(id),
+        }
+    }
+
+    /// Stores subtree `id`: its second child where it is (or first), then its
+    /// first child, again, then its root, which so comes right before the first
+    /// child once the order is turned round.
+    fn store(&mut self, id: u32) -> u32 {
+        let Shape { node, below, above, .. } = self.shapes[id as usize];
+        let node = if node.is_leaf() {
+            node
+        } else {
+            let above = self.place(above);
+            self.store(below);
+            Node::interior(node.axis(), node.split, above)
+        };
+        let here = self.nodes.len() as u32;
+        self.nodes.push(node);
+        self.shapes[id as usize].at.get_or_insert(here);
+        here
+    }
+
+    /// The nodes front to back, with the indirect ropes in `ropes` turned to match.
+    fn finish(self, ropes: &mut [LeafRopes]) -> Vec<Node> {
+        let Some(last) = (self.nodes.len() as u32).checked_sub(1) else { return Vec::new() };
+        let turned =
+            |n: &Node| if n.is_leaf() { *n } else { Node::interior(n.axis(), n.split, last - n.index()) };
+        for r in ropes.iter_mut().flatten().filter(|r| r.0 & ROPE_INDIRECT != 0 && **r != Rope::NONE) {
+            *r = Rope::node(last - (r.0 & !ROPE_INDIRECT));
+        }
+        self.nodes.iter().rev().map(turned).collect()
+    }
 }
 
 /// The number of leaves of the subtree of `node` whose cells touch the face `rect`:
