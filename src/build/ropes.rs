@@ -11,7 +11,7 @@
 //! clipped to it (figure 4). Equal pruned subtrees, within a face's tree or
 //! across faces, are stored once where the node encoding allows.
 
-use std::collections::HashMap;
+use ahash::HashMap;
 
 use super::Bsp;
 use super::sah::halves;
