@@ -32,8 +32,8 @@ pub struct TreeStats {
     pub rope_faces: usize,
     /// Neighbour leaves over all those faces (C(x) of Table 2 is their ratio).
     pub neighbour_leaves: usize,
-    /// Interior nodes of the rope trees of all faces, a tree that several faces
-    /// share counted for each (as the paper counts them).
+    /// Interior nodes of the rope trees of all faces, each face's tree counted
+    /// whole, though faces share stored subtrees (as the paper counts them).
     pub rope_tree_interior: usize,
 }
 
@@ -92,8 +92,8 @@ impl TreeStats {
                     _ => neighbour_leaves(bsp.nodes, k, &face_rect(Aabb::from(*cell), f)),
                 };
                 s.neighbour_leaves = s.neighbour_leaves.saturating_add(leaves);
-                // A binary tree has one interior node fewer than leaves; a tree
-                // shared by several faces counts once for each, as in the paper.
+                // A binary tree has one interior node fewer than leaves; what
+                // several faces share counts once for each, as in the paper.
                 if bsp.rope_mode == RopeMode::Trees {
                     s.rope_tree_interior = s.rope_tree_interior.saturating_add(leaves - 1);
                 }

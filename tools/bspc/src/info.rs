@@ -250,7 +250,7 @@ impl Json {
 pub fn describe_tree(s: &TreeStats, mode: RopeMode) -> String {
     format!(
         "tree: {} nodes ({} interior), {} leaves ({} empty), depth {}, {} references ({:.3} per primitive), \
-         SAH cost {:.3}, {mode:?} ropes, {:.3} neighbours per face, {} interior rope-tree nodes",
+         SAH cost {:.3}, {mode:?} ropes, {:.3} neighbours per face, {} interior rope-tree nodes over all faces' trees",
         s.nodes,
         s.nodes - s.leaves,
         s.leaves,

@@ -90,7 +90,7 @@ fn print_stats(s: &TreeStats) {
     println!("  SAH cost         {:.3}", s.sah_cost);
     println!("  neighbours/face  {:.3} (C(x) of Table 2)", s.neighbours_per_face());
     println!(
-        "  rope-tree nodes  {} interior, {:.3} per interior BSP node",
+        "  rope-tree nodes  {} interior over all faces' trees, {:.3} per interior BSP node",
         s.rope_tree_interior,
         s.rope_tree_ratio()
     );
