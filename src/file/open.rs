@@ -464,11 +464,9 @@ fn check_arrays(p: &Parts<'_>, mode: RopeMode, leaves: u64) -> Result<u64, FileE
     let data = Section::Data;
 
     let refs = p.refs.len() as u64;
-    for (i, l) in p.leaves.iter().enumerate() {
-        let end = l.first as u64 + l.count as u64;
-        if end > refs {
-            return Err(bad_index(SectionKind::LEAVES, i, end, refs + 1));
-        }
+    let end = |l: &Leaf| l.first as u64 + l.count as u64;
+    if let Some(i) = first_where(p.leaves, |l| end(l) > refs) {
+        return Err(bad_index(SectionKind::LEAVES, i, end(&p.leaves[i]), refs + 1));
     }
     let g = &p.geometry;
     let prims = [g.triangles.len(), g.polygons.len(), g.spheres.len(), g.cones.len()]
