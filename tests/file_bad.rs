@@ -182,8 +182,11 @@ fn header_errors() {
     let mut b = bytes.clone();
     b[16..20].copy_from_slice(&1u32.to_le_bytes());
     assert!(open(&b).is_ok(), "an unknown optional flag is ignored");
-    b[16..20].copy_from_slice(&(1u32 << 16).to_le_bytes());
+    b[16..20].copy_from_slice(&(1u32 << 17).to_le_bytes());
     assert!(matches!(open(&b), Err(FileError::Flags { .. })));
+    // The one required flag this reader knows: rope trees that share subtrees.
+    b[16..20].copy_from_slice(&file::FLAG_SHARED_SUBTREES.to_le_bytes());
+    assert!(open(&b).is_ok(), "a known required flag is read");
 }
 
 #[test]
@@ -312,7 +315,7 @@ fn rope_forest_errors() {
     let (scene, bsp, bytes) = large();
     let forest = &bsp.rope_nodes;
     let n = forest.len();
-    assert!(n > 2 << 16, "{n} rope-tree nodes: fewer than three blocks");
+    assert!(n > 2 << 16, "{n} rope-tree nodes: too few for blocks in parallel");
     let kind = SectionKind::ROPE_NODES;
     let interior_from = |i: usize| (i..n).find(|&k| !forest[k].is_leaf()).unwrap();
     let last_interior = (0..n).rev().find(|&k| !forest[k].is_leaf()).unwrap();

@@ -159,7 +159,8 @@ fn a_file_holds_a_tree_and_a_grid() {
     assert_eq!(bytes, file::to_bytes(&contents).unwrap());
     let f = BspFile::from_bytes(&bytes).unwrap();
     f.verify().unwrap();
-    assert_eq!(f.header().minor, 1);
+    // Rope trees that share subtrees make it 1.2, with the flag that says so.
+    assert_eq!((f.header().minor, f.header().flags), (2, file::FLAG_SHARED_SUBTREES));
     let record = f.build_record().unwrap();
     assert_eq!(record.method_name(), "sah-perfect-splits");
     assert_eq!(record.grid_parameters(), Some(([9, 9, 2], None)));
@@ -174,10 +175,16 @@ fn a_file_holds_a_tree_and_a_grid() {
         assert_eq!(stack::closest(&tree, &r, c), stack::closest(&built, &r, c), "{r:?}");
         assert_eq!(rope::closest(&tree, &r, None, c), rope::closest(&built, &r, None, c), "{r:?}");
     }
-    // The same tree alone is a 1.0 file, the grid alone a 1.1 file.
+    // The same tree without rope trees, alone, is a 1.0 file; with its grid, 1.1.
+    let mut plain = bsp.clone();
+    add_ropes(&mut plain, RopeMode::Ropes);
     let tree_rec = BuildRecord::sah(&opts, scene.len(), "test");
-    let alone = BspFile::from_bytes(&file::to_bytes(&Contents::of_tree(&scene, &bsp, &tree_rec)).unwrap());
-    assert_eq!(alone.unwrap().header().minor, 0);
+    let alone = BspFile::from_bytes(&file::to_bytes(&Contents::of_tree(&scene, &plain, &tree_rec)).unwrap());
+    let header = alone.unwrap().header();
+    assert_eq!((header.minor, header.flags), (0, 0));
+    let both = Contents { scene: &scene, tree: Some(&plain), grid: Some(&grid), build: &rec };
+    let header = BspFile::from_bytes(&file::to_bytes(&both).unwrap()).unwrap().header();
+    assert_eq!((header.minor, header.flags), (1, 0));
 }
 
 #[test]

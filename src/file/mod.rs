@@ -24,13 +24,20 @@ use std::path::PathBuf;
 pub const MAGIC: [u8; 8] = *b"ROPEBSP\0";
 /// The major version this crate reads and writes.
 pub const VERSION_MAJOR: u16 = 1;
-/// The newest minor version this crate writes: 1.1 adds the uniform grid. A file
-/// without a grid is written as 1.0, which it is byte for byte.
-pub const VERSION_MINOR: u16 = 1;
+/// The newest minor version this crate writes: 1.1 adds the uniform grid, 1.2 rope
+/// trees that share subtrees ([`FLAG_SHARED_SUBTREES`]). A file that uses neither
+/// is written as 1.0, which it is byte for byte.
+pub const VERSION_MINOR: u16 = 2;
 /// The endianness mark, `0x0102_0304`: the bytes `04 03 02 01` in a little-endian file.
 pub const ENDIAN_MARK: u32 = 0x0102_0304;
-/// The header flags a reader must understand (the high 16 bits); none are defined in 1.0.
+/// The header flags a reader must understand (the high 16 bits).
 pub const REQUIRED_FLAGS: u32 = 0xffff_0000;
+/// The required flag of 1.2: rope trees may share subtrees, a rope-tree node's
+/// second child lying anywhere after its first child. A 1.0 or 1.1 reader, which
+/// takes the rope trees as depth-first trees one after another, refuses the file.
+pub const FLAG_SHARED_SUBTREES: u32 = 1 << 16;
+/// The required flags this reader knows.
+pub const KNOWN_REQUIRED_FLAGS: u32 = FLAG_SHARED_SUBTREES;
 /// The size of the header, where the section table starts.
 pub const HEADER_LEN: usize = 64;
 /// The size of one section-table entry.

@@ -2,7 +2,8 @@
 //! checks"), then hand out views over the mapped bytes with no copy.
 
 use super::{
-    ENDIAN_MARK, ENTRY_LEN, FileError, HEADER_LEN, MAGIC, REQUIRED_FLAGS, Section, SectionKind, VERSION_MAJOR,
+    ENDIAN_MARK, ENTRY_LEN, FileError, HEADER_LEN, KNOWN_REQUIRED_FLAGS, MAGIC, REQUIRED_FLAGS, Section,
+    SectionKind, VERSION_MAJOR,
 };
 use crate::aligned::{ALIGN, AlignedVec};
 use crate::build::MAX_DEPTH;
@@ -294,7 +295,7 @@ fn read_table(bytes: &[u8]) -> Result<(FileHeader, Ranges), FileError> {
     if header.major != VERSION_MAJOR {
         return Err(FileError::Version { expected: VERSION_MAJOR, found: header.major });
     }
-    if header.flags & REQUIRED_FLAGS != 0 {
+    if header.flags & REQUIRED_FLAGS & !KNOWN_REQUIRED_FLAGS != 0 {
         return Err(FileError::Flags { flags: header.flags });
     }
     if bytes.as_ptr() as usize % ALIGN != 0 {
@@ -448,14 +449,9 @@ pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
 /// descent needs no stack, so, unlike the BSP nodes, neither the trees' order nor
 /// their depth matters; the check runs in parallel blocks, without a branch per node.
 fn check_forest(nodes: &[Node], leaves: u64) -> Result<(), FileError> {
-    const BLOCK: usize = 1 << 16;
     let n = nodes.len() as u64;
-    let fault = |i: usize, node: &Node| node_fault(SectionKind::ROPE_NODES, i, node, n, leaves);
-    let bad_block = nodes.par_chunks(BLOCK).enumerate().position_first(|(b, c)| {
-        (b * BLOCK..).zip(c).fold(false, |any, (i, node)| any | !node_ok(i, node, n, leaves))
-    });
-    let Some(b) = bad_block else { return Ok(()) };
-    Err((b * BLOCK..).zip(&nodes[b * BLOCK..]).find_map(|(i, node)| fault(i, node)).expect("a bad node"))
+    let Some(i) = first_where(nodes, |i, node| !node_ok(i, node, n, leaves)) else { return Ok(()) };
+    Err(node_fault(SectionKind::ROPE_NODES, i, &nodes[i], n, leaves).expect("a bad node"))
 }
 
 /// The checks of [`check`] besides the node arrays: leaves, references, polygons,
@@ -465,7 +461,7 @@ fn check_arrays(p: &Parts<'_>, mode: RopeMode, leaves: u64) -> Result<u64, FileE
 
     let refs = p.refs.len() as u64;
     let end = |l: &Leaf| l.first as u64 + l.count as u64;
-    if let Some(i) = first_where(p.leaves, |l| end(l) > refs) {
+    if let Some(i) = first_where(p.leaves, |_, l| end(l) > refs) {
         return Err(bad_index(SectionKind::LEAVES, i, end(&p.leaves[i]), refs + 1));
     }
     let g = &p.geometry;
@@ -524,10 +520,10 @@ fn check_arrays(p: &Parts<'_>, mode: RopeMode, leaves: u64) -> Result<u64, FileE
     let rope_limit = |r: u32| if r & ROPE_INDIRECT == 0 { leaves } else { indirect_limit };
     let bad_rope = |&Rope(r): &Rope| Rope(r) != Rope::NONE && (r & !ROPE_INDIRECT) as u64 >= rope_limit(r);
     let ropes: &[Rope] = p.ropes.as_flattened();
-    if let Some(i) = first_where(ropes, bad_rope) {
+    if let Some(i) = first_where(ropes, |_, r| bad_rope(r)) {
         return Err(bad_index(SectionKind::ROPES, i, ropes[i].0 as u64, rope_limit(ropes[i].0)));
     }
-    if let Some(i) = first_where(p.leaf_boxes, |b| !finite_box(b)) {
+    if let Some(i) = first_where(p.leaf_boxes, |_, b| !finite_box(b)) {
         let message = format!("the cell box {:?} is not finite and ordered", p.leaf_boxes[i]);
         return Err(FileError::value(data(SectionKind::LEAF_BOXES), i as u64, message));
     }
@@ -733,14 +729,19 @@ fn finite_box(b: &PackedAabb) -> bool {
     (0..3).fold(true, |ok, a| ok & b.min[a].is_finite() & b.max[a].is_finite() & (b.min[a] <= b.max[a]))
 }
 
-/// The first element for which `bad` holds, fast: blocks of 4096 in parallel,
-/// each tested without a branch per element, then the element in the first bad block.
-fn first_where<T: Sync>(values: &[T], bad: impl Fn(&T) -> bool + Sync) -> Option<usize> {
-    let block = values.par_chunks(4096).position_first(|c| c.iter().fold(false, |any, v| any | bad(v)))?;
-    values[block * 4096..].iter().position(&bad).map(|i| block * 4096 + i)
+/// The index of the first element for which `bad(index, element)` holds, fast:
+/// blocks in parallel, each tested without a branch per element, then the element
+/// in the first bad block.
+fn first_where<T: Sync>(values: &[T], bad: impl Fn(usize, &T) -> bool + Sync) -> Option<usize> {
+    const BLOCK: usize = 1 << 12;
+    let block = values
+        .par_chunks(BLOCK)
+        .enumerate()
+        .position_first(|(b, c)| (b * BLOCK..).zip(c).fold(false, |any, (i, v)| any | bad(i, v)))?;
+    (block * BLOCK..).zip(&values[block * BLOCK..]).position(|(i, v)| bad(i, v)).map(|k| block * BLOCK + k)
 }
 
 /// The first value not below `limit`.
 fn first_at_least(values: &[u32], limit: u64) -> Option<usize> {
-    first_where(values, |&v| v as u64 >= limit)
+    first_where(values, |_, &v| v as u64 >= limit)
 }

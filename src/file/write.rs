@@ -3,7 +3,8 @@
 
 use super::open::{Parts, check, header_crc};
 use super::{
-    ENDIAN_MARK, ENTRY_LEN, FileError, HEADER_LEN, MAGIC, SectionKind, VERSION_MAJOR, VERSION_MINOR,
+    ENDIAN_MARK, ENTRY_LEN, FLAG_SHARED_SUBTREES, FileError, HEADER_LEN, MAGIC, SectionKind, VERSION_MAJOR,
+    VERSION_MINOR,
 };
 use crate::aligned::ALIGN;
 use crate::build::{Bsp, grid::Grid};
@@ -190,13 +191,15 @@ impl<'a> Plan<'a> {
         }
         let end =
             table.last().map_or(HEADER_LEN + present.len() * ENTRY_LEN, |e| (e.offset + e.length) as usize);
+        // Rope-tree nodes share subtrees (1.2); a grid is 1.1; a file with neither
+        // uses nothing after 1.0, and is a 1.0 file.
+        let shared = c.tree.is_some_and(|t| !t.rope_nodes.is_empty());
         let mut header = FileHeader {
             magic: MAGIC,
             major: VERSION_MAJOR,
-            // A file without a grid uses nothing of 1.1: it is a 1.0 file.
-            minor: if c.grid.is_some() { VERSION_MINOR } else { 0 },
+            minor: if shared { VERSION_MINOR } else { u16::from(c.grid.is_some()) },
             endian: ENDIAN_MARK,
-            flags: 0,
+            flags: if shared { FLAG_SHARED_SUBTREES } else { 0 },
             section_count: table.len() as u32,
             file_length: end as u64,
             header_crc: 0,
