@@ -57,7 +57,8 @@ pub(crate) fn prims_closest<C: Counters, M: Mailbox>(
     best
 }
 
-/// Does any of `prims` (those the mailbox has not seen) block the ray?
+/// Does any of `prims` (those the mailbox has not seen) block the ray? A loop,
+/// not `Iterator::any`, which the walks called out of line at every leaf.
 #[inline(always)]
 pub(crate) fn prims_any<C: Counters, M: Mailbox>(
     geometry: &GeometryView<'_>,
@@ -66,14 +67,17 @@ pub(crate) fn prims_any<C: Counters, M: Mailbox>(
     mb: &mut M,
     c: &mut C,
 ) -> bool {
-    prims.iter().any(|&prim| {
+    for &prim in prims {
         if mb.seen(prim) {
             c.mailbox_hit();
-            return false;
+            continue;
         }
         c.intersection_test();
-        geometry.intersect(prim, ray).is_some()
-    })
+        if geometry.intersect(prim, ray).is_some() {
+            return true;
+        }
+    }
+    false
 }
 
 /// Can the search stop at a hit at `t` once the cell it is in has been left at

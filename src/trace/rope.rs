@@ -13,7 +13,11 @@ use super::{Counters, Mailbox, NoMailbox, leaf_closest, near_enough, prims_any, 
 use crate::geom::{Aabb, Hit, Ray};
 use crate::layout::{Node, ROPE_INDIRECT, Rope};
 use crate::view::{BspView, RopeMode};
-use glam::Vec3;
+use glam::{BVec3A, Vec3, Vec3A};
+
+/// The lanes of each axis.
+const AXES: [BVec3A; 3] =
+    [BVec3A::new(true, false, false), BVec3A::new(false, true, false), BVec3A::new(false, false, true)];
 
 /// Why a traversal could not answer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
@@ -144,21 +148,24 @@ fn walk<C: Counters>(
             }
         }
     };
-    // Arrays, not `Vec3`: indexing a `Vec3` by a run-time axis is a jump table.
-    let (origin, inv_dir) = (ray.origin.to_array(), ray.inv_dir.to_array());
-    // The face each axis exits through, as an index into a cell's six planes (min
-    // then max): the maximum where the ray goes up. For a zero component, the face
-    // whose plane gives t = +∞ (or NaN, on it), which never comes first.
-    let exit_plane: [usize; 3] = std::array::from_fn(|a| a + 3 * usize::from(ray.dir[a].is_sign_positive()));
+    // The exit face of each axis is the cell's maximum where the ray goes up. For a
+    // zero component, the face whose plane gives t = +∞ (or NaN, on it), which
+    // never comes first. The per-axis work runs in the lanes of a `Vec3A`.
+    let up = BVec3A::from(ray.dir.to_array().map(f32::is_sign_positive));
+    let up_bits = up.bitmask() as usize;
+    let (origin, dir, inv_dir) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir), Vec3A::from(ray.inv_dir));
     // `rounding(ray, t)` as `err_o + err_d · |t|`.
-    let err_o = (ray.origin.abs() * (4.0 * f32::EPSILON) + Vec3::splat(f32::MIN_POSITIVE)).to_array();
-    let err_d = (ray.dir.abs() * (4.0 * f32::EPSILON)).to_array();
+    let err_o = origin.abs() * (4.0 * f32::EPSILON) + Vec3A::splat(f32::MIN_POSITIVE);
+    let err_d = dir.abs() * (4.0 * f32::EPSILON);
     let limit = 2 * bsp.leaves.len() + 2;
     for _ in 0..limit {
-        let planes: &[f32; 6] = bytemuck::cast_ref(&bsp.leaf_boxes[leaf as usize]);
+        let cell = &bsp.leaf_boxes[leaf as usize];
+        let (lo, hi) = (Vec3A::from_array(cell.min), Vec3A::from_array(cell.max));
+        let planes = Vec3A::select(up, hi, lo);
+        let [tx, ty, tz] = ((planes - origin) * inv_dir).to_array();
+        // The first axis of the smallest; NaN (a ray in a face plane) never wins.
         let (mut t_exit, mut axis) = (f32::INFINITY, usize::MAX);
-        for a in 0..3 {
-            let t = (planes[exit_plane[a]] - origin[a]) * inv_dir[a];
+        for (a, t) in [tx, ty, tz].into_iter().enumerate() {
             if t < t_exit {
                 (t_exit, axis) = (t, a);
             }
@@ -177,15 +184,14 @@ fn walk<C: Counters>(
         }
         // The exit point, on the exit face's plane exactly; within rounding of an
         // edge of the face, the ray touches the cells across that edge too.
-        let mut exit = ray.at(t_exit).to_array();
-        exit[axis] = planes[exit_plane[axis]];
-        let tol: [f32; 3] = std::array::from_fn(|b| err_o[b] + err_d[b] * t_exit.abs());
-        let near = |b: usize| (exit[b] - planes[b] <= tol[b]) | (planes[b + 3] - exit[b] <= tol[b]);
-        let (u, v) = [(1, 2), (0, 2), (0, 1)][axis];
-        if near(u) | near(v) {
+        let on_face = AXES[axis];
+        let exit = Vec3A::select(on_face, planes, origin + dir * t_exit);
+        let tol = err_o + err_d * t_exit.abs();
+        let near = (exit - lo).cmple(tol) | (hi - exit).cmple(tol);
+        if near.bitmask() & !on_face.bitmask() != 0 {
             return Ok(Walk::InPlane);
         }
-        let face = 2 * axis + usize::from(exit_plane[axis] >= 3);
+        let face = 2 * axis + (up_bits >> axis & 1);
         let rope = bsp.ropes[leaf as usize][face];
         if rope == Rope::NONE {
             return Ok(Walk::Done(Some(leaf)));
@@ -194,7 +200,7 @@ fn walk<C: Counters>(
         leaf = if rope.0 & ROPE_INDIRECT == 0 {
             rope.0
         } else {
-            match locate(indirect, rope.0 & !ROPE_INDIRECT, exit, tol, c) {
+            match locate(indirect, rope.0 & !ROPE_INDIRECT, exit.to_array(), tol.to_array(), c) {
                 Some(l) => l,
                 None => return Ok(Walk::InPlane),
             }
