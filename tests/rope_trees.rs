@@ -1,7 +1,8 @@
 //! The rope trees (section 3): every face's rope tree, though faces and trees share
 //! stored subtrees, is its neighbour subtree pruned to that face, and no subtree a
 //! pointer can reach is stored twice.
-//! Rays from a point inside the scene start in that point's leaf (section 4).
+//! Rays from a point inside the scene start in that point's leaf, and a walk ends
+//! in the leaf that holds its hit, where the rays it spawns start (section 4).
 
 mod common;
 
@@ -168,5 +169,35 @@ fn rays_from_a_viewpoint_inside_start_in_its_leaf() {
             from_leaf.traversal_steps < from_root.traversal_steps,
             "{spec}: {from_leaf:?} from the leaf, {from_root:?} from the root"
         );
+    }
+}
+
+#[test]
+fn general_rays_walk_the_ropes_to_the_leaf_of_their_hit() {
+    for spec in ["spd:balls:2", "spd:tetra:5"] {
+        let scene = load(spec).unwrap();
+        let g = scene.view();
+        let mut bsp = sah::build(&g, &sah::SahOptions::default());
+        add_ropes(&mut bsp, RopeMode::Trees);
+        let v = bsp.view(g);
+        let slack = Vec3::splat(1e-4 * Aabb::from(bsp.bounds).extent().length());
+        let (mut hits, mut in_leaf) = (0, 0);
+        for ray in common::mixed_rays(&scene, 5000, 7) {
+            let traced = rope::closest(&v, &ray, None, &mut NoCounters).unwrap();
+            let Some(hit) = traced.hit else { continue };
+            hits += 1;
+            // Only a ray through a cell edge or in a plane leaves the walk for the
+            // stack traversal, which knows no terminating leaf.
+            let Some(leaf) = traced.leaf else { continue };
+            let cell = Aabb::from(bsp.leaf_boxes[leaf as usize]);
+            let p = ray.at(hit.t);
+            assert!(
+                Aabb::new(cell.min - slack, cell.max + slack).contains(p),
+                "{spec}: {ray:?} hits at {p}, outside its terminating leaf {leaf} ({cell:?})"
+            );
+            in_leaf += 1;
+        }
+        assert!(hits > 1000, "{spec}: only {hits} of the rays hit");
+        assert!(in_leaf * 100 >= hits * 99, "{spec}: {in_leaf} of {hits} hits end in a known leaf");
     }
 }
