@@ -1,6 +1,6 @@
 use super::Ray;
 use crate::layout::PackedAabb;
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 /// An axis-aligned box, closed on all sides. The empty box has `min > max`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,21 +75,21 @@ impl Aabb {
     /// The parameter interval `[t0, t1]` of the ray inside the closed box, clipped
     /// to `[ray.t_min, ray.t_max]`, or `None` when it is empty.
     ///
-    /// Slab test, conservative under rounding: a zero direction component gives ±∞ per slab; NaN (`0 · ∞`, an
-    /// origin in a face plane moving parallel to it) leaves that slab unbounded,
-    /// which is right because such a ray lies in the closed slab.
+    /// Slab test in the lanes of a `Vec3A`, conservative under rounding: a zero
+    /// direction component gives ±∞ per slab; NaN (`0 · ∞`, an origin in a face
+    /// plane moving parallel to it) leaves that slab unbounded, which is right
+    /// because such a ray lies in the closed slab.
     #[inline(always)]
     pub fn clip(&self, ray: &Ray) -> Option<(f32, f32)> {
-        let mut t0 = ray.t_min;
-        let mut t1 = ray.t_max;
-        for a in 0..3 {
-            let lo = (self.min[a] - ray.origin[a]) * ray.inv_dir[a];
-            let hi = (self.max[a] - ray.origin[a]) * ray.inv_dir[a];
-            if !(lo.is_nan() || hi.is_nan()) {
-                t0 = t0.max(lo.min(hi));
-                t1 = t1.min(lo.max(hi));
-            }
-        }
+        let origin = Vec3A::from(ray.origin);
+        let inv_dir = Vec3A::from(ray.inv_dir);
+        let lo = (Vec3A::from(self.min) - origin) * inv_dir;
+        let hi = (Vec3A::from(self.max) - origin) * inv_dir;
+        let unbounded = lo.is_nan_mask() | hi.is_nan_mask();
+        let near = Vec3A::select(unbounded, Vec3A::NEG_INFINITY, lo.min(hi));
+        let far = Vec3A::select(unbounded, Vec3A::INFINITY, lo.max(hi));
+        let t0 = ray.t_min.max(near.max_element());
+        let t1 = ray.t_max.min(far.min_element());
         // Widened by 2γ₃ (Ize 2013), so rounding never loses a ray that touches the box.
         let t1 = t1 + t1.abs() * (3.0 * f32::EPSILON);
         (t0 <= t1).then_some((t0, t1))

@@ -85,18 +85,20 @@ fn walk<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C, mut visit: impl Fn
         // Inclusive, and widened by the rounding of `t_split`: a child the ray
         // touches at one point, or within rounding of one, is visited. A ray in
         // the plane (`0 · ∞`: NaN) fails every test and visits both children over
-        // the same interval, since `min` and `max` pass NaN over.
+        // the same interval, since the selects below pass a NaN bound over (as
+        // `f32::max` would, in one instruction instead of four).
         let t_split = (n.split - o) * inv_dir[axis];
         let slack = (t_split.abs() * (8.0 * f32::EPSILON)).min(f32::MAX);
-        if t_split - slack > t1 || t_split + slack < 0.0 {
+        let (enter, leave) = (t_split - slack, t_split + slack);
+        if enter > t1 || leave < 0.0 {
             node = first;
-        } else if t_split + slack < t0 {
+        } else if leave < t0 {
             node = second;
         } else {
-            stack[top] = MaybeUninit::new((second, t0.max(t_split - slack), t1));
+            stack[top] = MaybeUninit::new((second, if enter > t0 { enter } else { t0 }, t1));
             top += 1;
             node = first;
-            t1 = t1.min(t_split + slack);
+            t1 = if leave < t1 { leave } else { t1 };
         }
     }
 }
