@@ -3,16 +3,18 @@
 //! was there before. Trees and grids alike.
 
 use ropebsp::build::grid::{self, Grid, Resolution};
-use ropebsp::build::stats::{CellStats, TreeStats};
+use ropebsp::build::stats::TreeStats;
 use ropebsp::build::{Bsp, CostModel, ropes::add_ropes, sah};
 use ropebsp::file::{self, BspFile, Contents, FileError, Section, SectionKind};
 use ropebsp::layout::{BuildRecord, GridHeader, Node, SectionEntry};
 use ropebsp::rays::{Rng, random_rays};
 use ropebsp::scene::{Scene, spd};
-use ropebsp::trace::mailbox::StampMailbox;
-use ropebsp::trace::{NoCounters, Stats, grid as dda, rope, stack};
+use ropebsp::trace::{Stats, grid as dda};
 use ropebsp::view::{GridView, RopeMode};
 use zerocopy::{FromBytes, IntoBytes};
+
+#[path = "common/exercise.rs"]
+mod exercise;
 
 fn tetra() -> (Bsp, Scene) {
     let scene = spd::generate("tetra", 4).unwrap();
@@ -459,31 +461,11 @@ fn writer_refuses_what_open_would() {
     ));
 }
 
-/// Opens `bytes`; if they are accepted, casts rays with every traversal of the
-/// tree and of the grid and takes the statistics, none of which may panic.
+/// Opens `bytes`; if they are accepted, runs every traversal of the tree and of
+/// the grid, the statistics and `verify` on them, none of which may panic.
 fn exercise(bytes: &[u8], rays: &[ropebsp::geom::Ray]) -> bool {
     let Ok(f) = open(bytes) else { return false };
-    if let Some(v) = f.tree() {
-        for r in rays {
-            let c = &mut NoCounters;
-            stack::closest(&v, r, c);
-            stack::occluded(&v, r, c);
-            let _ = rope::closest(&v, r, Some(0), c);
-            let _ = rope::occluded(&v, r, None, c);
-        }
-        TreeStats::of_view(&v, v.geometry.len(), &CostModel::AUTO);
-    }
-    if let Some(g) = f.grid() {
-        let mut stamps = StampMailbox::new(g.geometry.len());
-        for r in rays {
-            let c = &mut NoCounters;
-            dda::closest(&g, r, c);
-            dda::occluded(&g, r, c);
-            dda::closest_in(&g, r, &mut stamps, c);
-        }
-        CellStats::of_grid(&g);
-    }
-    let _ = f.verify();
+    exercise::exercise(&f, rays);
     true
 }
 

@@ -4,37 +4,16 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use ropebsp::build::{CostModel, stats::CellStats, stats::TreeStats};
 use ropebsp::file::BspFile;
 use ropebsp::geom::Aabb;
 use ropebsp::rays::random_rays;
-use ropebsp::trace::mailbox::StampMailbox;
-use ropebsp::trace::{NoCounters, grid, rope, stack};
+
+#[path = "../../tests/common/exercise.rs"]
+mod exercise;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(f) = BspFile::from_bytes(data) else { return };
     let b = Aabb::from(f.tree_record().bounds);
     let bounds = if b.is_empty() { Aabb::new(glam::Vec3::splat(-1.0), glam::Vec3::ONE) } else { b };
-    let rays = random_rays(&bounds, 300, 1);
-    if let Some(v) = f.tree() {
-        for r in &rays {
-            let c = &mut NoCounters;
-            stack::closest(&v, r, c);
-            stack::occluded(&v, r, c);
-            let _ = rope::closest(&v, r, Some(0), c);
-            let _ = rope::occluded(&v, r, None, c);
-        }
-        TreeStats::of_view(&v, v.geometry.len(), &CostModel::AUTO);
-    }
-    if let Some(g) = f.grid() {
-        let mut stamps = StampMailbox::new(g.geometry.len());
-        for r in &rays {
-            let c = &mut NoCounters;
-            grid::closest(&g, r, c);
-            grid::occluded(&g, r, c);
-            grid::closest_in(&g, r, &mut stamps, c);
-        }
-        CellStats::of_grid(&g);
-    }
-    let _ = f.verify();
+    exercise::exercise(&f, &random_rays(&bounds, 300, 1));
 });
