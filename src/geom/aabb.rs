@@ -134,6 +134,51 @@ mod tests {
         }
     }
 
+    /// The slab test one axis at a time: a NaN slab (`0 · ∞`) is skipped.
+    fn clip_by_axis(b: &Aabb, r: &Ray) -> Option<(f32, f32)> {
+        let (mut t0, mut t1) = (r.t_min, r.t_max);
+        for a in 0..3 {
+            let lo = (b.min[a] - r.origin[a]) * r.inv_dir[a];
+            let hi = (b.max[a] - r.origin[a]) * r.inv_dir[a];
+            if !(lo.is_nan() || hi.is_nan()) {
+                t0 = t0.max(lo.min(hi));
+                t1 = t1.min(lo.max(hi));
+            }
+        }
+        let t1 = t1 + t1.abs() * (3.0 * f32::EPSILON);
+        (t0 <= t1).then_some((t0, t1))
+    }
+
+    #[test]
+    fn clip_in_lanes_matches_the_slab_test_by_axis() {
+        let b = Aabb::new(Vec3::new(-1.0, -2.0, 0.0), Vec3::new(1.0, 0.5, 3.0));
+        let mut rng = crate::rays::Rng::new(7);
+        let mut entered = 0;
+        for i in 0..20_000 {
+            // Origins inside, outside and on the box's face planes; directions
+            // general, with zero components (either sign), and along an axis.
+            let mut o = Vec3::new(rng.range(-3.0, 3.0), rng.range(-4.0, 2.0), rng.range(-2.0, 5.0));
+            let mut d = rng.unit_vector();
+            let a = i % 3;
+            match i % 5 {
+                1 => o[a] = if rng.f32() < 0.5 { b.min[a] } else { b.max[a] },
+                2 => d[a] = if rng.f32() < 0.5 { 0.0 } else { -0.0 },
+                3 => {
+                    o[a] = b.min[a];
+                    d[a] = 0.0;
+                }
+                4 => d = Vec3::ZERO.with_x(1.0 - 2.0 * (i % 2) as f32),
+                _ => {}
+            }
+            let t_max = if i % 7 == 0 { rng.range(0.0, 4.0) } else { f32::INFINITY };
+            let r = Ray::segment(o, d, rng.range(0.0, 0.5), t_max);
+            let (ours, by_axis) = (b.clip(&r), clip_by_axis(&b, &r));
+            assert_eq!(ours, by_axis, "ray {r:?}");
+            entered += usize::from(ours.is_some());
+        }
+        assert!(entered > 2_000, "only {entered} rays entered the box");
+    }
+
     #[test]
     fn surface_area_and_volume() {
         let b = Aabb::new(Vec3::ZERO, Vec3::new(1.0, 2.0, 3.0));
