@@ -133,14 +133,19 @@ fn every_face_gets_its_pruned_subtree_and_subtrees_are_stored_once() {
     }
 }
 
+/// The generated scene `spec` and its SAH tree with rope trees.
+fn with_rope_trees(spec: &str) -> (Scene, Bsp) {
+    let scene = load(spec).unwrap();
+    let mut bsp = sah::build(&scene.view(), &sah::SahOptions::default());
+    add_ropes(&mut bsp, RopeMode::Trees);
+    (scene, bsp)
+}
+
 #[test]
 fn rays_from_a_viewpoint_inside_start_in_its_leaf() {
     for spec in ["spd:balls:2", "spd:tetra:5"] {
-        let scene = load(spec).unwrap();
-        let g = scene.view();
-        let mut bsp = sah::build(&g, &sah::SahOptions::default());
-        add_ropes(&mut bsp, RopeMode::Trees);
-        let v = bsp.view(g);
+        let (scene, bsp) = with_rope_trees(spec);
+        let v = bsp.view(scene.view());
         let b = Aabb::from(bsp.bounds);
         assert_eq!(rope::leaf_at(&v, b.max + Vec3::ONE), None, "{spec}: a point outside the scene");
         let (mut from_root, mut from_leaf) = (Stats::default(), Stats::default());
@@ -175,11 +180,8 @@ fn rays_from_a_viewpoint_inside_start_in_its_leaf() {
 #[test]
 fn general_rays_walk_the_ropes_to_the_leaf_of_their_hit() {
     for spec in ["spd:balls:2", "spd:tetra:5"] {
-        let scene = load(spec).unwrap();
-        let g = scene.view();
-        let mut bsp = sah::build(&g, &sah::SahOptions::default());
-        add_ropes(&mut bsp, RopeMode::Trees);
-        let v = bsp.view(g);
+        let (scene, bsp) = with_rope_trees(spec);
+        let v = bsp.view(scene.view());
         let slack = Vec3::splat(1e-4 * Aabb::from(bsp.bounds).extent().length());
         let (mut hits, mut in_leaf) = (0, 0);
         for ray in common::mixed_rays(&scene, 5000, 7) {
