@@ -449,9 +449,11 @@ pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
 /// descent needs no stack, so, unlike the BSP nodes, neither the trees' order nor
 /// their depth matters; the check runs in parallel blocks, without a branch per node.
 fn check_forest(nodes: &[Node], leaves: u64) -> Result<(), FileError> {
-    let n = nodes.len() as u64;
-    let Some(i) = first_where(nodes, |i, node| !node_ok(i, node, n, leaves)) else { return Ok(()) };
-    Err(node_fault(SectionKind::ROPE_NODES, i, &nodes[i], n, leaves).expect("a bad node"))
+    let (n, leaves32) = (lane(nodes.len() as u64), lane(leaves));
+    let Some(i) = first_where(nodes, move |next, node| !node_ok_lane(next, node, n, leaves32)) else {
+        return Ok(());
+    };
+    Err(node_fault(SectionKind::ROPE_NODES, i, &nodes[i], nodes.len() as u64, leaves).expect("a bad node"))
 }
 
 /// The checks of [`check`] besides the node arrays: leaves, references, polygons,
@@ -518,7 +520,11 @@ fn check_arrays(p: &Parts<'_>, mode: RopeMode, leaves: u64) -> Result<u64, FileE
     } as u64;
     // Without a branch per element: whole blocks first, the element after.
     let rope_limit = |r: u32| if r & ROPE_INDIRECT == 0 { leaves } else { indirect_limit };
-    let bad_rope = |&Rope(r): &Rope| Rope(r) != Rope::NONE && (r & !ROPE_INDIRECT) as u64 >= rope_limit(r);
+    let (leaf_lane, indirect_lane) = (lane(leaves), lane(indirect_limit));
+    let bad_rope = move |&Rope(r): &Rope| {
+        let (direct, k) = (r & ROPE_INDIRECT == 0, r & !ROPE_INDIRECT);
+        (r != Rope::NONE.0) & ((direct & (k >= leaf_lane)) | (!direct & (k >= indirect_lane)))
+    };
     let ropes: &[Rope] = p.ropes.as_flattened();
     if let Some(i) = first_where(ropes, |_, r| bad_rope(r)) {
         return Err(bad_index(SectionKind::ROPES, i, ropes[i].0 as u64, rope_limit(ropes[i].0)));
@@ -698,8 +704,21 @@ fn check_tree(nodes: &[Node], range: Range<usize>, mut depth: usize, leaves: u64
 /// `n`, and a finite split. As one expression, without branches.
 #[inline(always)]
 fn node_ok(i: usize, node: &Node, n: u64, leaves: u64) -> bool {
-    let (index, i, leaf) = (node.index() as u64, i as u64, node.is_leaf());
-    (leaf & (index < leaves)) | (!leaf & (index > i + 1) & (index < n) & node.split.is_finite())
+    node_ok_lane(lane(i as u64 + 1), node, lane(n), lane(leaves))
+}
+
+/// [`node_ok`] in `u32` lanes, which vectorise: `next` is `lane(i + 1)`, the
+/// bounds are `lane`s too. Exact, since a node's index has 30 bits.
+#[inline(always)]
+fn node_ok_lane(next: u32, node: &Node, n: u32, leaves: u32) -> bool {
+    let (index, leaf) = (node.index(), node.is_leaf());
+    (leaf & (index < leaves)) | (!leaf & (index > next) & (index < n) & node.split.is_finite())
+}
+
+/// A count or an index as a `u32` lane, saturated: comparisons of values below
+/// `2^32 - 1` against it keep their result.
+fn lane(v: u64) -> u32 {
+    v.min(u32::MAX as u64) as u32
 }
 
 /// The error [`node_ok`] finds in node `i` of a `kind` array, if any.
@@ -729,19 +748,60 @@ fn finite_box(b: &PackedAabb) -> bool {
     (0..3).fold(true, |ok, a| ok & b.min[a].is_finite() & b.max[a].is_finite() & (b.min[a] <= b.max[a]))
 }
 
-/// The index of the first element for which `bad(index, element)` holds, fast:
-/// blocks in parallel, each tested without a branch per element, then the element
-/// in the first bad block.
-fn first_where<T: Sync>(values: &[T], bad: impl Fn(usize, &T) -> bool + Sync) -> Option<usize> {
+/// The index of the first element `values[i]` for which `bad(lane(i + 1), element)`
+/// holds, fast: blocks in parallel, each tested without a branch per element (in
+/// vector lanes, where `bad` allows), then the element in the first bad block.
+fn first_where<T: Sync>(values: &[T], bad: impl Fn(u32, &T) -> bool + Sync) -> Option<usize> {
     const BLOCK: usize = 1 << 12;
-    let block = values
-        .par_chunks(BLOCK)
-        .enumerate()
-        .position_first(|(b, c)| (b * BLOCK..).zip(c).fold(false, |any, (i, v)| any | bad(i, v)))?;
-    (block * BLOCK..).zip(&values[block * BLOCK..]).position(|(i, v)| bad(i, v)).map(|k| block * BLOCK + k)
+    // `lane(i + 1)` of a block's first element, saturated as a whole near 2^32,
+    // where it only needs to exceed every 30-bit node index.
+    let next = |b: usize| lane((b * BLOCK + 1) as u64).min(u32::MAX - BLOCK as u32);
+    let any = |b: usize, c: &[T]| {
+        let next = next(b);
+        let mut any = false;
+        for (k, v) in c.iter().enumerate() {
+            any |= bad(next + k as u32, v);
+        }
+        any
+    };
+    let block = values.par_chunks(BLOCK).enumerate().position_first(|(b, c)| any(b, c))?;
+    let i = (next(block)..).zip(&values[block * BLOCK..]).position(|(i, v)| bad(i, v))?;
+    Some(block * BLOCK + i)
 }
 
 /// The first value not below `limit`.
 fn first_at_least(values: &[u32], limit: u64) -> Option<usize> {
-    first_where(values, |_, &v| v as u64 >= limit)
+    let limit = u32::try_from(limit).ok()?;
+    first_where(values, |_, &v| v >= limit)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::layout::MAX_NODE_INDEX;
+
+    #[test]
+    fn first_where_finds_the_first_bad_element_across_blocks() {
+        let values: Vec<u32> = (0..20_000).collect();
+        assert_eq!(first_where(&values, |_, &v| v >= 4095 && v % 7 == 3), Some(4098));
+        assert_eq!(first_where(&values, |_, &v| v == 19_999), Some(19_999));
+        assert_eq!(first_where(&values, |_, _| false), None);
+        // The lane handed in is i + 1.
+        assert_eq!(first_where(&values, |next, &v| next != v + 1), None);
+    }
+
+    #[test]
+    fn lanes_saturate_without_changing_a_comparison() {
+        assert_eq!(lane(7), 7);
+        assert_eq!(lane(u32::MAX as u64 + 5), u32::MAX);
+        let values = [0u32, u32::MAX - 1, u32::MAX];
+        assert_eq!(first_at_least(&values, u32::MAX as u64), Some(2));
+        assert_eq!(first_at_least(&values, u32::MAX as u64 + 1), None);
+        // An interior node whose second child is past the first, far along an array
+        // longer than 2^32 nodes, and one whose first child would be at 2^32.
+        let interior = Node::interior(0, 1.0, MAX_NODE_INDEX);
+        assert!(node_ok(1 << 20, &interior, 1 << 34, 0));
+        assert!(!node_ok(u32::MAX as usize, &interior, 1 << 34, 0));
+        assert!(!node_ok(MAX_NODE_INDEX as usize - 1, &interior, 1 << 34, 0));
+    }
 }
