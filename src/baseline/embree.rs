@@ -10,8 +10,8 @@
 //! flags set, as Embree asks, and restores the caller's flags afterwards; the
 //! intersection routines therefore see denormal intermediates as zero inside Embree.
 
-use super::{Baseline, BaselineError, hit_of, keep_first, next_up, pad, padded_bounds};
-use crate::geom::{GeometryView, Hit, Ray};
+use super::{Baseline, BaselineError, keep_first, pad, padded_bounds};
+use crate::geom::{GeometryView, Hit, Ray, next_up};
 use embree::sys::{
     RTCBounds, RTCBoundsFunctionArguments, RTCBuildQuality, RTCDevice, RTCError, RTCGeometryType, RTCHit,
     RTCIntersectContext, RTCIntersectContextFlags, RTCIntersectFunctionNArguments,
@@ -257,7 +257,7 @@ unsafe extern "C" fn intersect(args: *const RTCIntersectFunctionNArguments) {
             return;
         }
         let query = &mut *(args.context as *mut Query<'_, '_>);
-        if let Some(hit) = hit_of(query.geometry, args.primID, query.ray)
+        if let Some(hit) = query.geometry.hit_before(args.primID, query.ray, query.best)
             && keep_first(&mut query.best, hit)
         {
             let rayhit = &mut *(args.rayhit as *mut RTCRayHit);

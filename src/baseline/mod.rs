@@ -76,21 +76,6 @@ pub(crate) fn pad(b: Aabb) -> Option<Aabb> {
     Some(Aabb::new(b.min - margin, b.max + margin))
 }
 
-/// The smallest float above `t` (for finite `t`): a `t_max` that still accepts a
-/// box entered exactly at `t`, so that ties at `t` are found.
-#[inline(always)]
-pub(crate) fn next_up(t: f32) -> f32 {
-    if t.is_nan() || t == f32::INFINITY {
-        t
-    } else if t == 0.0 {
-        f32::from_bits(1)
-    } else if t > 0.0 {
-        f32::from_bits(t.to_bits() + 1)
-    } else {
-        f32::from_bits(t.to_bits() - 1)
-    }
-}
-
 /// Keeps `candidate` in `best` if it comes first; says whether it did.
 #[inline(always)]
 pub(crate) fn keep_first(best: &mut Option<Hit>, candidate: Hit) -> bool {
@@ -101,26 +86,9 @@ pub(crate) fn keep_first(best: &mut Option<Hit>, candidate: Hit) -> bool {
     first
 }
 
-/// The candidate hit of `ray` on primitive `prim`.
-#[inline(always)]
-pub(crate) fn hit_of(geometry: &GeometryView<'_>, prim: u32, ray: &Ray) -> Option<Hit> {
-    geometry.intersect(prim, ray).map(|t| Hit { t, prim })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn next_up_steps_one_ulp() {
-        assert_eq!(next_up(1.0), 1.0 + f32::EPSILON);
-        assert_eq!(next_up(0.0), f32::from_bits(1));
-        assert_eq!(next_up(-0.0), f32::from_bits(1));
-        assert_eq!(next_up(-f32::from_bits(1)), -0.0);
-        assert!(next_up(-1.0) > -1.0 && next_up(-1.0) < -1.0 + f32::EPSILON);
-        assert_eq!(next_up(f32::MAX), f32::INFINITY);
-        assert_eq!(next_up(f32::INFINITY), f32::INFINITY);
-    }
 
     #[test]
     fn pad_grows_and_rejects_non_finite() {

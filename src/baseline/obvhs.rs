@@ -9,8 +9,8 @@
 //! to the origin is found only where the padded box reaches past that distance,
 //! which holds for direction vectors of moderate length.
 
-use super::{Baseline, BaselineError, hit_of, keep_first, next_up, pad, padded_bounds};
-use crate::geom::{GeometryView, Hit, Ray};
+use super::{Baseline, BaselineError, keep_first, pad, padded_bounds};
+use crate::geom::{GeometryView, Hit, Ray, next_up};
 use glam::{UVec2, Vec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::aabb::Aabb as OAabb;
@@ -118,7 +118,7 @@ impl Baseline for ObvhsBvh2<'_> {
         let mut best = None;
         self.traverse(ray, |node, oray| {
             for &prim in self.prims(node) {
-                if let Some(hit) = hit_of(&self.geometry, prim, ray)
+                if let Some(hit) = self.geometry.hit_before(prim, ray, best)
                     && keep_first(&mut best, hit)
                 {
                     oray.tmax = next_up(hit.t);
@@ -195,7 +195,7 @@ impl Baseline for ObvhsCwBvh<'_> {
         let mut best = None;
         obvhs::traverse!(bvh, node, state, node.intersect_ray(&oray, state.oct_inv4), {
             let prim = bvh.primitive_indices[state.primitive_id as usize];
-            if let Some(hit) = hit_of(&self.geometry, prim, ray)
+            if let Some(hit) = self.geometry.hit_before(prim, ray, best)
                 && keep_first(&mut best, hit)
             {
                 oray.tmax = next_up(next_up(hit.t * scale));

@@ -1,5 +1,5 @@
 use super::{
-    Aabb, Ray, cone_bounds, intersect_cone, intersect_polygon, intersect_sphere, intersect_triangle,
+    Aabb, Hit, Ray, cone_bounds, intersect_cone, intersect_polygon, intersect_sphere, intersect_triangle,
     polygon_bounds, sphere_bounds, triangle_bounds, v3,
 };
 use crate::aligned::AlignedVec;
@@ -120,12 +120,33 @@ impl<'a> GeometryView<'a> {
     /// The ray parameter of the closest hit of `ray` on primitive `id`.
     #[inline(always)]
     pub fn intersect(&self, id: u32, ray: &Ray) -> Option<f32> {
+        self.intersect_through(id, ray, None)
+    }
+
+    /// [`intersect`](Self::intersect), a polygon over the interval cut just past
+    /// `through` if given.
+    #[inline(always)]
+    fn intersect_through(&self, id: u32, ray: &Ray, through: Option<f32>) -> Option<f32> {
         match self.locate(id) {
             (PrimKind::Triangle, i) => intersect_triangle(&self.triangles[i], ray),
-            (PrimKind::Polygon, i) => intersect_polygon(&self.polygons[i], self.polygon_vertices, ray),
+            (PrimKind::Polygon, i) => {
+                let ray = through.map_or(*ray, |t| ray.through(t));
+                intersect_polygon(&self.polygons[i], self.polygon_vertices, &ray)
+            }
             (PrimKind::Sphere, i) => intersect_sphere(&self.spheres[i], ray),
             (PrimKind::Cone, i) => intersect_cone(&self.cones[i], ray),
         }
+    }
+
+    /// The hit of `ray` on primitive `id`, if it may come before `best` by
+    /// `(t, prim)`; the answer of a closest-hit search is the same as with
+    /// [`intersect`](Self::intersect). A polygon is tested over the interval cut
+    /// just past `best`'s `t` (a tie is still seen), so that its test stops at the
+    /// plane when the hit lies farther, before the crossing test of its edges; the
+    /// other kinds find `t` last or nearly so, and are tested as they are.
+    #[inline(always)]
+    pub fn hit_before(&self, id: u32, ray: &Ray, best: Option<Hit>) -> Option<Hit> {
+        self.intersect_through(id, ray, best.map(|b| b.t)).map(|t| Hit { t, prim: id })
     }
 
     /// The bounding box of primitive `id`.

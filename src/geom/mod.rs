@@ -18,7 +18,7 @@ pub use aabb::Aabb;
 pub use cone::{cone_bounds, intersect_cone};
 pub use geometry::{Geometry, GeometryView, PrimKind};
 pub use polygon::{intersect_polygon, polygon_bounds};
-pub use ray::{Hit, Ray};
+pub use ray::{Hit, Ray, next_up};
 pub use sphere::{intersect_sphere, sphere_bounds};
 pub use triangle::{intersect_triangle, triangle_bounds};
 

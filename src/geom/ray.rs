@@ -32,10 +32,32 @@ impl Ray {
         self.origin + self.dir * t
     }
 
+    /// The ray with its interval ending just past `t` (if that is sooner): it
+    /// still accepts a hit at `t` itself.
+    #[inline(always)]
+    pub fn through(&self, t: f32) -> Ray {
+        Ray { t_max: self.t_max.min(next_up(t)), ..*self }
+    }
+
     /// Does `t` lie in the ray's open interval?
     #[inline(always)]
     pub fn accepts(&self, t: f32) -> bool {
         t > self.t_min && t < self.t_max
+    }
+}
+
+/// The smallest float above `t` (for finite `t`): a `t_max` that still accepts a
+/// hit or a box entered exactly at `t`, so that ties at `t` are found.
+#[inline(always)]
+pub fn next_up(t: f32) -> f32 {
+    if t.is_nan() || t == f32::INFINITY {
+        t
+    } else if t == 0.0 {
+        f32::from_bits(1)
+    } else if t > 0.0 {
+        f32::from_bits(t.to_bits() + 1)
+    } else {
+        f32::from_bits(t.to_bits() - 1)
     }
 }
 
@@ -64,5 +86,29 @@ impl Hit {
             (x, None) => x,
             (None, y) => y,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn next_up_steps_one_ulp() {
+        assert_eq!(next_up(1.0), 1.0 + f32::EPSILON);
+        assert_eq!(next_up(0.0), f32::from_bits(1));
+        assert_eq!(next_up(-0.0), f32::from_bits(1));
+        assert_eq!(next_up(-f32::from_bits(1)), -0.0);
+        assert!(next_up(-1.0) > -1.0 && next_up(-1.0) < -1.0 + f32::EPSILON);
+        assert_eq!(next_up(f32::MAX), f32::INFINITY);
+        assert_eq!(next_up(f32::INFINITY), f32::INFINITY);
+    }
+
+    #[test]
+    fn through_keeps_a_hit_at_t_and_drops_what_lies_beyond() {
+        let ray = Ray::segment(Vec3::ZERO, Vec3::X, 0.5, 10.0);
+        let cut = ray.through(2.0);
+        assert!(cut.accepts(2.0) && !cut.accepts(next_up(2.0)) && cut.accepts(0.75));
+        assert_eq!(ray.through(20.0), ray);
     }
 }

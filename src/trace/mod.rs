@@ -50,8 +50,8 @@ pub(crate) fn prims_closest<C: Counters, M: Mailbox>(
             continue;
         }
         c.intersection_test();
-        if let Some(t) = geometry.intersect(prim, ray) {
-            best = Hit::closest(best, Some(Hit { t, prim }));
+        if let Some(hit) = geometry.hit_before(prim, ray, best) {
+            best = Hit::closest(best, Some(hit));
         }
     }
     best
