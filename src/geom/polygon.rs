@@ -23,11 +23,14 @@ pub fn intersect_polygon(poly: &Polygon, vertices: &[[f32; 3]], ray: &Ray) -> Op
     let verts = &vertices[poly.first as usize..][..poly.count as usize];
     let mut inside = false;
     let mut a = verts[verts.len() - 1];
+    // Which side of `pj` each vertex lies on, carried from one edge to the next.
+    let mut a_above = a[j] > pj;
     for &b in verts {
-        if (a[j] > pj) != (b[j] > pj) && pi < (b[i] - a[i]) * (pj - a[j]) / (b[j] - a[j]) + a[i] {
+        let b_above = b[j] > pj;
+        if a_above != b_above && pi < (b[i] - a[i]) * (pj - a[j]) / (b[j] - a[j]) + a[i] {
             inside = !inside;
         }
-        a = b;
+        (a, a_above) = (b, b_above);
     }
     inside.then_some(t)
 }
