@@ -11,7 +11,8 @@
 //! clipped to it (figure 4). Equal pruned subtrees, within a face's tree or
 //! across faces, are stored once where the node encoding allows.
 
-use ahash::HashMap;
+use ahash::RandomState;
+use hashbrown::HashTable;
 
 use super::Bsp;
 use super::sah::halves;
@@ -124,19 +125,26 @@ struct Forest {
     /// The nodes in the order stored, the last first; second children and roots
     /// as positions in this order until [`Forest::finish`].
     nodes: Vec<Node>,
-    /// Every distinct subtree so far, by its root node and its children's ids.
-    ids: HashMap<(u64, u32, u32), u32>,
-    /// By id: the subtree's root, its children's ids, and where it is stored.
+    /// The id of every distinct subtree so far, found by its shape: 4 bytes an
+    /// entry, the shape itself kept once, in `shapes`.
+    ids: HashTable<u32>,
+    hasher: RandomState,
+    /// By id: the subtree's root and its children's ids.
     shapes: Vec<Shape>,
+    /// By id: where the subtree is stored, or [`NOT_STORED`].
+    stored: Vec<u32>,
 }
 
-#[derive(Clone, Copy)]
+/// A subtree: its root node and its children's ids (`u32::MAX` for a leaf).
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
 struct Shape {
-    node: Node,
+    node: [u32; 2],
     below: u32,
     above: u32,
-    at: Option<u32>,
 }
+
+/// Where a subtree is stored: not yet.
+const NOT_STORED: u32 = u32::MAX;
 
 impl Forest {
     /// The root of the rope tree of the face `rect` whose neighbour is the interior
@@ -164,19 +172,25 @@ impl Forest {
     }
 
     fn intern(&mut self, node: Node, below: u32, above: u32) -> u32 {
-        let next = self.shapes.len() as u32;
-        let id = *self.ids.entry((bytemuck::cast(node), below, above)).or_insert(next);
-        if id == next {
-            self.shapes.push(Shape { node, below, above, at: None });
-        }
-        id
+        let shape = Shape { node: bytemuck::cast(node), below, above };
+        let Forest { ids, hasher, shapes, stored, .. } = self;
+        let hash = hasher.hash_one(shape);
+        let entry =
+            ids.entry(hash, |&id| shapes[id as usize] == shape, |&id| hasher.hash_one(shapes[id as usize]));
+        *entry
+            .or_insert_with(|| {
+                shapes.push(shape);
+                stored.push(NOT_STORED);
+                shapes.len() as u32 - 1
+            })
+            .get()
     }
 
     /// Where subtree `id` is stored, storing it first if it is not.
     fn place(&mut self, id: u32) -> u32 {
-        match self.shapes[id as usize].at {
-            Some(at) => at,
-            None => self.store(id),
+        match self.stored[id as usize] {
+            NOT_STORED => self.store(id),
+            at => at,
         }
     }
 
@@ -184,7 +198,8 @@ impl Forest {
     /// first child, again, then its root, which so comes right before the first
     /// child once the order is turned round.
     fn store(&mut self, id: u32) -> u32 {
-        let Shape { node, below, above, .. } = self.shapes[id as usize];
+        let Shape { node, below, above } = self.shapes[id as usize];
+        let node: Node = bytemuck::cast(node);
         let node = if node.is_leaf() {
             node
         } else {
@@ -194,19 +209,25 @@ impl Forest {
         };
         let here = self.nodes.len() as u32;
         self.nodes.push(node);
-        self.shapes[id as usize].at.get_or_insert(here);
+        let at = &mut self.stored[id as usize];
+        if *at == NOT_STORED {
+            *at = here;
+        }
         here
     }
 
     /// The nodes front to back, with the indirect ropes in `ropes` turned to match.
     fn finish(self, ropes: &mut [LeafRopes]) -> Vec<Node> {
-        let Some(last) = (self.nodes.len() as u32).checked_sub(1) else { return Vec::new() };
-        let turned =
-            |n: &Node| if n.is_leaf() { *n } else { Node::interior(n.axis(), n.split, last - n.index()) };
+        let mut nodes = self.nodes;
+        let Some(last) = (nodes.len() as u32).checked_sub(1) else { return nodes };
         for r in ropes.iter_mut().flatten().filter(|r| r.0 & ROPE_INDIRECT != 0 && **r != Rope::NONE) {
             *r = Rope::node(last - (r.0 & !ROPE_INDIRECT));
         }
-        self.nodes.iter().rev().map(turned).collect()
+        nodes.reverse();
+        for n in nodes.iter_mut().filter(|n| !n.is_leaf()) {
+            *n = Node::interior(n.axis(), n.split, last - n.index());
+        }
+        nodes
     }
 }
 
