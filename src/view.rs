@@ -52,6 +52,19 @@ impl<'a> BspView<'a> {
         let l = self.leaves[leaf as usize];
         &self.refs[l.first as usize..][..l.count as usize]
     }
+
+    /// The bytes of each array, by name (the primitives not counted).
+    pub fn arrays(&self) -> [(&'static str, usize); 6] {
+        use std::mem::size_of_val;
+        [
+            ("nodes", size_of_val(self.nodes)),
+            ("leaves", size_of_val(self.leaves)),
+            ("references", size_of_val(self.refs)),
+            ("ropes", size_of_val(self.ropes)),
+            ("leaf boxes", size_of_val(self.leaf_boxes)),
+            ("rope trees", size_of_val(self.rope_nodes)),
+        ]
+    }
 }
 
 /// A uniform grid with its primitives, borrowed (method G).
@@ -78,5 +91,15 @@ impl<'a> GridView<'a> {
     #[inline(always)]
     pub fn cell_refs(&self, cell: usize) -> &'a [u32] {
         &self.refs[self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize]
+    }
+
+    /// The bytes of each array, by name (the primitives not counted).
+    pub fn arrays(&self) -> [(&'static str, usize); 3] {
+        use std::mem::{size_of, size_of_val};
+        [
+            ("header", size_of::<GridHeader>()),
+            ("cell starts", size_of_val(self.cell_start)),
+            ("references", size_of_val(self.refs)),
+        ]
     }
 }

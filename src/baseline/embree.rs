@@ -52,14 +52,14 @@ pub struct Embree<'g> {
     scene: RTCScene,
     /// The callbacks' view of the primitives, at a fixed address.
     geometry: Box<GeometryView<'g>>,
-    /// Bytes the device holds, kept by its memory-monitor callback.
-    memory: Box<AtomicIsize>,
+    /// The device's bytes, kept by its memory-monitor callback.
+    memory: Box<DeviceMemory>,
     quality: EmbreeQuality,
 }
 
 // SAFETY: a committed Embree scene may be queried from many threads at once; the
 // callbacks only read the geometry (itself `Sync`) and the per-query context, and
-// the memory counter is atomic.
+// the memory counters are atomic.
 unsafe impl Send for Embree<'_> {}
 unsafe impl Sync for Embree<'_> {}
 
@@ -73,7 +73,7 @@ impl<'g> Embree<'g> {
         let _flags = FlushDenormals::set();
         // SAFETY: plain Embree API use; every handle is checked before use and owned
         // by the returned value, which releases it; the pointers handed to Embree
-        // (the boxed geometry and counter) live as long as the device.
+        // (the boxed geometry and counters) live as long as the device.
         unsafe {
             let device = rtcNewDevice(c"".as_ptr());
             if device.is_null() {
@@ -83,10 +83,10 @@ impl<'g> Embree<'g> {
                 device,
                 scene: std::ptr::null_mut(),
                 geometry: Box::new(*geometry),
-                memory: Box::new(AtomicIsize::new(0)),
+                memory: Box::default(),
                 quality,
             };
-            let memory: *const AtomicIsize = &*embree.memory;
+            let memory: *const DeviceMemory = &*embree.memory;
             rtcSetDeviceMemoryMonitorFunction(device, Some(monitor), memory as *mut c_void);
             embree.scene = rtcNewScene(device);
             embree.check("scene")?;
@@ -112,6 +112,12 @@ impl<'g> Embree<'g> {
         }
     }
 
+    /// The most bytes the device has held, building included (its memory-monitor
+    /// callback's count).
+    pub fn peak_bytes(&self) -> usize {
+        self.memory.peak.load(Ordering::Relaxed).max(0) as usize
+    }
+
     /// The device's pending error, if any.
     fn check(&self, what: &str) -> Result<(), BaselineError> {
         // SAFETY: the device is valid for the life of `self`.
@@ -124,7 +130,7 @@ impl<'g> Embree<'g> {
 
 impl Drop for Embree<'_> {
     fn drop(&mut self) {
-        // SAFETY: the handles are owned; the monitor's counter outlives the device.
+        // SAFETY: the handles are owned; the monitor's counters outlive the device.
         unsafe {
             if !self.scene.is_null() {
                 rtcReleaseScene(self.scene);
@@ -174,7 +180,7 @@ impl Baseline for Embree<'_> {
     }
 
     fn bytes(&self) -> usize {
-        self.memory.load(Ordering::Relaxed).max(0) as usize
+        self.memory.now.load(Ordering::Relaxed).max(0) as usize
     }
 
     fn geometry_bytes(&self) -> usize {
@@ -283,10 +289,19 @@ unsafe extern "C" fn occluded(args: *const RTCOccludedFunctionNArguments) {
     }
 }
 
+/// The bytes a device holds, and the most it has held.
+#[derive(Default)]
+struct DeviceMemory {
+    now: AtomicIsize,
+    peak: AtomicIsize,
+}
+
 /// Embree's memory-monitor callback: adds the bytes allocated (or, negative, freed).
-unsafe extern "C" fn monitor(counter: *mut c_void, bytes: isize, _post: bool) -> bool {
-    // SAFETY: the user pointer is the device's boxed counter.
-    unsafe { (*(counter as *const AtomicIsize)).fetch_add(bytes, Ordering::Relaxed) };
+unsafe extern "C" fn monitor(memory: *mut c_void, bytes: isize, _post: bool) -> bool {
+    // SAFETY: the user pointer is the device's boxed `DeviceMemory`.
+    let m = unsafe { &*(memory as *const DeviceMemory) };
+    let now = m.now.fetch_add(bytes, Ordering::Relaxed) + bytes;
+    m.peak.fetch_max(now, Ordering::Relaxed);
     true
 }
 

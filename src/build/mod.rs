@@ -140,17 +140,9 @@ pub struct Bsp {
 }
 
 impl Bsp {
-    /// The bytes of each array, by name.
+    /// The bytes of each array, by name ([`BspView::arrays`]).
     pub fn arrays(&self) -> [(&'static str, usize); 6] {
-        use std::mem::size_of_val;
-        [
-            ("nodes", size_of_val(&self.nodes[..])),
-            ("leaves", size_of_val(&self.leaves[..])),
-            ("references", size_of_val(&self.refs[..])),
-            ("ropes", size_of_val(&self.ropes[..])),
-            ("leaf boxes", size_of_val(&self.leaf_boxes[..])),
-            ("rope trees", size_of_val(&self.rope_nodes[..])),
-        ]
+        self.view(GeometryView::default()).arrays()
     }
 
     /// The bytes of all arrays.

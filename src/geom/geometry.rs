@@ -42,8 +42,8 @@ impl Geometry {
 }
 
 /// Borrowed primitive arrays (of a [`Geometry`] or of a mapped file) with the
-/// global index ranges precomputed.
-#[derive(Clone, Copy, Debug)]
+/// global index ranges precomputed. The default view holds no primitive.
+#[derive(Clone, Copy, Debug, Default)]
 pub struct GeometryView<'a> {
     /// Triangles.
     pub triangles: &'a [Triangle],

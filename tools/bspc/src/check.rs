@@ -1,7 +1,9 @@
 //! `bspc check`: every traversal against brute force, ray for ray.
 
 use crate::methods::{GridArgs, check_all};
-use crate::options::{BuildArgs, Outcome, TerminationArg, describe, describe_grid, is_bsp, load_scene};
+use crate::options::{
+    BuildArgs, Outcome, TerminationArg, describe, describe_grid, is_bsp, load_scene, open_bsp,
+};
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
 use ropebsp::build::{ropes::add_ropes, sah};
@@ -43,7 +45,7 @@ pub struct Args {
 pub fn run(a: Args) -> Outcome {
     a.build.init_threads()?;
     // A .bsp file is traversed in place; the oracle tests a copy of its primitives.
-    let file = if is_bsp(&a.scene) { Some(ropebsp::file::open(&a.scene)?) } else { None };
+    let file = if is_bsp(&a.scene) { Some(open_bsp(&a.scene)?) } else { None };
     let scene = match &file {
         Some(f) => f.to_scene(&a.scene),
         None => load_scene(&a.scene)?,

@@ -1,10 +1,10 @@
 //! `bspc info`: what a `.bsp` file holds and how it was made (`format/SPEC.md`).
 
-use crate::options::{Outcome, describe_geometry, describe_grid};
+use crate::options::{Outcome, describe_geometry, describe_grid, open_bsp};
 use clap::Args as ClapArgs;
 use ropebsp::build::CostModel;
 use ropebsp::build::stats::{CellStats, TreeStats};
-use ropebsp::file::{self, BspFile, SectionKind};
+use ropebsp::file::{BspFile, SectionKind};
 use ropebsp::layout::BuildRecord;
 use ropebsp::view::RopeMode;
 use std::fmt::Write;
@@ -27,7 +27,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> Outcome {
     let t = Instant::now();
-    let f = file::open(&a.file)?;
+    let f = open_bsp(&a.file)?;
     let open_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let verified = a.verify.then(|| f.verify());

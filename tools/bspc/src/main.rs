@@ -1,5 +1,6 @@
 //! `bspc`: build, check, inspect and benchmark ropebsp BSP trees.
 
+mod alloc;
 mod bench;
 mod build;
 mod check;
@@ -13,6 +14,9 @@ mod stats;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
+
+#[global_allocator]
+static ALLOCATOR: alloc::Counting = alloc::Counting;
 
 /// Build, check, inspect and benchmark BSP trees with rope trees.
 #[derive(Parser)]

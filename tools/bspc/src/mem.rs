@@ -1,19 +1,21 @@
-//! `bspc mem`: the memory footprint of every structure on one scene, array by
-//! array, total and per primitive, beside the baselines, with the peak resident
-//! memory each build adds.
+//! `bspc mem`: the memory footprint of every structure on one scene (or of those
+//! in a `.bsp` file), array by array, total and per primitive, beside the
+//! baselines, with the most heap memory each build had in use.
 
-use crate::options::{BuildArgs, Outcome, describe, load_scene};
+use crate::alloc::peak_of;
+use crate::options::{BuildArgs, Outcome, describe_geometry, is_bsp, load_scene, open_bsp};
 use clap::Args as ClapArgs;
 use ropebsp::build::grid::{self, Resolution};
 use ropebsp::build::{Termination, median, ropes::add_ropes, sah};
+use ropebsp::geom::GeometryView;
 use ropebsp::view::RopeMode;
-use std::mem::size_of_val;
 use std::process::ExitCode;
 
 /// Arguments of `bspc mem`.
 #[derive(ClapArgs)]
 pub struct Args {
-    /// The scene: a .nff or .obj file, or a built-in generator such as spd:balls:4.
+    /// The scene: a .nff or .obj file, a built-in generator such as spd:balls:4,
+    /// or a .bsp file (its structures, and the baselines over its primitives).
     scene: String,
     /// Print one JSON object instead of a table.
     #[arg(long)]
@@ -26,115 +28,109 @@ pub struct Args {
 struct Row {
     name: String,
     arrays: Vec<(&'static str, usize)>,
-    /// Peak resident memory the build added, if the system tells.
+    /// The most heap bytes its build had in use (`None`: not built here).
     peak: Option<usize>,
 }
 
-/// Peak resident memory added while `f` runs, from Linux's `VmHWM` after resetting
-/// it through `/proc/self/clear_refs`; `None` elsewhere.
-fn peak_of<T>(f: impl FnOnce() -> T) -> (T, Option<usize>) {
-    let status = |key: &str| -> Option<usize> {
-        let s = std::fs::read_to_string("/proc/self/status").ok()?;
-        let line = s.lines().find(|l| l.starts_with(key))?;
-        line.split_whitespace().nth(1)?.parse::<usize>().ok().map(|kb| kb * 1024)
-    };
-    let reset = std::fs::write("/proc/self/clear_refs", "5").is_ok();
-    let before = status("VmRSS:");
-    let out = f();
-    let peak = status("VmHWM:");
-    (
-        out,
-        match (reset, before, peak) {
-            (true, Some(b), Some(p)) => Some(p.saturating_sub(b)),
-            _ => None,
-        },
-    )
+impl Row {
+    /// A row of the arrays that hold anything.
+    fn new(
+        name: impl Into<String>,
+        arrays: impl IntoIterator<Item = (&'static str, usize)>,
+        peak: Option<usize>,
+    ) -> Row {
+        Row { name: name.into(), arrays: arrays.into_iter().filter(|x| x.1 > 0).collect(), peak }
+    }
+
+    fn total(&self) -> usize {
+        self.arrays.iter().map(|x| x.1).sum()
+    }
+}
+
+/// A tree's name by what its ropes are.
+fn tree_name(mode: RopeMode) -> &'static str {
+    match mode {
+        RopeMode::None => "kd-tree",
+        RopeMode::Ropes => "kd-tree + ropes",
+        RopeMode::Trees => "kd-tree + rope trees",
+    }
 }
 
 pub fn run(a: Args) -> Outcome {
     a.build.init_threads()?;
+    if is_bsp(&a.scene) {
+        let f = open_bsp(&a.scene)?;
+        let g = f.geometry();
+        let mut rows = vec![Row::new("geometry", g.arrays(), None)];
+        if let Some(v) = f.tree() {
+            rows.push(Row::new(format!("{} (file)", tree_name(v.rope_mode)), v.arrays(), None));
+        }
+        if let Some(v) = f.grid() {
+            let [x, y, z] = v.header.resolution;
+            rows.push(Row::new(format!("grid {x}x{y}x{z} (file)"), v.arrays(), None));
+        }
+        rows.push(Row::new("whole file", [("bytes on disk", f.bytes().len())], None));
+        baselines(&g, &mut rows);
+        print(&a.scene, &g, &rows, a.json);
+        return Ok(ExitCode::SUCCESS);
+    }
     let scene = load_scene(&a.scene)?;
     let g = scene.view();
-    let n = scene.len().max(1) as f64;
     let opts = a.build.sah(Termination::Auto);
-    let mut rows = vec![Row {
-        name: "geometry".into(),
-        arrays: g.arrays().into_iter().filter(|x| x.1 > 0).collect(),
-        peak: None,
-    }];
-    for (name, mode) in [
-        ("kd-tree", RopeMode::None),
-        ("kd-tree + ropes", RopeMode::Ropes),
-        ("kd-tree + rope trees", RopeMode::Trees),
-    ] {
+    let mut rows = vec![Row::new("geometry", g.arrays(), None)];
+    for mode in [RopeMode::None, RopeMode::Ropes, RopeMode::Trees] {
         let (bsp, peak) = peak_of(|| {
             let mut b = sah::build(&g, &opts);
             add_ropes(&mut b, mode);
             b
         });
-        rows.push(Row {
-            name: name.into(),
-            arrays: bsp.arrays().into_iter().filter(|x| x.1 > 0).collect(),
-            peak,
-        });
+        rows.push(Row::new(tree_name(mode), bsp.arrays(), Some(peak)));
     }
     let (median, peak) = peak_of(|| median::build(&g, &median::MedianOptions::default()));
-    rows.push(Row {
-        name: "median kd-tree (method A)".into(),
-        arrays: median.arrays().into_iter().filter(|x| x.1 > 0).collect(),
-        peak,
-    });
+    rows.push(Row::new("median kd-tree (method A)", median.arrays(), Some(peak)));
     let (built, peak) = peak_of(|| grid::build(&g, Resolution::Density(grid::DEFAULT_DENSITY)));
     let grid = built?;
     let [x, y, z] = grid.header.resolution;
-    rows.push(Row {
-        name: format!("grid {x}x{y}x{z} (method G)"),
-        arrays: vec![
-            ("header", size_of_val(&grid.header)),
-            ("cell starts", size_of_val(&grid.cell_start[..])),
-            ("references", size_of_val(&grid.refs[..])),
-        ],
-        peak,
-    });
+    rows.push(Row::new(format!("grid {x}x{y}x{z} (method G)"), grid.view(g).arrays(), Some(peak)));
     baselines(&g, &mut rows);
-    if a.json {
+    print(&scene.name, &g, &rows, a.json);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The rows as a table, or as one JSON object.
+fn print(name: &str, g: &GeometryView<'_>, rows: &[Row], json: bool) {
+    let n = g.len().max(1) as f64;
+    if json {
         let items: Vec<String> = rows
             .iter()
             .map(|r| {
                 let arrays: Vec<String> = r.arrays.iter().map(|(k, v)| format!("{k:?}:{v}")).collect();
-                let total: usize = r.arrays.iter().map(|x| x.1).sum();
                 format!(
-                    "{{\"name\":{:?},\"bytes\":{total},\"bytes_per_primitive\":{:.3},\"peak_build_bytes\":{},\"arrays\":{{{}}}}}",
+                    "{{\"name\":{:?},\"bytes\":{},\"bytes_per_primitive\":{:.3},\"peak_build_bytes\":{},\"arrays\":{{{}}}}}",
                     r.name,
-                    total as f64 / n,
+                    r.total(),
+                    r.total() as f64 / n,
                     r.peak.map_or("null".into(), |p| p.to_string()),
                     arrays.join(",")
                 )
             })
             .collect();
-        println!(
-            "{{\"scene\":{:?},\"primitives\":{},\"structures\":[{}]}}",
-            scene.name,
-            scene.len(),
-            items.join(",")
-        );
-        return Ok(ExitCode::SUCCESS);
+        println!("{{\"scene\":{name:?},\"primitives\":{},\"structures\":[{}]}}", g.len(), items.join(","));
+        return;
     }
-    println!("{}", describe(&scene));
-    println!("{:<28} {:>12} {:>10} {:>14}", "structure / array", "bytes", "B/prim", "peak build MB");
-    for r in &rows {
-        let total: usize = r.arrays.iter().map(|x| x.1).sum();
-        let peak = r.peak.map_or("-".into(), |p| format!("{:.1}", p as f64 / (1 << 20) as f64));
-        println!("{:<28} {:>12} {:>10.2} {:>14}", r.name, total, total as f64 / n, peak);
+    println!("{}", describe_geometry(name, g));
+    println!("{:<28} {:>12} {:>10} {:>14}", "structure / array", "bytes", "B/prim", "peak build kB");
+    for r in rows {
+        let peak = r.peak.map_or("-".into(), |p| p.div_ceil(1024).to_string());
+        println!("{:<28} {:>12} {:>10.2} {:>14}", r.name, r.total(), r.total() as f64 / n, peak);
         for (k, v) in &r.arrays {
             println!("  {:<26} {:>12} {:>10.2}", k, v, *v as f64 / n);
         }
     }
-    Ok(ExitCode::SUCCESS)
 }
 
 /// The baselines this bspc was built with.
-fn baselines(g: &ropebsp::geom::GeometryView<'_>, rows: &mut Vec<Row>) {
+fn baselines(g: &GeometryView<'_>, rows: &mut Vec<Row>) {
     let _ = (g, &rows);
     #[cfg(feature = "obvhs")]
     {
@@ -143,11 +139,11 @@ fn baselines(g: &ropebsp::geom::GeometryView<'_>, rows: &mut Vec<Row>) {
         for p in ObvhsPreset::ALL {
             let (b, peak) = peak_of(|| ObvhsBvh2::build(g, p));
             if let Ok(b) = b {
-                rows.push(Row { name: b.name().into(), arrays: vec![("structure", b.bytes())], peak });
+                rows.push(Row::new(b.name(), [("structure", b.bytes())], Some(peak)));
             }
             let (b, peak) = peak_of(|| ObvhsCwBvh::build(g, p));
             if let Ok(b) = b {
-                rows.push(Row { name: b.name().into(), arrays: vec![("structure", b.bytes())], peak });
+                rows.push(Row::new(b.name(), [("structure", b.bytes())], Some(peak)));
             }
         }
     }
@@ -156,9 +152,10 @@ fn baselines(g: &ropebsp::geom::GeometryView<'_>, rows: &mut Vec<Row>) {
         use ropebsp::baseline::Baseline;
         use ropebsp::baseline::embree::{Embree, EmbreeQuality};
         for q in [EmbreeQuality::Medium, EmbreeQuality::High] {
+            // Embree allocates through its own allocator: its device's peak is added.
             let (b, peak) = peak_of(|| Embree::build(g, q));
             if let Ok(b) = b {
-                rows.push(Row { name: b.name().into(), arrays: vec![("structure", b.bytes())], peak });
+                rows.push(Row::new(b.name(), [("structure", b.bytes())], Some(peak + b.peak_bytes())));
             }
         }
     }

@@ -3,6 +3,7 @@
 use clap::{Args, CommandFactory, ValueEnum, error::ErrorKind};
 use ropebsp::build::stats::CellStats;
 use ropebsp::build::{CostModel, Termination, sah::SahOptions};
+use ropebsp::file::{BspFile, FileError};
 use ropebsp::geom::GeometryView;
 use ropebsp::scene::Scene;
 use ropebsp::view::GridView;
@@ -126,6 +127,16 @@ pub fn load_scene(spec: &str) -> Result<Scene, Box<dyn Error>> {
         eprintln!("bspc: warning: {w}");
     }
     Ok(scene)
+}
+
+/// Opens and checks a `.bsp` file; an error names the file.
+pub fn open_bsp(path: impl AsRef<std::path::Path>) -> Result<BspFile, Box<dyn Error>> {
+    let path = path.as_ref();
+    ropebsp::file::open(path).map_err(|e| match e {
+        // It names the file already.
+        FileError::Io { .. } => e.into(),
+        e => format!("{}: {e}", path.display()).into(),
+    })
 }
 
 /// Does `spec` name a `.bsp` file (by its extension, or by its first bytes)?

@@ -2,7 +2,9 @@
 
 use crate::info::print_sections;
 use crate::methods::{GridArgs, print_stats as print_method_stats};
-use crate::options::{BuildArgs, Outcome, TerminationArg, describe, describe_geometry, is_bsp, load_scene};
+use crate::options::{
+    BuildArgs, Outcome, TerminationArg, describe, describe_geometry, is_bsp, load_scene, open_bsp,
+};
 use clap::Args as ClapArgs;
 use ropebsp::build::stats::{CellStats, TreeStats};
 use ropebsp::build::{CostModel, ropes::add_ropes, sah};
@@ -31,7 +33,7 @@ pub struct Args {
 pub fn run(a: Args) -> Outcome {
     a.build.init_threads()?;
     if is_bsp(&a.scene) {
-        let f = ropebsp::file::open(&a.scene)?;
+        let f = open_bsp(&a.scene)?;
         println!("{}", describe_geometry(&a.scene, &f.geometry()));
         if let Some(v) = f.tree() {
             let cost = f.build_record().map_or(CostModel::AUTO, |b| b.cost());

@@ -1,6 +1,6 @@
-//! `bspc build --method grid` and the commands that read its files: `info`, `check`
-//! and `stats`; flags that do not go together are usage errors; a corrupt grid
-//! file is refused with the section and element at fault.
+//! `bspc build --method grid` and the commands that read its files: `info`, `check`,
+//! `stats` and `mem`; flags that do not go together are usage errors; a corrupt grid
+//! file is refused with the file, section and element at fault.
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -111,12 +111,16 @@ fn a_corrupt_grid_file_is_refused_by_name() {
     let offset = u64::from_le_bytes(bytes[entry + 16..entry + 24].try_into().unwrap()) as usize;
     bytes[offset..offset + 4].copy_from_slice(&7u32.to_le_bytes());
     std::fs::write(&out, &bytes).unwrap();
-    let o = bspc(&["info", path]);
-    assert_eq!(o.status.code(), Some(2));
-    let t = text(&o);
-    assert!(
-        t.contains("grid cell starts section (kind 65): element 0: the first cell starts at 7, not 0"),
-        "{t}"
-    );
+    for command in ["info", "check", "stats", "mem"] {
+        let o = bspc(&[command, path]);
+        assert_eq!(o.status.code(), Some(2), "{command}");
+        let t = text(&o);
+        assert!(
+            t.contains(&format!(
+                "{path}: grid cell starts section (kind 65): element 0: the first cell starts at 7, not 0"
+            )),
+            "{command}: {t}"
+        );
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,0 +1,98 @@
+//! The global allocator: the system's, counting the heap bytes allocated and
+//! freed while `bspc mem` measures a build, and their peak.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicIsize, Ordering::Relaxed};
+
+/// The system allocator, counting while [`peak_of`] runs.
+pub struct Counting;
+
+/// Counting is on; off, an allocation costs one shared load more.
+static ON: AtomicBool = AtomicBool::new(false);
+/// Bytes allocated less bytes freed since counting began.
+static IN_USE: AtomicIsize = AtomicIsize::new(0);
+static PEAK: AtomicIsize = AtomicIsize::new(0);
+
+fn grew(bytes: usize) {
+    if ON.load(Relaxed) {
+        let now = IN_USE.fetch_add(bytes as isize, Relaxed) + bytes as isize;
+        if now > PEAK.load(Relaxed) {
+            PEAK.fetch_max(now, Relaxed);
+        }
+    }
+}
+
+fn shrank(bytes: usize) {
+    if ON.load(Relaxed) {
+        IN_USE.fetch_sub(bytes as isize, Relaxed);
+    }
+}
+
+// SAFETY: every call is passed to `System` unchanged; the counters only observe.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: the caller's contract, passed on.
+        let p = unsafe { System.alloc(layout) };
+        if !p.is_null() {
+            grew(layout.size());
+        }
+        p
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: the caller's contract, passed on.
+        let p = unsafe { System.alloc_zeroed(layout) };
+        if !p.is_null() {
+            grew(layout.size());
+        }
+        p
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: the caller's contract, passed on.
+        unsafe { System.dealloc(ptr, layout) };
+        shrank(layout.size());
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        // SAFETY: the caller's contract, passed on.
+        let p = unsafe { System.realloc(ptr, layout, new_size) };
+        if !p.is_null() {
+            // The old block stays until the new one holds its bytes.
+            grew(new_size);
+            shrank(layout.size());
+        }
+        p
+    }
+}
+
+/// `f`'s result, and the most heap bytes it had in use at once (its result's
+/// included): the peak of what was allocated less what was freed while it ran.
+/// Other threads' work meanwhile counts too; `peak_of` calls do not nest.
+pub fn peak_of<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    IN_USE.store(0, Relaxed);
+    PEAK.store(0, Relaxed);
+    ON.store(true, Relaxed);
+    let out = f();
+    ON.store(false, Relaxed);
+    (out, PEAK.load(Relaxed).max(0) as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::peak_of;
+
+    #[test]
+    fn peak_counts_what_was_freed_and_what_is_kept() {
+        let (kept, peak) = peak_of(|| {
+            drop(std::hint::black_box(vec![1u8; 3 << 20]));
+            vec![1u8; 1 << 20]
+        });
+        assert_eq!(kept.len(), 1 << 20);
+        // The 3 MiB block, freed before the kept 1 MiB one was made; other tests'
+        // threads may add a little.
+        assert!((3 << 20..4 << 20).contains(&peak), "{peak}");
+        let (_, none) = peak_of(|| 0);
+        assert!(none < 1 << 20, "{none}");
+    }
+}

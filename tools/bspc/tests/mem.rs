@@ -1,0 +1,69 @@
+//! `bspc mem`: a scene's structures and a file's agree array by array, and every
+//! build's heap peak holds at least what it built.
+
+use std::process::{Command, Output};
+
+fn bspc(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs")
+}
+
+/// The structures of `bspc mem --json`: name, bytes, peak build bytes.
+fn structures(args: &[&str]) -> Vec<(String, usize, Option<usize>)> {
+    let o = bspc(args);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    let field = |s: &str, key: &str| -> String {
+        let rest =
+            &s[s.find(&format!("\"{key}\":")).unwrap_or_else(|| panic!("{key} in {s}")) + key.len() + 3..];
+        rest[..rest.find([',', '}']).unwrap()].to_string()
+    };
+    out.split("{\"name\":")
+        .skip(1)
+        .map(|s| {
+            let name = s[1..s[1..].find('"').unwrap() + 1].to_string();
+            let peak = field(s, "peak_build_bytes");
+            (name, field(s, "bytes").parse().unwrap(), peak.parse().ok())
+        })
+        .collect()
+}
+
+#[test]
+fn a_file_holds_the_arrays_of_the_same_build_and_builds_peak_above_what_they_keep() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bspc-mem");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("tetra.bsp");
+    let path = file.to_str().unwrap();
+    let built = bspc(&["build", "spd:tetra:4", "-o", path, "--quiet"]);
+    assert!(built.status.success(), "{}", String::from_utf8_lossy(&built.stderr));
+
+    let scene = structures(&["mem", "spd:tetra:4", "--json"]);
+    let names: Vec<&str> = scene.iter().map(|s| s.0.as_str()).collect();
+    for want in
+        ["geometry", "kd-tree", "kd-tree + ropes", "kd-tree + rope trees", "median kd-tree (method A)"]
+    {
+        assert!(names.contains(&want), "{want} in {names:?}");
+    }
+    for (name, bytes, peak) in &scene {
+        assert!(*bytes > 0, "{name}");
+        if name != "geometry" {
+            let peak = peak.unwrap_or_else(|| panic!("{name} has no peak"));
+            assert!(peak >= *bytes, "{name}: peak {peak} below its {bytes} bytes");
+        }
+    }
+    let bytes_of = |rows: &[(String, usize, Option<usize>)], name: &str| {
+        rows.iter().find(|r| r.0 == name).unwrap_or_else(|| panic!("{name} in {rows:?}")).1
+    };
+    let ropes = bytes_of(&scene, "kd-tree + rope trees");
+    assert!(
+        ropes > bytes_of(&scene, "kd-tree + ropes")
+            && bytes_of(&scene, "kd-tree + ropes") > bytes_of(&scene, "kd-tree")
+    );
+
+    let mapped = structures(&["mem", path, "--json"]);
+    assert_eq!(bytes_of(&mapped, "geometry"), bytes_of(&scene, "geometry"));
+    assert_eq!(bytes_of(&mapped, "kd-tree + rope trees (file)"), ropes);
+    let on_disk = std::fs::metadata(&file).unwrap().len() as usize;
+    assert_eq!(bytes_of(&mapped, "whole file"), on_disk);
+    assert!(on_disk > ropes + bytes_of(&scene, "geometry"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
