@@ -189,7 +189,7 @@ impl Baseline for ObvhsCwBvh<'_> {
 
     fn closest(&self, ray: &Ray) -> Option<Hit> {
         let bvh = &self.bvh;
-        let (mut oray, scale) = unit_obvhs_ray(ray);
+        let (mut oray, scale) = short_obvhs_ray(ray);
         let mut state = bvh.new_traversal(oray.direction);
         let mut node: &CwBvhNode;
         let mut best = None;
@@ -206,7 +206,7 @@ impl Baseline for ObvhsCwBvh<'_> {
 
     fn occluded(&self, ray: &Ray) -> bool {
         let bvh = &self.bvh;
-        let (oray, _) = unit_obvhs_ray(ray);
+        let (oray, _) = short_obvhs_ray(ray);
         let mut state = bvh.new_traversal(oray.direction);
         let mut node: &CwBvhNode;
         'search: {
@@ -252,19 +252,32 @@ fn obvhs_ray(ray: &Ray) -> ORay {
     }
 }
 
-/// [`obvhs_ray`] of `ray` with a unit direction, its interval scaled to match,
-/// and the scale (the length of `ray.dir`): obvhs's CWBVH traversal misses boxes
-/// for long directions (shadow segments `(ε, 1)` toward a distant light, blocked
-/// at tiny `t`), found by `tests/baseline.rs`. Hits are still computed on `ray`.
+/// [`obvhs_ray`] of `ray` with a direction of length [`CWBVH_DIR_LENGTH`], its
+/// interval scaled to match, and the scale. obvhs 0.4's CWBVH node test starts
+/// every child's interval at a fixed `t` of 10⁻⁴, not at the ray's `t_min`
+/// (`cwbvh/node.rs`, `cwbvh/simd.rs`): a box that the ray leaves sooner is never
+/// entered. At this length that is 10⁻⁴ · 2⁻¹⁰ of a unit along the ray, not
+/// 10⁻⁴ of the ray's own length: found by `tests/baseline.rs` in shadow segments
+/// `(ε, 1)` toward distant lights, blocked at tiny `t`, and in rays starting next
+/// to a small triangle. Hits are still computed on `ray`.
 #[inline(always)]
-fn unit_obvhs_ray(ray: &Ray) -> (ORay, f32) {
-    let scale = ray.dir.length();
-    let unit = Ray::segment(ray.origin, ray.dir / scale, ray.t_min * scale, ray.t_max * scale);
+fn short_obvhs_ray(ray: &Ray) -> (ORay, f32) {
+    let scale = ray.dir.length() / CWBVH_DIR_LENGTH;
+    let short = Ray::segment(
+        ray.origin,
+        ray.dir / ray.dir.length() * CWBVH_DIR_LENGTH,
+        ray.t_min * scale,
+        ray.t_max * scale,
+    );
     // The scaled interval rounds; widened by an ulp, so that no box at its ends is lost.
-    let unit =
-        Ray { t_min: unit.t_min - unit.t_min.abs() * f32::EPSILON, t_max: next_up(unit.t_max), ..unit };
-    (obvhs_ray(&unit), scale)
+    let short =
+        Ray { t_min: short.t_min - short.t_min.abs() * f32::EPSILON, t_max: next_up(short.t_max), ..short };
+    (obvhs_ray(&short), scale)
 }
+
+/// The length of the directions handed to obvhs's CWBVH traversal: a power of
+/// two, so that scaling a unit direction by it is exact.
+const CWBVH_DIR_LENGTH: f32 = 1.0 / 1024.0;
 
 /// obvhs's PLOC BVH2 over the padded boxes (large triangles pre-split when the
 /// parameters ask for it), before reinsertion; empty for empty geometry.
