@@ -296,7 +296,8 @@ struct DeviceMemory {
     peak: AtomicIsize,
 }
 
-/// Embree's memory-monitor callback: adds the bytes allocated (or, negative, freed).
+/// Embree's memory-monitor callback: adds the bytes allocated (or, negative, freed)
+/// and keeps the most the device has held.
 unsafe extern "C" fn monitor(memory: *mut c_void, bytes: isize, _post: bool) -> bool {
     // SAFETY: the user pointer is the device's boxed `DeviceMemory`.
     let m = unsafe { &*(memory as *const DeviceMemory) };

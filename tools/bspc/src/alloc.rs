@@ -58,9 +58,12 @@ unsafe impl GlobalAlloc for Counting {
         // SAFETY: the caller's contract, passed on.
         let p = unsafe { System.realloc(ptr, layout, new_size) };
         if !p.is_null() {
-            // The old block stays until the new one holds its bytes.
-            grew(new_size);
-            shrank(layout.size());
+            // The block now holds `new_size` bytes, moved or not.
+            if new_size >= layout.size() {
+                grew(new_size - layout.size());
+            } else {
+                shrank(layout.size() - new_size);
+            }
         }
         p
     }

@@ -4,7 +4,7 @@
 use crate::info::{describe_tree, print_sections};
 use crate::methods::GridChoice;
 use crate::options::{
-    BuildArgs, Outcome, describe, describe_grid, load_scene, parse_resolution, usage_error,
+    BuildArgs, Outcome, describe, describe_grid, load_scene, open_bsp, parse_resolution, usage_error,
 };
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -204,7 +204,7 @@ fn build_tree(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Erro
     let (written, write_s) =
         stage(a.quiet, "writing", || file::write(&a.output, &Contents::of_tree(scene, &bsp, &record)));
     written?;
-    let f = file::open(&a.output)?;
+    let f = open_bsp(&a.output)?;
     let v = f.tree().ok_or("the file written holds no tree")?;
     let s = TreeStats::of_view(&v, scene.len(), &opts.cost);
     println!("{}", describe_tree(&s, mode));
@@ -224,7 +224,7 @@ fn build_grid(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Erro
     let (written, write_s) =
         stage(a.quiet, "writing", || file::write(&a.output, &Contents::of_grid(scene, &grid, &record)));
     written?;
-    let f = file::open(&a.output)?;
+    let f = open_bsp(&a.output)?;
     println!("grid chosen: {how}, resolution {},{},{}", r[0], r[1], r[2]);
     println!("{}", describe_grid(&f.grid().ok_or("the file written holds no grid")?));
     if let Some(n) = removed {

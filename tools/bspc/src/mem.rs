@@ -119,10 +119,10 @@ fn print(name: &str, g: &GeometryView<'_>, rows: &[Row], json: bool) {
         return;
     }
     println!("{}", describe_geometry(name, g));
-    println!("{:<28} {:>12} {:>10} {:>14}", "structure / array", "bytes", "B/prim", "peak build kB");
+    println!("{:<28} {:>12} {:>10} {:>15}", "structure / array", "bytes", "B/prim", "peak build KiB");
     for r in rows {
         let peak = r.peak.map_or("-".into(), |p| p.div_ceil(1024).to_string());
-        println!("{:<28} {:>12} {:>10.2} {:>14}", r.name, r.total(), r.total() as f64 / n, peak);
+        println!("{:<28} {:>12} {:>10.2} {:>15}", r.name, r.total(), r.total() as f64 / n, peak);
         for (k, v) in &r.arrays {
             println!("  {:<26} {:>12} {:>10.2}", k, v, *v as f64 / n);
         }
@@ -152,7 +152,8 @@ fn baselines(g: &GeometryView<'_>, rows: &mut Vec<Row>) {
         use ropebsp::baseline::Baseline;
         use ropebsp::baseline::embree::{Embree, EmbreeQuality};
         for q in [EmbreeQuality::Medium, EmbreeQuality::High] {
-            // Embree allocates through its own allocator: its device's peak is added.
+            // Embree allocates through its own allocator: its device's peak is added
+            // (the two peaks need not coincide, so the sum is an upper bound).
             let (b, peak) = peak_of(|| Embree::build(g, q));
             if let Ok(b) = b {
                 rows.push(Row::new(b.name(), [("structure", b.bytes())], Some(peak + b.peak_bytes())));
