@@ -293,19 +293,24 @@ fn empty_and_single_primitive_scenes() {
 fn obvhs_rejects_non_finite_bounds() {
     use ropebsp::baseline::BaselineError;
     use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
-    let mut sb = SceneBuilder::default();
-    sb.triangle([[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], 0);
-    sb.sphere(Sphere { center: [f32::NAN, 0.0, 0.0], radius: 1.0 }, 0);
-    let g = sb.finish("bad").geometry;
-    for preset in ObvhsPreset::ALL {
-        assert!(matches!(ObvhsBvh2::build(&g.view(), preset), Err(BaselineError::NonFiniteBounds(1))));
-        assert!(matches!(ObvhsCwBvh::build(&g.view(), preset), Err(BaselineError::NonFiniteBounds(1))));
+    let mut nan = SceneBuilder::default();
+    nan.triangle([[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], 0);
+    nan.sphere(Sphere { center: [f32::NAN, 0.0, 0.0], radius: 1.0 }, 0);
+    // Finite, but its box's extent is not.
+    let mut huge = SceneBuilder::default();
+    huge.triangle([[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], 0);
+    huge.triangle([[-3e38, 0.0, 0.0], [3e38, 0.0, 0.0], [0.0, 1.0, 0.0]], 0);
+    for g in [nan.finish("nan").geometry, huge.finish("huge").geometry] {
+        for preset in ObvhsPreset::ALL {
+            assert!(matches!(ObvhsBvh2::build(&g.view(), preset), Err(BaselineError::NonFiniteBounds(1))));
+            assert!(matches!(ObvhsCwBvh::build(&g.view(), preset), Err(BaselineError::NonFiniteBounds(1))));
+        }
     }
 }
 
 /// Shadow rays as renderers cast them: from points on the surface toward distant
 /// lights, as segments `(ε, 1)` of a long direction, blocked by neighbours at tiny
-/// `t`. obvhs's CWBVH misses some of these unless handed a short direction.
+/// `t`. obvhs's CWBVH misses some of these when handed their long direction.
 #[test]
 fn shadow_segments_with_long_directions() {
     use ropebsp::check::{camera_of, lights_of};
@@ -330,33 +335,35 @@ fn shadow_segments_with_long_directions() {
 }
 
 /// Rays that start next to a small triangle and hit it at once, as random rays do
-/// in a small mesh (the bunny is 0.15 units across, its triangles 10⁻³): obvhs's
-/// CWBVH never enters a box left within a fixed `t` of 10⁻⁴, and misses these
-/// unless handed a short direction.
+/// in a small mesh (the bunny is 0.15 units across, its triangles 10⁻³), at two
+/// scales: obvhs's CWBVH never enters a box left within a fixed `t` of 10⁻⁴, and
+/// misses these unless its rays start farther back.
 #[test]
 fn rays_that_start_next_to_small_triangles() {
-    let mut rng = Rng(11);
-    let mut b = SceneBuilder::default();
-    let mut centres = Vec::new();
-    for _ in 0..2_000 {
-        let c = rng.in_box(Aabb::new(Vec3::splat(-0.1), Vec3::splat(0.1)));
-        let v = [0; 3].map(|_| (c + rng.direction() * rng.range(0.2, 1.0) * 5e-4).to_array());
-        centres
-            .push(Vec3::from_array(v[0]) / 3.0 + Vec3::from_array(v[1]) / 3.0 + Vec3::from_array(v[2]) / 3.0);
-        b.triangle(v, 0);
-    }
-    let geometry = b.finish("specks").geometry;
-    let g = geometry.view();
-    let rays: Vec<Ray> = centres
-        .iter()
-        .map(|&c| {
-            let d = rng.direction();
-            Ray::new(c - d * rng.range(1e-6, 5e-5), d)
-        })
-        .collect();
-    let oracle = Oracle::new(&g, &rays);
-    assert!(oracle.closest.iter().filter(|h| h.is_some_and(|h| h.t < 1e-4)).count() > 1_000);
-    for b in baselines(&g) {
-        assert_agrees(b.as_ref(), &rays, &oracle);
+    for scale in [1.0, 1e-3] {
+        let mut rng = Rng(11);
+        let mut b = SceneBuilder::default();
+        let mut centres = Vec::new();
+        for _ in 0..2_000 {
+            let c = rng.in_box(Aabb::new(Vec3::splat(-0.1), Vec3::splat(0.1)));
+            let v = [0; 3].map(|_| (c + rng.direction() * rng.range(0.2, 1.0) * 5e-4 * scale).to_array());
+            centres.push(v.iter().map(|&p| Vec3::from_array(p)).sum::<Vec3>() / 3.0);
+            b.triangle(v, 0);
+        }
+        let geometry = b.finish("specks").geometry;
+        let g = geometry.view();
+        let rays: Vec<Ray> = centres
+            .iter()
+            .map(|&c| {
+                let d = rng.direction();
+                Ray::new(c - d * rng.range(1e-6, 5e-5) * scale, d)
+            })
+            .collect();
+        let oracle = Oracle::new(&g, &rays);
+        let near = oracle.closest.iter().filter(|h| h.is_some_and(|h| h.t < 1e-4 * scale)).count();
+        assert!(near > 1_000, "scale {scale}: {near} hits near the origin");
+        for b in baselines(&g) {
+            assert_agrees(b.as_ref(), &rays, &oracle);
+        }
     }
 }

@@ -37,8 +37,9 @@ pub trait Baseline: Sync {
 /// Why a baseline could not be built.
 #[derive(Debug, thiserror::Error)]
 pub enum BaselineError {
-    /// A primitive's bounding box has a NaN or infinite coordinate.
-    #[error("primitive {0} has a non-finite bounding box")]
+    /// A primitive's bounding box, or the box grown by a few ulps, has a NaN or
+    /// infinite coordinate.
+    #[error("primitive {0} has a non-finite bounding box (or one too large to pad)")]
     NonFiniteBounds(u32),
     /// The structure is deeper than the library's fixed traversal stack.
     #[error("the {name} is {depth} levels deep; its traversal stack holds {limit}")]
@@ -66,14 +67,13 @@ pub(crate) fn padded_bounds(geometry: &GeometryView<'_>, id: u32) -> Result<Aabb
     pad(geometry.bounds(id)).ok_or(BaselineError::NonFiniteBounds(id))
 }
 
-/// `b` grown as in [`padded_bounds`], or `None` when `b` is not finite.
+/// `b` grown as in [`padded_bounds`], or `None` when `b` or the grown box is not
+/// finite (an extent beyond `f32::MAX`).
 pub(crate) fn pad(b: Aabb) -> Option<Aabb> {
-    if !(b.min.is_finite() && b.max.is_finite()) {
-        return None;
-    }
     let scale = b.min.abs().max(b.max.abs()).max(b.extent()).max_element();
     let margin = Vec3::splat(scale * 4.0 * f32::EPSILON);
-    Some(Aabb::new(b.min - margin, b.max + margin))
+    let padded = Aabb::new(b.min - margin, b.max + margin);
+    (padded.min.is_finite() && padded.max.is_finite()).then_some(padded)
 }
 
 /// Keeps `candidate` in `best` if it comes first; says whether it did.

@@ -5,9 +5,8 @@
 //! split). Traversal is obvhs's own; each leaf primitive is tested with
 //! [`GeometryView::intersect`].
 //!
-//! The CWBVH's box test clamps its entry to `1.19e-7`, so a hit closer than that
-//! to the origin is found only where the padded box reaches past that distance,
-//! which holds for direction vectors of moderate length.
+//! The CWBVH's node test starts every box at a fixed `t`; its rays are handed
+//! over so that this cuts off nothing in front of their origin ([`cwbvh_ray`]).
 
 use super::{Baseline, BaselineError, keep_first, pad, padded_bounds};
 use crate::geom::{GeometryView, Hit, Ray, next_up};
@@ -189,7 +188,7 @@ impl Baseline for ObvhsCwBvh<'_> {
 
     fn closest(&self, ray: &Ray) -> Option<Hit> {
         let bvh = &self.bvh;
-        let (mut oray, scale) = short_obvhs_ray(ray);
+        let (mut oray, scale) = cwbvh_ray(ray);
         let mut state = bvh.new_traversal(oray.direction);
         let mut node: &CwBvhNode;
         let mut best = None;
@@ -198,7 +197,7 @@ impl Baseline for ObvhsCwBvh<'_> {
             if let Some(hit) = self.geometry.hit_before(prim, ray, best)
                 && keep_first(&mut best, hit)
             {
-                oray.tmax = next_up(next_up(hit.t * scale));
+                oray.tmax = cwbvh_t(hit.t, scale);
             }
         });
         best
@@ -206,7 +205,7 @@ impl Baseline for ObvhsCwBvh<'_> {
 
     fn occluded(&self, ray: &Ray) -> bool {
         let bvh = &self.bvh;
-        let (oray, _) = short_obvhs_ray(ray);
+        let (oray, _) = cwbvh_ray(ray);
         let mut state = bvh.new_traversal(oray.direction);
         let mut node: &CwBvhNode;
         'search: {
@@ -252,32 +251,39 @@ fn obvhs_ray(ray: &Ray) -> ORay {
     }
 }
 
-/// [`obvhs_ray`] of `ray` with a direction of length [`CWBVH_DIR_LENGTH`], its
-/// interval scaled to match, and the scale. obvhs 0.4's CWBVH node test starts
-/// every child's interval at a fixed `t` of 10⁻⁴, not at the ray's `t_min`
+/// The ray handed to obvhs's CWBVH traversal for `ray`, and the scale of its
+/// parameter (the length of `ray.dir`). obvhs 0.4's CWBVH node test starts every
+/// child's interval at a fixed `t` of 10⁻⁴, not at the ray's `t_min`
 /// (`cwbvh/node.rs`, `cwbvh/simd.rs`): a box that the ray leaves sooner is never
-/// entered. At this length that is 10⁻⁴ · 2⁻¹⁰ of a unit along the ray, not
-/// 10⁻⁴ of the ray's own length: found by `tests/baseline.rs` in shadow segments
-/// `(ε, 1)` toward distant lights, blocked at tiny `t`, and in rays starting next
-/// to a small triangle. Hits are still computed on `ray`.
+/// entered. So the ray is handed over with a unit direction (a long one makes
+/// that `t` a long way) and its origin moved back along it by [`CWBVH_BACK`],
+/// its interval shifted to match: the culled stretch then lies behind the
+/// origin. Found by `tests/baseline.rs` in shadow segments `(ε, 1)` toward
+/// distant lights, blocked at tiny `t`, and in rays starting next to small
+/// triangles. Hits are still computed on `ray`.
 #[inline(always)]
-fn short_obvhs_ray(ray: &Ray) -> (ORay, f32) {
-    let scale = ray.dir.length() / CWBVH_DIR_LENGTH;
-    let short = Ray::segment(
-        ray.origin,
-        ray.dir / ray.dir.length() * CWBVH_DIR_LENGTH,
-        ray.t_min * scale,
-        ray.t_max * scale,
+fn cwbvh_ray(ray: &Ray) -> (ORay, f32) {
+    let scale = ray.dir.length();
+    let dir = ray.dir / scale;
+    let moved = Ray::segment(
+        ray.origin - dir * CWBVH_BACK,
+        dir,
+        // Rounded down and up, so that no box at the interval's ends is lost.
+        -next_up(next_up(-ray.t_min * scale) - CWBVH_BACK),
+        cwbvh_t(ray.t_max, scale),
     );
-    // The scaled interval rounds; widened by an ulp, so that no box at its ends is lost.
-    let short =
-        Ray { t_min: short.t_min - short.t_min.abs() * f32::EPSILON, t_max: next_up(short.t_max), ..short };
-    (obvhs_ray(&short), scale)
+    (obvhs_ray(&moved), scale)
 }
 
-/// The length of the directions handed to obvhs's CWBVH traversal: a power of
-/// two, so that scaling a unit direction by it is exact.
-const CWBVH_DIR_LENGTH: f32 = 1.0 / 1024.0;
+/// `t` of `ray` as a parameter of its [`cwbvh_ray`] of scale `scale`, rounded up.
+#[inline(always)]
+fn cwbvh_t(t: f32, scale: f32) -> f32 {
+    next_up(next_up(t * scale) + CWBVH_BACK)
+}
+
+/// How far back a [`cwbvh_ray`] starts: twice the `t` that obvhs's node test
+/// starts from.
+const CWBVH_BACK: f32 = 2e-4;
 
 /// obvhs's PLOC BVH2 over the padded boxes (large triangles pre-split when the
 /// parameters ask for it), before reinsertion; empty for empty geometry.

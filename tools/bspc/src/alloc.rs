@@ -57,13 +57,17 @@ unsafe impl GlobalAlloc for Counting {
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         // SAFETY: the caller's contract, passed on.
         let p = unsafe { System.realloc(ptr, layout, new_size) };
-        if !p.is_null() {
-            // The block now holds `new_size` bytes, moved or not.
+        if p == ptr {
+            // Grown or shrunk in place.
             if new_size >= layout.size() {
                 grew(new_size - layout.size());
             } else {
                 shrank(layout.size() - new_size);
             }
+        } else if !p.is_null() {
+            // Moved: both blocks were held while the bytes were copied.
+            grew(new_size);
+            shrank(layout.size());
         }
         p
     }
@@ -71,11 +75,12 @@ unsafe impl GlobalAlloc for Counting {
 
 /// `f`'s result, and the most heap bytes it had in use at once (its result's
 /// included): the peak of what was allocated less what was freed while it ran.
-/// Other threads' work meanwhile counts too; `peak_of` calls do not nest.
+/// Other threads' work meanwhile counts too, and so do frees of blocks allocated
+/// before (which can only lower the figure). `peak_of` calls do not nest.
 pub fn peak_of<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    assert!(!ON.swap(true, Relaxed), "peak_of calls do not nest");
     IN_USE.store(0, Relaxed);
     PEAK.store(0, Relaxed);
-    ON.store(true, Relaxed);
     let out = f();
     ON.store(false, Relaxed);
     (out, PEAK.load(Relaxed).max(0) as usize)
@@ -92,9 +97,9 @@ mod tests {
             vec![1u8; 1 << 20]
         });
         assert_eq!(kept.len(), 1 << 20);
-        // The 3 MiB block, freed before the kept 1 MiB one was made; other tests'
-        // threads may add a little.
-        assert!((3 << 20..4 << 20).contains(&peak), "{peak}");
+        // The 3 MiB block, freed before the kept 1 MiB one was made; the other
+        // test's thread may allocate or free a little meanwhile.
+        assert!((3 << 20) - (256 << 10) < peak && peak < 4 << 20, "{peak}");
         let (_, none) = peak_of(|| 0);
         assert!(none < 1 << 20, "{none}");
     }

@@ -2,7 +2,7 @@
 //! same run: build time, bytes per primitive, and rays per second per ray kind at
 //! each thread count, structures traced in alternation, median of the repetitions.
 
-use crate::options::{Outcome, TreeArgs, describe, load_scene};
+use crate::options::{Outcome, TreeArgs, describe, json_string, load_scene, open_bsp};
 use clap::Args as ClapArgs;
 use glam::Vec3;
 use rayon::prelude::*;
@@ -172,10 +172,10 @@ fn load_ms(
     let path = std::env::temp_dir().join(format!("bspc-bench-{}.bsp", std::process::id()));
     let record = BuildRecord::sah(opts, scene.len(), concat!("bspc ", env!("CARGO_PKG_VERSION")));
     file::write(&path, &Contents::of_tree(scene, bsp, &record))?;
-    let times: Result<Vec<f64>, file::FileError> = (0..reps.max(1))
+    let times: Result<Vec<f64>, _> = (0..reps.max(1))
         .map(|_| {
             let t = Instant::now();
-            file::open(&path).map(|f| {
+            open_bsp(&path).map(|f| {
                 std::hint::black_box(f.tree().is_some());
                 t.elapsed().as_secs_f64() * 1e3
             })
@@ -476,8 +476,8 @@ fn print_json(
     geo: usize,
 ) {
     let mut out = format!(
-        "{{\"scene\":{:?},\"primitives\":{},\"geometry_bytes\":{geo},\"rays\":{{\"eye\":{},\"shadow\":{},\"reflection\":{},\"random\":{}}},\"structures\":[",
-        scene.name,
+        "{{\"scene\":{},\"primitives\":{},\"geometry_bytes\":{geo},\"rays\":{{\"eye\":{},\"shadow\":{},\"reflection\":{},\"random\":{}}},\"structures\":[",
+        json_string(&scene.name),
         scene.len(),
         rays.len(0),
         rays.len(1),
@@ -489,8 +489,8 @@ fn print_json(
             out.push(',');
         }
         out += &format!(
-            "{{\"name\":{:?},\"build_ms\":{:.3},\"load_ms\":{},\"bytes\":{},\"hits\":{:?},\"mrays_per_s\":{{",
-            s.name,
+            "{{\"name\":{},\"build_ms\":{:.3},\"load_ms\":{},\"bytes\":{},\"hits\":{:?},\"mrays_per_s\":{{",
+            json_string(&s.name),
             s.build_ms,
             s.load_ms.map_or("null".into(), |ms| format!("{ms:.3}")),
             s.bytes,

@@ -1,6 +1,6 @@
 //! `bspc info`: what a `.bsp` file holds and how it was made (`format/SPEC.md`).
 
-use crate::options::{Outcome, describe_geometry, describe_grid, open_bsp};
+use crate::options::{Outcome, describe_geometry, describe_grid, json_string, open_bsp};
 use clap::Args as ClapArgs;
 use ropebsp::build::CostModel;
 use ropebsp::build::stats::{CellStats, TreeStats};
@@ -226,19 +226,7 @@ impl Json {
 
     /// A string member.
     fn str(&mut self, key: &str, value: &str) {
-        let mut s = String::from("\"");
-        for c in value.chars() {
-            match c {
-                '"' => s.push_str("\\\""),
-                '\\' => s.push_str("\\\\"),
-                c if (c as u32) < 0x20 => {
-                    let _ = write!(s, "\\u{:04x}", c as u32);
-                }
-                c => s.push(c),
-            }
-        }
-        s.push('"');
-        self.raw(key, s);
+        self.raw(key, json_string(value));
     }
 
     fn finish(self) -> String {

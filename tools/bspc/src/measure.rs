@@ -2,7 +2,7 @@
 //! paper's row beside each one, the TTR ratios the paper discusses, and the check
 //! that every method casts the same rays.
 
-use crate::options::{BuildArgs, Outcome, TerminationArg, load_scene};
+use crate::options::{BuildArgs, Outcome, TerminationArg, json_string, load_scene};
 use crate::render::print_counts;
 use clap::Args as ClapArgs;
 use ropebsp::build::clean::clean_bsp;
@@ -437,8 +437,8 @@ fn json(rows: &[Row], paper: &[PaperRow], ratios: &[(String, String, f64, Option
             let c = &r.measure.counts;
             format!(
                 "  {{\"scene\": {}, \"method\": {}, \"ours\": {}, \"paper\": {}, \"rays\": {{\"eye\": {}, \"eye_hits\": {}, \"shadow\": {}, \"shadow_blocked\": {}, \"reflected\": {}, \"refracted\": {}, \"secondary_hits\": {}}}}}",
-                string(&r.scene),
-                string(r.method),
+                json_string(&r.scene),
+                json_string(r.method),
                 tuple(&r.measure),
                 paper_row(paper, &r.scene, r.method).map_or("null".into(), |p| tuple(&p.measure)),
                 c.eye,
@@ -456,8 +456,8 @@ fn json(rows: &[Row], paper: &[PaperRow], ratios: &[(String, String, f64, Option
         .map(|(scene, label, ours, theirs)| {
             format!(
                 "  {{\"scene\": {}, \"ratio\": {}, \"ours\": {}, \"paper\": {}}}",
-                string(scene),
-                string(label),
+                json_string(scene),
+                json_string(label),
                 num(*ours),
                 theirs.map_or("null".into(), num)
             )
@@ -469,19 +469,4 @@ fn json(rows: &[Row], paper: &[PaperRow], ratios: &[(String, String, f64, Option
 /// A JSON number (`null` for NaN and infinities).
 fn num(x: f64) -> String {
     if x.is_finite() { format!("{x}") } else { "null".into() }
-}
-
-/// A JSON string.
-fn string(s: &str) -> String {
-    let mut out = String::from("\"");
-    for c in s.chars() {
-        match c {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
-            c => out.push(c),
-        }
-    }
-    out.push('"');
-    out
 }

@@ -3,7 +3,7 @@
 //! baselines, with the most heap memory each build had in use.
 
 use crate::alloc::peak_of;
-use crate::options::{BuildArgs, Outcome, describe_geometry, is_bsp, load_scene, open_bsp};
+use crate::options::{BuildArgs, Outcome, describe_geometry, is_bsp, json_string, load_scene, open_bsp};
 use clap::Args as ClapArgs;
 use ropebsp::build::grid::{self, Resolution};
 use ropebsp::build::{Termination, median, ropes::add_ropes, sah};
@@ -88,43 +88,58 @@ pub fn run(a: Args) -> Outcome {
     }
     let (median, peak) = peak_of(|| median::build(&g, &median::MedianOptions::default()));
     rows.push(Row::new("median kd-tree (method A)", median.arrays(), Some(peak)));
-    let (built, peak) = peak_of(|| grid::build(&g, Resolution::Density(grid::DEFAULT_DENSITY)));
-    let grid = built?;
-    let [x, y, z] = grid.header.resolution;
-    rows.push(Row::new(format!("grid {x}x{y}x{z} (method G)"), grid.view(g).arrays(), Some(peak)));
+    match peak_of(|| grid::build(&g, Resolution::Density(grid::DEFAULT_DENSITY))) {
+        (Ok(grid), peak) => {
+            let [x, y, z] = grid.header.resolution;
+            rows.push(Row::new(format!("grid {x}x{y}x{z} (method G)"), grid.view(g).arrays(), Some(peak)));
+        }
+        (Err(e), _) => left_out("the grid", &e),
+    }
     baselines(&g, &mut rows);
     print(&scene.name, &g, &rows, a.json);
     Ok(ExitCode::SUCCESS)
 }
 
-/// The rows as a table, or as one JSON object.
+/// Says on standard error why a structure has no row.
+fn left_out(what: &str, e: &dyn std::fmt::Display) {
+    eprintln!("bspc: warning: {what} left out: {e}");
+}
+
+/// The rows as a table, or as one JSON object; bytes per primitive are left
+/// blank (`null`) for a scene without primitives.
 fn print(name: &str, g: &GeometryView<'_>, rows: &[Row], json: bool) {
-    let n = g.len().max(1) as f64;
+    let per_prim = |bytes: usize| (!g.is_empty()).then(|| bytes as f64 / g.len() as f64);
     if json {
         let items: Vec<String> = rows
             .iter()
             .map(|r| {
-                let arrays: Vec<String> = r.arrays.iter().map(|(k, v)| format!("{k:?}:{v}")).collect();
+                let arrays: Vec<String> = r.arrays.iter().map(|(k, v)| format!("{}:{v}", json_string(k))).collect();
                 format!(
-                    "{{\"name\":{:?},\"bytes\":{},\"bytes_per_primitive\":{:.3},\"peak_build_bytes\":{},\"arrays\":{{{}}}}}",
-                    r.name,
+                    "{{\"name\":{},\"bytes\":{},\"bytes_per_primitive\":{},\"peak_build_bytes\":{},\"arrays\":{{{}}}}}",
+                    json_string(&r.name),
                     r.total(),
-                    r.total() as f64 / n,
+                    per_prim(r.total()).map_or("null".into(), |x| format!("{x:.3}")),
                     r.peak.map_or("null".into(), |p| p.to_string()),
                     arrays.join(",")
                 )
             })
             .collect();
-        println!("{{\"scene\":{name:?},\"primitives\":{},\"structures\":[{}]}}", g.len(), items.join(","));
+        println!(
+            "{{\"scene\":{},\"primitives\":{},\"structures\":[{}]}}",
+            json_string(name),
+            g.len(),
+            items.join(",")
+        );
         return;
     }
     println!("{}", describe_geometry(name, g));
     println!("{:<28} {:>12} {:>10} {:>15}", "structure / array", "bytes", "B/prim", "peak build KiB");
     for r in rows {
         let peak = r.peak.map_or("-".into(), |p| p.div_ceil(1024).to_string());
-        println!("{:<28} {:>12} {:>10.2} {:>15}", r.name, r.total(), r.total() as f64 / n, peak);
+        let per = |bytes| per_prim(bytes).map_or("-".into(), |x| format!("{x:.2}"));
+        println!("{:<28} {:>12} {:>10} {:>15}", r.name, r.total(), per(r.total()), peak);
         for (k, v) in &r.arrays {
-            println!("  {:<26} {:>12} {:>10.2}", k, v, *v as f64 / n);
+            println!("  {:<26} {:>12} {:>10}", k, v, per(*v));
         }
     }
 }
@@ -137,13 +152,13 @@ fn baselines(g: &GeometryView<'_>, rows: &mut Vec<Row>) {
         use ropebsp::baseline::Baseline;
         use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
         for p in ObvhsPreset::ALL {
-            let (b, peak) = peak_of(|| ObvhsBvh2::build(g, p));
-            if let Ok(b) = b {
-                rows.push(Row::new(b.name(), [("structure", b.bytes())], Some(peak)));
+            match peak_of(|| ObvhsBvh2::build(g, p)) {
+                (Ok(b), peak) => rows.push(Row::new(b.name(), [("structure", b.bytes())], Some(peak))),
+                (Err(e), _) => left_out("the obvhs BVH2", &e),
             }
-            let (b, peak) = peak_of(|| ObvhsCwBvh::build(g, p));
-            if let Ok(b) = b {
-                rows.push(Row::new(b.name(), [("structure", b.bytes())], Some(peak)));
+            match peak_of(|| ObvhsCwBvh::build(g, p)) {
+                (Ok(b), peak) => rows.push(Row::new(b.name(), [("structure", b.bytes())], Some(peak))),
+                (Err(e), _) => left_out("the obvhs CWBVH", &e),
             }
         }
     }
@@ -154,9 +169,11 @@ fn baselines(g: &GeometryView<'_>, rows: &mut Vec<Row>) {
         for q in [EmbreeQuality::Medium, EmbreeQuality::High] {
             // Embree allocates through its own allocator: its device's peak is added
             // (the two peaks need not coincide, so the sum is an upper bound).
-            let (b, peak) = peak_of(|| Embree::build(g, q));
-            if let Ok(b) = b {
-                rows.push(Row::new(b.name(), [("structure", b.bytes())], Some(peak + b.peak_bytes())));
+            match peak_of(|| Embree::build(g, q)) {
+                (Ok(b), peak) => {
+                    rows.push(Row::new(b.name(), [("structure", b.bytes())], Some(peak + b.peak_bytes())))
+                }
+                (Err(e), _) => left_out("Embree", &e),
             }
         }
     }

@@ -67,3 +67,23 @@ fn a_file_holds_the_arrays_of_the_same_build_and_builds_peak_above_what_they_kee
     assert!(on_disk > ropes + bytes_of(&scene, "geometry"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn names_are_json_strings_and_an_empty_scene_has_no_bytes_per_primitive() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bspc-mem-names");
+    std::fs::create_dir_all(&dir).unwrap();
+    let one = dir.join("q\"t\tx.obj");
+    std::fs::write(&one, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let o = bspc(&["mem", one.to_str().unwrap(), "--json"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && out.starts_with(r#"{"scene":"q\"t\u0009x","primitives":1,"#), "{out}");
+
+    let empty = dir.join("empty.obj");
+    std::fs::write(&empty, "v 0 0 0\n").unwrap();
+    let rows = structures(&["mem", empty.to_str().unwrap(), "--json"]);
+    let o = bspc(&["mem", empty.to_str().unwrap(), "--json"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(!rows.is_empty() && !out.contains("\"bytes_per_primitive\":0") && !out.contains("inf"), "{out}");
+    assert_eq!(out.matches("\"bytes_per_primitive\":null").count(), rows.len(), "{out}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
