@@ -6,7 +6,7 @@
 //! [`GeometryView::intersect`].
 //!
 //! The CWBVH's node test starts every box at a fixed `t`; its rays are handed
-//! over so that this cuts off nothing in front of their origin ([`cwbvh_ray`]).
+//! over so that this cuts off nothing in front of their origin (`cwbvh_ray`).
 
 use super::{Baseline, BaselineError, keep_first, pad, padded_bounds};
 use crate::geom::{GeometryView, Hit, Ray, next_up};
