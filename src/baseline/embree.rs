@@ -1,7 +1,7 @@
 //! Intel Embree 3, through the raw bindings of the `embree` crate.
 //!
 //! All primitives form one Embree user geometry whose primitive index is the global
-//! index: Embree builds its BVH over [`padded_bounds`] and calls back into
+//! index: Embree builds its BVH over `padded_bounds` and calls back into
 //! [`GeometryView::intersect`] on the caller's own [`Ray`], which the query carries
 //! in an extended `RTCIntersectContext`. The scene is built with
 //! `RTC_SCENE_FLAG_ROBUST`; `tnear` is `max(t_min, 0)`.
