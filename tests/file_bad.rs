@@ -58,7 +58,14 @@ fn tree_and_grid() -> Vec<u8> {
     let (bsp, scene) = tetra();
     let (grid, _) = tetra_grid();
     let rec = BuildRecord::sah(&Default::default(), scene.len(), "test").with_grid([4, 4, 4], None);
-    file::to_bytes(&Contents { scene: &scene, tree: Some(&bsp), grid: Some(&grid), build: &rec }).unwrap()
+    file::to_bytes(&Contents {
+        scene: &scene,
+        tree: Some(&bsp),
+        grid: Some(&grid),
+        build: &rec,
+        cleaned: false,
+    })
+    .unwrap()
 }
 
 /// The table entry of `kind` and the byte position of the entry.

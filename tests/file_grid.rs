@@ -154,7 +154,8 @@ fn a_file_holds_a_tree_and_a_grid() {
     add_ropes(&mut bsp, RopeMode::Trees);
     let grid = grid::build(&g, Resolution::Cells([9, 9, 2])).unwrap();
     let rec = BuildRecord::sah(&opts, scene.len(), "test").with_grid(grid.header.resolution, None);
-    let contents = Contents { scene: &scene, tree: Some(&bsp), grid: Some(&grid), build: &rec };
+    let contents =
+        Contents { scene: &scene, tree: Some(&bsp), grid: Some(&grid), build: &rec, cleaned: false };
     let bytes = file::to_bytes(&contents).unwrap();
     assert_eq!(bytes, file::to_bytes(&contents).unwrap());
     let f = BspFile::from_bytes(&bytes).unwrap();
@@ -182,16 +183,28 @@ fn a_file_holds_a_tree_and_a_grid() {
     let alone = BspFile::from_bytes(&file::to_bytes(&Contents::of_tree(&scene, &plain, &tree_rec)).unwrap());
     let header = alone.unwrap().header();
     assert_eq!((header.minor, header.flags), (0, 0));
-    let both = Contents { scene: &scene, tree: Some(&plain), grid: Some(&grid), build: &rec };
+    let both = Contents { scene: &scene, tree: Some(&plain), grid: Some(&grid), build: &rec, cleaned: false };
     let header = BspFile::from_bytes(&file::to_bytes(&both).unwrap()).unwrap().header();
     assert_eq!((header.minor, header.flags), (1, 0));
+    // Marked cleaned up, any of them is 1.3 with the optional flag, the arrays the same.
+    for (contents, flags) in
+        [(Contents::of_tree(&scene, &plain, &tree_rec), 0), (contents, file::FLAG_SHARED_SUBTREES)]
+    {
+        let plain = BspFile::from_bytes(&file::to_bytes(&contents).unwrap()).unwrap();
+        let cleaned = BspFile::from_bytes(&file::to_bytes(&contents.cleaned(true)).unwrap()).unwrap();
+        assert!(!plain.cleaned() && cleaned.cleaned());
+        assert_eq!((cleaned.header().minor, cleaned.header().flags), (3, flags | file::FLAG_CLEANED));
+        assert_eq!(cleaned.tree().unwrap().nodes, plain.tree().unwrap().nodes);
+        assert_eq!(cleaned.tree().unwrap().refs, plain.tree().unwrap().refs);
+        cleaned.verify().unwrap();
+    }
 }
 
 #[test]
 fn a_file_with_neither_is_refused() {
     let scene = spd::generate("tetra", 2).unwrap();
     let rec = BuildRecord::sah(&Default::default(), scene.len(), "test");
-    let neither = Contents { scene: &scene, tree: None, grid: None, build: &rec };
+    let neither = Contents { scene: &scene, tree: None, grid: None, build: &rec, cleaned: false };
     let e = file::to_bytes(&neither).unwrap_err();
     assert!(matches!(e, FileError::NoStructure));
     let message = e.to_string();

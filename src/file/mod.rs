@@ -25,9 +25,10 @@ pub const MAGIC: [u8; 8] = *b"ROPEBSP\0";
 /// The major version this crate reads and writes.
 pub const VERSION_MAJOR: u16 = 1;
 /// The newest minor version this crate writes: 1.1 adds the uniform grid, 1.2 rope
-/// trees that share subtrees ([`FLAG_SHARED_SUBTREES`]). A file that uses neither
-/// is written as 1.0, which it is byte for byte.
-pub const VERSION_MINOR: u16 = 2;
+/// trees that share subtrees ([`FLAG_SHARED_SUBTREES`]), 1.3 the optional flag
+/// [`FLAG_CLEANED`]. A file is written with the oldest minor version that holds
+/// what it uses: one that uses none of these is a 1.0 file, byte for byte.
+pub const VERSION_MINOR: u16 = 3;
 /// The endianness mark, `0x0102_0304`: the bytes `04 03 02 01` in a little-endian file.
 pub const ENDIAN_MARK: u32 = 0x0102_0304;
 /// The header flags a reader must understand (the high 16 bits).
@@ -36,6 +37,10 @@ pub const REQUIRED_FLAGS: u32 = 0xffff_0000;
 /// second child lying anywhere after its first child. A 1.0 or 1.1 reader, which
 /// takes the rope trees as depth-first trees one after another, refuses the file.
 pub const FLAG_SHARED_SUBTREES: u32 = 1 << 16;
+/// The optional flag of 1.3: the structures were cleaned up (section 5), every
+/// leaf's or grid cell's references cut to the primitives that meet its cell.
+/// It says how the file was built and changes nothing a reader does.
+pub const FLAG_CLEANED: u32 = 1;
 /// The required flags this reader knows.
 pub const KNOWN_REQUIRED_FLAGS: u32 = FLAG_SHARED_SUBTREES;
 /// The size of the header, where the section table starts.

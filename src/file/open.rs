@@ -180,6 +180,12 @@ impl BspFile {
         self.header
     }
 
+    /// Were the structures cleaned up (section 5)? The header flag
+    /// [`FLAG_CLEANED`](super::FLAG_CLEANED), which files before 1.3 never set.
+    pub fn cleaned(&self) -> bool {
+        self.header.flags & super::FLAG_CLEANED != 0
+    }
+
     /// Every entry of the section table, known kinds and others, in file order.
     pub fn sections(&self) -> impl Iterator<Item = SectionEntry> + '_ {
         let table = &self.bytes()[HEADER_LEN..][..self.header.section_count as usize * ENTRY_LEN];

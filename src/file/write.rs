@@ -3,8 +3,8 @@
 
 use super::open::{Parts, check, header_crc};
 use super::{
-    ENDIAN_MARK, ENTRY_LEN, FLAG_SHARED_SUBTREES, FileError, HEADER_LEN, MAGIC, SectionKind, VERSION_MAJOR,
-    VERSION_MINOR,
+    ENDIAN_MARK, ENTRY_LEN, FLAG_CLEANED, FLAG_SHARED_SUBTREES, FileError, HEADER_LEN, MAGIC, SectionKind,
+    VERSION_MAJOR, VERSION_MINOR,
 };
 use crate::aligned::ALIGN;
 use crate::build::{Bsp, grid::Grid};
@@ -30,17 +30,24 @@ pub struct Contents<'a> {
     pub grid: Option<&'a Grid>,
     /// How they were built.
     pub build: &'a BuildRecord,
+    /// Whether they were cleaned up (section 5): the header flag [`FLAG_CLEANED`].
+    pub cleaned: bool,
 }
 
 impl<'a> Contents<'a> {
     /// A file with a tree.
     pub fn of_tree(scene: &'a Scene, tree: &'a Bsp, build: &'a BuildRecord) -> Contents<'a> {
-        Contents { scene, tree: Some(tree), grid: None, build }
+        Contents { scene, tree: Some(tree), grid: None, build, cleaned: false }
     }
 
     /// A file with a grid.
     pub fn of_grid(scene: &'a Scene, grid: &'a Grid, build: &'a BuildRecord) -> Contents<'a> {
-        Contents { scene, tree: None, grid: Some(grid), build }
+        Contents { scene, tree: None, grid: Some(grid), build, cleaned: false }
+    }
+
+    /// The same contents, marked as cleaned up or not.
+    pub fn cleaned(self, cleaned: bool) -> Contents<'a> {
+        Contents { cleaned, ..self }
     }
 
     /// The tree record: the tree's box and rope mode, or the grid's box and rope
@@ -191,15 +198,16 @@ impl<'a> Plan<'a> {
         }
         let end =
             table.last().map_or(HEADER_LEN + present.len() * ENTRY_LEN, |e| (e.offset + e.length) as usize);
-        // Rope-tree nodes share subtrees (1.2); a grid is 1.1; a file with neither
-        // uses nothing after 1.0, and is a 1.0 file.
+        // The cleaned-up flag is 1.3; rope-tree nodes share subtrees (1.2); a grid
+        // is 1.1; a file with none of these uses nothing after 1.0, and is a 1.0 file.
         let shared = c.tree.is_some_and(|t| !t.rope_nodes.is_empty());
+        let minor = [(c.cleaned, VERSION_MINOR), (shared, 2), (c.grid.is_some(), 1)];
         let mut header = FileHeader {
             magic: MAGIC,
             major: VERSION_MAJOR,
-            minor: if shared { VERSION_MINOR } else { u16::from(c.grid.is_some()) },
+            minor: minor.iter().find(|m| m.0).map_or(0, |m| m.1),
             endian: ENDIAN_MARK,
-            flags: if shared { FLAG_SHARED_SUBTREES } else { 0 },
+            flags: if shared { FLAG_SHARED_SUBTREES } else { 0 } | if c.cleaned { FLAG_CLEANED } else { 0 },
             section_count: table.len() as u32,
             file_length: end as u64,
             header_crc: 0,

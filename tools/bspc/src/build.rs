@@ -201,8 +201,9 @@ fn build_tree(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Erro
         add_ropes(&mut bsp, mode);
         removed
     });
-    let (written, write_s) =
-        stage(a.quiet, "writing", || file::write(&a.output, &Contents::of_tree(scene, &bsp, &record)));
+    let (written, write_s) = stage(a.quiet, "writing", || {
+        file::write(&a.output, &Contents::of_tree(scene, &bsp, &record).cleaned(a.clean))
+    });
     written?;
     let f = open_bsp(&a.output)?;
     let v = f.tree().ok_or("the file written holds no tree")?;
@@ -221,8 +222,9 @@ fn build_grid(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Erro
         stage(a.quiet, "cleaning", || a.clean.then(|| clean_grid(&mut grid, &scene.view())));
     let r = grid.header.resolution;
     let record = BuildRecord::grid(r, density, scene.len(), TOOL);
-    let (written, write_s) =
-        stage(a.quiet, "writing", || file::write(&a.output, &Contents::of_grid(scene, &grid, &record)));
+    let (written, write_s) = stage(a.quiet, "writing", || {
+        file::write(&a.output, &Contents::of_grid(scene, &grid, &record).cleaned(a.clean))
+    });
     written?;
     let f = open_bsp(&a.output)?;
     println!("grid chosen: {how}, resolution {},{},{}", r[0], r[1], r[2]);

@@ -46,6 +46,7 @@ pub fn run(a: Args) -> Outcome {
         o.raw("version", format!("\"{}.{}\"", h.major, h.minor));
         o.raw("bytes", f.bytes().len().to_string());
         o.raw("flags", h.flags.to_string());
+        o.raw("cleaned", f.cleaned().to_string());
         o.raw("primitives", g.len().to_string());
         o.raw("triangles", g.triangles.len().to_string());
         o.raw("polygons", g.polygons.len().to_string());
@@ -163,7 +164,8 @@ pub fn run(a: Args) -> Outcome {
                         line += &format!(" from density K = {k}");
                     }
                 }
-                println!("{line}, {} primitives", b.primitives);
+                let cleaned = if f.cleaned() { ", cleaned up" } else { "" };
+                println!("{line}{cleaned}, {} primitives", b.primitives);
             }
             None => println!("no build record"),
         }

@@ -36,7 +36,9 @@ fn grid_files_are_built_described_and_checked() {
     let info = bspc(&["info", path, "--json", "--verify"]);
     assert!(info.status.success(), "{}", text(&info));
     let t = text(&info);
-    assert!(t.contains("\"version\": \"1.1\"") && t.contains("\"tree\": null"), "{t}");
+    // Built with --clean: 1.3, the flag that says so.
+    assert!(t.contains("\"version\": \"1.3\"") && t.contains("\"cleaned\": true"), "{t}");
+    assert!(t.contains("\"tree\": null"), "{t}");
     assert!(t.contains("\"method\": \"grid\"") && t.contains("\"grid_resolution\": [9, 9, 2]"), "{t}");
     assert!(
         t.contains("\"grid\": {\"resolution\": [9, 9, 2]") && t.contains("\"checksums_ok\": true"),
