@@ -271,3 +271,29 @@ fn cones_and_cylinders_thin_and_through_corners() {
     assert!(!overlaps(&one.view(), 0, &Aabb::new(Vec3::new(0.8, 0.8, 0.5), Vec3::new(1.0, 1.0, 1.5))));
     assert!(overlaps(&one.view(), 0, &Aabb::new(Vec3::new(0.0, 0.0, 0.5), Vec3::new(1.0, 1.0, 1.5))));
 }
+
+#[test]
+fn perfect_splits_cut_spheres_and_cones_to_the_box() {
+    let mut b = SceneBuilder::default();
+    b.sphere(Sphere { center: [0.0; 3], radius: 1.0 }, 0);
+    let d = 0.05;
+    b.cone(Cone { base: [0.0; 3], base_radius: d, apex: [1.0, 1.0, 1.0], apex_radius: d }, 0);
+    let scene = b.finish("sphere and cylinder");
+    let g = scene.view();
+    let near = |a: Vec3, b: Vec3| (a - b).abs().max_element() < 1e-4;
+    // The ball's corner in the octant's far corner: x, y, z up to √(1 − 2 · 0.25).
+    let corner = Aabb::new(Vec3::splat(0.5), Vec3::splat(2.0));
+    let c = clipped_bounds(&g, 0, &corner).unwrap();
+    assert!(near(c.min, Vec3::splat(0.5)) && near(c.max, Vec3::splat(0.5f32.sqrt())), "{c:?}");
+    // A slab across the diagonal cylinder's foot: only the foot's heights reach it.
+    let slab = Aabb::new(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(2.0, 2.0, 0.2));
+    let c = clipped_bounds(&g, 1, &slab).unwrap();
+    let reach = 0.2 + d * (2.0f32 / 3.0).sqrt();
+    assert!(c.max.x < reach + d && c.max.y < reach + d && c.max.z < 0.2 + 1e-4, "{c:?}");
+    assert!(c.min.x > -d - 1e-4 && c.min.z > -1e-4, "{c:?}");
+    // Inside both boxes, away from both surfaces: no part.
+    let off = Aabb::new(Vec3::new(0.6, -0.1, -0.1), Vec3::new(0.7, 0.1, 0.1));
+    assert!(clipped_bounds(&g, 1, &off).is_none());
+    let inside = Aabb::new(Vec3::splat(-0.1), Vec3::splat(0.1));
+    assert!(clipped_bounds(&g, 0, &inside).is_none());
+}

@@ -137,33 +137,34 @@ fn polygon_points(poly: &Polygon, vertices: &[[f32; 3]]) -> Option<(Vec<DVec3>, 
 
 /// The box of the part of primitive `id` inside the closed box `b`, for the
 /// "perfect splits" of Wald and Havran (2006): `None` when the primitive does not
-/// meet `b`. For a triangle or polygon, the bounds of its clip to `b`
-/// (Sutherland–Hodgman, against `b` inflated as [`overlaps`] inflates it: an empty
-/// clip proves a miss), rounded outward; for a sphere, its whole box when
-/// [`sphere_overlaps`] says it meets `b`; for a cone or degenerate primitive, its
-/// whole box. Never smaller than the part inside `b`, never larger than the whole box.
+/// meet `b`. Computed against `b` inflated as [`overlaps`] inflates it:
+/// - a triangle or polygon: the bounds of its clip to the box (Sutherland–Hodgman;
+///   an empty clip proves a miss);
+/// - a sphere whose surface meets the box ([`sphere_overlaps`]): the bounds of the
+///   solid ball's part in the box;
+/// - a cone: the bounds of the piece of it whose heights reach the box;
+/// - a degenerate primitive: its whole box.
+///
+/// The bounds are widened by the box's inflation and rounded outward to `f32`:
+/// never smaller than the part inside `b`, never larger than the whole box.
 pub fn clipped_bounds(geometry: &GeometryView<'_>, id: u32, b: &Aabb) -> Option<Aabb> {
     let whole = geometry.bounds(id);
-    let points = match geometry.locate(id) {
+    let part = match geometry.locate(id) {
         (PrimKind::Triangle, i) => {
             let v = geometry.triangles[i].v.map(|p| v3(p).as_dvec3());
-            v.iter().all(|p| p.is_finite()).then(|| v.to_vec())
+            v.iter().all(|p| p.is_finite()).then(|| polygon_part(&v, b))
         }
         (PrimKind::Polygon, i) => {
-            polygon_points(&geometry.polygons[i], geometry.polygon_vertices).map(|(v, _)| v)
+            polygon_points(&geometry.polygons[i], geometry.polygon_vertices).map(|(v, _)| polygon_part(&v, b))
         }
-        // The cone test subdivides, too slow to run at every split.
-        (PrimKind::Cone, _) => return Some(whole),
-        (PrimKind::Sphere, _) => return overlaps(geometry, id, b).then_some(whole),
+        (PrimKind::Sphere, i) => {
+            let s = &geometry.spheres[i];
+            sphere_part(v3(s.center).as_dvec3(), s.radius as f64, b)
+        }
+        (PrimKind::Cone, i) => cone_part(&geometry.cones[i], b),
     };
-    let Some(v) = points else { return Some(whole) };
-    let cell = Cell::new(b, scale_of(&v));
-    let clipped = clip(&v, &cell);
-    if clipped.is_empty() {
-        return None;
-    }
-    let (lo, hi) =
-        clipped.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    let Some(part) = part else { return Some(whole) };
+    let (lo, hi, cell) = part?;
     // Widened by the cell's margin (points within rounding of the surface), then
     // rounded outward to `f32`.
     let margin = cell.hi - b.max.as_dvec3();
@@ -174,6 +175,95 @@ pub fn clipped_bounds(geometry: &GeometryView<'_>, id: u32, b: &Aabb) -> Option<
     let lo = glam::Vec3::from_array((lo - margin).to_array().map(|x| out(x, -1.0)));
     let hi = glam::Vec3::from_array((hi + margin).to_array().map(|x| out(x, 1.0)));
     Some(Aabb::new(lo, hi).intersection(whole))
+}
+
+/// The bounds of a part of a primitive inside a box (`None`: it misses the
+/// box), with the inflated box they were computed in.
+type Part = Option<(DVec3, DVec3, Cell)>;
+
+/// The bounds of the polygon's clip to the inflated box.
+fn polygon_part(v: &[DVec3], b: &Aabb) -> Part {
+    let cell = Cell::new(b, scale_of(v));
+    let clipped = clip(v, &cell);
+    let (lo, hi) =
+        clipped.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    (!clipped.is_empty()).then_some((lo, hi, cell))
+}
+
+/// The bounds of the solid ball's part in the inflated box, if the sphere's
+/// surface meets it; `None` from the outer option for non-finite data. On axis
+/// `i` a point of the box at coordinate `x` lies in the ball iff `(x − c_i)²` plus
+/// the squared distance from the centre to the box's other two sides' rectangle
+/// is at most `r²`.
+fn sphere_part(center: DVec3, radius: f64, b: &Aabb) -> Option<Part> {
+    if !(center.is_finite() && radius.is_finite()) {
+        return None;
+    }
+    if !sphere_overlaps(center, radius, b) {
+        return Some(None);
+    }
+    let scale = center.abs().max_element() + radius.abs();
+    let cell = Cell::new(b, scale);
+    let r = radius.abs() + ULPS * f32::EPSILON as f64 * scale;
+    let gap = center - center.clamp(cell.lo, cell.hi);
+    let gap2 = gap * gap;
+    let (mut lo, mut hi) = (cell.lo, cell.hi);
+    for i in 0..3 {
+        let reach = (r * r - (gap2.element_sum() - gap2[i])).max(0.0).sqrt();
+        lo[i] = lo[i].max(center[i] - reach);
+        hi[i] = hi[i].min(center[i] + reach);
+    }
+    Some(Some((lo, hi, cell)))
+}
+
+/// The bounds of the piece of the cone whose heights reach the inflated box;
+/// `None` from the outer option for degenerate data. A wall point at height `z`
+/// lies within `|r(z)| √(1 − w_i²)` of the axis point `base + z w` on axis `i`, so
+/// only heights whose axis point lies in the box widened by that much, at the
+/// larger radius, can meet it; the piece over those heights is bounded as a whole
+/// cone is ([`cone_bounds`](super::cone::cone_bounds)), by its two end circles.
+fn cone_part(c: &Cone, b: &Aabb) -> Option<Part> {
+    let (base, apex) = (v3(c.base).as_dvec3(), v3(c.apex).as_dvec3());
+    let axis = apex - base;
+    let h = axis.length();
+    let (rb, ra) = (c.base_radius as f64, c.apex_radius as f64);
+    if !(h > 0.0 && h.is_finite() && rb.is_finite() && ra.is_finite()) {
+        return None;
+    }
+    let w = axis / h;
+    let spread = (DVec3::ONE - w * w).max(DVec3::ZERO);
+    let spread = DVec3::new(spread.x.sqrt(), spread.y.sqrt(), spread.z.sqrt());
+    let scale = base.abs().max_element().max(apex.abs().max_element()) + rb.abs().max(ra.abs());
+    let cell = Cell::new(b, scale);
+    let slack = ULPS * f32::EPSILON as f64 * scale;
+    // The heights whose axis point lies in the widened box.
+    let reach = spread * (rb.abs().max(ra.abs()) + slack) + DVec3::splat(slack);
+    let (lo, hi) = (cell.lo - reach, cell.hi + reach);
+    let (mut z0, mut z1) = (0.0f64, h);
+    for i in 0..3 {
+        if w[i] == 0.0 {
+            if base[i] < lo[i] || base[i] > hi[i] {
+                return Some(None);
+            }
+            continue;
+        }
+        let (a, e) = ((lo[i] - base[i]) / w[i], (hi[i] - base[i]) / w[i]);
+        z0 = z0.max(a.min(e));
+        z1 = z1.min(a.max(e));
+    }
+    // A little of the height beyond the interval, for the rounding of its ends.
+    let (z0, z1) = ((z0 - slack).max(0.0), (z1 + slack).min(h));
+    if z0 > z1 {
+        return Some(None);
+    }
+    let k = (ra - rb) / h;
+    let circle = |z: f64| {
+        let (p, r) = (base + w * z, (rb + k * z).abs() + slack);
+        (p - spread * r, p + spread * r)
+    };
+    let ((lo0, hi0), (lo1, hi1)) = (circle(z0), circle(z1));
+    let (lo, hi) = (lo0.min(lo1).max(cell.lo), hi0.max(hi1).min(cell.hi));
+    Some(lo.cmple(hi).all().then_some((lo, hi, cell)))
 }
 
 /// Do all turns of the polygon go the same way about `n`?
