@@ -189,7 +189,10 @@ pub fn run(a: Args) -> Outcome {
         }
     }
     Ok(match verified {
-        Some(Err(_)) => ExitCode::FAILURE,
+        Some(Err(e)) => {
+            eprintln!("bspc: {}: checksums do not match: {e}", a.file.display());
+            ExitCode::FAILURE
+        }
         _ => ExitCode::SUCCESS,
     })
 }

@@ -45,6 +45,17 @@ fn grid_files_are_built_described_and_checked() {
         "{t}"
     );
 
+    // A flipped header byte that opening does not read: the checksum names the file.
+    let mut bytes = std::fs::read(&out).unwrap();
+    bytes[40] ^= 1;
+    let flipped = dir.join("flipped.bsp");
+    std::fs::write(&flipped, &bytes).unwrap();
+    let bad = bspc(&["info", flipped.to_str().unwrap(), "--verify"]);
+    assert!(!bad.status.success(), "{}", text(&bad));
+    let e = String::from_utf8_lossy(&bad.stderr);
+    assert!(e.contains(&format!("bspc: {}: checksums do not match", flipped.display())), "{e}");
+    assert!(text(&bad).contains("checksums: FAILED"), "{}", text(&bad));
+
     let check = bspc(&["check", path, "--size", "16", "--rays", "500", "--sah-only", "--quiet"]);
     assert!(check.status.success(), "{}", text(&check));
     let t = text(&check);
