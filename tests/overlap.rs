@@ -104,9 +104,17 @@ fn check(scene: &Scene, boxes: &[Aabb]) -> usize {
             let (clipped, whole) = (clipped_bounds(&g, id, b), g.bounds(id));
             for p in pts.iter().filter(|p| b.contains(**p)) {
                 assert!(meets, "primitive {id} ({:?}) misses {b:?}, but {p} on it is inside", g.locate(id));
-                // A sample outside the primitive's own box is off it by rounding.
+                // A sample outside the primitive's own box is off it by the
+                // rounding of the sampling, no more.
+                let off = (whole.min - *p).max(*p - whole.max).max_element();
+                let rounding = 1e-6 * whole.min.abs().max(whole.max.abs()).max_element().max(1.0);
                 assert!(
-                    clipped.is_some_and(|c| c.contains(*p)) || !whole.contains(*p),
+                    off <= rounding,
+                    "primitive {id} ({:?}): {p} on it is outside its box {whole:?}",
+                    g.locate(id)
+                );
+                assert!(
+                    clipped.is_some_and(|c| c.contains(*p)) || off > 0.0,
                     "primitive {id} ({:?}) clipped to {b:?} is {clipped:?}, without {p} on it",
                     g.locate(id)
                 );
@@ -296,4 +304,56 @@ fn perfect_splits_cut_spheres_and_cones_to_the_box() {
     assert!(clipped_bounds(&g, 1, &off).is_none());
     let inside = Aabb::new(Vec3::splat(-0.1), Vec3::splat(0.1));
     assert!(clipped_bounds(&g, 0, &inside).is_none());
+}
+
+/// Cones along an axis, with a tip, an hourglass waist, a slight tilt and a flat
+/// annulus; spheres far from the origin and tiny: boxes on their rims, tips and
+/// tangent lines, where a bound that is a few ulps short loses the hit.
+#[test]
+fn cones_and_spheres_at_their_edges() {
+    let z = |rb, ra| Cone { base: [0.0; 3], base_radius: rb, apex: [0.0, 0.0, 2.0], apex_radius: ra };
+    let mut b = SceneBuilder::default();
+    b.cone(z(1.0, 1.0), 0);
+    b.cone(z(1.0, 0.0), 0);
+    b.cone(z(1.0, -1.0), 0);
+    b.cone(Cone { base: [0.0; 3], base_radius: 1.0, apex: [1e-4, 0.0, 1.0], apex_radius: 1.0 }, 0);
+    b.cone(Cone { base: [0.0; 3], base_radius: 1.0, apex: [0.0, 0.0, 1e-3], apex_radius: 2.0 }, 0);
+    b.sphere(Sphere { center: [0.0; 3], radius: 1.0 }, 0);
+    b.sphere(Sphere { center: [1000.0, 0.0, 0.0], radius: 0.5 }, 0);
+    b.sphere(Sphere { center: [1.0, 1.0, 1.0], radius: 1e-6 }, 0);
+    // Laid out by kind: the spheres are 0–2, the cones 3–7.
+    let scene = b.finish("edges");
+    let g = scene.view();
+    let bx = |lo: [f32; 3], hi: [f32; 3]| Aabb::new(Vec3::from_array(lo), Vec3::from_array(hi));
+    let meet = [
+        (3, bx([-2.0, -2.0, -1.0], [2.0, 2.0, 0.0]), [1.0, 0.0, 0.0]),
+        (3, bx([-2.0, -2.0, 2.0], [2.0, 2.0, 3.0]), [0.0, -1.0, 2.0]),
+        (3, bx([1.0, -0.5, 0.5], [2.0, 0.5, 1.5]), [1.0, 0.0, 1.0]),
+        (3, bx([0.999, -0.1, 0.5], [2.0, 0.1, 1.5]), [1.0, 0.0, 0.7]),
+        (4, bx([-1e-3, -1e-3, 2.0], [1e-3, 1e-3, 3.0]), [0.0, 0.0, 2.0]),
+        (5, bx([-0.01, -0.01, 0.99], [0.01, 0.01, 1.01]), [0.0, 0.0, 1.0]),
+        (5, bx([0.9, -0.1, 1.9], [1.1, 0.1, 2.0]), [1.0, 0.0, 2.0]),
+        (6, bx([-2.0, -2.0, -1.0], [2.0, 2.0, -5e-5]), [1.0, 0.0, -1e-4]),
+        (7, bx([1.4, -0.1, -1.0], [1.6, 0.1, 1.0]), [1.5, 0.0, 5e-4]),
+        (0, bx([1.0, -1.0, -1.0], [2.0, 1.0, 1.0]), [1.0, 0.0, 0.0]),
+        (0, bx([-0.5, -0.5, -0.5], [2.0, 0.5, 0.5]), [1.0, 0.0, 0.0]),
+        (1, bx([1000.5, -1.0, -1.0], [1001.0, 1.0, 1.0]), [1000.5, 0.0, 0.0]),
+        (1, bx([999.0, 0.0, 0.0], [1000.0, 1.0, 1.0]), [1000.0, 0.5, 0.0]),
+        (2, bx([1.0, 1.0, 1.0], [2.0, 2.0, 2.0]), [1.0, 1.0, 1.0 + 1e-6]),
+    ];
+    for (id, b, p) in meet {
+        let p = Vec3::from_array(p);
+        assert!(overlaps(&g, id, &b), "primitive {id} misses {b:?}");
+        let c = clipped_bounds(&g, id, &b);
+        assert!(c.is_some_and(|c| c.contains(p)), "primitive {id} clipped to {b:?} is {c:?}, without {p}");
+    }
+    for (id, b) in
+        [(3, bx([1.01, -2.0, 0.0], [2.0, 2.0, 2.0])), (3, bx([-2.0, -2.0, 2.001], [2.0, 2.0, 3.0]))]
+    {
+        assert!(clipped_bounds(&g, id, &b).is_none(), "primitive {id} meets {b:?}");
+    }
+    // Sampled rims, tips and poles, with boxes cornered on them.
+    let mut rng = Rng::new(5);
+    let bx = boxes(&scene, &mut rng, 0);
+    check(&scene, &bx);
 }

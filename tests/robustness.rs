@@ -8,7 +8,7 @@ mod common;
 use glam::Vec3;
 use ropebsp::build::{Bsp, Termination, median, ropes::add_ropes, sah};
 use ropebsp::geom::{Aabb, Ray};
-use ropebsp::layout::{Rope, Sphere};
+use ropebsp::layout::{Cone, Rope, Sphere};
 use ropebsp::rays::{Rng, random_rays};
 use ropebsp::scene::{Scene, SceneBuilder};
 use ropebsp::trace::{NoCounters, TraceError, brute, rope, stack};
@@ -159,9 +159,33 @@ fn primitives_in_the_corners_of_the_scene_box() {
 }
 
 #[test]
+fn nearly_axis_parallel_cones_reach_past_their_ends() {
+    // Tilted by 1e-4 from z: the base rim dips 1e-4 below z = 0 (and the apex rim
+    // rises as far above z = 1), where `1 − w_z²` rounds to 0 in `f32`.
+    let mut b = SceneBuilder::default();
+    b.cone(Cone { base: [0.0; 3], base_radius: 1.0, apex: [1e-4, 0.0, 1.0], apex_radius: 1.0 }, 0);
+    b.cone(Cone { base: [3.0, 0.0, 0.0], base_radius: 0.5, apex: [3.0, 1e-4, 1.0], apex_radius: 1.0 }, 0);
+    let scene = b.finish("steep cones");
+    let mut rays = Vec::new();
+    for z in [-8e-5f32, -5e-5, -2e-5, 1.0 + 2e-5, 1.0 + 5e-5] {
+        for x in [-0.99f32, -0.9, 0.6, 0.9, 0.99, 2.1, 2.5, 3.4, 3.9] {
+            rays.push(Ray::new(Vec3::new(x, -5.0, z), Vec3::Y));
+            rays.push(Ray::new(Vec3::new(x, 5.0, z), -Vec3::Y));
+        }
+        for y in [-0.9f32, 0.0, 0.5, 0.99] {
+            rays.push(Ray::new(Vec3::new(-5.0, y, z), Vec3::X));
+        }
+    }
+    let g = scene.view();
+    let hits = rays.iter().filter(|r| brute::closest(&g, r, &mut NoCounters).is_some()).count();
+    assert!(hits > rays.len() / 4, "the rays must meet the rims: {hits} of {}", rays.len());
+    agree(&scene, &rays);
+}
+
+#[test]
 fn flat_scene_boxes() {
-    // All in the plane z = 0: a flat box, and a line of spheres of zero... no: a
-    // row of triangles along x in z = 0, y = 0 (a box flat on two axes).
+    // Triangles in the plane z = 0 (a box flat on one axis), and triangles on a
+    // line along x (a box flat on two axes).
     let mut flat = SceneBuilder::default();
     let mut line = SceneBuilder::default();
     for i in 0..40 {

@@ -50,13 +50,17 @@ pub fn intersect_cone(c: &Cone, ray: &Ray) -> Option<f32> {
 }
 
 /// The exact bounding box of an open cone: the union of the boxes of its two end
-/// circles, which on axis `i` reach `center_i ± r √(1 − w_i²)`.
+/// circles, which on axis `i` reach `center_i ± |r| √(1 − w_i²)` (the wall is
+/// linear in the height along each generating line, whatever the radii's signs).
+/// `1 − w_i²` is taken as the other two axis components' share of the squared
+/// length, which does not cancel for a nearly axis-parallel cone.
 pub fn cone_bounds(c: &Cone) -> Aabb {
     let (base, apex) = (v3(c.base), v3(c.apex));
-    let w = (apex - base).normalize();
-    let spread = (Vec3::ONE - w * w).max(Vec3::ZERO);
+    let axis = apex - base;
+    let sq = axis * axis;
+    let spread = Vec3::new(sq.y + sq.z, sq.x + sq.z, sq.x + sq.y) / axis.length_squared();
     let s = Vec3::new(spread.x.sqrt(), spread.y.sqrt(), spread.z.sqrt());
-    let circle = |p: Vec3, r: f32| Aabb::new(p - s * r, p + s * r);
+    let circle = |p: Vec3, r: f32| Aabb::new(p - s * r.abs(), p + s * r.abs());
     circle(base, c.base_radius).union(circle(apex, c.apex_radius))
 }
 
@@ -116,5 +120,12 @@ mod tests {
         let tilted = Cone { base: [0.0; 3], base_radius: 1.0, apex: [1.0, 0.0, 0.0], apex_radius: 1.0 };
         let b = cone_bounds(&tilted);
         assert_eq!(b, Aabb::new(Vec3::new(0.0, -1.0, -1.0), Vec3::new(1.0, 1.0, 1.0)));
+        // Nearly along z: its rims reach ±1e-4 in z, where `1 − w_z²` rounds to 0.
+        let steep = Cone { base: [0.0; 3], base_radius: 1.0, apex: [1e-4, 0.0, 1.0], apex_radius: 1.0 };
+        let b = cone_bounds(&steep);
+        assert!(b.min.z < -0.99e-4 && b.max.z > 1.0 + 0.99e-4, "{b:?}");
+        // Radii of either sign: the larger magnitude at each end.
+        let hourglass = Cone { base: [0.0; 3], base_radius: 0.5, apex: [0.0, 0.0, 2.0], apex_radius: -1.0 };
+        assert_eq!(cone_bounds(&hourglass), Aabb::new(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 2.0)));
     }
 }

@@ -28,10 +28,10 @@ pub fn intersect_sphere(s: &Sphere, ray: &Ray) -> Option<f32> {
     ray.accepts(far).then_some(far)
 }
 
-/// The sphere's bounding box: centre ± radius.
+/// The sphere's bounding box: centre ± |radius|.
 pub fn sphere_bounds(s: &Sphere) -> Aabb {
-    let c = v3(s.center);
-    Aabb::new(c - Vec3::splat(s.radius), c + Vec3::splat(s.radius))
+    let (c, r) = (v3(s.center), Vec3::splat(s.radius.abs()));
+    Aabb::new(c - r, c + r)
 }
 
 #[cfg(test)]
