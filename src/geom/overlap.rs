@@ -192,9 +192,9 @@ fn polygon_part(v: &[DVec3], b: &Aabb) -> Part {
 
 /// The bounds of the solid ball's part in the inflated box, if the sphere's
 /// surface meets it; `None` from the outer option for non-finite data. On axis
-/// `i` a point of the box at coordinate `x` lies in the ball iff `(x − c_i)²` plus
-/// the squared distance from the centre to the box's other two sides' rectangle
-/// is at most `r²`.
+/// `i` some point of the box with coordinate `x` lies in the ball iff `(x − c_i)²`
+/// plus the squared distance from the centre to the box's extent on the other two
+/// axes is at most `r²`.
 fn sphere_part(center: DVec3, radius: f64, b: &Aabb) -> Option<Part> {
     if !(center.is_finite() && radius.is_finite()) {
         return None;
