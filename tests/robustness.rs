@@ -1,7 +1,7 @@
 //! The cases that break rope traversal: rays through cell edges and corners, rays
 //! in splitting planes, zero direction components of both signs, origins on leaf
-//! faces and outside the scene box, tiny and degenerate scenes, corrupted ropes;
-//! on SAH and spatial-median trees.
+//! faces and outside the scene box, tiny and degenerate scenes, cones nearly flat
+//! or nearly parallel to an axis, corrupted ropes; on SAH and spatial-median trees.
 
 mod common;
 
@@ -216,4 +216,38 @@ fn corrupted_ropes_are_an_error_not_a_loop() {
     let err = rope::closest(&v, &miss, None, &mut NoCounters).unwrap_err();
     assert!(matches!(err, TraceError::StepLimit { .. }), "{err:?}");
     assert!(rope::occluded(&v, &miss, None, &mut NoCounters).is_err());
+}
+
+#[test]
+fn flat_cones_hit_at_their_rims() {
+    // Almost flat: the radius grows by 1000 per unit of height.
+    let mut b = SceneBuilder::default();
+    let mut rng = Rng::new(21);
+    for _ in 0..30 {
+        let base = Vec3::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0), rng.range(-3.0, 3.0));
+        let apex = base + rng.unit_vector() * rng.range(1e-4, 1e-2);
+        let (rb, ra) = (rng.range(0.0, 1.0), rng.range(0.0, 1.0));
+        b.cone(Cone { base: base.to_array(), base_radius: rb, apex: apex.to_array(), apex_radius: ra }, 0);
+    }
+    let scene = b.finish("flat cones");
+    let mut rays = random_rays(&scene.bounds(), 5000, 9);
+    rays.extend(cell_rays(&scene, &mut rng));
+    // Aimed at points of the rims, where a flat cone's hits lie farthest from
+    // its exact surface.
+    for c in scene.view().cones {
+        let (base, apex) = (Vec3::from_array(c.base), Vec3::from_array(c.apex));
+        let w = (apex - base).normalize();
+        let (u, v) = (w.any_orthonormal_vector(), w.cross(w.any_orthonormal_vector()));
+        for k in 0..40 {
+            let phi = k as f32 * 0.157;
+            let (center, r) = if k % 2 == 0 { (base, c.base_radius) } else { (apex, c.apex_radius) };
+            let target = center + (u * phi.cos() + v * phi.sin()) * r * (1.0 - 1e-4 * (k % 3) as f32);
+            let from = Vec3::new(rng.range(-6.0, 6.0), rng.range(-6.0, 6.0), rng.range(-6.0, 6.0));
+            rays.push(Ray::new(from, target - from));
+        }
+    }
+    let g = scene.view();
+    let hits = rays.iter().filter(|r| brute::closest(&g, r, &mut NoCounters).is_some()).count();
+    assert!(hits > 100, "{hits}");
+    agree(&scene, &rays);
 }
