@@ -20,8 +20,15 @@ use tobj::LoadError;
 /// is named after the file stem.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
     let (text, utf8_warning) = read_text(path)?;
+    let mut scene = parse(&text, path)?;
+    scene.warnings.splice(0..0, utf8_warning);
+    Ok(scene)
+}
+
+/// Parses OBJ `text`; `path` names the file in errors, gives the scene name, and
+/// its folder holds the material libraries the text names.
+pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
     let mut b = SceneBuilder::default();
-    b.warnings.extend(utf8_warning);
 
     // tobj reads polylines (`l`) as faces: blank those lines, keeping the numbering.
     // It also refuses a file where only some vertices carry a colour: drop colours.
@@ -71,7 +78,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     // with repeated corners, and fail on an `f` with none.
     let options = tobj::LoadOptions { single_index: true, ..Default::default() };
     let (models, materials) = tobj::load_obj_buf(&mut filtered.as_bytes(), &options, read_library)
-        .map_err(|e| obj_error(path, &text, e))?;
+        .map_err(|e| obj_error(path, text, e))?;
     b.warnings.extend(library_warnings.into_inner());
     // An error here was already reported by `read_library`.
     let materials = materials.unwrap_or_default();
@@ -96,7 +103,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         let mesh = &model.mesh;
         if mesh.positions.iter().any(|x| !x.is_finite()) {
             let infinite = |x: &&str| x.parse::<f32>().is_ok_and(|x| !x.is_finite());
-            let line = find_line(&text, |k, f| k == "v" && f.iter().any(infinite));
+            let line = find_line(text, |k, f| k == "v" && f.iter().any(infinite));
             return Err(fault(path, line, "a vertex coordinate is not a finite number".into()));
         }
         let m = mesh.material_id.filter(|&i| i < materials.len()).map_or(0, |i| i as u32 + 1);

@@ -1,0 +1,75 @@
+//! Any text, read as NFF or as OBJ: the reader either refuses it with an error or
+//! gives a scene on which every structure builds and every traversal agrees with
+//! brute force, ray for ray, without a panic or a hang.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use ropebsp::build::{Termination, clean, grid, median, ropes::add_ropes, sah};
+use ropebsp::check::{Workload, check};
+use ropebsp::scene::{nff, obj};
+use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
+use ropebsp::view::RopeMode;
+use std::path::Path;
+
+/// Scenes larger than this are only read: building and tracing them would make
+/// each run slow.
+const MAX_PRIMITIVES: usize = 64;
+
+fuzz_target!(|data: &[u8]| {
+    let Some((&kind, text)) = data.split_first() else { return };
+    let text = String::from_utf8_lossy(text);
+    // The folder holds no material library, so an OBJ's `mtllib` is a warning.
+    let path = Path::new("/nonexistent/fuzz.scene");
+    let scene = if kind & 1 == 0 { nff::parse(&text, path) } else { obj::parse(&text, path) };
+    let Ok(scene) = scene else { return };
+    if scene.is_empty() || scene.len() > MAX_PRIMITIVES {
+        return;
+    }
+    let g = scene.view();
+    let work = Workload::new(&scene, 8, 200, 1);
+    let mut trees = Vec::new();
+    for termination in [Termination::Paper, Termination::Auto] {
+        trees.push(sah::build(&g, &sah::SahOptions { termination, ..Default::default() }));
+    }
+    trees.push(median::build(&g, &median::MedianOptions::default()));
+    let mut cleaned = trees[0].clone();
+    clean::clean_bsp(&mut cleaned, &g);
+    trees.push(cleaned);
+    let roped: Vec<_> = trees
+        .iter()
+        .flat_map(|t| {
+            [RopeMode::Ropes, RopeMode::Trees].map(|m| {
+                let mut t = t.clone();
+                add_ropes(&mut t, m);
+                t
+            })
+        })
+        .collect();
+    let grid = grid::build(&g, grid::Resolution::Density(8.0)).ok();
+    let mut tracers: Vec<Box<dyn Tracer + '_>> = Vec::new();
+    for t in &trees {
+        tracers.push(Box::new(StackTracer(t.view(g))));
+        tracers.push(Box::new(Mailboxed::new(StackTracer(t.view(g)), MailboxKind::Hashed)));
+    }
+    for t in &roped {
+        tracers.push(Box::new(RopeTracer(t.view(g))));
+        tracers.push(Box::new(Mailboxed::new(RopeTracer(t.view(g)), MailboxKind::Stamps)));
+    }
+    if let Some(grid) = &grid {
+        tracers.push(Box::new(GridTracer(grid.view(g))));
+    }
+    for tracer in &tracers {
+        for t in check(tracer.as_ref(), &work) {
+            assert!(
+                t.disagreements == 0 && t.errors == 0,
+                "{} {}: {} disagreements, {} errors of {} rays; first: {}",
+                tracer.name(),
+                t.kind.name(),
+                t.disagreements,
+                t.errors,
+                t.rays,
+                t.first.as_deref().unwrap_or("-")
+            );
+        }
+    }
+});
