@@ -159,6 +159,8 @@ fn walk<C: Counters>(
     let err_d = dir.abs() * (4.0 * f32::EPSILON);
     let limit = 2 * bsp.leaves.len() + 2;
     for _ in 0..limit {
+        // The six ropes are loaded with the box, before the exit face is known.
+        let ropes = bsp.ropes[leaf as usize];
         let cell = &bsp.leaf_boxes[leaf as usize];
         let (lo, hi) = (Vec3A::from_array(cell.min), Vec3A::from_array(cell.max));
         let planes = Vec3A::select(up, hi, lo);
@@ -192,7 +194,7 @@ fn walk<C: Counters>(
             return Ok(Walk::InPlane);
         }
         let face = 2 * axis + (up_bits >> axis & 1);
-        let rope = bsp.ropes[leaf as usize][face];
+        let rope = ropes[face];
         if rope == Rope::NONE {
             return Ok(Walk::Done(Some(leaf)));
         }
