@@ -23,7 +23,7 @@ fn agree(scene: &Scene, size: u32, random: usize) {
         let tracers: [&dyn Tracer; 3] =
             [&StackTracer(base.view(g)), &RopeTracer(ropes.view(g)), &RopeTracer(trees.view(g))];
         for tracer in tracers {
-            common::assert_agrees(scene, &work, &format!("{termination:?}"), tracer);
+            common::agrees::assert_agrees(scene, &work, &format!("{termination:?}"), tracer);
         }
     }
 }

@@ -24,21 +24,21 @@ fn roped(base: &Bsp, mode: RopeMode) -> Bsp {
 fn check_tree(scene: &Scene, work: &Workload, label: &str, base: &Bsp) {
     let g = scene.view();
     let (ropes, trees) = (roped(base, RopeMode::Ropes), roped(base, RopeMode::Trees));
-    common::assert_agrees(scene, work, label, &StackTracer(base.view(g)));
-    common::assert_agrees(scene, work, label, &RopeTracer(ropes.view(g)));
-    common::assert_agrees(scene, work, label, &RopeTracer(trees.view(g)));
+    common::agrees::assert_agrees(scene, work, label, &StackTracer(base.view(g)));
+    common::agrees::assert_agrees(scene, work, label, &RopeTracer(ropes.view(g)));
+    common::agrees::assert_agrees(scene, work, label, &RopeTracer(trees.view(g)));
     for kind in [MailboxKind::Hashed, MailboxKind::Stamps] {
-        common::assert_agrees(scene, work, label, &Mailboxed::new(StackTracer(base.view(g)), kind));
-        common::assert_agrees(scene, work, label, &Mailboxed::new(RopeTracer(ropes.view(g)), kind));
-        common::assert_agrees(scene, work, label, &Mailboxed::new(RopeTracer(trees.view(g)), kind));
+        common::agrees::assert_agrees(scene, work, label, &Mailboxed::new(StackTracer(base.view(g)), kind));
+        common::agrees::assert_agrees(scene, work, label, &Mailboxed::new(RopeTracer(ropes.view(g)), kind));
+        common::agrees::assert_agrees(scene, work, label, &Mailboxed::new(RopeTracer(trees.view(g)), kind));
     }
 }
 
 fn check_grid(scene: &Scene, work: &Workload, label: &str, grid: &grid::Grid) {
     let g = scene.view();
-    common::assert_agrees(scene, work, label, &GridTracer(grid.view(g)));
+    common::agrees::assert_agrees(scene, work, label, &GridTracer(grid.view(g)));
     for kind in [MailboxKind::Hashed, MailboxKind::Stamps] {
-        common::assert_agrees(scene, work, label, &Mailboxed::new(GridTracer(grid.view(g)), kind));
+        common::agrees::assert_agrees(scene, work, label, &Mailboxed::new(GridTracer(grid.view(g)), kind));
     }
 }
 
@@ -55,7 +55,7 @@ fn agree(scene: &Scene, size: u32, random: usize) {
     // Cleaning after the ropes keeps them valid.
     let mut cc = roped(&b, RopeMode::Trees);
     clean_bsp(&mut cc, &g);
-    common::assert_agrees(scene, &work, "CC", &RopeTracer(cc.view(g)));
+    common::agrees::assert_agrees(scene, &work, "CC", &RopeTracer(cc.view(g)));
     for res in [Resolution::Density(2.0), Resolution::Density(16.0), Resolution::Cells([7, 1, 13])] {
         let mut grid = grid::build(&g, res).unwrap();
         check_grid(scene, &work, &format!("G {res:?}"), &grid);

@@ -5,11 +5,14 @@
 
 use libfuzzer_sys::fuzz_target;
 use ropebsp::build::{Termination, clean, grid, median, ropes::add_ropes, sah};
-use ropebsp::check::{Workload, check};
+use ropebsp::check::Workload;
 use ropebsp::scene::{nff, obj};
 use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
 use ropebsp::view::RopeMode;
 use std::path::Path;
+
+#[path = "../../tests/common/agrees.rs"]
+mod agrees;
 
 /// Scenes larger than this are only read: building and tracing them would make
 /// each run slow.
@@ -31,7 +34,9 @@ fuzz_target!(|data: &[u8]| {
     for termination in [Termination::Paper, Termination::Auto] {
         trees.push(sah::build(&g, &sah::SahOptions { termination, ..Default::default() }));
     }
-    trees.push(median::build(&g, &median::MedianOptions::default()));
+    // Kaplan's tree divides down to its depth bound wherever more than two
+    // primitives coincide (2^18 leaves at the paper's): a lower bound keeps a run short.
+    trees.push(median::build(&g, &median::MedianOptions { max_depth: 10, ..Default::default() }));
     let mut cleaned = trees[0].clone();
     clean::clean_bsp(&mut cleaned, &g);
     trees.push(cleaned);
@@ -59,17 +64,6 @@ fuzz_target!(|data: &[u8]| {
         tracers.push(Box::new(GridTracer(grid.view(g))));
     }
     for tracer in &tracers {
-        for t in check(tracer.as_ref(), &work) {
-            assert!(
-                t.disagreements == 0 && t.errors == 0,
-                "{} {}: {} disagreements, {} errors of {} rays; first: {}",
-                tracer.name(),
-                t.kind.name(),
-                t.disagreements,
-                t.errors,
-                t.rays,
-                t.first.as_deref().unwrap_or("-")
-            );
-        }
+        agrees::assert_agrees(&scene, &work, "fuzz", tracer.as_ref());
     }
 });

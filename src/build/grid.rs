@@ -141,22 +141,32 @@ fn each_cell(h: &GridHeader, r: &[(u32, u32); 3], mut f: impl FnMut(usize)) {
 
 /// The resolution of about `k · n` cells over `bounds`: `s · extent` cells per
 /// axis, with `s` such that the product is `k · n`, over the axes on which the box
-/// is not flat; at least 1 and in all at most [`MAX_CELLS`].
+/// is not flat; at least 1 and in all at most [`MAX_CELLS`]. An axis too short
+/// for one cell gets one, and `s` is found again over the others, so that a box
+/// far longer on one axis than on the rest still gets about `k · n` cells.
 pub fn density_resolution(bounds: &Aabb, n: usize, k: f32) -> Result<[u32; 3], GridError> {
     if !(k.is_finite() && k > 0.0) {
         return Err(GridError::Density(k));
     }
-    let e = bounds.extent().to_array().map(|x| x as f64);
-    let axes: Vec<usize> = (0..3).filter(|&a| e[a] > 0.0).collect();
+    // In `f64`: the extent of a finite `f32` box may overflow `f32`.
+    let e: [f64; 3] = std::array::from_fn(|a| bounds.max[a] as f64 - bounds.min[a] as f64);
+    let mut axes: Vec<usize> = (0..3).filter(|&a| e[a] > 0.0).collect();
     if axes.is_empty() || n == 0 {
         return Ok([1; 3]);
     }
     let cells = (k as f64 * n as f64).min(MAX_CELLS as f64);
-    let volume: f64 = axes.iter().map(|&a| e[a]).product();
-    let s = (cells / volume).powf(1.0 / axes.len() as f64);
     let mut res = [1u32; 3];
-    for &a in &axes {
-        res[a] = (e[a] * s).round().clamp(1.0, MAX_CELLS as f64) as u32;
+    while !axes.is_empty() {
+        let volume: f64 = axes.iter().map(|&a| e[a]).product();
+        let s = (cells / volume).powf(1.0 / axes.len() as f64);
+        let wide = axes.iter().filter(|&&a| e[a] * s >= 1.0).count();
+        if wide == axes.len() || wide == 0 {
+            for &a in &axes {
+                res[a] = (e[a] * s).round().clamp(1.0, MAX_CELLS as f64) as u32;
+            }
+            break;
+        }
+        axes.retain(|&a| e[a] * s >= 1.0);
     }
     // Rounding up on every axis may overshoot the bound; shrink the longest.
     while cell_count(res) > MAX_CELLS as u64 {
@@ -226,6 +236,13 @@ mod tests {
         assert!(density_resolution(&b, 8, f32::NAN).is_err());
         let huge = density_resolution(&b, 1 << 30, 1e9).unwrap();
         assert!(cell_count(huge) <= MAX_CELLS as u64);
+        // Far longer on y than on x: x gets one cell, y the rest (not 2^27).
+        let long = Aabb::new(glam::Vec3::ZERO, glam::Vec3::new(4.0, 6.7e30, 0.0));
+        assert_eq!(density_resolution(&long, 8, 8.0).unwrap(), [1, 64, 1]);
+        let wide = Aabb::new(glam::Vec3::splat(-3e38), glam::Vec3::splat(3e38));
+        assert_eq!(density_resolution(&wide, 8, 8.0).unwrap(), [4, 4, 4]);
+        let needle = Aabb::new(glam::Vec3::ZERO, glam::Vec3::new(1e-3, 1e-3, 1e3));
+        assert_eq!(density_resolution(&needle, 100, 10.0).unwrap(), [1, 1, 1000]);
     }
 
     #[test]

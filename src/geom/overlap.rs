@@ -223,17 +223,9 @@ fn sphere_part(center: DVec3, radius: f64, b: &Aabb) -> Option<Part> {
 /// larger radius, can meet it; the piece over those heights is bounded as a whole
 /// cone is ([`cone_bounds`](super::cone::cone_bounds)), by its two end circles.
 fn cone_part(c: &Cone, b: &Aabb) -> Option<Part> {
-    let (base, apex) = (v3(c.base).as_dvec3(), v3(c.apex).as_dvec3());
-    let axis = apex - base;
-    let h = axis.length();
-    let (rb, ra) = (c.base_radius as f64, c.apex_radius as f64);
-    if !(h > 0.0 && h.is_finite() && rb.is_finite() && ra.is_finite()) {
-        return None;
-    }
-    let w = axis / h;
+    let ConeAxis { base, w, h, rb, ra, scale } = cone_axis(c)?;
     let spread = (DVec3::ONE - w * w).max(DVec3::ZERO);
     let spread = DVec3::new(spread.x.sqrt(), spread.y.sqrt(), spread.z.sqrt());
-    let scale = base.abs().max_element().max(apex.abs().max_element()) + rb.abs().max(ra.abs());
     let cell = Cell::new(b, scale);
     let slack = ULPS * f32::EPSILON as f64 * scale;
     // The heights whose axis point lies in the widened box.
@@ -323,22 +315,43 @@ pub fn sphere_overlaps(center: DVec3, radius: f64, b: &Aabb) -> bool {
     near <= r + slack && far >= r - slack
 }
 
+/// A cone's axis in `f64`: its base, unit direction and height, its two radii,
+/// and the scale of its coordinates (for the inflation of a [`Cell`]).
+struct ConeAxis {
+    base: DVec3,
+    w: DVec3,
+    h: f64,
+    rb: f64,
+    ra: f64,
+    scale: f64,
+}
+
+/// The axis of the cone; `None` for one of no height or with non-finite data.
+fn cone_axis(c: &Cone) -> Option<ConeAxis> {
+    let (base, apex) = (v3(c.base).as_dvec3(), v3(c.apex).as_dvec3());
+    let axis = apex - base;
+    let h = axis.length();
+    let (rb, ra) = (c.base_radius as f64, c.apex_radius as f64);
+    let scale = base.abs().max_element().max(apex.abs().max_element()) + rb.abs().max(ra.abs());
+    (h > 0.0 && h.is_finite() && rb.is_finite() && ra.is_finite()).then(|| ConeAxis {
+        base,
+        w: axis / h,
+        h,
+        rb,
+        ra,
+        scale,
+    })
+}
+
 /// The most patches the cone test examines before it gives up and says "meets".
 const CONE_PATCHES: usize = 4096;
 
 /// Does the wall of the open cone or cylinder meet the closed box? Conservative.
 pub fn cone_overlaps(c: &Cone, b: &Aabb) -> bool {
-    let (base, apex) = (v3(c.base).as_dvec3(), v3(c.apex).as_dvec3());
-    let axis = apex - base;
-    let h = axis.length();
-    let (rb, ra) = (c.base_radius as f64, c.apex_radius as f64);
-    if !(h > 0.0 && h.is_finite() && rb.is_finite() && ra.is_finite()) {
-        return true;
-    }
-    let w = axis / h;
+    let Some(ConeAxis { base, w, h, rb, ra, scale }) = cone_axis(c) else { return true };
     let u = w.any_orthonormal_vector();
     let wall = Wall { base, w, u, v: w.cross(u), rb, k: (ra - rb) / h };
-    let cell = Cell::new(b, base.abs().max_element().max(apex.abs().max_element()) + rb.abs().max(ra.abs()));
+    let cell = Cell::new(b, scale);
     let mut budget = CONE_PATCHES;
     wall.meets(&cell, [0.0, h], [0.0, std::f64::consts::TAU], &mut budget)
 }

@@ -1,12 +1,12 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use ropebsp::check::{Workload, check};
+pub mod agrees;
+
 use ropebsp::geom::Ray;
 use ropebsp::layout::{Camera, Cone, Light, Material, Sphere};
 use ropebsp::rays::{Rng, random_rays};
 use ropebsp::scene::{DEFAULT_MATERIAL, Scene, SceneBuilder, load};
-use ropebsp::trace::Tracer;
 use std::path::{Path, PathBuf};
 
 /// The reference data folder `../shared` beside the checkout (or `$ROPEBSP_SHARED`).
@@ -89,21 +89,4 @@ pub fn mixed_rays(scene: &Scene, n: usize, seed: u64) -> Vec<Ray> {
         rays.push(Ray::new(o, o - c));
     }
     rays
-}
-
-/// `tracer` agrees with the oracle on every ray of `work`.
-pub fn assert_agrees(scene: &Scene, work: &Workload, label: &str, tracer: &dyn Tracer) {
-    for t in check(tracer, work) {
-        assert!(
-            t.disagreements == 0 && t.errors == 0,
-            "{} {label} {} {}: {} disagreements, {} errors of {} rays; first: {}",
-            scene.name,
-            tracer.name(),
-            t.kind.name(),
-            t.disagreements,
-            t.errors,
-            t.rays,
-            t.first.as_deref().unwrap_or("-")
-        );
-    }
 }
