@@ -251,3 +251,24 @@ fn flat_cones_hit_at_their_rims() {
     assert!(hits > 100, "{hits}");
     agree(&scene, &rays);
 }
+
+#[test]
+fn polygons_whose_vertices_leave_their_plane() {
+    // The NFF reader takes a polygon's plane through its first vertex, with the
+    // Newell normal; hits on a polygon with a vertex far out of that plane lie
+    // outside the box of its vertices (found by the fuzz target parse_and_trace).
+    let text = "p 4\n-2 -2 -2\n2 -2 -2\n3 2 -2\n-2 2 27\npp 3\n0 0 3 0 0 1\n1 0 3 0 0 1\n0 1 3 0 0 1\n";
+    let scene = ropebsp::scene::nff::parse(text, std::path::Path::new("bent.nff")).unwrap();
+    let mut rng = Rng::new(12);
+    let mut rays = random_rays(&scene.bounds(), 4000, 3);
+    rays.extend(cell_rays(&scene, &mut rng));
+    rays.push(Ray::new(
+        Vec3::new(-2.3610277, 2.3330255, 7.9859333),
+        Vec3::new(0.9781798, 0.18334849, 0.097711444),
+    ));
+    let g = scene.view();
+    let hits =
+        rays.iter().filter(|r| brute::closest(&g, r, &mut NoCounters).is_some_and(|h| h.prim == 1)).count();
+    assert!(hits > 100, "the rays must meet the bent polygon: {hits}");
+    agree(&scene, &rays);
+}

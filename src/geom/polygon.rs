@@ -35,9 +35,30 @@ pub fn intersect_polygon(poly: &Polygon, vertices: &[[f32; 3]], ray: &Ray) -> Op
     inside.then_some(t)
 }
 
-/// The polygon's bounding box.
+/// The polygon's bounding box: that of its vertices, and of the points of its
+/// plane over them where these lie off the vertices by more than rounding (16
+/// ulps): [`intersect_polygon`] finds its hits in the plane, and a polygon whose
+/// vertices leave its plane has hits outside their box. The plane's points over
+/// the polygon lie within the box of those over its vertices (the dropped
+/// coordinate is affine in the other two); solved in `f64`, rounded outward.
 pub fn polygon_bounds(poly: &Polygon, vertices: &[[f32; 3]]) -> Aabb {
-    Aabb::from_points(vertices[poly.first as usize..][..poly.count as usize].iter().map(|&p| v3(p)))
+    let verts = &vertices[poly.first as usize..][..poly.count as usize];
+    let n = v3(poly.normal).as_dvec3();
+    let drop = v3(poly.normal).abs().max_position();
+    let off_plane = verts.iter().flat_map(|&p| {
+        let mut q = v3(p).as_dvec3();
+        let at = q[drop];
+        q[drop] = 0.0;
+        let x = (poly.offset as f64 - n.dot(q)) / n[drop];
+        let rounding = 16.0 * f32::EPSILON as f64 * q.abs().max_element().max(at.abs()).max(1e-30);
+        // The nearest `f32` on each side of `x`.
+        let (lo, hi) = ((x as f32).next_down(), (x as f32).next_up());
+        let (mut lo_p, mut hi_p) = (p, p);
+        (lo_p[drop], hi_p[drop]) = (lo, hi);
+        let off = x.is_finite() && (x - at).abs() > rounding;
+        off.then(|| [v3(lo_p), v3(hi_p)]).into_iter().flatten()
+    });
+    Aabb::from_points(verts.iter().map(|&p| v3(p)).chain(off_plane))
 }
 
 #[cfg(test)]
