@@ -1,4 +1,4 @@
-use super::{Aabb, Ray, v3};
+use super::{Aabb, Ray, next_up, v3};
 use crate::layout::Polygon;
 
 /// The ray parameter of the hit on a planar polygon, convex or concave, if it lies
@@ -52,7 +52,7 @@ pub fn polygon_bounds(poly: &Polygon, vertices: &[[f32; 3]]) -> Aabb {
         let x = (poly.offset as f64 - n.dot(q)) / n[drop];
         let rounding = 16.0 * f32::EPSILON as f64 * q.abs().max_element().max(at.abs()).max(1e-30);
         // The nearest `f32` on each side of `x`.
-        let (lo, hi) = ((x as f32).next_down(), (x as f32).next_up());
+        let (lo, hi) = (-next_up(-(x as f32)), next_up(x as f32));
         let (mut lo_p, mut hi_p) = (p, p);
         (lo_p[drop], hi_p[drop]) = (lo, hi);
         let off = x.is_finite() && (x - at).abs() > rounding;
