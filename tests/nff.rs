@@ -163,6 +163,16 @@ fn polygon_without_area_is_skipped_with_a_warning() {
 }
 
 #[test]
+fn polygons_out_of_their_plane_are_read_with_a_warning() {
+    let s = parse("p 4\n0 0 0\n1 0 0\n1 1 0\n0 1 0\np 4\n-2 -2 -2\n2 -2 -2\n3 2 -2\n-2 2 27\n").unwrap();
+    assert_eq!(s.len(), 2);
+    assert_eq!(
+        s.warnings,
+        ["polygons not planar, traced in the plane through their first vertex: 1 (first at line 6)"]
+    );
+}
+
+#[test]
 fn too_many_numbers_are_reported() {
     let (line, message) = syntax(parse("s 0 0 0 1 2\n"));
     assert_eq!(line, 1);

@@ -9,9 +9,11 @@
 //! of the SPD programs (all on the `c` line) are both accepted.
 //!
 //! Every error is a [`SceneError::Syntax`] naming the line, what was expected
-//! and what stood there.
+//! and what stood there. Polygons with no area, empty spheres and cones are
+//! skipped, and negative radii and polygons whose vertices leave their plane
+//! read as they are, each counted in a warning.
 
-use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, read_text};
+use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, newell_normal, read_text};
 use crate::layout::{Camera, Cone, Light, Material, Sphere};
 use glam::Vec3;
 use std::ops::RangeInclusive;
@@ -142,6 +144,16 @@ struct View {
     resolution: Option<[u32; 2]>,
 }
 
+/// Do the vertices lie in the plane through the first one, with the Newell
+/// normal, within 1e-4 of the polygon's size?
+fn planar(v: &[[f32; 3]]) -> bool {
+    let n = newell_normal(v).normalize();
+    let p = v.iter().map(|&p| Vec3::from_array(p));
+    let (lo, hi) = p.clone().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| (lo.min(p), hi.max(p)));
+    let d0 = n.dot(Vec3::from_array(v[0]));
+    p.map(|p| (n.dot(p) - d0).abs()).fold(0.0, f32::max) <= 1e-4 * (hi - lo).max_element()
+}
+
 /// How often something was skipped or assumed, and the first line it happened on.
 #[derive(Default)]
 struct Tally {
@@ -167,6 +179,7 @@ impl Tally {
 #[derive(Default)]
 struct Tallies {
     flat_polygons: Tally,
+    bent_polygons: Tally,
     empty_spheres: Tally,
     inside_spheres: Tally,
     empty_cones: Tally,
@@ -431,6 +444,8 @@ impl Parser<'_> {
         let m = self.current_material();
         if !self.b.polygon(&v, m) {
             self.tallies.flat_polygons.add(line);
+        } else if !planar(&v) {
+            self.tallies.bent_polygons.add(line);
         }
         Ok(())
     }
@@ -463,6 +478,7 @@ impl Parser<'_> {
         let t = &self.tallies;
         let w = &mut self.b.warnings;
         t.flat_polygons.report("polygons with no area skipped", w);
+        t.bent_polygons.report("polygons not planar, traced in the plane through their first vertex", w);
         t.empty_spheres.report("spheres of radius 0 skipped", w);
         t.inside_spheres
             .report("spheres with a negative radius (inside visible) read as ordinary spheres", w);
