@@ -2,7 +2,7 @@
 //! same run: build time, bytes per primitive, and rays per second per ray kind at
 //! each thread count, structures traced in alternation, median of the repetitions.
 
-use crate::options::{Outcome, TreeArgs, describe, json_string, load_scene, open_bsp};
+use crate::options::{Outcome, TreeArgs, at_least_one, describe, json_string, load_scene, open_bsp};
 use clap::Args as ClapArgs;
 use glam::Vec3;
 use rayon::prelude::*;
@@ -28,13 +28,13 @@ pub struct Args {
     #[arg(long, value_delimiter = ',', default_value = "obvhs")]
     baseline: Vec<String>,
     /// Thread counts to trace with.
-    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    #[arg(long, value_delimiter = ',', default_value = "1,2", value_parser = at_least_one)]
     threads: Vec<usize>,
     /// Repetitions; the median is reported.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, value_parser = at_least_one)]
     reps: usize,
     /// Eye rays through the pixel corners of a SIZE × SIZE image.
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..))]
     size: u32,
     /// Random rays.
     #[arg(long, default_value_t = 100_000)]
@@ -49,6 +49,10 @@ pub struct Args {
 /// Our plain traversals (stack, ropes, rope trees), the first subjects; the
 /// mailboxed ones follow.
 const PLAIN: usize = 3;
+
+/// The width of the table's first column: the longest label, a ratio of ours
+/// over a baseline library, fits.
+const W: usize = 31;
 
 /// The ray kinds of a benchmark.
 const KINDS: [&str; 4] = ["eye", "shadow", "reflection", "random"];
@@ -394,7 +398,7 @@ pub fn run(a: Args) -> Outcome {
             rays.len(3),
             if agree { "agree" } else { "DIFFER" }
         );
-        print!("{:<24} {:>9} {:>8} {:>8} {:>8}", "structure", "build ms", "load ms", "B/prim", "+geom");
+        print!("{:<W$} {:>9} {:>8} {:>8} {:>8}", "structure", "build ms", "load ms", "B/prim", "+geom");
         for &t in &a.threads {
             for k in KINDS {
                 print!(" {:>9}", format!("{k}@{t}"));
@@ -403,7 +407,7 @@ pub fn run(a: Args) -> Outcome {
         println!("   (Mrays/s)");
         for (si, s) in subjects.iter().enumerate() {
             print!(
-                "{:<24} {:>9.1} {:>8} {:>8.1} {:>8.1}",
+                "{:<W$} {:>9.1} {:>8} {:>8.1} {:>8.1}",
                 s.name,
                 s.build_ms,
                 s.load_ms.map_or("-".into(), |ms| format!("{ms:.2}")),
@@ -412,33 +416,38 @@ pub fn run(a: Args) -> Outcome {
             );
             for ti in 0..a.threads.len() {
                 for k in 0..KINDS.len() {
-                    print!(" {:>9.3}", mrays(si, ti, k));
+                    print!(" {:>9}", figure(rays.len(k), mrays(si, ti, k), 3));
                 }
             }
             println!();
         }
-        // Per baseline library (obvhs, embree): the slowest of our three plain
-        // traversals, and the fastest of all ours, over its fastest.
+        // Per baseline library (obvhs, embree): each of ours, the slowest of our
+        // three plain traversals and the fastest of all ours, over its fastest.
         let mut libraries: Vec<&str> =
             subjects[ours_count..].iter().map(|s| s.name.split('-').next().unwrap_or("")).collect();
         libraries.dedup();
         for lib in libraries {
             let theirs: Vec<usize> =
                 (ours_count..subjects.len()).filter(|&si| subjects[si].name.starts_with(lib)).collect();
-            for (label, ours, pick) in
-                [("slowest", 0..PLAIN, f64::min as fn(f64, f64) -> f64), ("fastest", 0..ours_count, f64::max)]
-            {
-                print!("{:<24} {:>9} {:>8} {:>8} {:>8}", format!("{label} / best {lib}"), "", "", "", "");
+            let best = |ti, k| theirs.iter().map(|&si| mrays(si, ti, k)).fold(0.0, f64::max);
+            let ratio_row = |label: String, mine: &dyn Fn(usize, usize) -> f64, note: &str| {
+                print!("{label:<W$} {:>9} {:>8} {:>8} {:>8}", "", "", "", "");
                 for ti in 0..a.threads.len() {
                     for k in 0..KINDS.len() {
-                        let best = theirs.iter().map(|&si| mrays(si, ti, k)).fold(0.0, f64::max);
-                        let init = if label == "slowest" { f64::INFINITY } else { 0.0 };
-                        let mine = ours.clone().map(|si| mrays(si, ti, k)).fold(init, pick);
-                        print!(" {:>9}", format!("{:.2}", mine / best));
+                        print!(" {:>9}", figure(rays.len(k), mine(ti, k) / best(ti, k), 2));
                     }
                 }
-                println!("   ({label} of ours / the fastest {lib})");
+                println!("{note}");
+            };
+            for (si, s) in subjects[..ours_count].iter().enumerate() {
+                ratio_row(format!("{} / best {lib}", s.name), &|ti, k| mrays(si, ti, k), "");
             }
+            let slowest = |ti, k| (0..PLAIN).map(|si| mrays(si, ti, k)).fold(f64::INFINITY, f64::min);
+            let fastest = |ti, k| (0..ours_count).map(|si| mrays(si, ti, k)).fold(0.0, f64::max);
+            let note = format!("   (slowest of ours / the fastest {lib})");
+            ratio_row(format!("slowest / best {lib}"), &slowest, &note);
+            let note = format!("   (fastest of ours / the fastest {lib})");
+            ratio_row(format!("fastest / best {lib}"), &fastest, &note);
         }
         if let Some((fastest, open_ms)) = (ours_count..subjects.len())
             .map(|si| &subjects[si])
@@ -464,6 +473,11 @@ pub fn run(a: Args) -> Outcome {
         println!();
     }
     Ok(if failed { ExitCode::FAILURE } else { ExitCode::SUCCESS })
+}
+
+/// A figure of the table to `decimals` places, or "-" for a kind with no rays.
+fn figure(rays: usize, value: f64, decimals: usize) -> String {
+    if rays == 0 { "-".into() } else { format!("{value:.decimals$}") }
 }
 
 fn print_json(
@@ -500,8 +514,12 @@ fn print_json(
             if ti > 0 {
                 out.push(',');
             }
-            let per_kind: Vec<String> =
-                (0..KINDS.len()).map(|k| format!("\"{}\":{:.4}", KINDS[k], mrays(si, ti, k))).collect();
+            let per_kind: Vec<String> = (0..KINDS.len())
+                .map(|k| {
+                    let v = if rays.len(k) == 0 { "null".into() } else { format!("{:.4}", mrays(si, ti, k)) };
+                    format!("\"{}\":{v}", KINDS[k])
+                })
+                .collect();
             out += &format!("\"{t}\":{{{}}}", per_kind.join(","));
         }
         out += "}}";

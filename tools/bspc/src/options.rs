@@ -41,7 +41,7 @@ pub struct BuildArgs {
     #[command(flatten)]
     pub tree: TreeArgs,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one)]
     pub threads: Option<usize>,
 }
 
@@ -205,6 +205,15 @@ pub fn parse_resolution(s: &str) -> Result<[u32; 3], String> {
     let [x, y, z] = parts[..] else { return Err(bad()) };
     let n = |p: &str| p.trim().parse::<u32>().map_err(|_| bad());
     Ok([n(x)?, n(y)?, n(z)?])
+}
+
+/// A count on the command line that must be at least 1 (threads, repetitions).
+pub fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(0) => Err("must be at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 /// Stops with a usage error of the subcommand `name`, as clap reports its own

@@ -1,0 +1,97 @@
+//! `bspc bench`: every structure answers the same rays with the same hits, the
+//! ratio rows follow from the structures' rows, and bad arguments are refused.
+//! No figure of speed is asserted.
+
+use std::collections::HashMap;
+use std::process::{Command, Output};
+
+fn bspc(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs")
+}
+
+const SMALL: [&str; 8] = ["--size", "16", "--rays", "500", "--reps", "1", "--threads", "1"];
+
+/// Our structures, in the order `bspc bench` lists them.
+const OURS: [&str; 5] = ["stack", "ropes", "rope-trees", "stack+hashed", "rope-trees+hashed"];
+
+/// The ratio rows of one scene's table, by label: one figure per ray kind.
+fn ratio_rows(table: &str) -> HashMap<String, Vec<f64>> {
+    table
+        .lines()
+        .filter_map(|l| {
+            let (label, figures) = l.split_once(" / best obvhs")?;
+            let figures = figures.split("(").next().unwrap_or("");
+            Some((label.to_string(), figures.split_whitespace().map(|f| f.parse().expect(f)).collect()))
+        })
+        .collect()
+}
+
+#[test]
+fn every_structure_agrees_and_the_ratio_rows_follow_from_them() {
+    let mut args = vec!["bench", "spd:balls:2", "spd:tetra:3"];
+    args.extend(SMALL);
+    let o = bspc(&args);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    let tables: Vec<&str> = out.split("\n\n").filter(|t| !t.trim().is_empty()).collect();
+    assert_eq!(tables.len(), 2, "one table per scene:\n{out}");
+    for table in tables {
+        assert!(table.contains("hits agree across all structures"), "{table}");
+        for name in OURS.iter().chain(&["obvhs-bvh2-medium", "obvhs-cwbvh-very-slow"]) {
+            assert!(table.lines().any(|l| l.split_whitespace().next() == Some(name)), "{name} in\n{table}");
+        }
+        let rows = ratio_rows(table);
+        let row = |label: &str| rows.get(label).unwrap_or_else(|| panic!("{label} / best obvhs in\n{table}"));
+        for k in 0..4 {
+            let of = |names: &[&str]| names.iter().map(|n| row(n)[k]).collect::<Vec<f64>>();
+            let plain = of(&OURS[..3]);
+            let all = of(&OURS);
+            assert!(all.iter().all(|&r| r > 0.0), "{all:?}");
+            assert_eq!(row("slowest")[k], plain.iter().cloned().fold(f64::INFINITY, f64::min), "{table}");
+            assert_eq!(row("fastest")[k], all.iter().cloned().fold(0.0, f64::max), "{table}");
+        }
+    }
+}
+
+#[test]
+fn json_gives_every_structure_the_same_hits() {
+    let mut args = vec!["bench", "spd:balls:2", "--json"];
+    args.extend(SMALL);
+    let o = bspc(&args);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    let structures: Vec<(&str, &str)> = out
+        .split("{\"name\":\"")
+        .skip(1)
+        .map(|s| {
+            let name = &s[..s.find('"').unwrap()];
+            let hits = &s[s.find("\"hits\":").expect("hits") + 7..];
+            (name, &hits[..=hits.find(']').unwrap()])
+        })
+        .collect();
+    let names: Vec<&str> = structures.iter().map(|s| s.0).collect();
+    for name in OURS.iter().chain(&["obvhs-bvh2-medium", "obvhs-cwbvh-medium"]) {
+        assert!(names.contains(name), "{name} in {names:?}");
+    }
+    let (first, hits) = structures[0];
+    assert_ne!(hits, "[0, 0, 0, 0]", "{first} hits nothing");
+    for (name, h) in &structures {
+        assert_eq!(h, &hits, "{name} against {first}");
+    }
+}
+
+#[test]
+fn bad_arguments_are_refused_with_the_reason() {
+    let missing = bspc(&["bench", "no-such-scene.obj"]);
+    let err = String::from_utf8_lossy(&missing.stderr);
+    assert!(!missing.status.success() && err.contains("no-such-scene.obj"), "{err}");
+    for (flag, value) in [("--threads", "0"), ("--reps", "0"), ("--size", "0"), ("--threads", "one")] {
+        let o = bspc(&["bench", "spd:balls:2", flag, value]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{flag} {value}: {err}");
+        assert!(err.contains(flag), "{flag} {value}: {err}");
+    }
+    let o = bspc(&["bench", "spd:balls:2", "--baseline", "nothing"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("'nothing'"), "{err}");
+}
