@@ -11,8 +11,9 @@ pub const ALIGN: usize = 64;
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct Block([u8; ALIGN]);
 
-/// An immutable array of plain-old-data `T` whose first element is 64-byte aligned,
-/// so that an array never straddles more cache lines than it must.
+/// An array of plain-old-data `T`, written once where it is built, whose first
+/// element is 64-byte aligned, so that an array never straddles more cache lines
+/// than it must.
 #[derive(Clone)]
 pub struct AlignedVec<T: Pod> {
     blocks: Vec<Block>,
@@ -24,6 +25,21 @@ impl<T: Pod> AlignedVec<T> {
     /// An empty array.
     pub fn new() -> Self {
         Self::from(&[][..])
+    }
+}
+
+impl<T: Pod> AlignedVec<T> {
+    /// An array of `len` zeroed elements, for a builder that fills it in place
+    /// (through [`AlignedVec::as_mut_slice`]) rather than copying it in.
+    pub(crate) fn zeroed(len: usize) -> Self {
+        let blocks = vec![Block([0; ALIGN]); (len * size_of::<T>()).div_ceil(ALIGN)];
+        AlignedVec { blocks, len, _t: PhantomData }
+    }
+
+    /// The elements, to fill.
+    pub(crate) fn as_mut_slice(&mut self) -> &mut [T] {
+        let bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut self.blocks);
+        bytemuck::cast_slice_mut(&mut bytes[..self.len * size_of::<T>()])
     }
 }
 

@@ -16,6 +16,7 @@ use hashbrown::HashTable;
 
 use super::Bsp;
 use super::sah::halves;
+use crate::aligned::AlignedVec;
 use crate::geom::Aabb;
 use crate::layout::{LeafFace, Node, PackedAabb, ROPE_INDIRECT, Rope};
 use crate::view::{LeafRopes, RopeMode};
@@ -40,13 +41,16 @@ pub fn add_ropes(bsp: &mut Bsp, mode: RopeMode) {
             std::array::from_fn(|f| match faces[f] {
                 NO_NODE => Rope::NONE,
                 n if nodes[n as usize].is_leaf() => Rope::leaf(nodes[n as usize].index()),
-                n if mode == RopeMode::Trees => Rope::node(forest.add(nodes, n, &face_rect(cell.into(), f))),
+                // The tree's id until `Forest::finish` stores the trees.
+                n if mode == RopeMode::Trees => {
+                    Rope::node(forest.rope_tree(nodes, n, &face_rect(cell.into(), f)))
+                }
                 n => Rope::node(n),
             })
         })
         .collect();
     if mode == RopeMode::Trees {
-        bsp.rope_nodes = forest.finish(&mut leaf_ropes).into();
+        bsp.rope_nodes = forest.finish(nodes, &mut leaf_ropes);
     } else {
         bsp.rope_nodes = Default::default();
     }
@@ -115,75 +119,115 @@ fn neighbour(nodes: &[Node], mut node: u32, rect: &Aabb) -> u32 {
     node
 }
 
-/// The rope trees, every distinct subtree stored once where the node encoding
-/// allows it. A rope or a second child may point to any node after its parent,
-/// but a first child is the node right after it, so a subtree met again as a
-/// first child is stored again (its own second children still shared). Nodes are
-/// stored back to front, so that what is shared lies after what points to it.
+/// The rope trees while they are built: every distinct pruned subtree, by id,
+/// found again by its shape.
 #[derive(Default)]
 struct Forest {
-    /// The nodes in the order stored, the last first; second children and roots
-    /// as positions in this order until [`Forest::finish`].
-    nodes: Vec<Node>,
     /// The id of every distinct subtree so far, found by its shape: 4 bytes an
     /// entry, the shape itself kept once, in `shapes`.
     ids: HashTable<u32>,
     hasher: RandomState,
     /// By id: the subtree's root and its children's ids.
     shapes: Vec<Shape>,
-    /// By id: where the subtree is stored, or [`NOT_STORED`].
-    stored: Vec<u32>,
 }
 
-/// A subtree: its root node and its children's ids (`u32::MAX` for a leaf).
+/// A subtree: the BSP node at its root and its children's ids (`u32::MAX` for a
+/// leaf). The node alone does not tell it: a rope tree keeps a node's splitting
+/// plane and prunes its children to the face.
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
 struct Shape {
-    node: [u32; 2],
+    node: u32,
     below: u32,
     above: u32,
 }
 
-/// Where a subtree is stored: not yet.
-const NOT_STORED: u32 = u32::MAX;
-
 impl Forest {
-    /// The root of the rope tree of the face `rect` whose neighbour is the interior
-    /// node `node`: an equal subtree already stored, or a new tree.
-    fn add(&mut self, nodes: &[Node], node: u32, rect: &Aabb) -> u32 {
-        let id = self.rope_tree(nodes, node, rect);
-        self.place(id)
-    }
-
     /// The id of the rope tree of the face `rect` whose neighbour is `node`: a
     /// splitting plane is kept only where it cuts the face (a plane parallel to
     /// the face, or one that misses it, leaves the face on one side), and the face
-    /// is clipped by every plane kept. Rope-tree nodes use the [`Node`] encoding; a
-    /// leaf holds a BSP leaf index.
+    /// is clipped by every plane kept.
     fn rope_tree(&mut self, nodes: &[Node], node: u32, rect: &Aabb) -> u32 {
         let node = neighbour(nodes, node, rect);
         let n = nodes[node as usize];
         if n.is_leaf() {
-            return self.intern(Node::leaf(n.index()), u32::MAX, u32::MAX);
+            return self.intern(Shape { node, below: u32::MAX, above: u32::MAX });
         }
         let (below, above) = halves(*rect, n.axis(), n.split);
         let below = self.rope_tree(nodes, node + 1, &below);
         let above = self.rope_tree(nodes, n.index(), &above);
-        self.intern(Node::interior(n.axis(), n.split, 0), below, above)
+        self.intern(Shape { node, below, above })
     }
 
-    fn intern(&mut self, node: Node, below: u32, above: u32) -> u32 {
-        let shape = Shape { node: bytemuck::cast(node), below, above };
-        let Forest { ids, hasher, shapes, stored, .. } = self;
+    fn intern(&mut self, shape: Shape) -> u32 {
+        let Forest { ids, hasher, shapes } = self;
         let hash = hasher.hash_one(shape);
         let entry =
             ids.entry(hash, |&id| shapes[id as usize] == shape, |&id| hasher.hash_one(shapes[id as usize]));
         *entry
             .or_insert_with(|| {
                 shapes.push(shape);
-                stored.push(NOT_STORED);
                 shapes.len() as u32 - 1
             })
             .get()
+    }
+
+    /// The rope-tree nodes of the trees whose ids the indirect ropes in `ropes`
+    /// hold, with those ropes turned to their roots. Rope-tree nodes use the
+    /// [`Node`] encoding; a leaf holds a BSP leaf index.
+    ///
+    /// Every distinct subtree is stored once where the encoding allows it: a rope
+    /// or a second child may point to any node after its parent, but a first child
+    /// is the node right after it, so a subtree met again as a first child is
+    /// stored again (its own second children still shared). The nodes are laid
+    /// out once counted, in an array of their exact size, back to front, so that
+    /// what is shared lies after what points to it.
+    fn finish(self, nodes: &[Node], ropes: &mut [LeafRopes]) -> AlignedVec<Node> {
+        let indirect = |r: &Rope| r.0 & ROPE_INDIRECT != 0 && *r != Rope::NONE;
+        let mut layout = Layout {
+            shapes: &self.shapes,
+            nodes,
+            stored: vec![NOT_STORED; self.shapes.len()],
+            len: 0,
+            out: &mut [],
+        };
+        drop(self.ids);
+        for r in ropes.iter().flatten().filter(|r| indirect(r)) {
+            layout.place(r.0 & !ROPE_INDIRECT);
+        }
+        let mut out = AlignedVec::zeroed(layout.len as usize);
+        layout.stored.fill(NOT_STORED);
+        (layout.len, layout.out) = (0, out.as_mut_slice());
+        for r in ropes.iter_mut().flatten().filter(|r| indirect(r)) {
+            let at = layout.place(r.0 & !ROPE_INDIRECT);
+            *r = Rope::node(layout.index(at));
+        }
+        drop(layout);
+        out
+    }
+}
+
+/// Where the subtrees are stored: a first pass counts the nodes (`out` empty),
+/// a second writes them.
+struct Layout<'a> {
+    shapes: &'a [Shape],
+    /// The BSP nodes.
+    nodes: &'a [Node],
+    /// By id: the subtree's position in the order stored, or [`NOT_STORED`].
+    stored: Vec<u32>,
+    /// The nodes stored so far.
+    len: u32,
+    /// The rope-tree nodes; the node stored at position `p` goes to
+    /// [`Layout::index`]`(p)`.
+    out: &'a mut [Node],
+}
+
+/// Where a subtree is stored: not yet.
+const NOT_STORED: u32 = u32::MAX;
+
+impl Layout<'_> {
+    /// The index in `out` of the node stored at position `p`.
+    fn index(&self, p: u32) -> u32 {
+        self.out.len() as u32 - 1 - p
     }
 
     /// Where subtree `id` is stored, storing it first if it is not.
@@ -196,38 +240,29 @@ impl Forest {
 
     /// Stores subtree `id`: its second child where it is (or first), then its
     /// first child, again, then its root, which so comes right before the first
-    /// child once the order is turned round.
+    /// child in `out`.
     fn store(&mut self, id: u32) -> u32 {
         let Shape { node, below, above } = self.shapes[id as usize];
-        let node: Node = bytemuck::cast(node);
-        let node = if node.is_leaf() {
-            node
+        let n = self.nodes[node as usize];
+        let (axis, split, above) = if n.is_leaf() {
+            (usize::MAX, 0.0, n.index())
         } else {
             let above = self.place(above);
             self.store(below);
-            Node::interior(node.axis(), node.split, above)
+            (n.axis(), n.split, above)
         };
-        let here = self.nodes.len() as u32;
-        self.nodes.push(node);
+        let here = self.len;
+        self.len += 1;
+        if !self.out.is_empty() {
+            let at = self.index(here) as usize;
+            self.out[at] =
+                if axis == usize::MAX { n } else { Node::interior(axis, split, self.index(above)) };
+        }
         let at = &mut self.stored[id as usize];
         if *at == NOT_STORED {
             *at = here;
         }
         here
-    }
-
-    /// The nodes front to back, with the indirect ropes in `ropes` turned to match.
-    fn finish(self, ropes: &mut [LeafRopes]) -> Vec<Node> {
-        let mut nodes = self.nodes;
-        let Some(last) = (nodes.len() as u32).checked_sub(1) else { return nodes };
-        for r in ropes.iter_mut().flatten().filter(|r| r.0 & ROPE_INDIRECT != 0 && **r != Rope::NONE) {
-            *r = Rope::node(last - (r.0 & !ROPE_INDIRECT));
-        }
-        nodes.reverse();
-        for n in nodes.iter_mut().filter(|n| !n.is_leaf()) {
-            *n = Node::interior(n.axis(), n.split, last - n.index());
-        }
-        nodes
     }
 }
 
