@@ -4,7 +4,7 @@
 
 use crate::geom::{Aabb, Hit, Ray};
 use crate::layout::Camera;
-use crate::rays::{default_camera, eye_rays, random_rays};
+use crate::rays::{default_camera, eye_rays, random_rays, reflection_ray, shadow_rays, surface_offset};
 use crate::scene::Scene;
 use crate::trace::{BruteTracer, TraceError, Traced, Tracer};
 use glam::Vec3;
@@ -81,22 +81,13 @@ impl Workload {
         let eye = answer(eye_rays(&camera, size));
         let random = answer(random_rays(&bounds, random, seed));
         let lights = lights_of(scene);
-        let eps = 1e-4 * bounds.extent().length().max(f32::MIN_POSITIVE);
+        let eps = surface_offset(&bounds);
         let mut shadow = Vec::new();
         let mut reflection = Vec::new();
         for (i, (ray, hit)) in eye.iter().enumerate() {
             let Some(h) = hit else { continue };
-            let p = ray.at(h.t);
-            for &l in &lights {
-                let d = l - p;
-                let len = d.length();
-                if len > eps {
-                    shadow.push((Ray::segment(p, d, eps / len, 1.0), i as u32));
-                }
-            }
-            let n = g.normal(h.prim, p);
-            let d = ray.dir.normalize();
-            reflection.push((Ray::segment(p, d - n * 2.0 * d.dot(n), eps, f32::INFINITY), i as u32));
+            shadow.extend(shadow_rays(ray.at(h.t), &lights, eps).map(|r| (r, i as u32)));
+            reflection.push((reflection_ray(&g, ray, h, eps), i as u32));
         }
         let shadow =
             shadow.into_par_iter().map(|(r, i)| (r, i, oracle.occluded(&r, None).unwrap_or(false))).collect();
@@ -112,6 +103,45 @@ impl Workload {
             RayKind::Shadow => self.shadow.len(),
             RayKind::Reflection => self.reflection.len(),
         }
+    }
+}
+
+/// The rays of a benchmark, without answers: eye rays, the shadow and reflection
+/// rays of their hits, each with the leaf where its eye ray terminated (where a
+/// rope traversal starts it), and random rays.
+pub struct RaySet {
+    /// The camera's eye, where the eye rays start (a rope traversal in its leaf,
+    /// when it lies in the scene).
+    pub viewpoint: Vec3,
+    /// Through the `(size + 1)²` pixel corners of the scene's camera.
+    pub eye: Vec<Ray>,
+    /// From each eye-ray hit to each light, with the eye ray's terminating leaf.
+    pub shadow: Vec<(Ray, Option<u32>)>,
+    /// The mirror reflection of each eye-ray hit, with the same leaf.
+    pub reflection: Vec<(Ray, Option<u32>)>,
+    /// Random origins about the scene box, random directions (seed 1).
+    pub random: Vec<Ray>,
+}
+
+impl RaySet {
+    /// The rays for `scene`, the eye rays' hits and terminating leaves found by
+    /// `tracer` (a rope traversal: another gives no leaves).
+    pub fn new(scene: &Scene, tracer: &dyn Tracer, size: u32, random: usize) -> RaySet {
+        let g = scene.view();
+        let camera = camera_of(scene);
+        let viewpoint = Vec3::from_array(camera.from);
+        let eye = eye_rays(&camera, size);
+        let bounds = ray_bounds(scene);
+        let eps = surface_offset(&bounds);
+        let lights = lights_of(scene);
+        let start = tracer.leaf_at(viewpoint);
+        let (mut shadow, mut reflection) = (Vec::new(), Vec::new());
+        for ray in &eye {
+            let Ok(Traced { hit: Some(h), leaf }) = tracer.closest(ray, start) else { continue };
+            shadow.extend(shadow_rays(ray.at(h.t), &lights, eps).map(|r| (r, leaf)));
+            reflection.push((reflection_ray(&g, ray, &h, eps), leaf));
+        }
+        RaySet { viewpoint, eye, shadow, reflection, random: random_rays(&bounds, random, 1) }
     }
 }
 

@@ -1,7 +1,7 @@
 //! The rays that checks, benchmarks and renders cast: eye rays through the pixel
 //! corners of an NFF camera, and random rays about a box.
 
-use crate::geom::{Aabb, Ray};
+use crate::geom::{Aabb, GeometryView, Hit, Ray};
 use crate::layout::Camera;
 use glam::Vec3;
 
@@ -123,4 +123,30 @@ pub fn random_rays(bounds: &Aabb, n: usize, seed: u64) -> Vec<Ray> {
             Ray::new(o, d)
         })
         .collect()
+}
+
+/// How far secondary rays start off the surface they leave: 10⁻⁴ of the
+/// diagonal of `bounds` (the box the rays are cast about).
+pub fn surface_offset(bounds: &Aabb) -> f32 {
+    1e-4 * bounds.extent().length().max(f32::MIN_POSITIVE)
+}
+
+/// The shadow rays from the point `p` to each light: segments whose interval
+/// starts `eps` off `p` and ends at the light. A light within `eps` of `p` casts
+/// none.
+pub fn shadow_rays(p: Vec3, lights: &[Vec3], eps: f32) -> impl Iterator<Item = Ray> + '_ {
+    lights.iter().filter_map(move |&l| {
+        let d = l - p;
+        let len = d.length();
+        (len > eps).then(|| Ray::segment(p, d, eps / len, 1.0))
+    })
+}
+
+/// The mirror reflection of `ray` where it hits `hit`, starting `eps` off the
+/// surface.
+pub fn reflection_ray(g: &GeometryView<'_>, ray: &Ray, hit: &Hit, eps: f32) -> Ray {
+    let p = ray.at(hit.t);
+    let n = g.normal(hit.prim, p);
+    let d = ray.dir.normalize();
+    Ray::segment(p, d - n * 2.0 * d.dot(n), eps, f32::INFINITY)
 }

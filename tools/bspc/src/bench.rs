@@ -7,11 +7,10 @@ use clap::Args as ClapArgs;
 use glam::Vec3;
 use rayon::prelude::*;
 use ropebsp::build::{Bsp, Termination, ropes::add_ropes, sah, sah::SahOptions};
-use ropebsp::check::{camera_of, lights_of, ray_bounds};
+use ropebsp::check::RaySet;
 use ropebsp::file::{self, Contents};
 use ropebsp::geom::{GeometryView, Hit, Ray};
 use ropebsp::layout::BuildRecord;
-use ropebsp::rays::{eye_rays, random_rays};
 use ropebsp::scene::Scene;
 use ropebsp::trace::{MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
 use ropebsp::view::RopeMode;
@@ -57,45 +56,9 @@ const W: usize = 31;
 /// The ray kinds of a benchmark.
 const KINDS: [&str; 4] = ["eye", "shadow", "reflection", "random"];
 
-/// The rays of one scene: eye and random rays, and the shadow and reflection rays of
-/// the eye-ray hits with the leaf each parent ray terminated in.
-struct Rays {
-    /// Where the eye rays start; ours start in its leaf, when it lies in the scene.
-    viewpoint: Vec3,
-    eye: Vec<Ray>,
-    random: Vec<Ray>,
-    shadow: Vec<(Ray, Option<u32>)>,
-    reflection: Vec<(Ray, Option<u32>)>,
-}
-
-impl Rays {
-    fn new(scene: &Scene, trees: &dyn Tracer, size: u32, random: usize) -> Rays {
-        let g = scene.view();
-        let camera = camera_of(scene);
-        let eye = eye_rays(&camera, size);
-        let viewpoint = Vec3::from_array(camera.from);
-        let bounds = ray_bounds(scene);
-        let eps = 1e-4 * bounds.extent().length();
-        let lights = lights_of(scene);
-        let (mut shadow, mut reflection) = (Vec::new(), Vec::new());
-        for r in &eye {
-            let Ok(t) = trees.closest(r, trees.leaf_at(viewpoint)) else { continue };
-            let Some(h) = t.hit else { continue };
-            let p = r.at(h.t);
-            for &l in &lights {
-                let d = l - p;
-                shadow.push((Ray::segment(p, d, eps / d.length().max(eps), 1.0), t.leaf));
-            }
-            let n = g.normal(h.prim, p);
-            let d = r.dir.normalize();
-            reflection.push((Ray::segment(p, d - n * 2.0 * d.dot(n), eps, f32::INFINITY), t.leaf));
-        }
-        Rays { viewpoint, eye, random: random_rays(&bounds, random, 1), shadow, reflection }
-    }
-
-    fn len(&self, kind: usize) -> usize {
-        [self.eye.len(), self.shadow.len(), self.reflection.len(), self.random.len()][kind]
-    }
+/// The number of rays of kind `kind` (in the order of [`KINDS`]).
+fn count(rays: &RaySet, kind: usize) -> usize {
+    [rays.eye.len(), rays.shadow.len(), rays.reflection.len(), rays.random.len()][kind]
 }
 
 /// Something measured: one of ours, or a baseline.
@@ -145,7 +108,7 @@ impl<B: ropebsp::baseline::Baseline> Query for Base<B> {
 }
 
 /// The hits of `q` on rays of `kind`, traced with the current thread pool.
-fn trace(q: &dyn Query, rays: &Rays, kind: usize) -> usize {
+fn trace(q: &dyn Query, rays: &RaySet, kind: usize) -> usize {
     match kind {
         0 => {
             let start = q.leaf_at(rays.viewpoint);
@@ -314,7 +277,7 @@ pub fn run(a: Args) -> Outcome {
         let scene = load_scene(spec)?;
         let g = scene.view();
         let ([base, ropes, trees], build_ms) = ours(&g, &a);
-        let rays = Rays::new(&scene, &RopeTracer(trees.view(g)), a.size, a.rays);
+        let rays = &RaySet::new(&scene, &RopeTracer(trees.view(g)), a.size, a.rays);
         let geo = g.bytes();
         let opts = a.build.sah(Termination::Auto);
         let load = |bsp: &Bsp| load_ms(&scene, bsp, &opts, a.reps);
@@ -373,7 +336,7 @@ pub fn run(a: Args) -> Outcome {
                 for (si, s) in subjects.iter().enumerate() {
                     for kind in 0..KINDS.len() {
                         let t = Instant::now();
-                        let h = pool.install(|| trace(s.query.as_ref(), &rays, kind));
+                        let h = pool.install(|| trace(s.query.as_ref(), rays, kind));
                         samples[si][ti][kind].push(t.elapsed().as_secs_f64());
                         hits[si][kind] = h;
                     }
@@ -381,21 +344,21 @@ pub fn run(a: Args) -> Outcome {
             }
         }
         let mrays =
-            |si: usize, ti: usize, k: usize| rays.len(k) as f64 / median(samples[si][ti][k].clone()) / 1e6;
+            |si: usize, ti: usize, k: usize| count(rays, k) as f64 / median(samples[si][ti][k].clone()) / 1e6;
         let agree = hits.iter().all(|h| *h == hits[0]);
         failed |= !agree;
         let n = scene.len().max(1) as f64;
         if a.json {
-            print_json(&scene, &a, &subjects, &rays, &hits, &mrays, geo);
+            print_json(&scene, &a, &subjects, rays, &hits, &mrays, geo);
             continue;
         }
         println!("{}", describe(&scene));
         println!(
             "rays: {} eye, {} shadow, {} reflection, {} random; hits {} across all structures",
-            rays.len(0),
-            rays.len(1),
-            rays.len(2),
-            rays.len(3),
+            count(rays, 0),
+            count(rays, 1),
+            count(rays, 2),
+            count(rays, 3),
             if agree { "agree" } else { "DIFFER" }
         );
         print!("{:<W$} {:>9} {:>8} {:>8} {:>8}", "structure", "build ms", "load ms", "B/prim", "+geom");
@@ -416,7 +379,7 @@ pub fn run(a: Args) -> Outcome {
             );
             for ti in 0..a.threads.len() {
                 for k in 0..KINDS.len() {
-                    print!(" {:>9}", figure(rays.len(k), mrays(si, ti, k), 3));
+                    print!(" {:>9}", figure(count(rays, k), mrays(si, ti, k), 3));
                 }
             }
             println!();
@@ -434,7 +397,7 @@ pub fn run(a: Args) -> Outcome {
                 print!("{label:<W$} {:>9} {:>8} {:>8} {:>8}", "", "", "", "");
                 for ti in 0..a.threads.len() {
                     for k in 0..KINDS.len() {
-                        print!(" {:>9}", figure(rays.len(k), mine(ti, k) / best(ti, k), 2));
+                        print!(" {:>9}", figure(count(rays, k), mine(ti, k) / best(ti, k), 2));
                     }
                 }
                 println!("{note}");
@@ -484,7 +447,7 @@ fn print_json(
     scene: &Scene,
     a: &Args,
     subjects: &[Subject<'_>],
-    rays: &Rays,
+    rays: &RaySet,
     hits: &[[usize; 4]],
     mrays: &dyn Fn(usize, usize, usize) -> f64,
     geo: usize,
@@ -493,10 +456,10 @@ fn print_json(
         "{{\"scene\":{},\"primitives\":{},\"geometry_bytes\":{geo},\"rays\":{{\"eye\":{},\"shadow\":{},\"reflection\":{},\"random\":{}}},\"structures\":[",
         json_string(&scene.name),
         scene.len(),
-        rays.len(0),
-        rays.len(1),
-        rays.len(2),
-        rays.len(3)
+        count(rays, 0),
+        count(rays, 1),
+        count(rays, 2),
+        count(rays, 3)
     );
     for (si, s) in subjects.iter().enumerate() {
         if si > 0 {
@@ -516,7 +479,8 @@ fn print_json(
             }
             let per_kind: Vec<String> = (0..KINDS.len())
                 .map(|k| {
-                    let v = if rays.len(k) == 0 { "null".into() } else { format!("{:.4}", mrays(si, ti, k)) };
+                    let v =
+                        if count(rays, k) == 0 { "null".into() } else { format!("{:.4}", mrays(si, ti, k)) };
                     format!("\"{}\":{v}", KINDS[k])
                 })
                 .collect();
