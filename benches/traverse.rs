@@ -41,18 +41,20 @@ fn scenes() -> Vec<Scene> {
     scenes
 }
 
-/// A structure's two queries, with the start leaf that only our rope traversals use.
-type Closest<'a> = Box<dyn Fn(&Ray, Option<u32>) -> bool + 'a>;
-type Occluded<'a> = Box<dyn Fn(&Ray, Option<u32>) -> bool + 'a>;
+/// A query of a structure (is there a hit? is the ray blocked?), with the start
+/// leaf that only our rope traversals use.
+type Query<'a> = Box<dyn Fn(&Ray, Option<u32>) -> bool + 'a>;
 
-fn ours<'a>(t: &'a dyn Tracer) -> (Closest<'a>, Occluded<'a>) {
+/// The closest-hit and the any-hit query of one of ours.
+fn ours<'a>(t: &'a dyn Tracer) -> (Query<'a>, Query<'a>) {
     (
         Box::new(move |r, l| t.closest(r, l).is_ok_and(|x| x.hit.is_some())),
         Box::new(move |r, l| t.occluded(r, l).unwrap_or(false)),
     )
 }
 
-fn theirs<'a>(b: &'a dyn Baseline) -> (Closest<'a>, Occluded<'a>) {
+/// The closest-hit and the any-hit query of a baseline.
+fn theirs<'a>(b: &'a dyn Baseline) -> (Query<'a>, Query<'a>) {
     (Box::new(move |r, _| b.closest(r).is_some()), Box::new(move |r, _| b.occluded(r)))
 }
 

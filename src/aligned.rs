@@ -26,9 +26,7 @@ impl<T: Pod> AlignedVec<T> {
     pub fn new() -> Self {
         Self::from(&[][..])
     }
-}
 
-impl<T: Pod> AlignedVec<T> {
     /// An array of `len` zeroed elements, for a builder that fills it in place
     /// (through [`AlignedVec::as_mut_slice`]) rather than copying it in.
     pub(crate) fn zeroed(len: usize) -> Self {
@@ -95,6 +93,19 @@ mod tests {
             assert_eq!(v.len(), n);
             assert_eq!(v.as_ptr() as usize % ALIGN, 0);
             assert!(v.iter().enumerate().all(|(i, x)| x[8] == i as f32));
+        }
+    }
+
+    #[test]
+    fn zeroed_arrays_are_aligned_and_filled_in_place() {
+        for n in [0usize, 1, 7, 100] {
+            let mut v = AlignedVec::<[u32; 3]>::zeroed(n);
+            assert_eq!((v.len(), v.as_ptr() as usize % ALIGN), (n, 0));
+            assert!(v.iter().all(|x| *x == [0; 3]));
+            for (i, x) in v.as_mut_slice().iter_mut().enumerate() {
+                *x = [i as u32; 3];
+            }
+            assert_eq!(&v[..], &(0..n).map(|i| [i as u32; 3]).collect::<Vec<_>>()[..]);
         }
     }
 }

@@ -1,5 +1,6 @@
 //! The rays that checks, benchmarks and renders cast: eye rays through the pixel
-//! corners of an NFF camera, and random rays about a box.
+//! corners of an NFF camera, random rays about a box, and the shadow and
+//! reflection rays that the checks and benchmarks spawn at a hit.
 
 use crate::geom::{Aabb, GeometryView, Hit, Ray};
 use crate::layout::Camera;
@@ -125,8 +126,8 @@ pub fn random_rays(bounds: &Aabb, n: usize, seed: u64) -> Vec<Ray> {
         .collect()
 }
 
-/// How far secondary rays start off the surface they leave: 10⁻⁴ of the
-/// diagonal of `bounds` (the box the rays are cast about).
+/// How far the secondary rays of the checks and benchmarks start off the surface
+/// they leave: 10⁻⁴ of the diagonal of `bounds` (the box the rays are cast about).
 pub fn surface_offset(bounds: &Aabb) -> f32 {
     1e-4 * bounds.extent().length().max(f32::MIN_POSITIVE)
 }

@@ -51,7 +51,7 @@ const PLAIN: usize = 3;
 
 /// The width of the table's first column: the longest label, a ratio of ours
 /// over a baseline library, fits.
-const W: usize = 31;
+const LABEL_WIDTH: usize = 31;
 
 /// The ray kinds of a benchmark.
 const KINDS: [&str; 4] = ["eye", "shadow", "reflection", "random"];
@@ -139,7 +139,7 @@ fn load_ms(
     let path = std::env::temp_dir().join(format!("bspc-bench-{}.bsp", std::process::id()));
     let record = BuildRecord::sah(opts, scene.len(), concat!("bspc ", env!("CARGO_PKG_VERSION")));
     file::write(&path, &Contents::of_tree(scene, bsp, &record))?;
-    let times: Result<Vec<f64>, _> = (0..reps.max(1))
+    let times: Result<Vec<f64>, _> = (0..reps)
         .map(|_| {
             let t = Instant::now();
             open_bsp(&path).map(|f| {
@@ -162,7 +162,7 @@ fn ours(g: &GeometryView<'_>, a: &Args) -> ([Bsp; 3], [f64; 3]) {
     let opts = a.build.sah(Termination::Auto);
     let mut times = [Vec::new(), Vec::new(), Vec::new()];
     let mut out = None;
-    for _ in 0..a.reps.max(1) {
+    for _ in 0..a.reps {
         let t = Instant::now();
         let base = sah::build(g, &opts);
         let base_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -229,9 +229,18 @@ fn baseline<'g>(
         }
         other => {
             let _ = (g, reps);
-            Err(format!("unknown or disabled baseline '{other}' (this bspc has: {})", enabled()).into())
+            Err(unknown_baseline(other).into())
         }
     }
+}
+
+/// Is `name` a baseline this build of bspc has?
+fn is_enabled(name: &str) -> bool {
+    (name == "obvhs" && cfg!(feature = "obvhs")) || (name == "embree" && cfg!(feature = "embree"))
+}
+
+fn unknown_baseline(name: &str) -> String {
+    format!("unknown or disabled baseline '{name}' (this bspc has: {})", enabled())
 }
 
 /// The baselines this build of bspc has.
@@ -253,7 +262,7 @@ fn timed_build<'g, B, E: std::error::Error + 'static>(
 ) -> Result<Subject<'g>, Box<dyn std::error::Error>> {
     let mut times = Vec::new();
     let mut last = None;
-    for _ in 0..reps.max(1) {
+    for _ in 0..reps {
         let t = Instant::now();
         let b = build()?;
         times.push(t.elapsed().as_secs_f64() * 1e3);
@@ -271,7 +280,18 @@ fn timed_build<'g, B, E: std::error::Error + 'static>(
     })
 }
 
-pub fn run(a: Args) -> Outcome {
+pub fn run(mut a: Args) -> Outcome {
+    // Every baseline is known before anything is built, and each is measured once.
+    if let Some(name) = a.baseline.iter().find(|b| !is_enabled(b)) {
+        return Err(unknown_baseline(name).into());
+    }
+    let mut seen = Vec::new();
+    a.baseline.retain(|b| {
+        !seen.contains(b) && {
+            seen.push(b.clone());
+            true
+        }
+    });
     let mut failed = false;
     for spec in &a.scenes {
         let scene = load_scene(spec)?;
@@ -332,7 +352,7 @@ pub fn run(a: Args) -> Outcome {
         let mut hits = vec![[0usize; 4]; subjects.len()];
         for (ti, &threads) in a.threads.iter().enumerate() {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
-            for _ in 0..a.reps.max(1) {
+            for _ in 0..a.reps {
                 for (si, s) in subjects.iter().enumerate() {
                     for kind in 0..KINDS.len() {
                         let t = Instant::now();
@@ -361,7 +381,10 @@ pub fn run(a: Args) -> Outcome {
             count(rays, 3),
             if agree { "agree" } else { "DIFFER" }
         );
-        print!("{:<W$} {:>9} {:>8} {:>8} {:>8}", "structure", "build ms", "load ms", "B/prim", "+geom");
+        print!(
+            "{:<LABEL_WIDTH$} {:>9} {:>8} {:>8} {:>8}",
+            "structure", "build ms", "load ms", "B/prim", "+geom"
+        );
         for &t in &a.threads {
             for k in KINDS {
                 print!(" {:>9}", format!("{k}@{t}"));
@@ -370,7 +393,7 @@ pub fn run(a: Args) -> Outcome {
         println!("   (Mrays/s)");
         for (si, s) in subjects.iter().enumerate() {
             print!(
-                "{:<W$} {:>9.1} {:>8} {:>8.1} {:>8.1}",
+                "{:<LABEL_WIDTH$} {:>9.1} {:>8} {:>8.1} {:>8.1}",
                 s.name,
                 s.build_ms,
                 s.load_ms.map_or("-".into(), |ms| format!("{ms:.2}")),
@@ -394,7 +417,7 @@ pub fn run(a: Args) -> Outcome {
                 (ours_count..subjects.len()).filter(|&si| subjects[si].name.starts_with(lib)).collect();
             let best = |ti, k| theirs.iter().map(|&si| mrays(si, ti, k)).fold(0.0, f64::max);
             let ratio_row = |label: String, mine: &dyn Fn(usize, usize) -> f64, note: &str| {
-                print!("{label:<W$} {:>9} {:>8} {:>8} {:>8}", "", "", "", "");
+                print!("{label:<LABEL_WIDTH$} {:>9} {:>8} {:>8} {:>8}", "", "", "", "");
                 for ti in 0..a.threads.len() {
                     for k in 0..KINDS.len() {
                         print!(" {:>9}", figure(count(rays, k), mine(ti, k) / best(ti, k), 2));
@@ -407,7 +430,7 @@ pub fn run(a: Args) -> Outcome {
             }
             let slowest = |ti, k| (0..PLAIN).map(|si| mrays(si, ti, k)).fold(f64::INFINITY, f64::min);
             let fastest = |ti, k| (0..ours_count).map(|si| mrays(si, ti, k)).fold(0.0, f64::max);
-            let note = format!("   (slowest of ours / the fastest {lib})");
+            let note = format!("   (slowest of our plain traversals / the fastest {lib})");
             ratio_row(format!("slowest / best {lib}"), &slowest, &note);
             let note = format!("   (fastest of ours / the fastest {lib})");
             ratio_row(format!("fastest / best {lib}"), &fastest, &note);

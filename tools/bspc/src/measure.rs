@@ -2,7 +2,7 @@
 //! paper's row beside each one, the TTR ratios the paper discusses, and the check
 //! that every method casts the same rays.
 
-use crate::options::{BuildArgs, Outcome, TerminationArg, json_string, load_scene};
+use crate::options::{BuildArgs, Outcome, TerminationArg, at_least_one, json_string, load_scene};
 use crate::render::print_counts;
 use clap::Args as ClapArgs;
 use ropebsp::build::clean::clean_bsp;
@@ -50,7 +50,7 @@ pub struct Args {
     depth: u32,
     /// Rounds of casting every method's rays again in alternation; TTR is the
     /// fastest of each method's.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, value_parser = at_least_one)]
     reps: usize,
     /// When a node becomes a leaf (the paper's: depth 18, 2 primitives).
     #[arg(long, value_enum, default_value = "paper")]
@@ -248,7 +248,7 @@ pub fn run(a: Args) -> Outcome {
         let counted =
             methods.iter().map(|m| count_one(&scene, m, &settings, &opts)).collect::<Result<Vec<_>, _>>()?;
         let mut measures: Vec<Measure> = counted.iter().map(|c| c.1.clone()).collect();
-        for _ in 0..a.reps.max(1) {
+        for _ in 0..a.reps {
             for ((structure, _, casts), m) in counted.iter().zip(&mut measures) {
                 m.ttr = m.ttr.min(replay(structure.tracer().as_ref(), casts, m.counts.hits())?);
             }

@@ -1,6 +1,7 @@
 //! `bspc bench`: every structure answers the same rays with the same hits, the
 //! ratio rows follow from the structures' rows, and bad arguments are refused.
-//! No figure of speed is asserted.
+//! No figure of speed is asserted. (The tables are measured against obvhs.)
+#![cfg(feature = "obvhs")]
 
 use std::collections::HashMap;
 use std::process::{Command, Output};
@@ -20,8 +21,22 @@ fn ratio_rows(table: &str) -> HashMap<String, Vec<f64>> {
         .lines()
         .filter_map(|l| {
             let (label, figures) = l.split_once(" / best obvhs")?;
-            let figures = figures.split("(").next().unwrap_or("");
+            let figures = figures.split('(').next().unwrap_or("");
             Some((label.to_string(), figures.split_whitespace().map(|f| f.parse().expect(f)).collect()))
+        })
+        .collect()
+}
+
+/// The Mrays/s of each structure's row of one scene's table, by name.
+fn speed_rows(table: &str) -> HashMap<String, Vec<f64>> {
+    table
+        .lines()
+        .skip_while(|l| !l.starts_with("structure"))
+        .skip(1)
+        .take_while(|l| !l.contains(" / best "))
+        .map(|l| {
+            let fields: Vec<&str> = l.split_whitespace().collect();
+            (fields[0].to_string(), fields[5..].iter().map(|f| f.parse().expect(f)).collect())
         })
         .collect()
 }
@@ -42,7 +57,19 @@ fn every_structure_agrees_and_the_ratio_rows_follow_from_them() {
         }
         let rows = ratio_rows(table);
         let row = |label: &str| rows.get(label).unwrap_or_else(|| panic!("{label} / best obvhs in\n{table}"));
+        let speeds = speed_rows(table);
         for k in 0..4 {
+            let best =
+                speeds.iter().filter(|(n, _)| n.starts_with("obvhs")).map(|(_, v)| v[k]).fold(0.0, f64::max);
+            for name in OURS {
+                // Printed to 3 decimals, the ratio to 2: within their rounding.
+                let (mine, ratio) = (speeds[name][k], row(name)[k]);
+                let bound = 0.005 + 0.0005 * (1.0 + ratio) / best;
+                assert!(
+                    (mine / best - ratio).abs() <= bound,
+                    "{name}, kind {k}: {mine} / {best} against {ratio}"
+                );
+            }
             let of = |names: &[&str]| names.iter().map(|n| row(n)[k]).collect::<Vec<f64>>();
             let plain = of(&OURS[..3]);
             let all = of(&OURS);
@@ -91,7 +118,26 @@ fn bad_arguments_are_refused_with_the_reason() {
         assert_eq!(o.status.code(), Some(2), "{flag} {value}: {err}");
         assert!(err.contains(flag), "{flag} {value}: {err}");
     }
-    let o = bspc(&["bench", "spd:balls:2", "--baseline", "nothing"]);
+    let o = bspc(&["bench", "spd:balls:2", "--baseline", "obvhs,nothing"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("'nothing'"), "{err}");
+    assert!(o.stdout.is_empty(), "nothing is measured before the baselines are known");
+}
+
+#[test]
+fn a_kind_without_rays_shows_no_figure() {
+    let args = ["bench", "spd:balls:2", "--size", "8", "--rays", "0", "--reps", "1", "--threads", "1"];
+    let o = bspc(&args);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains(" 0 random"), "{out}");
+    // The random column (the last) of every structure and ratio row.
+    let rows = out.lines().skip_while(|l| !l.starts_with("structure")).skip(1).take_while(|l| !l.is_empty());
+    for row in rows.filter(|l| !l.starts_with("building")) {
+        let figures: Vec<&str> = row.split('(').next().unwrap().split_whitespace().collect();
+        assert_eq!(figures.last(), Some(&"-"), "{row}");
+    }
+    let json = bspc(&[&args[..], &["--json"]].concat());
+    let json = String::from_utf8_lossy(&json.stdout);
+    assert!(json.contains("\"random\":null") && !json.contains("\"random\":0."), "{json}");
 }
