@@ -33,7 +33,7 @@ pub struct Args {
     #[arg(long, default_value_t = 3, value_parser = at_least_one)]
     reps: usize,
     /// Eye rays through the pixel corners of a SIZE × SIZE image.
-    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=ropebsp::render::MAX_SIZE as i64))]
     size: u32,
     /// Random rays.
     #[arg(long, default_value_t = 100_000)]

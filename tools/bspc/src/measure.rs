@@ -43,10 +43,10 @@ pub struct Args {
     #[arg(long)]
     json: bool,
     /// Render N × N pixels from (N + 1)² eye rays (the paper: 512).
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=ropebsp::render::MAX_SIZE as i64))]
     size: u32,
     /// Levels of the ray tree, the eye ray being level 1.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=ropebsp::render::MAX_DEPTH as i64))]
     depth: u32,
     /// Rounds of casting every method's rays again in alternation; TTR is the
     /// fastest of each method's.

@@ -25,10 +25,10 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "rope-trees")]
     method: Method,
     /// An N × N image from (N + 1)² eye rays through the pixel corners.
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=ropebsp::render::MAX_SIZE as i64))]
     size: u32,
     /// Levels of the ray tree, the eye ray being level 1.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=ropebsp::render::MAX_DEPTH as i64))]
     depth: u32,
     /// Write a false-colour picture of traversal steps or intersection tests per
     /// pixel (the mean over its four corner rays' whole ray trees) instead.

@@ -1,0 +1,32 @@
+//! Counts and sizes out of range are refused as usage errors, naming the flag,
+//! before anything is built or written.
+
+use std::process::Command;
+
+#[test]
+fn counts_and_sizes_out_of_range_are_refused_before_any_work() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bspc-arguments");
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("never.png");
+    let png = png.to_str().unwrap();
+    let cases: [&[&str]; 9] = [
+        &["render", "spd:balls:2", "-o", png, "--size", "0"],
+        &["render", "spd:balls:2", "-o", png, "--size", "16385"],
+        &["render", "spd:balls:2", "-o", png, "--depth", "0"],
+        &["render", "spd:balls:2", "-o", png, "--depth", "17"],
+        &["measure", "spd:balls:2", "--size", "0"],
+        &["measure", "spd:balls:2", "--depth", "0"],
+        &["measure", "spd:balls:2", "--reps", "0"],
+        &["build", "spd:balls:2", "-o", png, "--threads", "0"],
+        &["bench", "spd:balls:2", "--size", "16385"],
+    ];
+    for args in cases {
+        let o = Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs");
+        let err = String::from_utf8_lossy(&o.stderr);
+        let flag = args[args.len() - 2];
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(flag), "{args:?}: {err}");
+        assert!(o.stdout.is_empty(), "{args:?} did work: {}", String::from_utf8_lossy(&o.stdout));
+        assert!(!std::path::Path::new(png).exists(), "{args:?} wrote {png}");
+    }
+}
