@@ -11,7 +11,7 @@ pub const ALIGN: usize = 64;
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct Block([u8; ALIGN]);
 
-/// An array of plain-old-data `T`, written once where it is built, whose first
+/// An array of plain-old-data `T`, written where it is built, whose first
 /// element is 64-byte aligned, so that an array never straddles more cache lines
 /// than it must.
 #[derive(Clone)]
@@ -34,7 +34,7 @@ impl<T: Pod> AlignedVec<T> {
         AlignedVec { blocks, len, _t: PhantomData }
     }
 
-    /// The elements, to fill.
+    /// The elements, to fill or rewrite in place.
     pub(crate) fn as_mut_slice(&mut self) -> &mut [T] {
         let bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut self.blocks);
         bytemuck::cast_slice_mut(&mut bytes[..self.len * size_of::<T>()])

@@ -28,7 +28,8 @@ packed! {
     /// (the half below the plane) is the next node in the array; `bits >> 2` is the
     /// index of its second child (the half above). A leaf has `bits & 3 == 3` and
     /// `bits >> 2` is its leaf index (into [`Leaf`], the ropes and the leaf boxes);
-    /// its `split` is zero.
+    /// its `split` is zero. In a tree without ropes whose leaves are inline
+    /// ([`Node::inline_leaf`]) a leaf holds its references' range itself instead.
     pub struct Node {
         /// The splitting plane's coordinate on `axis` (interior nodes).
         pub split: f32,
@@ -51,6 +52,21 @@ impl Node {
     pub fn leaf(leaf: u32) -> Node {
         debug_assert!(leaf <= MAX_NODE_INDEX);
         Node { split: 0.0, bits: (leaf << 2) | LEAF_TAG }
+    }
+
+    /// A leaf that holds its range of the reference array itself, `first ..
+    /// first + count`: `first` in `bits >> 2`, `count` in the bits of `split`. The
+    /// leaves of a tree without ropes, which needs no leaf records.
+    pub fn inline_leaf(first: u32, count: u32) -> Node {
+        debug_assert!(first <= MAX_NODE_INDEX);
+        Node { split: f32::from_bits(count), bits: (first << 2) | LEAF_TAG }
+    }
+
+    /// The reference count of an inline leaf ([`Node::inline_leaf`]); its first
+    /// reference is [`Node::index`].
+    #[inline(always)]
+    pub fn inline_count(self) -> u32 {
+        self.split.to_bits()
     }
 
     /// Is this node a leaf?

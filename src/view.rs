@@ -29,7 +29,8 @@ pub struct BspView<'a> {
     pub bounds: Aabb,
     /// BSP nodes, root first.
     pub nodes: &'a [Node],
-    /// Leaf records, by leaf index.
+    /// Leaf records, by leaf index; empty where the leaves are inline (a tree
+    /// without ropes: [`Node::inline_leaf`]).
     pub leaves: &'a [Leaf],
     /// Primitive references of all leaves.
     pub refs: &'a [u32],
@@ -51,6 +52,25 @@ impl<'a> BspView<'a> {
     pub fn leaf_refs(&self, leaf: u32) -> &'a [u32] {
         let l = self.leaves[leaf as usize];
         &self.refs[l.first as usize..][..l.count as usize]
+    }
+
+    /// The primitive references of the leaf node `leaf`, inline or by its record.
+    #[inline(always)]
+    pub fn node_refs(&self, leaf: Node) -> &'a [u32] {
+        if self.leaves.is_empty() {
+            &self.refs[leaf.index() as usize..][..leaf.inline_count() as usize]
+        } else {
+            self.leaf_refs(leaf.index())
+        }
+    }
+
+    /// The number of leaves.
+    pub fn leaf_count(&self) -> usize {
+        if self.leaves.is_empty() {
+            self.nodes.iter().filter(|n| n.is_leaf()).count()
+        } else {
+            self.leaves.len()
+        }
     }
 
     /// The bytes of each array, by name (the primitives not counted).

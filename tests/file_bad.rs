@@ -191,11 +191,15 @@ fn header_errors() {
     let mut b = bytes.clone();
     b[16..20].copy_from_slice(&1u32.to_le_bytes());
     assert!(open(&b).is_ok(), "an unknown optional flag is ignored");
-    b[16..20].copy_from_slice(&(1u32 << 17).to_le_bytes());
+    b[16..20].copy_from_slice(&(1u32 << 18).to_le_bytes());
     assert!(matches!(open(&b), Err(FileError::Flags { .. })));
-    // The one required flag this reader knows: rope trees that share subtrees.
+    // The required flags this reader knows: rope trees that share subtrees, and
+    // inline leaves, which a tree with ropes and leaf records cannot have.
     b[16..20].copy_from_slice(&file::FLAG_SHARED_SUBTREES.to_le_bytes());
     assert!(open(&b).is_ok(), "a known required flag is read");
+    b[16..20].copy_from_slice(&file::FLAG_INLINE_LEAVES.to_le_bytes());
+    let e = open(&b).err().expect("refused").to_string();
+    assert!(e.contains("leaves section (kind 3)") && e.contains("but the leaves are inline"), "{e}");
 }
 
 #[test]
@@ -468,6 +472,56 @@ fn writer_refuses_what_open_would() {
     ));
 }
 
+/// The tetrahedron's tree without ropes, as written: format 1.4, its leaves inline.
+fn bare() -> Vec<u8> {
+    let (mut bsp, scene) = tetra();
+    add_ropes(&mut bsp, RopeMode::None);
+    file::to_bytes(&Contents::of_tree(
+        &scene,
+        &bsp,
+        &BuildRecord::sah(&Default::default(), scene.len(), "test"),
+    ))
+    .unwrap()
+}
+
+#[test]
+fn inline_leaves_are_checked_like_leaf_records() {
+    let bytes = bare();
+    let f = open(&bytes).unwrap();
+    let (header, tree) = (f.header(), f.tree().unwrap());
+    assert_eq!((header.minor, header.flags & file::FLAG_INLINE_LEAVES), (4, file::FLAG_INLINE_LEAVES));
+    assert!(tree.leaves.is_empty() && f.sections().all(|e| e.kind != SectionKind::LEAVES.0));
+    assert!(exercise(&bytes, &random_rays(&tetra().1.bounds(), 200, 7)));
+    let refs = tree.refs.len() as u32;
+    let leaf = tree.nodes.iter().position(|n| n.is_leaf() && n.inline_count() > 0).unwrap();
+    let count = tree.nodes[leaf].inline_count();
+    // A range past the references: by its count, or by its first reference.
+    let mut b = bytes.clone();
+    set_u32(&mut b, SectionKind::NODES, leaf, 8, 0, refs + 1);
+    assert!(matches!(
+        open(&b),
+        Err(FileError::BadIndex { section: Section::Data(SectionKind::NODES), index, value, limit })
+            if index == leaf as u64 && value > limit - 1 && limit == refs as u64 + 1
+    ));
+    let mut b = bytes.clone();
+    set_u32(&mut b, SectionKind::NODES, leaf, 8, 4, ((refs - count + 1) << 2) | 3);
+    assert!(matches!(open(&b), Err(FileError::BadIndex { section: Section::Data(SectionKind::NODES), .. })));
+    // Without the flag, the ranges are leaf indices, and there are no leaf records.
+    let mut b = bytes.clone();
+    let flags = header.flags & !file::FLAG_INLINE_LEAVES;
+    b[16..20].copy_from_slice(&flags.to_le_bytes());
+    assert!(matches!(open(&b), Err(FileError::BadIndex { section: Section::Data(SectionKind::NODES), .. })));
+    // The flag on a file with ropes, or with no tree.
+    let mut b = bytes.clone();
+    set_u32(&mut b, SectionKind::TREE, 0, 40, 24, 1);
+    let e = open(&b).err().expect("refused").to_string();
+    assert!(e.contains("inline leaves, but rope mode Ropes"), "{e}");
+    let mut b = valid_grid();
+    b[16..20].copy_from_slice(&file::FLAG_INLINE_LEAVES.to_le_bytes());
+    let e = open(&b).err().expect("refused").to_string();
+    assert!(e.contains("inline leaves, but no tree"), "{e}");
+}
+
 /// Opens `bytes`; if they are accepted, runs every traversal of the tree and of
 /// the grid, the statistics and `verify` on them, none of which may panic.
 fn exercise(bytes: &[u8], rays: &[ropebsp::geom::Ray]) -> bool {
@@ -486,13 +540,14 @@ fn random_mutations_never_panic() {
     let files = [
         valid(),
         file::to_bytes(&Contents::of_tree(&scene, &plain, &rec)).unwrap(),
+        bare(),
         golden(),
         valid_grid(),
         tree_and_grid(),
         golden_grid(),
     ];
     let mut rng = Rng::new(2024);
-    let (mut accepted, mut tries) = ([0; 6], 0);
+    let (mut accepted, mut tries) = ([0; 7], 0);
     for i in 0..3000 {
         let mut b = files[i % files.len()].clone();
         match rng.next_u64() % 4 {

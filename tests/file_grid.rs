@@ -215,8 +215,10 @@ fn a_file_with_neither_is_refused() {
 fn a_1_0_build_record_has_no_grid_fields() {
     // A 1.0 writer could fill all 32 bytes of the tool name; bytes 48..64 are the
     // grid fields of 1.1 and must not read as a grid in a 1.0 file.
+    // A tree with plain ropes uses nothing after 1.0 (a bare one's leaves are inline).
     let scene = spd::generate("tetra", 2).unwrap();
-    let bsp = sah::build(&scene.view(), &Default::default());
+    let mut bsp = sah::build(&scene.view(), &Default::default());
+    add_ropes(&mut bsp, RopeMode::Ropes);
     let rec = BuildRecord::sah(&Default::default(), scene.len(), "test");
     let mut bytes = file::to_bytes(&Contents::of_tree(&scene, &bsp, &rec)).unwrap();
     let f = BspFile::from_bytes(&bytes).unwrap();

@@ -133,8 +133,11 @@ fn compare(scene: &Scene) -> Vec<(usize, usize)> {
             };
             naive.build(g.bounds_all(), prims.clone(), 0);
             let what = format!("{} {termination:?}, perfect splits {perfect_splits}", scene.name);
-            assert_eq!(&fast.nodes[..], &naive.nodes[..], "{what}: nodes");
-            assert_eq!(&fast.leaves[..], &naive.leaves[..], "{what}: leaves");
+            // The naive builder keeps leaf records; the fast one's are inline.
+            let mut indexed = fast.clone();
+            indexed.index_leaves();
+            assert_eq!(&indexed.nodes[..], &naive.nodes[..], "{what}: nodes");
+            assert_eq!(&indexed.leaves[..], &naive.leaves[..], "{what}: leaves");
             assert_eq!(&fast.refs[..], &naive.refs[..], "{what}: references");
             let s = TreeStats::of(&fast, g.len(), &opts.cost);
             assert!(s.sah_cost > 0.0 && s.sah_cost < opts.cost.leaf(g.len()) as f64);

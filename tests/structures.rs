@@ -50,7 +50,12 @@ fn agree(scene: &Scene, size: u32, random: usize) {
     let mut bc = b.clone();
     let removed = clean_bsp(&mut bc, &g);
     assert_eq!(bc.refs.len() + removed, b.refs.len());
-    assert_eq!(bc.nodes[..], b.nodes[..], "cleaning keeps the shape");
+    let indexed = |t: &ropebsp::build::Bsp| {
+        let mut t = t.clone();
+        t.index_leaves();
+        t.nodes
+    };
+    assert_eq!(indexed(&bc)[..], indexed(&b)[..], "cleaning keeps the shape");
     check_tree(scene, &work, "BC", &bc);
     // Cleaning after the ropes keeps them valid.
     let mut cc = roped(&b, RopeMode::Trees);

@@ -14,6 +14,7 @@ use rayon::prelude::*;
 /// Removes from every leaf of `bsp` the primitives that do not meet its cell;
 /// returns the number of references removed. Ropes stay valid.
 pub fn clean_bsp(bsp: &mut Bsp, geometry: &GeometryView<'_>) -> usize {
+    bsp.index_leaves();
     let mut cells = vec![Aabb::EMPTY; bsp.leaves.len()];
     let mut todo = vec![(0u32, Aabb::from(bsp.bounds))];
     while let Some((i, cell)) = todo.pop() {
@@ -49,6 +50,7 @@ pub fn clean_bsp(bsp: &mut Bsp, geometry: &GeometryView<'_>) -> usize {
         .collect();
     bsp.leaves = leaves.into();
     bsp.refs = refs.into();
+    bsp.inline_leaves();
     before - bsp.refs.len()
 }
 

@@ -108,7 +108,7 @@ mod tests {
     fn flat_and_empty_scenes() {
         let empty = SceneBuilder::default().finish("empty");
         let bsp = build(&empty.view(), &MedianOptions::default());
-        assert_eq!((bsp.nodes.len(), bsp.leaves.len(), bsp.refs.len()), (1, 1, 0));
+        assert_eq!((bsp.nodes.len(), bsp.leaf_count(), bsp.refs.len()), (1, 1, 0));
         let mut b = SceneBuilder::default();
         for i in 0..10 {
             let x = i as f32;

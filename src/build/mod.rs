@@ -13,7 +13,7 @@ mod tree;
 
 use crate::aligned::AlignedVec;
 use crate::geom::{Aabb, GeometryView};
-use crate::layout::{Leaf, Node, PackedAabb};
+use crate::layout::{Leaf, MAX_NODE_INDEX, Node, PackedAabb};
 use crate::view::{BspView, LeafRopes, RopeMode};
 
 /// The constants of the cost model, formula 3 of the paper:
@@ -125,7 +125,7 @@ pub struct Bsp {
     pub bounds: PackedAabb,
     /// BSP nodes, root first, each first child right after its parent.
     pub nodes: AlignedVec<Node>,
-    /// Leaf records.
+    /// Leaf records, or empty where the leaves are inline ([`Bsp::inline_leaves`]).
     pub leaves: AlignedVec<Leaf>,
     /// Primitive references, each leaf's sorted by primitive index.
     pub refs: AlignedVec<u32>,
@@ -148,6 +148,42 @@ impl Bsp {
     /// The bytes of all arrays.
     pub fn bytes(&self) -> usize {
         self.arrays().iter().map(|a| a.1).sum()
+    }
+
+    /// Without ropes, moves every leaf's range of references into its node
+    /// ([`Node::inline_leaf`]) and drops the leaf records, which only ropes need;
+    /// a tree with ropes, or with more references than a node can index, keeps them.
+    pub fn inline_leaves(&mut self) {
+        if self.rope_mode != RopeMode::None
+            || self.leaves.is_empty()
+            || self.refs.len() > MAX_NODE_INDEX as usize
+        {
+            return;
+        }
+        for n in self.nodes.as_mut_slice().iter_mut().filter(|n| n.is_leaf()) {
+            let l = self.leaves[n.index() as usize];
+            *n = Node::inline_leaf(l.first, l.count);
+        }
+        self.leaves = AlignedVec::new();
+    }
+
+    /// The leaf records of inline leaves ([`Bsp::inline_leaves`]), numbered in the
+    /// order of the nodes, as the builders number them.
+    pub fn index_leaves(&mut self) {
+        if !self.leaves.is_empty() || self.nodes.is_empty() {
+            return;
+        }
+        let mut leaves = Vec::new();
+        for n in self.nodes.as_mut_slice().iter_mut().filter(|n| n.is_leaf()) {
+            leaves.push(Leaf { first: n.index(), count: n.inline_count() });
+            *n = Node::leaf(leaves.len() as u32 - 1);
+        }
+        self.leaves = leaves.into();
+    }
+
+    /// The number of leaves.
+    pub fn leaf_count(&self) -> usize {
+        self.view(GeometryView::default()).leaf_count()
     }
 
     /// The view that traversal reads, over `geometry` (the primitives it was built on).

@@ -25,8 +25,10 @@ use crate::view::{LeafRopes, RopeMode};
 const NO_NODE: u32 = u32::MAX;
 
 /// Adds ropes (`RopeMode::Ropes`) or rope trees (`RopeMode::Trees`) to `bsp`, with
-/// the cell box of every leaf; `RopeMode::None` removes them.
+/// the cell box of every leaf and the leaf records they index; `RopeMode::None`
+/// removes them, and the leaves go inline.
 pub fn add_ropes(bsp: &mut Bsp, mode: RopeMode) {
+    bsp.index_leaves();
     let nodes: &[Node] = &bsp.nodes;
     let mut ropes = vec![[NO_NODE; 6]; bsp.leaves.len()];
     let mut boxes = vec![PackedAabb::default(); bsp.leaves.len()];
@@ -58,6 +60,7 @@ pub fn add_ropes(bsp: &mut Bsp, mode: RopeMode) {
     bsp.ropes = if keep { leaf_ropes.into() } else { Default::default() };
     bsp.leaf_boxes = if keep { boxes.into() } else { Default::default() };
     bsp.rope_mode = mode;
+    bsp.inline_leaves();
 }
 
 /// The face `f` of `cell` as a flat box.

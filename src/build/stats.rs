@@ -55,7 +55,7 @@ impl TreeStats {
             s.depth = s.depth.max(depth);
             let weight = if area > 0.0 { cell.surface_area() as f64 / area } else { 1.0 };
             if n.is_leaf() {
-                let count = bsp.leaves[n.index() as usize].count as usize;
+                let count = bsp.node_refs(n).len();
                 s.leaves += 1;
                 s.sah_cost += weight * cost.leaf(count) as f64;
                 if count == 0 {

@@ -22,17 +22,20 @@ pub(crate) struct Layout {
 }
 
 impl Layout {
-    /// The packed tree of `tree`, whose root cell is `bounds`.
+    /// The packed tree of `tree`, whose root cell is `bounds`, its leaves inline
+    /// ([`Bsp::inline_leaves`]).
     pub(crate) fn bsp(tree: Tree, bounds: Aabb) -> Bsp {
         let mut out = Layout::default();
         out.lay(tree);
-        Bsp {
+        let mut bsp = Bsp {
             bounds: if bounds.is_empty() { PackedAabb::default() } else { bounds.into() },
             nodes: out.nodes.into(),
             leaves: out.leaves.into(),
             refs: out.refs.into(),
             ..Bsp::default()
-        }
+        };
+        bsp.inline_leaves();
+        bsp
     }
 
     fn lay(&mut self, tree: Tree) {

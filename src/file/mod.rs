@@ -26,9 +26,10 @@ pub const MAGIC: [u8; 8] = *b"ROPEBSP\0";
 pub const VERSION_MAJOR: u16 = 1;
 /// The newest minor version this crate writes: 1.1 adds the uniform grid, 1.2 rope
 /// trees that share subtrees ([`FLAG_SHARED_SUBTREES`]), 1.3 the optional flag
-/// [`FLAG_CLEANED`]. A file is written with the oldest minor version that holds
-/// what it uses: one that uses none of these is a 1.0 file, byte for byte.
-pub const VERSION_MINOR: u16 = 3;
+/// [`FLAG_CLEANED`], 1.4 inline leaves ([`FLAG_INLINE_LEAVES`]). A file is
+/// written with the oldest minor version that holds what it uses: one that uses
+/// none of these is a 1.0 file, byte for byte.
+pub const VERSION_MINOR: u16 = 4;
 /// The endianness mark, `0x0102_0304`: the bytes `04 03 02 01` in a little-endian file.
 pub const ENDIAN_MARK: u32 = 0x0102_0304;
 /// The header flags a reader must understand (the high 16 bits).
@@ -41,8 +42,12 @@ pub const FLAG_SHARED_SUBTREES: u32 = 1 << 16;
 /// leaf's or grid cell's references cut to the primitives that meet its cell.
 /// It says how the file was built and changes nothing a reader does.
 pub const FLAG_CLEANED: u32 = 1;
+/// The required flag of 1.4: the tree has no ropes and no leaf records, its leaf
+/// nodes holding their ranges of references ([`crate::layout::Node::inline_leaf`]).
+/// A reader before 1.4 would take those ranges for leaf indices.
+pub const FLAG_INLINE_LEAVES: u32 = 1 << 17;
 /// The required flags this reader knows.
-pub const KNOWN_REQUIRED_FLAGS: u32 = FLAG_SHARED_SUBTREES;
+pub const KNOWN_REQUIRED_FLAGS: u32 = FLAG_SHARED_SUBTREES | FLAG_INLINE_LEAVES;
 /// The size of the header, where the section table starts.
 pub const HEADER_LEN: usize = 64;
 /// The size of one section-table entry.

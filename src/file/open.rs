@@ -2,8 +2,8 @@
 //! checks"), then hand out views over the mapped bytes with no copy.
 
 use super::{
-    ENDIAN_MARK, ENTRY_LEN, FileError, HEADER_LEN, KNOWN_REQUIRED_FLAGS, MAGIC, REQUIRED_FLAGS, Section,
-    SectionKind, VERSION_MAJOR,
+    ENDIAN_MARK, ENTRY_LEN, FLAG_INLINE_LEAVES, FileError, HEADER_LEN, KNOWN_REQUIRED_FLAGS, MAGIC,
+    REQUIRED_FLAGS, Section, SectionKind, VERSION_MAJOR,
 };
 use crate::aligned::{ALIGN, AlignedVec};
 use crate::build::MAX_DEPTH;
@@ -259,6 +259,7 @@ impl BspFile {
     fn parts(&self) -> Parts<'_> {
         Parts {
             tree: self.tree,
+            inline_leaves: self.header.flags & FLAG_INLINE_LEAVES != 0,
             nodes: self.slice(SectionKind::NODES),
             leaves: self.slice(SectionKind::LEAVES),
             refs: self.slice(SectionKind::REFS),
@@ -367,6 +368,9 @@ fn read_table(bytes: &[u8]) -> Result<(FileHeader, Ranges), FileError> {
 /// The arrays that [`check`] checks: of a file, or of what is about to be written.
 pub(super) struct Parts<'a> {
     pub tree: TreeRecord,
+    /// The header flag [`FLAG_INLINE_LEAVES`]: the tree's leaves hold their
+    /// ranges of references, and there are no leaf records.
+    pub inline_leaves: bool,
     pub nodes: &'a [Node],
     pub leaves: &'a [Leaf],
     pub refs: &'a [u32],
@@ -429,11 +433,27 @@ pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
         return Err(FileError::NoStructure);
     }
     let leaves = p.leaves.len() as u64;
+    if p.inline_leaves {
+        let fault = if !tree {
+            Some((Section::Header, 16, "inline leaves, but no tree".to_string()))
+        } else if leaves > 0 {
+            Some((data(SectionKind::LEAVES), 0, format!("{leaves} leaf records, but the leaves are inline")))
+        } else if mode != RopeMode::None {
+            Some((data(SectionKind::TREE), 0, format!("inline leaves, but rope mode {mode:?}")))
+        } else {
+            None
+        };
+        if let Some((section, offset, message)) = fault {
+            return Err(FileError::value(section, offset, message));
+        }
+    }
+    let bsp_leaves =
+        if p.inline_leaves { Leaves::Inline { refs: p.refs.len() as u64 } } else { Leaves::Records(leaves) };
     // The rope-tree nodes (often the largest array), the BSP nodes and the other
     // arrays are checked in parallel; errors are reported in the order below.
     let (rope_nodes, (nodes, rest)) = rayon::join(
         || check_forest(p.rope_nodes, leaves),
-        || rayon::join(|| check_nodes(p.nodes, leaves), || check_arrays(p, mode, leaves)),
+        || rayon::join(|| check_nodes(p.nodes, bsp_leaves), || check_arrays(p, mode, leaves)),
     );
     nodes?;
     let prims = rest?;
@@ -459,7 +479,9 @@ fn check_forest(nodes: &[Node], leaves: u64) -> Result<(), FileError> {
     let Some(i) = first_where(nodes, move |next, node| !node_ok_lane(next, node, n, leaves32)) else {
         return Ok(());
     };
-    Err(node_fault(SectionKind::ROPE_NODES, i, &nodes[i], nodes.len() as u64, leaves).expect("a bad node"))
+    let fault =
+        node_fault(SectionKind::ROPE_NODES, i, &nodes[i], nodes.len() as u64, Leaves::Records(leaves));
+    Err(fault.expect("a bad node"))
 }
 
 /// The checks of [`check`] besides the node arrays: leaves, references, polygons,
@@ -621,16 +643,17 @@ fn check_grid(
 /// Checks the BSP nodes (`format/SPEC.md`, "Nodes") as [`check_tree`] does, the
 /// two subtrees of a large tree in parallel; after a failure, once more in one
 /// pass, for the first error in order.
-fn check_nodes(nodes: &[Node], leaves: u64) -> Result<(), FileError> {
+fn check_nodes(nodes: &[Node], leaves: Leaves) -> Result<(), FileError> {
     const PARALLEL_ABOVE: usize = 1 << 15;
-    fn valid(nodes: &[Node], range: Range<usize>, depth: usize, leaves: u64) -> bool {
+    fn valid(nodes: &[Node], range: Range<usize>, depth: usize, leaves: Leaves) -> bool {
         let (root, end) = (range.start, range.end);
         let node = &nodes[root];
         let above = node.index() as usize;
+        // `node_ok` of an interior node, whatever its leaves point into.
         if end - root < PARALLEL_ABOVE
             || node.is_leaf()
             || depth >= MAX_DEPTH
-            || !node_ok(root, node, end as u64, leaves)
+            || !node_ok(root, node, end as u64, 0)
         {
             return check_tree(nodes, range, depth, leaves).is_ok();
         }
@@ -652,7 +675,12 @@ fn check_nodes(nodes: &[Node], leaves: u64) -> Result<(), FileError> {
 /// at `depth`: every node as [`node_fault`] checks it (indices below the range's
 /// end); every interior node's second child right after its first child's
 /// subtree; depth at most [`MAX_DEPTH`], the stack traversal's stack.
-fn check_tree(nodes: &[Node], range: Range<usize>, mut depth: usize, leaves: u64) -> Result<(), FileError> {
+fn check_tree(
+    nodes: &[Node],
+    range: Range<usize>,
+    mut depth: usize,
+    leaves: Leaves,
+) -> Result<(), FileError> {
     let kind = SectionKind::NODES;
     let n = range.end as u64;
     // The second children still to come, with their parent and depth; one entry per
@@ -662,7 +690,7 @@ fn check_tree(nodes: &[Node], range: Range<usize>, mut depth: usize, leaves: u64
     for (i, node) in range.clone().zip(&nodes[range]) {
         let fault = || Err(node_fault(kind, i, node, n, leaves).expect("a bad node"));
         if node.is_leaf() {
-            if node.index() as u64 >= leaves {
+            if !leaves.holds(node) {
                 return fault();
             }
             if top == 0 {
@@ -727,12 +755,36 @@ fn lane(v: u64) -> u32 {
     v.min(u32::MAX as u64) as u32
 }
 
-/// The error [`node_ok`] finds in node `i` of a `kind` array, if any.
-fn node_fault(kind: SectionKind, i: usize, node: &Node, n: u64, leaves: u64) -> Option<FileError> {
+/// What the leaf nodes of a node array point into.
+#[derive(Clone, Copy, Debug)]
+enum Leaves {
+    /// Leaf records, this many.
+    Records(u64),
+    /// The reference array, of this length: inline leaves hold a range of it.
+    Inline { refs: u64 },
+}
+
+impl Leaves {
+    /// Does the leaf node `leaf` point into them?
+    fn holds(self, leaf: &Node) -> bool {
+        match self {
+            Leaves::Records(n) => (leaf.index() as u64) < n,
+            Leaves::Inline { refs } => leaf.index() as u64 + leaf.inline_count() as u64 <= refs,
+        }
+    }
+}
+
+/// The error [`node_ok`] finds in node `i` of a `kind` array, if any, its leaves
+/// pointing into `leaves`.
+fn node_fault(kind: SectionKind, i: usize, node: &Node, n: u64, leaves: Leaves) -> Option<FileError> {
     let index = node.index() as u64;
     let value = |message: String| Some(FileError::value(Section::Data(kind), i as u64, message));
     if node.is_leaf() {
-        (index >= leaves).then(|| bad_index(kind, i, index, leaves))
+        match leaves {
+            _ if leaves.holds(node) => None,
+            Leaves::Records(count) => Some(bad_index(kind, i, index, count)),
+            Leaves::Inline { refs } => Some(bad_index(kind, i, index + node.inline_count() as u64, refs + 1)),
+        }
     } else if index >= n {
         Some(bad_index(kind, i, index, n))
     } else if index <= i as u64 + 1 {

@@ -3,8 +3,8 @@
 
 use super::open::{Parts, check, header_crc};
 use super::{
-    ENDIAN_MARK, ENTRY_LEN, FLAG_CLEANED, FLAG_SHARED_SUBTREES, FileError, HEADER_LEN, MAGIC, SectionKind,
-    VERSION_MAJOR, VERSION_MINOR,
+    ENDIAN_MARK, ENTRY_LEN, FLAG_CLEANED, FLAG_INLINE_LEAVES, FLAG_SHARED_SUBTREES, FileError, HEADER_LEN,
+    MAGIC, SectionKind, VERSION_MAJOR, VERSION_MINOR,
 };
 use crate::aligned::ALIGN;
 use crate::build::{Bsp, grid::Grid};
@@ -139,8 +139,10 @@ impl<'a> Plan<'a> {
         let (cell_start, cell_refs) = c.grid.map_or((&[][..], &[][..]), |g| (&g.cell_start[..], &g.refs[..]));
         let g = &scene.geometry;
         let camera = scene.camera.as_slice();
+        let inline = !nodes.is_empty() && leaves.is_empty();
         check(&Parts {
             tree: *tree,
+            inline_leaves: inline,
             nodes,
             leaves,
             refs,
@@ -198,16 +200,19 @@ impl<'a> Plan<'a> {
         }
         let end =
             table.last().map_or(HEADER_LEN + present.len() * ENTRY_LEN, |e| (e.offset + e.length) as usize);
-        // The cleaned-up flag is 1.3; rope-tree nodes share subtrees (1.2); a grid
-        // is 1.1; a file with none of these uses nothing after 1.0, and is a 1.0 file.
+        // Inline leaves are 1.4; the cleaned-up flag 1.3; rope-tree nodes share
+        // subtrees (1.2); a grid is 1.1; a file with none of these uses nothing
+        // after 1.0, and is a 1.0 file.
         let shared = c.tree.is_some_and(|t| !t.rope_nodes.is_empty());
-        let minor = [(c.cleaned, VERSION_MINOR), (shared, 2), (c.grid.is_some(), 1)];
+        let minor = [(inline, VERSION_MINOR), (c.cleaned, 3), (shared, 2), (c.grid.is_some(), 1)];
         let mut header = FileHeader {
             magic: MAGIC,
             major: VERSION_MAJOR,
             minor: minor.iter().find(|m| m.0).map_or(0, |m| m.1),
             endian: ENDIAN_MARK,
-            flags: if shared { FLAG_SHARED_SUBTREES } else { 0 } | if c.cleaned { FLAG_CLEANED } else { 0 },
+            flags: if shared { FLAG_SHARED_SUBTREES } else { 0 }
+                | if inline { FLAG_INLINE_LEAVES } else { 0 }
+                | if c.cleaned { FLAG_CLEANED } else { 0 },
             section_count: table.len() as u32,
             file_length: end as u64,
             header_crc: 0,

@@ -1,9 +1,10 @@
 //! The recursive front-to-back traversal (Jansen; Havran's TA_B^rec), in the
 //! iterative form with a stack of `(node, t_min, t_max)`.
 
-use super::{Counters, Mailbox, NoMailbox, leaf_closest, near_enough, prims_any};
+use super::{Counters, Mailbox, NoMailbox, near_enough, prims_any, prims_closest};
 use crate::build::MAX_DEPTH;
 use crate::geom::{Hit, Ray};
+use crate::layout::Node;
 use crate::view::BspView;
 use std::mem::MaybeUninit;
 
@@ -22,7 +23,7 @@ pub fn closest_in<C: Counters, M: Mailbox>(
     mb.begin();
     let mut best: Option<Hit> = None;
     walk(bsp, ray, c, |leaf, c| {
-        best = leaf_closest(bsp, leaf, ray, best, mb, c);
+        best = prims_closest(&bsp.geometry, bsp.node_refs(leaf), ray, best, mb, c);
         best.map_or(f32::INFINITY, |h| h.t)
     });
     best
@@ -38,18 +39,18 @@ pub fn occluded_in<C: Counters, M: Mailbox>(bsp: &BspView<'_>, ray: &Ray, mb: &m
     mb.begin();
     let mut hit = false;
     walk(bsp, ray, c, |leaf, c| {
-        hit = prims_any(&bsp.geometry, bsp.leaf_refs(leaf), ray, mb, c);
+        hit = prims_any(&bsp.geometry, bsp.node_refs(leaf), ray, mb, c);
         if hit { f32::NEG_INFINITY } else { f32::INFINITY }
     });
     hit
 }
 
-/// Visits the leaves the ray pierces, front to back, calling `visit(leaf)`, which
+/// Visits the leaves the ray pierces, front to back, calling `visit(leaf node)`, which
 /// returns the parameter of the best hit so far (−∞ to stop at once); a subtree
 /// the ray enters clearly after it is skipped. A ray lying in a splitting plane
 /// belongs to the cells on both sides, and visits both over the same interval.
 #[inline(always)]
-fn walk<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C, mut visit: impl FnMut(u32, &mut C) -> f32) {
+fn walk<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C, mut visit: impl FnMut(Node, &mut C) -> f32) {
     let Some((mut t0, mut t1)) = bsp.bounds.clip(ray) else { return };
     // Arrays, not `Vec3`: indexing a `Vec3` by a run-time axis is a jump table.
     let (origin, dir, inv_dir) = (ray.origin.to_array(), ray.dir.to_array(), ray.inv_dir.to_array());
@@ -61,7 +62,7 @@ fn walk<C: Counters>(bsp: &BspView<'_>, ray: &Ray, c: &mut C, mut visit: impl Fn
         let n = bsp.nodes[node as usize];
         if n.is_leaf() {
             c.leaf_visited();
-            let best = visit(n.index(), c);
+            let best = visit(n, c);
             loop {
                 if top == 0 {
                     return;

@@ -76,7 +76,7 @@ pub fn run(a: Args) -> Outcome {
     let g = scene.view();
     let mut failed = false;
     if let Some(v) = file.as_ref().and_then(|f| f.tree()) {
-        println!("tree (file): {} nodes, {} leaves, {:?} ropes", v.nodes.len(), v.leaves.len(), v.rope_mode);
+        println!("tree (file): {} nodes, {} leaves, {:?} ropes", v.nodes.len(), v.leaf_count(), v.rope_mode);
         print_header();
         let mut tracers: Vec<Box<dyn Tracer + '_>> = vec![Box::new(StackTracer(v))];
         if v.rope_mode != RopeMode::None {
@@ -111,7 +111,7 @@ pub fn run(a: Args) -> Outcome {
         println!(
             "tree ({termination:?}): {} nodes, {} leaves, built in {:.1} ms",
             base.nodes.len(),
-            base.leaves.len(),
+            base.leaf_count(),
             built.as_secs_f64() * 1e3
         );
         print_header();

@@ -84,7 +84,7 @@ pub fn run(a: Args) -> Outcome {
         Method::Stack => Box::new(StackTracer(bsp.view(g))),
         _ => Box::new(RopeTracer(bsp.view(g))),
     };
-    println!("tree: {} nodes, {} leaves, built in {:.1} ms", bsp.nodes.len(), bsp.leaves.len(), built * 1e3);
+    println!("tree: {} nodes, {} leaves, built in {:.1} ms", bsp.nodes.len(), bsp.leaf_count(), built * 1e3);
     let opts = RenderOptions { size: a.size, depth: a.depth, count: a.heatmap.is_some(), record: false };
     let pb = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new(u64::from(a.size) + 1) };
     pb.set_style(
