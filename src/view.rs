@@ -47,7 +47,14 @@ pub struct BspView<'a> {
 }
 
 impl<'a> BspView<'a> {
-    /// The primitive references of leaf `leaf`.
+    /// Are the leaves inline ([`Node::inline_leaf`]): a tree with no leaf records?
+    #[inline(always)]
+    pub fn leaves_inline(&self) -> bool {
+        self.leaves.is_empty() && !self.nodes.is_empty()
+    }
+
+    /// The primitive references of leaf `leaf`, by its record: of a tree with
+    /// leaf records (one with ropes). [`BspView::node_refs`] reads either form.
     #[inline(always)]
     pub fn leaf_refs(&self, leaf: u32) -> &'a [u32] {
         let l = self.leaves[leaf as usize];
@@ -57,7 +64,7 @@ impl<'a> BspView<'a> {
     /// The primitive references of the leaf node `leaf`, inline or by its record.
     #[inline(always)]
     pub fn node_refs(&self, leaf: Node) -> &'a [u32] {
-        if self.leaves.is_empty() {
+        if self.leaves_inline() {
             &self.refs[leaf.index() as usize..][..leaf.inline_count() as usize]
         } else {
             self.leaf_refs(leaf.index())
@@ -66,7 +73,7 @@ impl<'a> BspView<'a> {
 
     /// The number of leaves.
     pub fn leaf_count(&self) -> usize {
-        if self.leaves.is_empty() {
+        if self.leaves_inline() {
             self.nodes.iter().filter(|n| n.is_leaf()).count()
         } else {
             self.leaves.len()

@@ -183,8 +183,10 @@ fn the_tree_does_not_depend_on_the_thread_count() {
         pool.install(|| sah::build(&g, &opts))
     };
     let (one, three) = (build(1), build(3));
-    assert_eq!(&one.nodes[..], &three.nodes[..]);
-    assert_eq!(&one.leaves[..], &three.leaves[..]);
+    // Bit for bit: the nodes hold the leaves' ranges (inline) too.
+    let bits =
+        |t: &ropebsp::build::Bsp| t.nodes.iter().map(|n| (n.split.to_bits(), n.bits)).collect::<Vec<_>>();
+    assert_eq!(bits(&one), bits(&three));
     assert_eq!(&one.refs[..], &three.refs[..]);
     assert_eq!(&one.refs[..], &sah::build(&g, &sah::SahOptions::default()).refs[..]);
 }

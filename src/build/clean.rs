@@ -2,7 +2,7 @@
 //! primitive in every cell its box overlaps; cleaning removes it from each cell
 //! (BSP leaf or grid cell, as a closed box) that the primitive itself does not
 //! meet, by the exact tests of [`crate::geom::overlap`]. The shape stays: only the
-//! leaf records (or cell starts) and the reference array are rebuilt, compactly.
+//! leaves' ranges (or cell starts) and the reference array are rebuilt, compactly.
 
 use super::Bsp;
 use super::grid::{Grid, cell_box};

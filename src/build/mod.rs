@@ -181,6 +181,11 @@ impl Bsp {
         self.leaves = leaves.into();
     }
 
+    /// Are the leaves inline ([`BspView::leaves_inline`])?
+    pub fn leaves_inline(&self) -> bool {
+        self.view(GeometryView::default()).leaves_inline()
+    }
+
     /// The number of leaves.
     pub fn leaf_count(&self) -> usize {
         self.view(GeometryView::default()).leaf_count()

@@ -28,11 +28,17 @@ const NO_NODE: u32 = u32::MAX;
 /// the cell box of every leaf and the leaf records they index; `RopeMode::None`
 /// removes them, and the leaves go inline.
 pub fn add_ropes(bsp: &mut Bsp, mode: RopeMode) {
+    if mode == RopeMode::None {
+        (bsp.ropes, bsp.leaf_boxes, bsp.rope_nodes) = Default::default();
+        bsp.rope_mode = mode;
+        bsp.inline_leaves();
+        return;
+    }
     bsp.index_leaves();
     let nodes: &[Node] = &bsp.nodes;
     let mut ropes = vec![[NO_NODE; 6]; bsp.leaves.len()];
     let mut boxes = vec![PackedAabb::default(); bsp.leaves.len()];
-    if mode != RopeMode::None && !nodes.is_empty() {
+    if !nodes.is_empty() {
         descend(nodes, 0, Aabb::from(bsp.bounds), [NO_NODE; 6], &mut ropes, &mut boxes);
     }
     let mut forest = Forest::default();
@@ -56,11 +62,9 @@ pub fn add_ropes(bsp: &mut Bsp, mode: RopeMode) {
     } else {
         bsp.rope_nodes = Default::default();
     }
-    let keep = mode != RopeMode::None;
-    bsp.ropes = if keep { leaf_ropes.into() } else { Default::default() };
-    bsp.leaf_boxes = if keep { boxes.into() } else { Default::default() };
+    bsp.ropes = leaf_ropes.into();
+    bsp.leaf_boxes = boxes.into();
     bsp.rope_mode = mode;
-    bsp.inline_leaves();
 }
 
 /// The face `f` of `cell` as a flat box.

@@ -774,8 +774,8 @@ impl Leaves {
     }
 }
 
-/// The error [`node_ok`] finds in node `i` of a `kind` array, if any, its leaves
-/// pointing into `leaves`.
+/// What is wrong with node `i` of a `kind` array, if anything: [`node_ok`]'s
+/// checks, its leaves pointing into `leaves`.
 fn node_fault(kind: SectionKind, i: usize, node: &Node, n: u64, leaves: Leaves) -> Option<FileError> {
     let index = node.index() as u64;
     let value = |message: String| Some(FileError::value(Section::Data(kind), i as u64, message));
@@ -861,5 +861,18 @@ mod tests {
         assert!(node_ok(1 << 20, &interior, 1 << 34, 0));
         assert!(!node_ok(u32::MAX as usize, &interior, 1 << 34, 0));
         assert!(!node_ok(MAX_NODE_INDEX as usize - 1, &interior, 1 << 34, 0));
+    }
+
+    #[test]
+    fn inline_ranges_are_summed_without_overflow() {
+        let refs = Leaves::Inline { refs: MAX_NODE_INDEX as u64 + 10 };
+        assert!(refs.holds(&Node::inline_leaf(MAX_NODE_INDEX, 10)));
+        assert!(!refs.holds(&Node::inline_leaf(MAX_NODE_INDEX, 11)));
+        assert!(!refs.holds(&Node::inline_leaf(MAX_NODE_INDEX, u32::MAX)));
+        assert!(!refs.holds(&Node::inline_leaf(1, u32::MAX)));
+        let fault = node_fault(SectionKind::NODES, 3, &Node::inline_leaf(1, u32::MAX), 8, refs);
+        let limit = MAX_NODE_INDEX as u64 + 11;
+        assert!(matches!(fault, Some(FileError::BadIndex { index: 3, value, limit: l, .. })
+            if value == 1 + u32::MAX as u64 && l == limit));
     }
 }

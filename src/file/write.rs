@@ -4,7 +4,7 @@
 use super::open::{Parts, check, header_crc};
 use super::{
     ENDIAN_MARK, ENTRY_LEN, FLAG_CLEANED, FLAG_INLINE_LEAVES, FLAG_SHARED_SUBTREES, FileError, HEADER_LEN,
-    MAGIC, SectionKind, VERSION_MAJOR, VERSION_MINOR,
+    MAGIC, SectionKind, VERSION_MAJOR,
 };
 use crate::aligned::ALIGN;
 use crate::build::{Bsp, grid::Grid};
@@ -139,7 +139,7 @@ impl<'a> Plan<'a> {
         let (cell_start, cell_refs) = c.grid.map_or((&[][..], &[][..]), |g| (&g.cell_start[..], &g.refs[..]));
         let g = &scene.geometry;
         let camera = scene.camera.as_slice();
-        let inline = !nodes.is_empty() && leaves.is_empty();
+        let inline = c.tree.is_some_and(|b| b.leaves_inline());
         check(&Parts {
             tree: *tree,
             inline_leaves: inline,
@@ -204,7 +204,7 @@ impl<'a> Plan<'a> {
         // subtrees (1.2); a grid is 1.1; a file with none of these uses nothing
         // after 1.0, and is a 1.0 file.
         let shared = c.tree.is_some_and(|t| !t.rope_nodes.is_empty());
-        let minor = [(inline, VERSION_MINOR), (c.cleaned, 3), (shared, 2), (c.grid.is_some(), 1)];
+        let minor = [(inline, 4), (c.cleaned, 3), (shared, 2), (c.grid.is_some(), 1)];
         let mut header = FileHeader {
             magic: MAGIC,
             major: VERSION_MAJOR,
