@@ -120,19 +120,22 @@ impl<'a> GeometryView<'a> {
     /// The ray parameter of the closest hit of `ray` on primitive `id`.
     #[inline(always)]
     pub fn intersect(&self, id: u32, ray: &Ray) -> Option<f32> {
-        self.intersect_through(id, ray, None)
+        self.intersect_before(id, ray, None)
     }
 
-    /// [`intersect`](Self::intersect), a polygon over the interval cut just past
-    /// `through` if given.
+    /// [`intersect`](Self::intersect), a polygon as [`hit_before`](Self::hit_before)
+    /// tests it.
     #[inline(always)]
-    fn intersect_through(&self, id: u32, ray: &Ray, through: Option<f32>) -> Option<f32> {
+    fn intersect_before(&self, id: u32, ray: &Ray, best: Option<Hit>) -> Option<f32> {
         match self.locate(id) {
             (PrimKind::Triangle, i) => intersect_triangle(&self.triangles[i], ray),
-            (PrimKind::Polygon, i) => {
-                let ray = through.map_or(*ray, |t| ray.through(t));
-                intersect_polygon(&self.polygons[i], self.polygon_vertices, &ray)
-            }
+            (PrimKind::Polygon, i) => match best {
+                Some(b) if b.prim == id => None,
+                _ => {
+                    let ray = best.map_or(*ray, |b| ray.through(b.t));
+                    intersect_polygon(&self.polygons[i], self.polygon_vertices, &ray)
+                }
+            },
             (PrimKind::Sphere, i) => intersect_sphere(&self.spheres[i], ray),
             (PrimKind::Cone, i) => intersect_cone(&self.cones[i], ray),
         }
@@ -142,11 +145,14 @@ impl<'a> GeometryView<'a> {
     /// `(t, prim)`; the answer of a closest-hit search is the same as with
     /// [`intersect`](Self::intersect). A polygon is tested over the interval cut
     /// just past `best`'s `t` (a tie is still seen), so that its test stops at the
-    /// plane when the hit lies farther, before the crossing test of its edges; the
-    /// other kinds find `t` last or nearly so, and are tested as they are.
+    /// plane when the hit lies farther, before the crossing test of its edges; and
+    /// not at all when it is `best`'s own primitive, whose hit `best` already is (a
+    /// large polygon, such as a ground, reaches into many cells, and a search
+    /// without a mailbox meets it again in each). The other kinds find `t` last or
+    /// nearly so, and are tested as they are.
     #[inline(always)]
     pub fn hit_before(&self, id: u32, ray: &Ray, best: Option<Hit>) -> Option<Hit> {
-        self.intersect_through(id, ray, best.map(|b| b.t)).map(|t| Hit { t, prim: id })
+        self.intersect_before(id, ray, best).map(|t| Hit { t, prim: id })
     }
 
     /// The bounding box of primitive `id`.
@@ -187,5 +193,34 @@ impl<'a> GeometryView<'a> {
     /// The bounding box of all primitives.
     pub fn bounds_all(&self) -> Aabb {
         (0..self.len() as u32).fold(Aabb::EMPTY, |b, id| b.union(self.bounds(id)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two unit squares in the plane z = 0, one over the other (primitives 0 and 1).
+    fn squares() -> (Vec<Polygon>, Vec<[f32; 3]>) {
+        let square = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+        let poly = |first| Polygon { normal: [0.0, 0.0, 1.0], offset: 0.0, first, count: 4 };
+        (vec![poly(0), poly(4)], [square, square].concat())
+    }
+
+    #[test]
+    fn a_polygon_is_tested_up_to_the_best_hit_and_not_again_when_it_is_best() {
+        let (polygons, vertices) = squares();
+        let g = GeometryView::new(&[], &polygons, &vertices, &[], &[]);
+        let ray = Ray::new(Vec3::new(0.5, 0.5, 2.0), -Vec3::Z);
+        let hit = |prim| Some(Hit { t: 2.0, prim });
+        assert_eq!(g.hit_before(0, &ray, None), hit(0));
+        // A tie at the best hit's t is seen, and broken by the primitive index.
+        assert_eq!(g.hit_before(1, &ray, hit(0)), hit(1));
+        assert_eq!(g.hit_before(0, &ray, hit(1)), hit(0));
+        // Beyond the best hit: not a hit before it.
+        assert_eq!(g.hit_before(0, &ray, Some(Hit { t: 1.5, prim: 1 })), None);
+        // The best hit's own polygon: its hit would be the best hit itself.
+        assert_eq!(g.hit_before(0, &ray, hit(0)), None);
+        assert_eq!(g.intersect(0, &ray), Some(2.0));
     }
 }

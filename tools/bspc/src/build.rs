@@ -45,7 +45,7 @@ pub struct Args {
     clean: bool,
     #[command(flatten)]
     grid: GridFlags,
-    /// Say nothing while working.
+    /// Show no progress while working; the summary is printed all the same.
     #[arg(long)]
     quiet: bool,
     #[command(flatten)]

@@ -27,7 +27,7 @@ pub struct Args {
     /// Eye rays through the pixel corners of a SIZE × SIZE image: (SIZE + 1)² rays.
     #[arg(long, default_value_t = 512)]
     size: u32,
-    /// Say nothing while working.
+    /// Show no progress while working; the summary is printed all the same.
     #[arg(long)]
     quiet: bool,
     /// When a node becomes a leaf.
