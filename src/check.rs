@@ -137,7 +137,7 @@ impl RaySet {
         let start = tracer.leaf_at(viewpoint);
         let (mut shadow, mut reflection) = (Vec::new(), Vec::new());
         for ray in &eye {
-            let Ok(Traced { hit: Some(h), leaf }) = tracer.closest(ray, start) else { continue };
+            let Ok(Traced { hit: Some(h), leaf, .. }) = tracer.closest(ray, start) else { continue };
             shadow.extend(shadow_rays(ray.at(h.t), &lights, eps).map(|r| (r, leaf)));
             reflection.push((reflection_ray(&g, ray, &h, eps), leaf));
         }
@@ -166,12 +166,21 @@ pub struct Tally {
 
 /// Casts every ray of `work` with `tracer` and compares with the oracle. Eye rays
 /// start from the viewpoint's leaf, when the tracer takes one and the viewpoint lies
-/// in the scene; shadow and reflection rays from the leaf where this tracer's eye
-/// ray terminated.
+/// in the scene, or else from the leaf where the eye ray before them entered it;
+/// shadow and reflection rays from the leaf where this tracer's eye ray terminated.
 pub fn check(tracer: &dyn Tracer, work: &Workload) -> Vec<Tally> {
     let start = tracer.leaf_at(work.viewpoint);
-    let (eye_s, eye) =
-        timed(|| work.eye.par_iter().map(|(r, _)| tracer.closest(r, start)).collect::<Vec<_>>());
+    let row = |c: &[(Ray, Option<Hit>)]| {
+        let mut from = start;
+        c.iter()
+            .map(|(r, _)| {
+                let traced = tracer.closest(r, from);
+                from = start.or(traced.as_ref().ok().and_then(|t| t.entry));
+                traced
+            })
+            .collect::<Vec<_>>()
+    };
+    let (eye_s, eye) = timed(|| work.eye.par_chunks(256).flat_map_iter(row).collect::<Vec<_>>());
     let leaf = |i: &u32| eye[*i as usize].as_ref().ok().and_then(|t| t.leaf);
     let hits = |r: Result<Traced, TraceError>| r.map(|t| t.hit);
     let (random_s, random) =

@@ -2,7 +2,8 @@
 //! stored subtrees, is its neighbour subtree pruned to that face, and no subtree a
 //! pointer can reach is stored twice.
 //! Rays from a point inside the scene start in that point's leaf, and a walk ends
-//! in the leaf that holds its hit, where the rays it spawns start (section 4).
+//! in the leaf that holds its hit, where the rays it spawns start (section 4); an
+//! eye ray from outside can start where the ray beside it entered the scene.
 
 mod common;
 
@@ -11,8 +12,10 @@ use std::collections::{HashMap, HashSet};
 use glam::Vec3;
 use ropebsp::build::ropes::{add_ropes, face_rect};
 use ropebsp::build::{Bsp, sah};
+use ropebsp::check::camera_of;
 use ropebsp::geom::{Aabb, Ray};
 use ropebsp::layout::{Node, ROPE_INDIRECT, Rope};
+use ropebsp::rays::eye_rays;
 use ropebsp::scene::{Scene, load};
 use ropebsp::trace::{NoCounters, Stats, brute, rope};
 use ropebsp::view::RopeMode;
@@ -173,6 +176,38 @@ fn rays_from_a_viewpoint_inside_start_in_its_leaf() {
         assert!(
             from_leaf.traversal_steps < from_root.traversal_steps,
             "{spec}: {from_leaf:?} from the leaf, {from_root:?} from the root"
+        );
+    }
+}
+
+#[test]
+fn eye_rays_start_where_the_ray_beside_them_entered_the_scene() {
+    for spec in ["spd:balls:2", "spd:balls:3", "spd:tetra:5"] {
+        let (scene, bsp) = with_rope_trees(spec);
+        let v = bsp.view(scene.view());
+        let camera = camera_of(&scene);
+        assert_eq!(rope::leaf_at(&v, Vec3::from_array(camera.from)), None, "{spec}: the camera is outside");
+        let leaves = bsp.leaf_boxes.len() as u32;
+        let (mut from_root, mut from_beside) = (Stats::default(), Stats::default());
+        let mut beside = None;
+        for (i, ray) in eye_rays(&camera, 64).iter().enumerate() {
+            let want = rope::closest(&v, ray, None, &mut from_root).unwrap();
+            assert_eq!(want.hit, brute::closest(&v.geometry, ray, &mut NoCounters), "{spec}: {ray:?}");
+            // The same hit, terminating leaf and entry leaf from the leaf where the
+            // ray before entered, and from any leaf at all.
+            let got = rope::closest(&v, ray, beside, &mut from_beside).unwrap();
+            assert_eq!(got, want, "{spec}: {ray:?} from leaf {beside:?}");
+            let any = (i as u32).wrapping_mul(7919) % leaves;
+            assert_eq!(
+                rope::closest(&v, ray, Some(any), &mut NoCounters).unwrap(),
+                want,
+                "{spec}: from {any}"
+            );
+            beside = got.entry;
+        }
+        assert!(
+            from_beside.traversal_steps < from_root.traversal_steps,
+            "{spec}: {from_beside:?} from beside, {from_root:?} from the root"
         );
     }
 }

@@ -249,7 +249,7 @@ impl TraverseMailbox for GridTracer<'_> {
         mb: &mut M,
         c: &mut C,
     ) -> Result<Traced, TraceError> {
-        Ok(Traced { hit: closest_in(&self.0, ray, mb, c), leaf: None })
+        Ok(Traced::without_leaves(closest_in(&self.0, ray, mb, c)))
     }
     fn occluded_in<C: Counters, M: Mailbox>(
         &self,

@@ -33,19 +33,31 @@ pub enum TraceError {
     },
 }
 
-/// The closest hit of a rope traversal, and the leaf where the ray terminated (the
-/// leaf that holds the hit point), from which rays spawned at the hit can start.
+/// The closest hit of a rope traversal, the leaf where the ray terminated (the
+/// leaf that holds the hit point), from which rays spawned at the hit can start,
+/// and the leaf where it entered the scene, from which a ray beside it can start.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Traced {
     /// The closest hit, if any.
     pub hit: Option<Hit>,
     /// The terminating leaf, when the walk knows it.
     pub leaf: Option<u32>,
+    /// The leaf the walk started in, when it walked.
+    pub entry: Option<u32>,
+}
+
+impl Traced {
+    /// The answer of a traversal that knows no leaves.
+    pub fn without_leaves(hit: Option<Hit>) -> Traced {
+        Traced { hit, leaf: None, entry: None }
+    }
 }
 
 /// The closest hit of `ray`, ties broken by the smaller primitive index. `start`
 /// is a leaf whose cell should hold the ray's origin (the leaf where the parent ray
-/// terminated); when it does not, the walk starts from the root.
+/// terminated) or, for a ray from outside it, the point where the ray enters the
+/// scene box (the entry leaf of a neighbouring eye ray); when it does not, the
+/// walk starts from the root.
 pub fn closest<C: Counters>(
     bsp: &BspView<'_>,
     ray: &Ray,
@@ -70,9 +82,10 @@ pub fn closest_in<C: Counters, M: Mailbox>(
         best.is_some_and(|h| near_enough(h.t, t_exit))
     })?;
     Ok(match end {
-        Walk::Done(leaf) => Traced { hit: best, leaf: best.and(leaf) },
+        Walk::Missed => Traced::without_leaves(None),
+        Walk::Done { entry, last } => Traced { hit: best, leaf: best.and(Some(last)), entry: Some(entry) },
         // The stack traversal starts afresh, with a fresh mailbox.
-        Walk::InPlane => Traced { hit: stack::closest_in(bsp, ray, mb, c), leaf: None },
+        Walk::InPlane => Traced::without_leaves(stack::closest_in(bsp, ray, mb, c)),
     })
 }
 
@@ -101,15 +114,22 @@ pub fn occluded_in<C: Counters, M: Mailbox>(
         hit
     })?;
     Ok(match end {
-        Walk::Done(_) => hit,
+        Walk::Missed | Walk::Done { .. } => hit,
         Walk::InPlane => stack::occluded_in(bsp, ray, mb, c),
     })
 }
 
 /// How a walk ended.
 enum Walk {
-    /// Normally, in this leaf (`None` when the ray misses the scene box).
-    Done(Option<u32>),
+    /// The ray misses the scene box.
+    Missed,
+    /// Normally: started in leaf `entry`, ended in leaf `last`.
+    Done {
+        /// The first leaf.
+        entry: u32,
+        /// The last leaf.
+        last: u32,
+    },
     /// The ray touches cells on both sides of a splitting plane.
     InPlane,
 }
@@ -130,7 +150,7 @@ fn walk<C: Counters>(
         RopeMode::Trees => bsp.rope_nodes,
     };
     // The interval outside the scene box holds no hit, wherever the ray starts.
-    let Some((t0, _)) = bsp.bounds.clip(ray) else { return Ok(Walk::Done(None)) };
+    let Some((t0, _)) = bsp.bounds.clip(ray) else { return Ok(Walk::Missed) };
     let known = start
         .filter(|&l| bsp.leaf_boxes.get(l as usize).is_some_and(|b| Aabb::from(*b).contains(ray.origin)));
     let mut leaf = match known {
@@ -142,12 +162,17 @@ fn walk<C: Counters>(
         }
         None => {
             let entry = ray.at(t0).clamp(bsp.bounds.min, bsp.bounds.max);
-            match locate(bsp.nodes, 0, entry.to_array(), rounding(ray, t0).to_array(), c) {
+            let tol = rounding(ray, t0);
+            let found = start
+                .filter(|&l| holds_clearly(bsp, l, entry, tol))
+                .or_else(|| locate(bsp.nodes, 0, entry.to_array(), tol.to_array(), c));
+            match found {
                 Some(l) => l,
                 None => return Ok(Walk::InPlane),
             }
         }
     };
+    let first = leaf;
     // The exit face of each axis is the cell's maximum where the ray goes up. For a
     // zero component, the face whose plane gives t = +∞ (or NaN, on it), which
     // never comes first. The per-axis work runs in the lanes of a `Vec3A`.
@@ -178,11 +203,11 @@ fn walk<C: Counters>(
         if !before {
             c.leaf_visited();
             if visit(leaf, t_exit, c) {
-                return Ok(Walk::Done(Some(leaf)));
+                return Ok(Walk::Done { entry: first, last: leaf });
             }
         }
         if t_exit >= ray.t_max || axis == usize::MAX {
-            return Ok(Walk::Done(Some(leaf)));
+            return Ok(Walk::Done { entry: first, last: leaf });
         }
         // The exit point, on the exit face's plane exactly; within rounding of an
         // edge of the face, the ray touches the cells across that edge too.
@@ -196,7 +221,7 @@ fn walk<C: Counters>(
         let face = 2 * axis + (up_bits >> axis & 1);
         let rope = ropes[face];
         if rope == Rope::NONE {
-            return Ok(Walk::Done(Some(leaf)));
+            return Ok(Walk::Done { entry: first, last: leaf });
         }
         c.traversal_step();
         leaf = if rope.0 & ROPE_INDIRECT == 0 {
@@ -246,6 +271,24 @@ pub fn locate<C: Counters>(
         }
         node = if p[a] < n.split { node + 1 } else { n.index() };
     }
+}
+
+/// Does the cell of `leaf` hold `p` farther than `tol` from each of its faces that
+/// have a neighbour (those on the scene boundary have none)? Then the point
+/// location of `p` from the root finds `leaf`, and within no splitting plane's
+/// tolerance: every plane it passes lies beyond one of those faces.
+fn holds_clearly(bsp: &BspView<'_>, leaf: u32, p: Vec3, tol: Vec3) -> bool {
+    let (Some(cell), Some(ropes)) = (bsp.leaf_boxes.get(leaf as usize), bsp.ropes.get(leaf as usize)) else {
+        return false;
+    };
+    let (lo, hi) = (Vec3A::from_array(cell.min), Vec3A::from_array(cell.max));
+    let (p, tol) = (Vec3A::from(p), Vec3A::from(tol));
+    let open = |f: usize| {
+        BVec3A::new(ropes[f] == Rope::NONE, ropes[f + 2] == Rope::NONE, ropes[f + 4] == Rope::NONE)
+    };
+    let below = (p - lo).cmpgt(tol) | (open(0) & p.cmpge(lo));
+    let above = (hi - p).cmpgt(tol) | (open(1) & p.cmple(hi));
+    (below & above).all()
 }
 
 /// The rounding error bound of the point `ray.at(t)`, per axis.

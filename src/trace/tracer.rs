@@ -115,7 +115,7 @@ impl TraverseMailbox for StackTracer<'_> {
         mb: &mut M,
         c: &mut C,
     ) -> Result<Traced, TraceError> {
-        Ok(Traced { hit: stack::closest_in(&self.0, ray, mb, c), leaf: None })
+        Ok(Traced::without_leaves(stack::closest_in(&self.0, ray, mb, c)))
     }
     fn occluded_in<C: Counters, M: Mailbox>(
         &self,
@@ -176,7 +176,7 @@ impl Traverse for BruteTracer<'_> {
         "brute"
     }
     fn closest_with<C: Counters>(&self, ray: &Ray, _: Option<u32>, c: &mut C) -> Result<Traced, TraceError> {
-        Ok(Traced { hit: brute::closest(&self.0, ray, c), leaf: None })
+        Ok(Traced::without_leaves(brute::closest(&self.0, ray, c)))
     }
     fn occluded_with<C: Counters>(&self, ray: &Ray, _: Option<u32>, c: &mut C) -> Result<bool, TraceError> {
         Ok(brute::occluded(&self.0, ray, c))

@@ -72,9 +72,10 @@ struct Subject<'a> {
     query: Box<dyn Query + 'a>,
 }
 
-/// The two queries, with the start leaf that only rope traversals use.
+/// The two queries, with the start leaf that only rope traversals use; the closest
+/// hit comes with the leaf where the ray entered the scene, which only they know.
 trait Query: Sync {
-    fn closest(&self, ray: &Ray, start: Option<u32>) -> Option<Hit>;
+    fn closest(&self, ray: &Ray, start: Option<u32>) -> (Option<Hit>, Option<u32>);
     fn occluded(&self, ray: &Ray, start: Option<u32>) -> bool;
     /// The start leaf of rays from `p`.
     fn leaf_at(&self, _: Vec3) -> Option<u32> {
@@ -83,8 +84,8 @@ trait Query: Sync {
 }
 
 impl<T: Tracer> Query for T {
-    fn closest(&self, ray: &Ray, start: Option<u32>) -> Option<Hit> {
-        Tracer::closest(self, ray, start).ok().and_then(|t| t.hit)
+    fn closest(&self, ray: &Ray, start: Option<u32>) -> (Option<Hit>, Option<u32>) {
+        Tracer::closest(self, ray, start).map_or((None, None), |t| (t.hit, t.entry))
     }
     fn occluded(&self, ray: &Ray, start: Option<u32>) -> bool {
         Tracer::occluded(self, ray, start).unwrap_or(false)
@@ -99,8 +100,8 @@ struct Base<B>(B);
 
 #[cfg(any(feature = "obvhs", feature = "embree"))]
 impl<B: ropebsp::baseline::Baseline> Query for Base<B> {
-    fn closest(&self, ray: &Ray, _: Option<u32>) -> Option<Hit> {
-        self.0.closest(ray)
+    fn closest(&self, ray: &Ray, _: Option<u32>) -> (Option<Hit>, Option<u32>) {
+        (self.0.closest(ray), None)
     }
     fn occluded(&self, ray: &Ray, _: Option<u32>) -> bool {
         self.0.occluded(ray)
@@ -110,20 +111,32 @@ impl<B: ropebsp::baseline::Baseline> Query for Base<B> {
 /// The hits of `q` on rays of `kind`, traced with the current thread pool.
 fn trace(q: &dyn Query, rays: &RaySet, kind: usize) -> usize {
     match kind {
+        // A rope traversal starts each eye ray in the viewpoint's leaf, or else where
+        // the ray before it (the pixel beside it) entered the scene.
         0 => {
             let start = q.leaf_at(rays.viewpoint);
-            rays.eye.par_chunks(256).map(|c| c.iter().filter(|r| q.closest(r, start).is_some()).count()).sum()
+            let row = |c: &[Ray]| {
+                let mut from = start;
+                c.iter()
+                    .filter(|r| {
+                        let (hit, entry) = q.closest(r, from);
+                        from = start.or(entry);
+                        hit.is_some()
+                    })
+                    .count()
+            };
+            rays.eye.par_chunks(256).map(row).sum()
         }
         1 => rays.shadow.par_chunks(256).map(|c| c.iter().filter(|(r, l)| q.occluded(r, *l)).count()).sum(),
         2 => rays
             .reflection
             .par_chunks(256)
-            .map(|c| c.iter().filter(|(r, l)| q.closest(r, *l).is_some()).count())
+            .map(|c| c.iter().filter(|(r, l)| q.closest(r, *l).0.is_some()).count())
             .sum(),
         _ => rays
             .random
             .par_chunks(256)
-            .map(|c| c.iter().filter(|r| q.closest(r, None).is_some()).count())
+            .map(|c| c.iter().filter(|r| q.closest(r, None).0.is_some()).count())
             .sum(),
     }
 }
