@@ -9,7 +9,8 @@ use glam::Vec3;
 pub trait Tracer: Sync {
     /// A short name for reports (`stack`, `ropes`, `rope-trees`, …).
     fn name(&self) -> &str;
-    /// The closest hit; `start` is the leaf where the parent ray terminated, if known.
+    /// The closest hit; `start` is the leaf where the parent ray terminated, or where
+    /// a ray beside it entered the scene ([`Traced::entry`]), if known.
     fn closest(&self, ray: &Ray, start: Option<u32>) -> Result<Traced, TraceError>;
     /// Is the ray's interval blocked?
     fn occluded(&self, ray: &Ray, start: Option<u32>) -> Result<bool, TraceError>;
