@@ -1,7 +1,8 @@
 //! Rays per second of the stack, rope and rope-tree traversals against the obvhs
 //! BVHs, single-threaded, on the same rays of each kind as `bspc bench`: eye
-//! rays, the shadow and reflection rays of their hits (ours started in the leaf
-//! where the eye ray terminated), and random rays. The six SPD scenes of
+//! rays (ours started in the viewpoint's leaf, or where the eye ray before them
+//! entered the scene), the shadow and reflection rays of their hits (ours started
+//! in the leaf where the eye ray terminated), and random rays. The six SPD scenes of
 //! `../shared/spd` (or, where absent, the built-in generators) and the models of
 //! `../shared/models`, skipping those absent.
 
@@ -42,20 +43,21 @@ fn scenes() -> Vec<Scene> {
 }
 
 /// A query of a structure (is there a hit? is the ray blocked?), with the start
-/// leaf that only our rope traversals use.
-type Query<'a> = Box<dyn Fn(&Ray, Option<u32>) -> bool + 'a>;
+/// leaf that only our rope traversals use, and the leaf where the ray entered the
+/// scene, which only they give.
+type Query<'a> = Box<dyn Fn(&Ray, Option<u32>) -> (bool, Option<u32>) + 'a>;
 
 /// The closest-hit and the any-hit query of one of ours.
 fn ours<'a>(t: &'a dyn Tracer) -> (Query<'a>, Query<'a>) {
     (
-        Box::new(move |r, l| t.closest(r, l).is_ok_and(|x| x.hit.is_some())),
-        Box::new(move |r, l| t.occluded(r, l).unwrap_or(false)),
+        Box::new(move |r, l| t.closest(r, l).map_or((false, None), |x| (x.hit.is_some(), x.entry))),
+        Box::new(move |r, l| (t.occluded(r, l).unwrap_or(false), None)),
     )
 }
 
 /// The closest-hit and the any-hit query of a baseline.
 fn theirs<'a>(b: &'a dyn Baseline) -> (Query<'a>, Query<'a>) {
-    (Box::new(move |r, _| b.closest(r).is_some()), Box::new(move |r, _| b.occluded(r)))
+    (Box::new(move |r, _| (b.closest(r).is_some(), None)), Box::new(move |r, _| (b.occluded(r), None)))
 }
 
 fn traverse(c: &mut Criterion) {
@@ -94,12 +96,22 @@ fn traverse(c: &mut Criterion) {
                 .measurement_time(Duration::from_secs(1));
             group.throughput(Throughput::Elements(set.len() as u64));
             for (name, (closest, occluded), viewpoint_leaf) in &structures {
-                // Eye rays start in the viewpoint's leaf; the others where given.
-                let start = |l: Option<u32>| if kind == "eye" { *viewpoint_leaf } else { l };
+                let query = if any_hit { occluded } else { closest };
                 group.bench_function(*name, |b| {
                     b.iter(|| {
-                        let query = if any_hit { occluded } else { closest };
-                        set.iter().filter(|(r, l)| query(r, start(*l))).count()
+                        // Eye rays start in the viewpoint's leaf, or where the ray
+                        // before entered the scene; the others where given.
+                        let mut from = *viewpoint_leaf;
+                        set.iter()
+                            .filter(|(r, l)| {
+                                if kind != "eye" {
+                                    return query(r, *l).0;
+                                }
+                                let (hit, entry) = query(r, from);
+                                from = viewpoint_leaf.or(entry);
+                                hit
+                            })
+                            .count()
                     })
                 });
             }
