@@ -9,8 +9,10 @@ use glam::Vec3;
 /// and radius `r(z) = r_b + k z`, `k = (r_a − r_b) / h`, a surface point satisfies
 /// `|(p − b)⊥|² = r(z)²`; along the ray this is a quadratic in `t`.
 ///
-/// The quadratic is solved from the ray's point closest to the cone's centre, so
-/// that distant origins lose no precision to cancellation.
+/// The quadratic is solved from the ray's point closest to the cone's axis, within
+/// its height, so that neither a distant origin nor a long cone loses precision
+/// to cancellation: that point is found from the ray's point closest to the
+/// cone's centre, which a distant origin needs first.
 #[inline]
 pub fn intersect_cone(c: &Cone, ray: &Ray) -> Option<f32> {
     let base = v3(c.base);
@@ -18,7 +20,17 @@ pub fn intersect_cone(c: &Cone, ray: &Ray) -> Option<f32> {
     let h = axis.length();
     let w = axis / h;
     let k = (c.apex_radius - c.base_radius) / h;
-    let t_c = -(ray.origin - (base + axis * 0.5)).dot(ray.dir) / ray.dir.length_squared();
+    let inv_d2 = 1.0 / ray.dir.length_squared();
+    let t_m = -(ray.origin - (base + axis * 0.5)).dot(ray.dir) * inv_d2;
+    let om = ray.origin + ray.dir * t_m - base;
+    // The height where the ray passes the axis closest (clamped to the cone), and
+    // the ray's point closest to the axis there.
+    let (zm, dm) = (om.dot(w), ray.dir.dot(w));
+    let dp = ray.dir - w * dm;
+    let dp2 = dp.length_squared();
+    let along = if dp2 > 0.0 { -(om - w * zm).dot(dp) / dp2 } else { 0.0 };
+    let z = (zm + along * dm).clamp(0.0, h);
+    let t_c = t_m - (om - w * z).dot(ray.dir) * inv_d2;
     let oc = ray.origin + ray.dir * t_c - base;
     let (zo, zd) = (oc.dot(w), ray.dir.dot(w));
     let (op, dp) = (oc - w * zo, ray.dir - w * zd);
@@ -105,6 +117,25 @@ mod tests {
         // Parallel to the axis outside the base radius: miss.
         let r = Ray::new(Vec3::new(2.5, 0.0, -1.0), Vec3::Z);
         assert_eq!(intersect_cone(&cone(), &r), None);
+    }
+
+    #[test]
+    fn a_long_cylinder_is_hit_where_the_ray_passes_it() {
+        // 10⁵ long: the point nearest its centre lies far from where a ray passes.
+        let long =
+            Cone { base: [1.0, 1.0, 0.0], base_radius: 0.25, apex: [1.0, 1.0, 1e5], apex_radius: 0.25 };
+        let near_end = Ray::new(Vec3::new(-3.0, 1.0, 10.0), Vec3::X);
+        assert!((intersect_cone(&long, &near_end).unwrap() - 3.75).abs() < 1e-5);
+        let midway = Ray::new(Vec3::new(1.0, -5.0, 5e4), Vec3::Y);
+        assert!((intersect_cone(&long, &midway).unwrap() - 5.75).abs() < 1e-5);
+        // Passing it 0.69 off its axis, below its base: a miss, not a root at the origin.
+        let past = Ray::new(Vec3::new(0.0, -5.0, 1.0), Vec3::new(0.2572655, 0.89966404, -0.6006994));
+        assert_eq!(intersect_cone(&long, &past), None);
+        let down = Ray::new(
+            Vec3::new(-2.0814078, -1.8424885, 88933.75),
+            Vec3::new(-0.8118819, -0.26097912, -0.522243),
+        );
+        assert_eq!(intersect_cone(&long, &down), None);
     }
 
     #[test]
