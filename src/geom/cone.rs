@@ -29,7 +29,8 @@ pub fn intersect_cone(c: &Cone, ray: &Ray) -> Option<f32> {
     let dp = ray.dir - w * dm;
     let dp2 = dp.length_squared();
     let along = if dp2 > 0.0 { -(om - w * zm).dot(dp) / dp2 } else { 0.0 };
-    let z = (zm + along * dm).clamp(0.0, h);
+    // `max` and `min`, not `clamp`, which panics on a NaN height (a file's cone).
+    let z = (zm + along * dm).max(0.0).min(h);
     let t_c = t_m - (om - w * z).dot(ray.dir) * inv_d2;
     let oc = ray.origin + ray.dir * t_c - base;
     let (zo, zd) = (oc.dot(w), ray.dir.dot(w));
@@ -136,6 +137,15 @@ mod tests {
             Vec3::new(-0.8118819, -0.26097912, -0.522243),
         );
         assert_eq!(intersect_cone(&long, &down), None);
+    }
+
+    #[test]
+    fn a_cone_without_a_finite_height_is_never_hit() {
+        let r = Ray::new(Vec3::new(-3.0, 0.0, 0.5), Vec3::X);
+        for apex in [[f32::NAN, 0.0, 1.0], [0.0, 0.0, f32::INFINITY]] {
+            let broken = Cone { base: [0.0; 3], base_radius: 1.0, apex, apex_radius: 1.0 };
+            assert_eq!(intersect_cone(&broken, &r), None, "{apex:?}");
+        }
     }
 
     #[test]
