@@ -11,8 +11,7 @@ use glam::Vec3;
 ///
 /// The quadratic is solved from the ray's point closest to the cone's axis, within
 /// its height, so that neither a distant origin nor a long cone loses precision
-/// to cancellation: that point is found from the ray's point closest to the
-/// cone's centre, which a distant origin needs first.
+/// to cancellation.
 #[inline]
 pub fn intersect_cone(c: &Cone, ray: &Ray) -> Option<f32> {
     let base = v3(c.base);
@@ -20,23 +19,21 @@ pub fn intersect_cone(c: &Cone, ray: &Ray) -> Option<f32> {
     let h = axis.length();
     let w = axis / h;
     let k = (c.apex_radius - c.base_radius) / h;
-    let inv_d2 = 1.0 / ray.dir.length_squared();
-    let t_m = -(ray.origin - (base + axis * 0.5)).dot(ray.dir) * inv_d2;
-    let om = ray.origin + ray.dir * t_m - base;
-    // The height where the ray passes the axis closest (clamped to the cone), and
-    // the ray's point closest to the axis there.
-    let (zm, dm) = (om.dot(w), ray.dir.dot(w));
-    let dp = ray.dir - w * dm;
+    // The height where the ray passes the axis closest, kept within the cone (by
+    // `max` and `min`: `clamp` panics on the NaN height of a broken file's cone),
+    // and the ray's point closest to the axis there.
+    let o = ray.origin - base;
+    let (zo, zd) = (o.dot(w), ray.dir.dot(w));
+    let dp = ray.dir - w * zd;
     let dp2 = dp.length_squared();
-    let along = if dp2 > 0.0 { -(om - w * zm).dot(dp) / dp2 } else { 0.0 };
-    // `max` and `min`, not `clamp`, which panics on a NaN height (a file's cone).
-    let z = (zm + along * dm).max(0.0).min(h);
-    let t_c = t_m - (om - w * z).dot(ray.dir) * inv_d2;
+    let along = if dp2 > 0.0 { -(o - w * zo).dot(dp) / dp2 } else { 0.0 };
+    let z = (zo + along * zd).max(0.0).min(h);
+    let t_c = -(o - w * z).dot(ray.dir) / ray.dir.length_squared();
     let oc = ray.origin + ray.dir * t_c - base;
-    let (zo, zd) = (oc.dot(w), ray.dir.dot(w));
-    let (op, dp) = (oc - w * zo, ray.dir - w * zd);
+    let zo = oc.dot(w);
+    let op = oc - w * zo;
     let ro = c.base_radius + k * zo;
-    let a = dp.length_squared() - k * k * zd * zd;
+    let a = dp2 - k * k * zd * zd;
     let b = op.dot(dp) - k * ro * zd;
     let cc = op.length_squared() - ro * ro;
     let on_surface = |s: f32| {
