@@ -1,45 +1,90 @@
 use super::{Aabb, Ray, v3};
 use crate::layout::Cone;
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
+
+/// The bound of the rounding of a ray's computed distance to a cone's axis line,
+/// in units of the L1 length of the origin's offset from the base, for a ray at
+/// least 1/8 radian off the axis direction (the tests of this module measure the
+/// error below a hundredth of it).
+const AXIS_DISTANCE_ROUNDING: f32 = 512.0 * f32::EPSILON;
+
+/// A ray in the frame of a cone's axis `a`, from its base.
+struct AxisFrame {
+    axis: Vec3A,
+    inv_a2: f32,
+    /// The origin and the direction.
+    o: Vec3A,
+    d: Vec3A,
+    /// The origin's height (as a fraction of the cone's) and its rate along the ray.
+    uo: f32,
+    ud: f32,
+    /// The parts of the origin and the direction across the axis.
+    po: Vec3A,
+    dp: Vec3A,
+    dp2: f32,
+    /// The ray parameter where the ray passes the axis line closest.
+    along: f32,
+}
+
+impl AxisFrame {
+    #[inline(always)]
+    fn new(c: &Cone, ray: &Ray) -> AxisFrame {
+        let base = Vec3A::from_array(c.base);
+        let axis = Vec3A::from_array(c.apex) - base;
+        let inv_a2 = 1.0 / axis.length_squared();
+        let (o, d) = (Vec3A::from(ray.origin) - base, Vec3A::from(ray.dir));
+        let (uo, ud) = (o.dot(axis) * inv_a2, d.dot(axis) * inv_a2);
+        let (po, dp) = (o - axis * uo, d - axis * ud);
+        let dp2 = dp.length_squared();
+        let along = if dp2 > 0.0 { -po.dot(dp) / dp2 } else { 0.0 };
+        AxisFrame { axis, inv_a2, o, d, uo, ud, po, dp, dp2, along }
+    }
+
+    /// Does the ray pass the axis line farther than the cone's wider radius, beyond
+    /// rounding? Then it misses the cone. Told only for rays at least 1/8 radian off
+    /// the axis direction, where the distance is well conditioned.
+    #[inline(always)]
+    fn passes_wide(&self, c: &Cone) -> bool {
+        let wide = c.base_radius.abs().max(c.apex_radius.abs())
+            + AXIS_DISTANCE_ROUNDING * self.o.abs().element_sum();
+        64.0 * self.dp2 >= self.d.length_squared()
+            && (self.po + self.dp * self.along).length_squared() > wide * wide
+    }
+}
 
 /// The ray parameter of the nearer hit on an open truncated cone or cylinder
 /// (no caps, two-sided) that lies in the ray's interval.
 ///
-/// With the unit axis `w` from base `b` to apex, height `z = (p − b)·w` in `[0, h]`
-/// and radius `r(z) = r_b + k z`, `k = (r_a − r_b) / h`, a surface point satisfies
-/// `|(p − b)⊥|² = r(z)²`; along the ray this is a quadratic in `t`.
+/// With the axis `a` from base `b` to apex, a point `p` lies at the fraction
+/// `u = (p − b)·a / a·a` of the height, `u` in `[0, 1]`, where the radius is
+/// `r(u) = r_b + (r_a − r_b) u`; a surface point satisfies `|(p − b)⊥|² = r(u)²`,
+/// along the ray a quadratic in `t`. No square root or division normalises the
+/// axis: one reciprocal of `a·a` serves every height. A ray that passes the axis
+/// line clearly wider than both radii is rejected before the quadratic.
 ///
 /// The quadratic is solved from the ray's point closest to the cone's axis, within
 /// its height, so that neither a distant origin nor a long cone loses precision
 /// to cancellation.
 #[inline]
 pub fn intersect_cone(c: &Cone, ray: &Ray) -> Option<f32> {
-    let base = v3(c.base);
-    let axis = v3(c.apex) - base;
-    let h = axis.length();
-    let w = axis / h;
-    let k = (c.apex_radius - c.base_radius) / h;
+    let f = AxisFrame::new(c, ray);
+    if f.passes_wide(c) {
+        return None;
+    }
     // The height where the ray passes the axis closest, kept within the cone (by
     // `max` and `min`: `clamp` panics on the NaN height of a broken file's cone),
     // and the ray's point closest to the axis there.
-    let o = ray.origin - base;
-    let (zo, zd) = (o.dot(w), ray.dir.dot(w));
-    let dp = ray.dir - w * zd;
-    let dp2 = dp.length_squared();
-    let along = if dp2 > 0.0 { -(o - w * zo).dot(dp) / dp2 } else { 0.0 };
-    let z = (zo + along * zd).max(0.0).min(h);
-    let t_c = -(o - w * z).dot(ray.dir) / ray.dir.length_squared();
-    let oc = ray.origin + ray.dir * t_c - base;
-    let zo = oc.dot(w);
-    let op = oc - w * zo;
-    let ro = c.base_radius + k * zo;
-    let a = dp2 - k * k * zd * zd;
-    let b = op.dot(dp) - k * ro * zd;
+    let u = (f.uo + f.along * f.ud).max(0.0).min(1.0);
+    let t_c = -(f.o - f.axis * u).dot(f.d) / f.d.length_squared();
+    let oc = f.o + f.d * t_c;
+    let uc = oc.dot(f.axis) * f.inv_a2;
+    let op = oc - f.axis * uc;
+    let dr = c.apex_radius - c.base_radius;
+    let (ro, kd) = (c.base_radius + dr * uc, dr * f.ud);
+    let a = f.dp2 - kd * kd;
+    let b = op.dot(f.dp) - ro * kd;
     let cc = op.length_squared() - ro * ro;
-    let on_surface = |s: f32| {
-        let z = zo + s * zd;
-        ray.accepts(t_c + s) && (0.0..=h).contains(&z)
-    };
+    let on_surface = |s: f32| ray.accepts(t_c + s) && (0.0..=1.0).contains(&(uc + s * f.ud));
     let (near, far) = if a == 0.0 {
         // One root: the ray is parallel to a generating line (or to a cylinder's axis).
         if b == 0.0 {
@@ -143,6 +188,56 @@ mod tests {
             let broken = Cone { base: [0.0; 3], base_radius: 1.0, apex, apex_radius: 1.0 };
             assert_eq!(intersect_cone(&broken, &r), None, "{apex:?}");
         }
+    }
+
+    /// The exact distance between the ray's line and the cone's axis line, in f64.
+    fn axis_distance(c: &Cone, ray: &Ray) -> f64 {
+        let f64v = |v: [f32; 3]| glam::DVec3::from_array(v.map(f64::from));
+        let (base, axis) = (f64v(c.base), f64v(c.apex) - f64v(c.base));
+        let across = |v: glam::DVec3| v - axis * (v.dot(axis) / axis.length_squared());
+        let (po, dp) = (across(f64v(ray.origin.to_array()) - base), across(f64v(ray.dir.to_array())));
+        (po - dp * (po.dot(dp) / dp.length_squared())).length()
+    }
+
+    #[test]
+    fn the_axis_distance_rejects_no_ray_that_comes_within_the_radius() {
+        let mut rng = crate::rays::Rng::new(7);
+        let (mut told, mut worst) = (0, 0.0f64);
+        for _ in 0..100_000 {
+            let base =
+                Vec3::new(rng.range(-100.0, 100.0), rng.range(-100.0, 100.0), rng.range(-100.0, 100.0));
+            let axis = rng.unit_vector() * 10f32.powf(rng.range(-2.0, 3.0));
+            let (rb, ra) = (rng.range(0.01, 2.0), if rng.f32() < 0.5 { rng.range(-2.0, 2.0) } else { 0.0 });
+            let c = Cone {
+                base: base.to_array(),
+                base_radius: rb,
+                apex: (base + axis).to_array(),
+                apex_radius: ra,
+            };
+            // A line tangent to the wall's circle at a random surface point: its
+            // distance to the axis is that circle's radius.
+            let u = rng.f32();
+            let (w, v) = (axis.normalize(), rng.unit_vector());
+            let radial = (v - w * v.dot(w)).normalize();
+            let p = base + axis * u + radial * (rb + (ra - rb) * u);
+            let tangent = (rng.unit_vector() - radial * rng.unit_vector().dot(radial)).normalize();
+            let dir = if rng.f32() < 0.5 { tangent } else { rng.unit_vector() };
+            let ray = Ray::new(p - dir * 10f32.powf(rng.range(-1.0, 4.0)), dir);
+            let f = AxisFrame::new(&c, &ray);
+            if 64.0 * f.dp2 < f.d.length_squared() {
+                continue;
+            }
+            told += 1;
+            let exact = axis_distance(&c, &ray);
+            let computed = f64::from((f.po + f.dp * f.along).length());
+            let scale = f64::from(AXIS_DISTANCE_ROUNDING * f.o.abs().element_sum());
+            worst = worst.max((computed - exact).abs() / scale);
+            if exact <= f64::from(rb.abs().max(ra.abs())) {
+                assert!(!f.passes_wide(&c), "{c:?} {ray:?}: {exact} from the axis");
+            }
+        }
+        assert!(told > 50_000, "{told} rays told");
+        assert!(worst < 0.01, "the distance's rounding reaches {worst} of the bound");
     }
 
     #[test]
