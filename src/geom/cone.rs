@@ -71,10 +71,9 @@ pub fn intersect_cone(c: &Cone, ray: &Ray) -> Option<f32> {
     if f.passes_wide(c) {
         return None;
     }
-    // The height where the ray passes the axis closest, kept within the cone (by
-    // `max` and `min`: `clamp` panics on the NaN height of a broken file's cone),
-    // and the ray's point closest to the axis there.
-    let u = (f.uo + f.along * f.ud).max(0.0).min(1.0);
+    // The height where the ray passes the axis closest, kept within the cone, and
+    // the ray's point closest to the axis there.
+    let u = (f.uo + f.along * f.ud).clamp(0.0, 1.0);
     let t_c = -(f.o - f.axis * u).dot(f.d) / f.d.length_squared();
     let oc = f.o + f.d * t_c;
     let uc = oc.dot(f.axis) * f.inv_a2;
