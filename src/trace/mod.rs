@@ -80,6 +80,19 @@ pub(crate) fn prims_any<C: Counters, M: Mailbox>(
     false
 }
 
+/// Keeps a two-way choice in a walk a branch, where the compiler would make it a
+/// conditional move: the processor predicts a branch and fetches the next node
+/// ahead, while after a conditional move that load waits on the compare. An empty
+/// `asm!` statement in one arm, which the compiler cannot move out of it.
+#[inline(always)]
+pub(crate) fn keep_branch() {
+    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+    // SAFETY: an empty statement, which reads and writes nothing.
+    unsafe {
+        std::arch::asm!("", options(nomem, nostack, preserves_flags));
+    }
+}
+
 /// Can the search stop at a hit at `t` once the cell it is in has been left at
 /// `t_exit`? Only when the hit is clearly before the exit: a hit on the exit face
 /// itself may tie with a primitive of the next cell, and rounding may put a later

@@ -9,7 +9,7 @@
 //! lands exactly on a plane) is answered by the stack traversal instead, which
 //! visits every cell the ray touches.
 
-use super::{Counters, Mailbox, NoMailbox, leaf_closest, near_enough, prims_any, stack};
+use super::{Counters, Mailbox, NoMailbox, keep_branch, leaf_closest, near_enough, prims_any, stack};
 use crate::geom::{Aabb, Hit, Ray};
 use crate::layout::{Node, ROPE_INDIRECT, Rope};
 use crate::view::{BspView, RopeMode};
@@ -269,7 +269,13 @@ pub fn locate<C: Counters>(
         if (p[a] - n.split).abs() <= tol[a] {
             return None;
         }
-        node = if p[a] < n.split { node + 1 } else { n.index() };
+        // A branch, not a conditional move: the next node is fetched ahead.
+        if p[a] < n.split {
+            node += 1;
+        } else {
+            keep_branch();
+            node = n.index();
+        }
     }
 }
 
