@@ -10,16 +10,20 @@ const AXIS_DISTANCE_ROUNDING: f32 = 512.0 * f32::EPSILON;
 
 /// A ray in the frame of a cone's axis `a`, from its base.
 struct AxisFrame {
+    /// The axis, base to apex, and `1 / a·a`.
     axis: Vec3A,
     inv_a2: f32,
-    /// The origin and the direction.
+    /// The origin, from the base.
     o: Vec3A,
+    /// The direction.
     d: Vec3A,
-    /// The origin's height (as a fraction of the cone's) and its rate along the ray.
+    /// The origin's height, as a fraction of the cone's.
     uo: f32,
+    /// The height's rate along the ray.
     ud: f32,
-    /// The parts of the origin and the direction across the axis.
+    /// The origin's part across the axis.
     po: Vec3A,
+    /// The direction's part across the axis, and its squared length.
     dp: Vec3A,
     dp2: f32,
     /// The ray parameter where the ray passes the axis line closest.
