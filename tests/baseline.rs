@@ -7,7 +7,7 @@ use ropebsp::baseline::Baseline;
 use ropebsp::geom::{Aabb, Geometry, GeometryView, Hit, Ray};
 use ropebsp::layout::{Cone, Sphere};
 use ropebsp::scene::SceneBuilder;
-use ropebsp::trace::{NoCounters, brute};
+use ropebsp::trace::{NoCounters, Stats, brute};
 
 /// splitmix64: small, deterministic, good enough for test data.
 struct Rng(u64);
@@ -207,6 +207,16 @@ fn assert_agrees(b: &dyn Baseline, rays: &[Ray], oracle: &Oracle) {
         if got != want {
             wrong.push(format!("ray {i} {ray:?}: occluded {got}, oracle {want}"));
         }
+        // Counted, the same answers, and a hit was tested at least once.
+        let (mut closest, mut occluded) = (Stats::default(), Stats::default());
+        let (got, want) = (b.closest_stats(ray, &mut closest), oracle.closest[i]);
+        if key(got) != key(want) || (want.is_some() && closest.intersection_tests == 0) {
+            wrong.push(format!("ray {i} {ray:?}: counted closest {got:?} in {closest:?}, oracle {want:?}"));
+        }
+        let (got, want) = (b.occluded_stats(ray, &mut occluded), oracle.occluded[i]);
+        if got != want || (want && occluded.intersection_tests == 0) {
+            wrong.push(format!("ray {i} {ray:?}: counted occluded {got} in {occluded:?}, oracle {want}"));
+        }
     }
     let hits = oracle.closest.iter().filter(|h| h.is_some()).count();
     eprintln!(
@@ -285,6 +295,16 @@ fn empty_and_single_primitive_scenes() {
         assert_eq!(b.closest(&ray), Some(Hit { t: 2.0, prim: 0 }), "{}", b.name());
         assert!(b.occluded(&ray), "{}", b.name());
         assert!(!b.occluded(&Ray::segment(Vec3::ZERO, Vec3::X, 0.0, 1.5)), "{}", b.name());
+        // One test per query of the ray that meets the sphere, and at most one (Embree
+        // tests a lone primitive without a box) for a ray that misses its box.
+        let mut stats = Stats::default();
+        assert_eq!(b.closest_stats(&ray, &mut stats), Some(Hit { t: 2.0, prim: 0 }), "{}", b.name());
+        assert!(b.occluded_stats(&ray, &mut stats), "{}", b.name());
+        assert_eq!(stats.intersection_tests, 2, "{}", b.name());
+        let away = Ray::new(Vec3::ZERO, -Vec3::X);
+        assert_eq!(b.closest_stats(&away, &mut stats), None, "{}", b.name());
+        assert!(!b.occluded_stats(&away, &mut stats), "{}", b.name());
+        assert!(stats.intersection_tests <= 4, "{}: {stats:?}", b.name());
     }
 }
 

@@ -12,6 +12,7 @@
 
 use super::{Baseline, BaselineError, keep_first, pad, padded_bounds};
 use crate::geom::{GeometryView, Hit, Ray, next_up};
+use crate::trace::Stats;
 use embree::sys::{
     RTCBounds, RTCBoundsFunctionArguments, RTCBuildQuality, RTCDevice, RTCError, RTCGeometryType, RTCHit,
     RTCIntersectContext, RTCIntersectContextFlags, RTCIntersectFunctionNArguments,
@@ -140,15 +141,9 @@ impl Drop for Embree<'_> {
     }
 }
 
-impl Baseline for Embree<'_> {
-    fn name(&self) -> &'static str {
-        match self.quality {
-            EmbreeQuality::Medium => "embree-medium",
-            EmbreeQuality::High => "embree-high",
-        }
-    }
-
-    fn closest(&self, ray: &Ray) -> Option<Hit> {
+impl Embree<'_> {
+    /// [`Baseline::closest`], with the ray–primitive tests it made.
+    fn closest_counted(&self, ray: &Ray) -> (Option<Hit>, u64) {
         let _flags = FlushDenormals::set();
         let mut query = Query::new(&self.geometry, ray);
         let mut rayhit = RTCRayHit {
@@ -166,17 +161,47 @@ impl Baseline for Embree<'_> {
         };
         // SAFETY: the scene is committed; `query` starts with the context Embree
         // expects and outlives the call, as does `rayhit`.
-        unsafe { rtcIntersect1(self.scene, &mut query.context, &mut rayhit) };
-        query.best
+        unsafe { rtcIntersect1(self.scene, query.context(), &mut rayhit) };
+        (query.best, query.tests)
     }
 
-    fn occluded(&self, ray: &Ray) -> bool {
+    /// [`Baseline::occluded`], with the ray–primitive tests it made.
+    fn occluded_counted(&self, ray: &Ray) -> (bool, u64) {
         let _flags = FlushDenormals::set();
         let mut query = Query::new(&self.geometry, ray);
         let mut r = rtc_ray(ray);
         // SAFETY: as in `closest`.
-        unsafe { rtcOccluded1(self.scene, &mut query.context, &mut r) };
-        r.tfar == f32::NEG_INFINITY
+        unsafe { rtcOccluded1(self.scene, query.context(), &mut r) };
+        (r.tfar == f32::NEG_INFINITY, query.tests)
+    }
+}
+
+impl Baseline for Embree<'_> {
+    fn name(&self) -> &'static str {
+        match self.quality {
+            EmbreeQuality::Medium => "embree-medium",
+            EmbreeQuality::High => "embree-high",
+        }
+    }
+
+    fn closest(&self, ray: &Ray) -> Option<Hit> {
+        self.closest_counted(ray).0
+    }
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        self.occluded_counted(ray).0
+    }
+
+    fn closest_stats(&self, ray: &Ray, stats: &mut Stats) -> Option<Hit> {
+        let (hit, tests) = self.closest_counted(ray);
+        stats.intersection_tests += tests;
+        hit
+    }
+
+    fn occluded_stats(&self, ray: &Ray, stats: &mut Stats) -> bool {
+        let (blocked, tests) = self.occluded_counted(ray);
+        stats.intersection_tests += tests;
+        blocked
     }
 
     fn bytes(&self) -> usize {
@@ -196,6 +221,9 @@ struct Query<'q, 'g> {
     geometry: &'q GeometryView<'g>,
     ray: &'q Ray,
     best: Option<Hit>,
+    /// The ray–primitive tests made: one add per test, on a line the callback
+    /// reads anyway.
+    tests: u64,
 }
 
 impl<'q, 'g> Query<'q, 'g> {
@@ -209,7 +237,14 @@ impl<'q, 'g> Query<'q, 'g> {
             geometry,
             ray,
             best: None,
+            tests: 0,
         }
+    }
+
+    /// The context to hand Embree: a pointer to the whole query (its first field),
+    /// through which the callbacks reach the rest of it.
+    fn context(&mut self) -> *mut RTCIntersectContext {
+        (self as *mut Self).cast()
     }
 }
 
@@ -263,6 +298,7 @@ unsafe extern "C" fn intersect(args: *const RTCIntersectFunctionNArguments) {
             return;
         }
         let query = &mut *(args.context as *mut Query<'_, '_>);
+        query.tests += 1;
         if let Some(hit) = query.geometry.hit_before(args.primID, query.ray, query.best)
             && keep_first(&mut query.best, hit)
         {
@@ -282,7 +318,8 @@ unsafe extern "C" fn occluded(args: *const RTCOccludedFunctionNArguments) {
         if args.N != 1 || *args.valid == 0 {
             return;
         }
-        let query = &*(args.context as *const Query<'_, '_>);
+        let query = &mut *(args.context as *mut Query<'_, '_>);
+        query.tests += 1;
         if query.geometry.intersect(args.primID, query.ray).is_some() {
             (*(args.ray as *mut RTCRay)).tfar = f32::NEG_INFINITY;
         }

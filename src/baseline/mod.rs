@@ -17,6 +17,7 @@ pub mod embree;
 pub mod obvhs;
 
 use crate::geom::{Aabb, GeometryView, Hit, Ray};
+use crate::trace::Stats;
 use glam::Vec3;
 
 /// An acceleration structure from another library, over a borrowed geometry; safe
@@ -28,6 +29,11 @@ pub trait Baseline: Sync {
     fn closest(&self, ray: &Ray) -> Option<Hit>;
     /// Does anything block `ray` in its interval?
     fn occluded(&self, ray: &Ray) -> bool;
+    /// [`Baseline::closest`], its ray–primitive tests counted into `stats` (the
+    /// paper's N_IT; a library's node tests are its own, and not counted).
+    fn closest_stats(&self, ray: &Ray, stats: &mut Stats) -> Option<Hit>;
+    /// [`Baseline::occluded`], its ray–primitive tests counted into `stats`.
+    fn occluded_stats(&self, ray: &Ray, stats: &mut Stats) -> bool;
     /// Bytes of the acceleration structure alone.
     fn bytes(&self) -> usize;
     /// Bytes of any copy of the geometry the structure keeps besides it.

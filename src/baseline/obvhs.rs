@@ -10,6 +10,7 @@
 
 use super::{Baseline, BaselineError, keep_first, pad, padded_bounds};
 use crate::geom::{GeometryView, Hit, Ray, next_up};
+use crate::trace::{Counters, NoCounters, Stats};
 use glam::{UVec2, Vec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::aabb::Aabb as OAabb;
@@ -103,20 +104,15 @@ impl<'g> ObvhsBvh2<'g> {
         let first = node.first_index as usize;
         &self.bvh.primitive_indices[first..first + node.prim_count as usize]
     }
-}
 
-impl Baseline for ObvhsBvh2<'_> {
-    fn name(&self) -> &'static str {
-        match self.preset {
-            ObvhsPreset::Medium => "obvhs-bvh2-medium",
-            ObvhsPreset::VerySlow => "obvhs-bvh2-very-slow",
-        }
-    }
-
-    fn closest(&self, ray: &Ray) -> Option<Hit> {
+    /// [`Baseline::closest`], counted into `c`.
+    #[inline(always)]
+    fn closest_with<C: Counters>(&self, ray: &Ray, c: &mut C) -> Option<Hit> {
         let mut best = None;
         self.traverse(ray, |node, oray| {
+            c.leaf_visited();
             for &prim in self.prims(node) {
+                c.intersection_test();
                 if let Some(hit) = self.geometry.hit_before(prim, ray, best)
                     && keep_first(&mut best, hit)
                 {
@@ -128,13 +124,44 @@ impl Baseline for ObvhsBvh2<'_> {
         best
     }
 
-    fn occluded(&self, ray: &Ray) -> bool {
+    /// [`Baseline::occluded`], counted into `c`.
+    #[inline(always)]
+    fn occluded_with<C: Counters>(&self, ray: &Ray, c: &mut C) -> bool {
         let mut blocked = false;
         self.traverse(ray, |node, _| {
-            blocked = self.prims(node).iter().any(|&prim| self.geometry.intersect(prim, ray).is_some());
+            c.leaf_visited();
+            blocked = self.prims(node).iter().any(|&prim| {
+                c.intersection_test();
+                self.geometry.intersect(prim, ray).is_some()
+            });
             !blocked
         });
         blocked
+    }
+}
+
+impl Baseline for ObvhsBvh2<'_> {
+    fn name(&self) -> &'static str {
+        match self.preset {
+            ObvhsPreset::Medium => "obvhs-bvh2-medium",
+            ObvhsPreset::VerySlow => "obvhs-bvh2-very-slow",
+        }
+    }
+
+    fn closest(&self, ray: &Ray) -> Option<Hit> {
+        self.closest_with(ray, &mut NoCounters)
+    }
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        self.occluded_with(ray, &mut NoCounters)
+    }
+
+    fn closest_stats(&self, ray: &Ray, stats: &mut Stats) -> Option<Hit> {
+        self.closest_with(ray, stats)
+    }
+
+    fn occluded_stats(&self, ray: &Ray, stats: &mut Stats) -> bool {
+        self.occluded_with(ray, stats)
     }
 
     fn bytes(&self) -> usize {
@@ -176,6 +203,45 @@ impl<'g> ObvhsCwBvh<'g> {
     pub fn bvh(&self) -> &CwBvh {
         &self.bvh
     }
+
+    /// [`Baseline::closest`], counted into `c`.
+    #[inline(always)]
+    fn closest_with<C: Counters>(&self, ray: &Ray, c: &mut C) -> Option<Hit> {
+        let bvh = &self.bvh;
+        let (mut oray, scale) = cwbvh_ray(ray);
+        let mut state = bvh.new_traversal(oray.direction);
+        let mut node: &CwBvhNode;
+        let mut best = None;
+        obvhs::traverse!(bvh, node, state, node.intersect_ray(&oray, state.oct_inv4), {
+            let prim = bvh.primitive_indices[state.primitive_id as usize];
+            c.intersection_test();
+            if let Some(hit) = self.geometry.hit_before(prim, ray, best)
+                && keep_first(&mut best, hit)
+            {
+                oray.tmax = cwbvh_t(hit.t, scale);
+            }
+        });
+        best
+    }
+
+    /// [`Baseline::occluded`], counted into `c`.
+    #[inline(always)]
+    fn occluded_with<C: Counters>(&self, ray: &Ray, c: &mut C) -> bool {
+        let bvh = &self.bvh;
+        let (oray, _) = cwbvh_ray(ray);
+        let mut state = bvh.new_traversal(oray.direction);
+        let mut node: &CwBvhNode;
+        'search: {
+            obvhs::traverse!(bvh, node, state, node.intersect_ray(&oray, state.oct_inv4), {
+                let prim = bvh.primitive_indices[state.primitive_id as usize];
+                c.intersection_test();
+                if self.geometry.intersect(prim, ray).is_some() {
+                    break 'search true;
+                }
+            });
+            false
+        }
+    }
 }
 
 impl Baseline for ObvhsCwBvh<'_> {
@@ -187,36 +253,19 @@ impl Baseline for ObvhsCwBvh<'_> {
     }
 
     fn closest(&self, ray: &Ray) -> Option<Hit> {
-        let bvh = &self.bvh;
-        let (mut oray, scale) = cwbvh_ray(ray);
-        let mut state = bvh.new_traversal(oray.direction);
-        let mut node: &CwBvhNode;
-        let mut best = None;
-        obvhs::traverse!(bvh, node, state, node.intersect_ray(&oray, state.oct_inv4), {
-            let prim = bvh.primitive_indices[state.primitive_id as usize];
-            if let Some(hit) = self.geometry.hit_before(prim, ray, best)
-                && keep_first(&mut best, hit)
-            {
-                oray.tmax = cwbvh_t(hit.t, scale);
-            }
-        });
-        best
+        self.closest_with(ray, &mut NoCounters)
     }
 
     fn occluded(&self, ray: &Ray) -> bool {
-        let bvh = &self.bvh;
-        let (oray, _) = cwbvh_ray(ray);
-        let mut state = bvh.new_traversal(oray.direction);
-        let mut node: &CwBvhNode;
-        'search: {
-            obvhs::traverse!(bvh, node, state, node.intersect_ray(&oray, state.oct_inv4), {
-                let prim = bvh.primitive_indices[state.primitive_id as usize];
-                if self.geometry.intersect(prim, ray).is_some() {
-                    break 'search true;
-                }
-            });
-            false
-        }
+        self.occluded_with(ray, &mut NoCounters)
+    }
+
+    fn closest_stats(&self, ray: &Ray, stats: &mut Stats) -> Option<Hit> {
+        self.closest_with(ray, stats)
+    }
+
+    fn occluded_stats(&self, ray: &Ray, stats: &mut Stats) -> bool {
+        self.occluded_with(ray, stats)
     }
 
     fn bytes(&self) -> usize {

@@ -1,6 +1,8 @@
 //! `bspc bench`: our traversals against the baselines on the same rays, in the
 //! same run: build time, bytes per primitive, and rays per second per ray kind at
-//! each thread count, structures traced in alternation, median of the repetitions.
+//! each thread count, structures traced in alternation, median of the repetitions;
+//! then, in one pass apart from the timed ones, the ray–primitive tests each made
+//! per ray (the paper's N_IT).
 
 use crate::options::{Outcome, TreeArgs, at_least_one, describe, json_string, load_scene, open_bsp};
 use clap::Args as ClapArgs;
@@ -12,7 +14,7 @@ use ropebsp::file::{self, Contents};
 use ropebsp::geom::{GeometryView, Hit, Ray};
 use ropebsp::layout::BuildRecord;
 use ropebsp::scene::Scene;
-use ropebsp::trace::{MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
+use ropebsp::trace::{MailboxKind, Mailboxed, RopeTracer, StackTracer, Stats, Tracer};
 use ropebsp::view::RopeMode;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -74,9 +76,11 @@ struct Subject<'a> {
 
 /// The two queries, with the start leaf that only rope traversals use; the closest
 /// hit comes with the leaf where the ray entered the scene, which only they know.
+/// Given `stats`, a query counts its ray–primitive tests into it.
 trait Query: Sync {
-    fn closest(&self, ray: &Ray, start: Option<u32>) -> (Option<Hit>, Option<u32>);
-    fn occluded(&self, ray: &Ray, start: Option<u32>) -> bool;
+    fn closest(&self, ray: &Ray, start: Option<u32>, stats: Option<&mut Stats>)
+    -> (Option<Hit>, Option<u32>);
+    fn occluded(&self, ray: &Ray, start: Option<u32>, stats: Option<&mut Stats>) -> bool;
     /// The start leaf of rays from `p`.
     fn leaf_at(&self, _: Vec3) -> Option<u32> {
         None
@@ -84,11 +88,24 @@ trait Query: Sync {
 }
 
 impl<T: Tracer> Query for T {
-    fn closest(&self, ray: &Ray, start: Option<u32>) -> (Option<Hit>, Option<u32>) {
-        Tracer::closest(self, ray, start).map_or((None, None), |t| (t.hit, t.entry))
+    fn closest(
+        &self,
+        ray: &Ray,
+        start: Option<u32>,
+        stats: Option<&mut Stats>,
+    ) -> (Option<Hit>, Option<u32>) {
+        match stats {
+            Some(s) => self.closest_stats(ray, start, s),
+            None => Tracer::closest(self, ray, start),
+        }
+        .map_or((None, None), |t| (t.hit, t.entry))
     }
-    fn occluded(&self, ray: &Ray, start: Option<u32>) -> bool {
-        Tracer::occluded(self, ray, start).unwrap_or(false)
+    fn occluded(&self, ray: &Ray, start: Option<u32>, stats: Option<&mut Stats>) -> bool {
+        match stats {
+            Some(s) => self.occluded_stats(ray, start, s),
+            None => Tracer::occluded(self, ray, start),
+        }
+        .unwrap_or(false)
     }
     fn leaf_at(&self, p: Vec3) -> Option<u32> {
         Tracer::leaf_at(self, p)
@@ -100,16 +117,32 @@ struct Base<B>(B);
 
 #[cfg(any(feature = "obvhs", feature = "embree"))]
 impl<B: ropebsp::baseline::Baseline> Query for Base<B> {
-    fn closest(&self, ray: &Ray, _: Option<u32>) -> (Option<Hit>, Option<u32>) {
-        (self.0.closest(ray), None)
+    fn closest(&self, ray: &Ray, _: Option<u32>, stats: Option<&mut Stats>) -> (Option<Hit>, Option<u32>) {
+        (stats.map_or_else(|| self.0.closest(ray), |s| self.0.closest_stats(ray, s)), None)
     }
-    fn occluded(&self, ray: &Ray, _: Option<u32>) -> bool {
-        self.0.occluded(ray)
+    fn occluded(&self, ray: &Ray, _: Option<u32>, stats: Option<&mut Stats>) -> bool {
+        stats.map_or_else(|| self.0.occluded(ray), |s| self.0.occluded_stats(ray, s))
     }
 }
 
-/// The hits of `q` on rays of `kind`, traced with the current thread pool.
-fn trace(q: &dyn Query, rays: &RaySet, kind: usize) -> usize {
+/// The hits of `q` on rays of `kind`, traced with the current thread pool, and,
+/// when `counted`, what the queries counted.
+fn trace(q: &dyn Query, rays: &RaySet, kind: usize, counted: bool) -> (usize, Stats) {
+    /// The hits of a chunk of rays and what they counted.
+    fn chunk<R>(
+        rays: &[R],
+        mut query: impl FnMut(&R, Option<&mut Stats>) -> bool,
+        counted: bool,
+    ) -> (usize, Stats) {
+        let mut stats = Stats::default();
+        let hits = rays.iter().filter(|r| query(r, counted.then_some(&mut stats))).count();
+        (hits, stats)
+    }
+    let sum = |(h, mut s): (usize, Stats), (h2, s2): (usize, Stats)| {
+        s += s2;
+        (h + h2, s)
+    };
+    let none = || (0, Stats::default());
     match kind {
         // A rope traversal starts each eye ray in the viewpoint's leaf, or else where
         // the ray before it (the pixel beside it) entered the scene.
@@ -117,27 +150,30 @@ fn trace(q: &dyn Query, rays: &RaySet, kind: usize) -> usize {
             let start = q.leaf_at(rays.viewpoint);
             let row = |c: &[Ray]| {
                 let mut from = start;
-                c.iter()
-                    .filter(|r| {
-                        let (hit, entry) = q.closest(r, from);
-                        from = start.or(entry);
-                        hit.is_some()
-                    })
-                    .count()
+                let query = |r: &Ray, s: Option<&mut Stats>| {
+                    let (hit, entry) = q.closest(r, from, s);
+                    from = start.or(entry);
+                    hit.is_some()
+                };
+                chunk(c, query, counted)
             };
-            rays.eye.par_chunks(256).map(row).sum()
+            rays.eye.par_chunks(256).map(row).reduce(none, sum)
         }
-        1 => rays.shadow.par_chunks(256).map(|c| c.iter().filter(|(r, l)| q.occluded(r, *l)).count()).sum(),
+        1 => rays
+            .shadow
+            .par_chunks(256)
+            .map(|c| chunk(c, |(r, l), s| q.occluded(r, *l, s), counted))
+            .reduce(none, sum),
         2 => rays
             .reflection
             .par_chunks(256)
-            .map(|c| c.iter().filter(|(r, l)| q.closest(r, *l).0.is_some()).count())
-            .sum(),
+            .map(|c| chunk(c, |(r, l), s| q.closest(r, *l, s).0.is_some(), counted))
+            .reduce(none, sum),
         _ => rays
             .random
             .par_chunks(256)
-            .map(|c| c.iter().filter(|r| q.closest(r, None).0.is_some()).count())
-            .sum(),
+            .map(|c| chunk(c, |r, s| q.closest(r, None, s).0.is_some(), counted))
+            .reduce(none, sum),
     }
 }
 
@@ -369,20 +405,30 @@ pub fn run(mut a: Args) -> Outcome {
                 for (si, s) in subjects.iter().enumerate() {
                     for kind in 0..KINDS.len() {
                         let t = Instant::now();
-                        let h = pool.install(|| trace(s.query.as_ref(), rays, kind));
+                        let (h, _) = pool.install(|| trace(s.query.as_ref(), rays, kind, false));
                         samples[si][ti][kind].push(t.elapsed().as_secs_f64());
                         hits[si][kind] = h;
                     }
                 }
             }
         }
+        // tests[subject][kind]: ray–primitive tests per ray, counted apart from the timing.
+        let tests: Vec<[f64; 4]> = subjects
+            .iter()
+            .map(|s| {
+                std::array::from_fn(|k| {
+                    trace(s.query.as_ref(), rays, k, true).1.intersection_tests as f64
+                        / count(rays, k).max(1) as f64
+                })
+            })
+            .collect();
         let mrays =
             |si: usize, ti: usize, k: usize| count(rays, k) as f64 / median(samples[si][ti][k].clone()) / 1e6;
         let agree = hits.iter().all(|h| *h == hits[0]);
         failed |= !agree;
         let n = scene.len().max(1) as f64;
         if a.json {
-            print_json(&scene, &a, &subjects, rays, &hits, &mrays, geo);
+            print_json(&scene, &a, &subjects, rays, &hits, &tests, &mrays);
             continue;
         }
         println!("{}", describe(&scene));
@@ -448,6 +494,18 @@ pub fn run(mut a: Args) -> Outcome {
             let note = format!("   (fastest of ours / the fastest {lib})");
             ratio_row(format!("fastest / best {lib}"), &fastest, &note);
         }
+        print!("{:<LABEL_WIDTH$} {:>9} {:>8} {:>8} {:>8}", "tests per ray", "", "", "", "");
+        for k in KINDS {
+            print!(" {k:>9}");
+        }
+        println!("   (ray–primitive intersection tests, N_IT)");
+        for (si, s) in subjects.iter().enumerate() {
+            print!("{:<LABEL_WIDTH$} {:>9} {:>8} {:>8} {:>8}", s.name, "", "", "", "");
+            for (k, t) in tests[si].iter().enumerate() {
+                print!(" {:>9}", figure(count(rays, k), *t, 2));
+            }
+            println!();
+        }
         if let Some((fastest, open_ms)) = (ours_count..subjects.len())
             .map(|si| &subjects[si])
             .min_by(|x, y| x.build_ms.total_cmp(&y.build_ms))
@@ -485,9 +543,10 @@ fn print_json(
     subjects: &[Subject<'_>],
     rays: &RaySet,
     hits: &[[usize; 4]],
+    tests: &[[f64; 4]],
     mrays: &dyn Fn(usize, usize, usize) -> f64,
-    geo: usize,
 ) {
+    let geo = scene.view().bytes();
     let mut out = format!(
         "{{\"scene\":{},\"primitives\":{},\"geometry_bytes\":{geo},\"rays\":{{\"eye\":{},\"shadow\":{},\"reflection\":{},\"random\":{}}},\"structures\":[",
         json_string(&scene.name),
@@ -522,7 +581,13 @@ fn print_json(
                 .collect();
             out += &format!("\"{t}\":{{{}}}", per_kind.join(","));
         }
-        out += "}}";
+        let per_kind: Vec<String> = (0..KINDS.len())
+            .map(|k| {
+                let v = if count(rays, k) == 0 { "null".into() } else { format!("{:.4}", tests[si][k]) };
+                format!("\"{}\":{v}", KINDS[k])
+            })
+            .collect();
+        out += &format!("}},\"tests_per_ray\":{{{}}}}}", per_kind.join(","));
     }
     out += "]}";
     println!("{out}");

@@ -1,5 +1,6 @@
 //! `bspc bench`: every structure answers the same rays with the same hits, the
-//! ratio rows follow from the structures' rows, and bad arguments are refused.
+//! ratio rows follow from the structures' rows, the tests per ray are those of
+//! the traversals, and bad arguments are refused.
 //! No figure of speed is asserted. (The tables are measured against obvhs.)
 #![cfg(feature = "obvhs")]
 
@@ -41,6 +42,20 @@ fn speed_rows(table: &str) -> HashMap<String, Vec<f64>> {
         .collect()
 }
 
+/// The intersection tests per ray of each structure, by name: one figure per ray kind.
+fn test_rows(table: &str) -> HashMap<String, Vec<f64>> {
+    table
+        .lines()
+        .skip_while(|l| !l.starts_with("tests per ray"))
+        .skip(1)
+        .take_while(|l| !l.starts_with("building"))
+        .map(|l| {
+            let fields: Vec<&str> = l.split_whitespace().collect();
+            (fields[0].to_string(), fields[1..].iter().map(|f| f.parse().expect(f)).collect())
+        })
+        .collect()
+}
+
 #[test]
 fn every_structure_agrees_and_the_ratio_rows_follow_from_them() {
     let mut args = vec!["bench", "spd:balls:2", "spd:tetra:3"];
@@ -77,6 +92,21 @@ fn every_structure_agrees_and_the_ratio_rows_follow_from_them() {
             assert_eq!(row("slowest")[k], plain.iter().cloned().fold(f64::INFINITY, f64::min), "{table}");
             assert_eq!(row("fastest")[k], all.iter().cloned().fold(0.0, f64::max), "{table}");
         }
+        // Our three traversals visit the same leaves, so they test alike; a mailbox
+        // only skips repeats; a baseline tests something on rays that hit.
+        let tests = test_rows(table);
+        assert_eq!(tests.len(), OURS.len() + 4, "{table}");
+        for k in 0..4 {
+            let of = |name: &str| tests.get(name).unwrap_or_else(|| panic!("{name} tests in\n{table}"))[k];
+            assert!(of("stack") > 0.0, "{table}");
+            assert_eq!(of("ropes"), of("stack"), "{table}");
+            assert_eq!(of("rope-trees"), of("stack"), "{table}");
+            assert!(
+                of("stack+hashed") <= of("stack") && of("rope-trees+hashed") <= of("rope-trees"),
+                "{table}"
+            );
+            assert!(of("obvhs-cwbvh-medium") > 0.0 && of("obvhs-bvh2-very-slow") > 0.0, "{table}");
+        }
     }
 }
 
@@ -92,6 +122,7 @@ fn json_gives_every_structure_the_same_hits() {
         .skip(1)
         .map(|s| {
             let name = &s[..s.find('"').unwrap()];
+            assert!(s.contains("\"tests_per_ray\":{\"eye\":"), "tests per ray of {s}");
             let hits = &s[s.find("\"hits\":").expect("hits") + 7..];
             (name, &hits[..=hits.find(']').unwrap()])
         })
@@ -133,7 +164,7 @@ fn a_kind_without_rays_shows_no_figure() {
     assert!(out.contains(" 0 random"), "{out}");
     // The random column (the last) of every structure and ratio row.
     let rows = out.lines().skip_while(|l| !l.starts_with("structure")).skip(1).take_while(|l| !l.is_empty());
-    for row in rows.filter(|l| !l.starts_with("building")) {
+    for row in rows.filter(|l| !l.starts_with("building") && !l.starts_with("tests per ray")) {
         let figures: Vec<&str> = row.split('(').next().unwrap().split_whitespace().collect();
         assert_eq!(figures.last(), Some(&"-"), "{row}");
     }
