@@ -92,15 +92,18 @@ fn every_structure_agrees_and_the_ratio_rows_follow_from_them() {
             assert_eq!(row("slowest")[k], plain.iter().cloned().fold(f64::INFINITY, f64::min), "{table}");
             assert_eq!(row("fastest")[k], all.iter().cloned().fold(0.0, f64::max), "{table}");
         }
-        // Our three traversals visit the same leaves, so they test alike; a mailbox
-        // only skips repeats; a baseline tests something on rays that hit.
+        // Our three traversals visit the same leaves, so they test alike, but for
+        // the few rays a rope walk hands to the stack traversal at a cell edge (its
+        // tests so far counted too); a mailbox only skips repeats; a baseline tests
+        // something on rays that hit.
         let tests = test_rows(table);
         assert_eq!(tests.len(), OURS.len() + 4, "{table}");
         for k in 0..4 {
             let of = |name: &str| tests.get(name).unwrap_or_else(|| panic!("{name} tests in\n{table}"))[k];
             assert!(of("stack") > 0.0, "{table}");
-            assert_eq!(of("ropes"), of("stack"), "{table}");
-            assert_eq!(of("rope-trees"), of("stack"), "{table}");
+            for rope in ["ropes", "rope-trees"] {
+                assert!(of(rope) >= of("stack") && of(rope) <= of("stack") * 1.02 + 0.01, "{rope}: {table}");
+            }
             assert!(
                 of("stack+hashed") <= of("stack") && of("rope-trees+hashed") <= of("rope-trees"),
                 "{table}"
