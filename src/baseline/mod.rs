@@ -30,7 +30,8 @@ pub trait Baseline: Sync {
     /// Does anything block `ray` in its interval?
     fn occluded(&self, ray: &Ray) -> bool;
     /// [`Baseline::closest`], its ray–primitive tests counted into `stats` (the
-    /// paper's N_IT; a library's node tests are its own, and not counted).
+    /// numerator of the paper's NRPRT; a library's node tests are its own, and not
+    /// counted).
     fn closest_stats(&self, ray: &Ray, stats: &mut Stats) -> Option<Hit>;
     /// [`Baseline::occluded`], its ray–primitive tests counted into `stats`.
     fn occluded_stats(&self, ray: &Ray, stats: &mut Stats) -> bool;

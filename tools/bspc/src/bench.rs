@@ -2,7 +2,7 @@
 //! same run: build time, bytes per primitive, and rays per second per ray kind at
 //! each thread count, structures traced in alternation, median of the repetitions;
 //! then, in one pass apart from the timed ones, the ray–primitive tests each made
-//! per ray (the paper's N_IT).
+//! per ray (the numerator of the paper's NRPRT, Table 1).
 
 use crate::options::{Outcome, TreeArgs, at_least_one, describe, json_string, load_scene, open_bsp};
 use clap::Args as ClapArgs;
@@ -498,7 +498,7 @@ pub fn run(mut a: Args) -> Outcome {
         for k in KINDS {
             print!(" {k:>9}");
         }
-        println!("   (ray–primitive intersection tests, N_IT)");
+        println!("   (ray–primitive intersection tests)");
         for (si, s) in subjects.iter().enumerate() {
             print!("{:<LABEL_WIDTH$} {:>9} {:>8} {:>8} {:>8}", s.name, "", "", "", "");
             for (k, t) in tests[si].iter().enumerate() {
