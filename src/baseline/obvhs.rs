@@ -26,6 +26,28 @@ use obvhs::ray::{Ray as ORay, RayHit};
 use obvhs::splits::split_aabbs_preset;
 use obvhs::triangle::Triangle as OTriangle;
 
+/// The four queries of [`Baseline`], by the type's `closest_with` and
+/// `occluded_with`, uncounted and counted.
+macro_rules! queries {
+    () => {
+        fn closest(&self, ray: &Ray) -> Option<Hit> {
+            self.closest_with(ray, &mut NoCounters)
+        }
+
+        fn occluded(&self, ray: &Ray) -> bool {
+            self.occluded_with(ray, &mut NoCounters)
+        }
+
+        fn closest_stats(&self, ray: &Ray, stats: &mut Stats) -> Option<Hit> {
+            self.closest_with(ray, stats)
+        }
+
+        fn occluded_stats(&self, ray: &Ray, stats: &mut Stats) -> bool {
+            self.occluded_with(ray, stats)
+        }
+    };
+}
+
 /// Which of obvhs's build presets to use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ObvhsPreset {
@@ -148,21 +170,7 @@ impl Baseline for ObvhsBvh2<'_> {
         }
     }
 
-    fn closest(&self, ray: &Ray) -> Option<Hit> {
-        self.closest_with(ray, &mut NoCounters)
-    }
-
-    fn occluded(&self, ray: &Ray) -> bool {
-        self.occluded_with(ray, &mut NoCounters)
-    }
-
-    fn closest_stats(&self, ray: &Ray, stats: &mut Stats) -> Option<Hit> {
-        self.closest_with(ray, stats)
-    }
-
-    fn occluded_stats(&self, ray: &Ray, stats: &mut Stats) -> bool {
-        self.occluded_with(ray, stats)
-    }
+    queries!();
 
     fn bytes(&self) -> usize {
         vec_bytes(&self.bvh.nodes) + vec_bytes(&self.bvh.primitive_indices)
@@ -252,21 +260,7 @@ impl Baseline for ObvhsCwBvh<'_> {
         }
     }
 
-    fn closest(&self, ray: &Ray) -> Option<Hit> {
-        self.closest_with(ray, &mut NoCounters)
-    }
-
-    fn occluded(&self, ray: &Ray) -> bool {
-        self.occluded_with(ray, &mut NoCounters)
-    }
-
-    fn closest_stats(&self, ray: &Ray, stats: &mut Stats) -> Option<Hit> {
-        self.closest_with(ray, stats)
-    }
-
-    fn occluded_stats(&self, ray: &Ray, stats: &mut Stats) -> bool {
-        self.occluded_with(ray, stats)
-    }
+    queries!();
 
     fn bytes(&self) -> usize {
         let b = &self.bvh;

@@ -28,32 +28,34 @@ fn ratio_rows(table: &str) -> HashMap<String, Vec<f64>> {
         .collect()
 }
 
-/// The Mrays/s of each structure's row of one scene's table, by name.
-fn speed_rows(table: &str) -> HashMap<String, Vec<f64>> {
+/// The figures of the rows of one scene's table after the header that starts
+/// with `header`, up to the line that `ends`, by name: the fields from `first` on.
+fn rows_after(
+    table: &str,
+    header: &str,
+    ends: impl Fn(&str) -> bool,
+    first: usize,
+) -> HashMap<String, Vec<f64>> {
     table
         .lines()
-        .skip_while(|l| !l.starts_with("structure"))
+        .skip_while(|l| !l.starts_with(header))
         .skip(1)
-        .take_while(|l| !l.contains(" / best "))
+        .take_while(|l| !ends(l))
         .map(|l| {
             let fields: Vec<&str> = l.split_whitespace().collect();
-            (fields[0].to_string(), fields[5..].iter().map(|f| f.parse().expect(f)).collect())
+            (fields[0].to_string(), fields[first..].iter().map(|f| f.parse().expect(f)).collect())
         })
         .collect()
 }
 
+/// The Mrays/s of each structure's row of one scene's table, by name.
+fn speed_rows(table: &str) -> HashMap<String, Vec<f64>> {
+    rows_after(table, "structure", |l| l.contains(" / best "), 5)
+}
+
 /// The intersection tests per ray of each structure, by name: one figure per ray kind.
 fn test_rows(table: &str) -> HashMap<String, Vec<f64>> {
-    table
-        .lines()
-        .skip_while(|l| !l.starts_with("tests per ray"))
-        .skip(1)
-        .take_while(|l| !l.starts_with("building"))
-        .map(|l| {
-            let fields: Vec<&str> = l.split_whitespace().collect();
-            (fields[0].to_string(), fields[1..].iter().map(|f| f.parse().expect(f)).collect())
-        })
-        .collect()
+    rows_after(table, "tests per ray", |l| l.starts_with("building"), 1)
 }
 
 #[test]
