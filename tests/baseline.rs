@@ -301,6 +301,7 @@ fn empty_and_single_primitive_scenes() {
         assert_eq!(b.closest_stats(&ray, &mut stats), Some(Hit { t: 2.0, prim: 0 }), "{}", b.name());
         assert!(b.occluded_stats(&ray, &mut stats), "{}", b.name());
         assert_eq!(stats.intersection_tests, 2, "{}", b.name());
+        assert_eq!(stats.traversal_steps > 0, b.counts_steps(), "{}: {stats:?}", b.name());
         let away = Ray::new(Vec3::ZERO, -Vec3::X);
         assert_eq!(b.closest_stats(&away, &mut stats), None, "{}", b.name());
         assert!(!b.occluded_stats(&away, &mut stats), "{}", b.name());

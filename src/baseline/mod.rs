@@ -30,11 +30,16 @@ pub trait Baseline: Sync {
     /// Does anything block `ray` in its interval?
     fn occluded(&self, ray: &Ray) -> bool;
     /// [`Baseline::closest`], its ray–primitive tests counted into `stats` (the
-    /// numerator of the paper's NRPRT; a library's node tests are its own, and not
-    /// counted).
+    /// numerator of the paper's NRPRT), and its node visits as traversal steps
+    /// where the library's traversal lets them be seen ([`Baseline::counts_steps`]).
     fn closest_stats(&self, ray: &Ray, stats: &mut Stats) -> Option<Hit>;
-    /// [`Baseline::occluded`], its ray–primitive tests counted into `stats`.
+    /// [`Baseline::occluded`], counted as [`Baseline::closest_stats`] is.
     fn occluded_stats(&self, ray: &Ray, stats: &mut Stats) -> bool;
+    /// Do the counted queries count node visits? Only where the traversal is
+    /// this crate's to see into (obvhs's CWBVH macro), not inside a library call.
+    fn counts_steps(&self) -> bool {
+        false
+    }
     /// Bytes of the acceleration structure alone.
     fn bytes(&self) -> usize;
     /// Bytes of any copy of the geometry the structure keeps besides it.

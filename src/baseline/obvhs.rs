@@ -220,7 +220,7 @@ impl<'g> ObvhsCwBvh<'g> {
         let mut state = bvh.new_traversal(oray.direction);
         let mut node: &CwBvhNode;
         let mut best = None;
-        obvhs::traverse!(bvh, node, state, node.intersect_ray(&oray, state.oct_inv4), {
+        obvhs::traverse!(bvh, node, state, counted_node(node, &oray, state.oct_inv4, c), {
             let prim = bvh.primitive_indices[state.primitive_id as usize];
             c.intersection_test();
             if let Some(hit) = self.geometry.hit_before(prim, ray, best)
@@ -240,7 +240,7 @@ impl<'g> ObvhsCwBvh<'g> {
         let mut state = bvh.new_traversal(oray.direction);
         let mut node: &CwBvhNode;
         'search: {
-            obvhs::traverse!(bvh, node, state, node.intersect_ray(&oray, state.oct_inv4), {
+            obvhs::traverse!(bvh, node, state, counted_node(node, &oray, state.oct_inv4, c), {
                 let prim = bvh.primitive_indices[state.primitive_id as usize];
                 c.intersection_test();
                 if self.geometry.intersect(prim, ray).is_some() {
@@ -262,6 +262,10 @@ impl Baseline for ObvhsCwBvh<'_> {
 
     queries!();
 
+    fn counts_steps(&self) -> bool {
+        true
+    }
+
     fn bytes(&self) -> usize {
         let b = &self.bvh;
         vec_bytes(&b.nodes)
@@ -272,6 +276,13 @@ impl Baseline for ObvhsCwBvh<'_> {
     fn geometry_bytes(&self) -> usize {
         0
     }
+}
+
+/// The CWBVH's node test, one traversal step counted into `c`.
+#[inline(always)]
+fn counted_node<C: Counters>(node: &CwBvhNode, ray: &ORay, oct_inv4: u32, c: &mut C) -> u32 {
+    c.traversal_step();
+    node.intersect_ray(ray, oct_inv4)
 }
 
 /// obvhs's ray for `ray`. A zero direction component (of either sign) gets the

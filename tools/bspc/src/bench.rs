@@ -85,6 +85,10 @@ trait Query: Sync {
     fn leaf_at(&self, _: Vec3) -> Option<u32> {
         None
     }
+    /// Does `stats` get the traversal steps?
+    fn counts_steps(&self) -> bool {
+        true
+    }
 }
 
 impl<T: Tracer> Query for T {
@@ -122,6 +126,9 @@ impl<B: ropebsp::baseline::Baseline> Query for Base<B> {
     }
     fn occluded(&self, ray: &Ray, _: Option<u32>, stats: Option<&mut Stats>) -> bool {
         stats.map_or_else(|| self.0.occluded(ray), |s| self.0.occluded_stats(ray, s))
+    }
+    fn counts_steps(&self) -> bool {
+        self.0.counts_steps()
     }
 }
 
@@ -174,6 +181,28 @@ fn trace(q: &dyn Query, rays: &RaySet, kind: usize, counted: bool) -> (usize, St
             .par_chunks(256)
             .map(|c| chunk(c, |r, s| q.closest(r, None, s).0.is_some(), counted))
             .reduce(none, sum),
+    }
+}
+
+/// What a structure did per ray of each kind, counted in one pass apart from
+/// the timed ones.
+struct PerRay {
+    /// Ray–primitive intersection tests.
+    tests: [f64; 4],
+    /// Traversal steps, where the structure counts them.
+    steps: Option<[f64; 4]>,
+}
+
+impl PerRay {
+    fn of(q: &dyn Query, rays: &RaySet) -> PerRay {
+        let stats: [Stats; 4] = std::array::from_fn(|k| trace(q, rays, k, true).1);
+        let per = |f: fn(&Stats) -> u64| {
+            std::array::from_fn(|k| f(&stats[k]) as f64 / count(rays, k).max(1) as f64)
+        };
+        PerRay {
+            tests: per(|s| s.intersection_tests),
+            steps: q.counts_steps().then(|| per(|s| s.traversal_steps)),
+        }
     }
 }
 
@@ -412,23 +441,14 @@ pub fn run(mut a: Args) -> Outcome {
                 }
             }
         }
-        // tests[subject][kind]: ray–primitive tests per ray, counted apart from the timing.
-        let tests: Vec<[f64; 4]> = subjects
-            .iter()
-            .map(|s| {
-                std::array::from_fn(|k| {
-                    trace(s.query.as_ref(), rays, k, true).1.intersection_tests as f64
-                        / count(rays, k).max(1) as f64
-                })
-            })
-            .collect();
+        let per_ray: Vec<PerRay> = subjects.iter().map(|s| PerRay::of(s.query.as_ref(), rays)).collect();
         let mrays =
             |si: usize, ti: usize, k: usize| count(rays, k) as f64 / median(samples[si][ti][k].clone()) / 1e6;
         let agree = hits.iter().all(|h| *h == hits[0]);
         failed |= !agree;
         let n = scene.len().max(1) as f64;
         if a.json {
-            print_json(&scene, &a, &subjects, rays, &hits, &tests, &mrays);
+            print_json(&scene, &a, &subjects, rays, &hits, &per_ray, &mrays);
             continue;
         }
         println!("{}", describe(&scene));
@@ -494,18 +514,22 @@ pub fn run(mut a: Args) -> Outcome {
             let note = format!("   (fastest of ours / the fastest {lib})");
             ratio_row(format!("fastest / best {lib}"), &fastest, &note);
         }
-        print!("{:<LABEL_WIDTH$} {:>9} {:>8} {:>8} {:>8}", "tests per ray", "", "", "", "");
-        for k in KINDS {
-            print!(" {k:>9}");
-        }
-        println!("   (ray–primitive intersection tests)");
-        for (si, s) in subjects.iter().enumerate() {
-            print!("{:<LABEL_WIDTH$} {:>9} {:>8} {:>8} {:>8}", s.name, "", "", "", "");
-            for (k, t) in tests[si].iter().enumerate() {
-                print!(" {:>9}", figure(count(rays, k), *t, 2));
+        let per_ray_table = |label: &str, note: &str, of: &dyn Fn(&PerRay) -> Option<[f64; 4]>| {
+            print!("{label:<LABEL_WIDTH$} {:>9} {:>8} {:>8} {:>8}", "", "", "", "");
+            for k in KINDS {
+                print!(" {k:>9}");
             }
-            println!();
-        }
+            println!("   ({note})");
+            for (s, p) in subjects.iter().zip(&per_ray) {
+                print!("{:<LABEL_WIDTH$} {:>9} {:>8} {:>8} {:>8}", s.name, "", "", "", "");
+                for k in 0..KINDS.len() {
+                    print!(" {:>9}", of(p).map_or("-".into(), |v| figure(count(rays, k), v[k], 2)));
+                }
+                println!();
+            }
+        };
+        per_ray_table("tests per ray", "ray–primitive intersection tests", &|p| Some(p.tests));
+        per_ray_table("steps per ray", "traversal steps: interior nodes, ropes, 8-wide nodes", &|p| p.steps);
         if let Some((fastest, open_ms)) = (ours_count..subjects.len())
             .map(|si| &subjects[si])
             .min_by(|x, y| x.build_ms.total_cmp(&y.build_ms))
@@ -543,7 +567,7 @@ fn print_json(
     subjects: &[Subject<'_>],
     rays: &RaySet,
     hits: &[[usize; 4]],
-    tests: &[[f64; 4]],
+    per_ray: &[PerRay],
     mrays: &dyn Fn(usize, usize, usize) -> f64,
 ) {
     let geo = scene.view().bytes();
@@ -581,13 +605,23 @@ fn print_json(
                 .collect();
             out += &format!("\"{t}\":{{{}}}", per_kind.join(","));
         }
-        let per_kind: Vec<String> = (0..KINDS.len())
-            .map(|k| {
-                let v = if count(rays, k) == 0 { "null".into() } else { format!("{:.4}", tests[si][k]) };
-                format!("\"{}\":{v}", KINDS[k])
-            })
-            .collect();
-        out += &format!("}},\"tests_per_ray\":{{{}}}}}", per_kind.join(","));
+        let per_kind = |v: Option<[f64; 4]>| match v {
+            None => "null".to_string(),
+            Some(v) => {
+                let kinds: Vec<String> = (0..KINDS.len())
+                    .map(|k| {
+                        let x = if count(rays, k) == 0 { "null".into() } else { format!("{:.4}", v[k]) };
+                        format!("\"{}\":{x}", KINDS[k])
+                    })
+                    .collect();
+                format!("{{{}}}", kinds.join(","))
+            }
+        };
+        out += &format!(
+            "}},\"tests_per_ray\":{},\"steps_per_ray\":{}}}",
+            per_kind(Some(per_ray[si].tests)),
+            per_kind(per_ray[si].steps)
+        );
     }
     out += "]}";
     println!("{out}");

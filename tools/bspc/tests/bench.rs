@@ -29,7 +29,8 @@ fn ratio_rows(table: &str) -> HashMap<String, Vec<f64>> {
 }
 
 /// The figures of the rows of one scene's table after the header that starts
-/// with `header`, up to the line that `ends`, by name: the fields from `first` on.
+/// with `header`, up to the line that `ends`, by name: the fields from `first` on,
+/// NaN for a figure not counted ("-").
 fn rows_after(
     table: &str,
     header: &str,
@@ -43,7 +44,8 @@ fn rows_after(
         .take_while(|l| !ends(l))
         .map(|l| {
             let fields: Vec<&str> = l.split_whitespace().collect();
-            (fields[0].to_string(), fields[first..].iter().map(|f| f.parse().expect(f)).collect())
+            let figure = |f: &&str| if *f == "-" { f64::NAN } else { f.parse().expect(f) };
+            (fields[0].to_string(), fields[first..].iter().map(figure).collect())
         })
         .collect()
 }
@@ -55,7 +57,12 @@ fn speed_rows(table: &str) -> HashMap<String, Vec<f64>> {
 
 /// The intersection tests per ray of each structure, by name: one figure per ray kind.
 fn test_rows(table: &str) -> HashMap<String, Vec<f64>> {
-    rows_after(table, "tests per ray", |l| l.starts_with("building"), 1)
+    rows_after(table, "tests per ray", |l| l.starts_with("steps per ray"), 1)
+}
+
+/// The traversal steps per ray of each structure, by name: one figure per ray kind.
+fn step_rows(table: &str) -> HashMap<String, Vec<f64>> {
+    rows_after(table, "steps per ray", |l| l.starts_with("building"), 1)
 }
 
 #[test]
@@ -112,6 +119,17 @@ fn every_structure_agrees_and_the_ratio_rows_follow_from_them() {
             );
             assert!(of("obvhs-cwbvh-medium") > 0.0 && of("obvhs-bvh2-very-slow") > 0.0, "{table}");
         }
+        // Steps where counted: a mailbox changes no cell visited; obvhs's BVH2
+        // traverses inside the library, uncounted.
+        let steps = step_rows(table);
+        assert_eq!(steps.len(), OURS.len() + 4, "{table}");
+        for k in 0..4 {
+            let of = |name: &str| steps.get(name).unwrap_or_else(|| panic!("{name} steps in\n{table}"))[k];
+            assert!(of("stack") > 0.0 && of("ropes") > 0.0 && of("rope-trees") > 0.0, "{table}");
+            assert_eq!(of("stack+hashed"), of("stack"), "{table}");
+            assert_eq!(of("rope-trees+hashed"), of("rope-trees"), "{table}");
+            assert!(of("obvhs-cwbvh-very-slow") > 0.0 && of("obvhs-bvh2-medium").is_nan(), "{table}");
+        }
     }
 }
 
@@ -128,6 +146,7 @@ fn json_gives_every_structure_the_same_hits() {
         .map(|s| {
             let name = &s[..s.find('"').unwrap()];
             assert!(s.contains("\"tests_per_ray\":{\"eye\":"), "tests per ray of {s}");
+            assert!(s.contains("\"steps_per_ray\":"), "steps per ray of {s}");
             let hits = &s[s.find("\"hits\":").expect("hits") + 7..];
             (name, &hits[..=hits.find(']').unwrap()])
         })
@@ -169,7 +188,8 @@ fn a_kind_without_rays_shows_no_figure() {
     assert!(out.contains(" 0 random"), "{out}");
     // The random column (the last) of every structure and ratio row.
     let rows = out.lines().skip_while(|l| !l.starts_with("structure")).skip(1).take_while(|l| !l.is_empty());
-    for row in rows.filter(|l| !l.starts_with("building") && !l.starts_with("tests per ray")) {
+    let header = |l: &str| l.starts_with("tests per ray") || l.starts_with("steps per ray");
+    for row in rows.filter(|l| !l.starts_with("building") && !header(l)) {
         let figures: Vec<&str> = row.split('(').next().unwrap().split_whitespace().collect();
         assert_eq!(figures.last(), Some(&"-"), "{row}");
     }
