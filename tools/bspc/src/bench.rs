@@ -2,7 +2,8 @@
 //! same run: build time, bytes per primitive, and rays per second per ray kind at
 //! each thread count, structures traced in alternation, median of the repetitions;
 //! then, in one pass apart from the timed ones, the ray–primitive tests each made
-//! per ray (the numerator of the paper's NRPRT, Table 1).
+//! per ray (the numerator of the paper's NRPRT, Table 1) and its traversal steps
+//! per ray (NAT), where the structure lets them be counted.
 
 use crate::options::{Outcome, TreeArgs, at_least_one, describe, json_string, load_scene, open_bsp};
 use clap::Args as ClapArgs;
@@ -76,7 +77,8 @@ struct Subject<'a> {
 
 /// The two queries, with the start leaf that only rope traversals use; the closest
 /// hit comes with the leaf where the ray entered the scene, which only they know.
-/// Given `stats`, a query counts its ray–primitive tests into it.
+/// Given `stats`, a query counts its ray–primitive tests into it, and its
+/// traversal steps where [`Query::counts_steps`].
 trait Query: Sync {
     fn closest(&self, ray: &Ray, start: Option<u32>, stats: Option<&mut Stats>)
     -> (Option<Hit>, Option<u32>);
