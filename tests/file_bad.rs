@@ -6,7 +6,7 @@ use ropebsp::build::grid::{self, Grid, Resolution};
 use ropebsp::build::stats::TreeStats;
 use ropebsp::build::{Bsp, CostModel, ropes::add_ropes, sah};
 use ropebsp::file::{self, BspFile, Contents, FileError, Section, SectionKind};
-use ropebsp::layout::{BuildRecord, GridHeader, Node, SectionEntry};
+use ropebsp::layout::{BuildRecord, GridHeader, Leaf, Node, PackedAabb, ROPE_INDIRECT, Rope, SectionEntry};
 use ropebsp::rays::{Rng, random_rays};
 use ropebsp::scene::{Scene, spd};
 use ropebsp::trace::{Stats, grid as dda};
@@ -831,4 +831,57 @@ fn failed_writes_leave_no_trace() {
     assert!(file::open(&out).is_ok());
     assert_eq!(listing(), ["out.bsp", "taken.bsp"]);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A tree of `2^depth` leaves split on y and z in turn, every leaf's box the root
+/// box and every rope pointing to the root: `open` takes it (it checks indices,
+/// not geometry), and counting its neighbour leaves would take quadratic time.
+fn ropes_to_the_root(depth: u32) -> Bsp {
+    fn lay(nodes: &mut Vec<Node>, leaves: &mut u32, cell: [[f32; 2]; 2], level: u32, depth: u32) {
+        if level == depth {
+            nodes.push(Node::leaf(*leaves));
+            *leaves += 1;
+            return;
+        }
+        let (at, a) = (nodes.len(), level as usize % 2);
+        let split = (cell[a][0] + cell[a][1]) / 2.0;
+        let (mut below, mut above) = (cell, cell);
+        (below[a][1], above[a][0]) = (split, split);
+        nodes.push(Node::leaf(0));
+        lay(nodes, leaves, below, level + 1, depth);
+        nodes[at] = Node::interior(1 + a, split, nodes.len() as u32);
+        lay(nodes, leaves, above, level + 1, depth);
+    }
+    let (mut nodes, mut leaves) = (Vec::new(), 0);
+    lay(&mut nodes, &mut leaves, [[0.0, 1.0]; 2], 0, depth);
+    let n = leaves as usize;
+    let cell = PackedAabb { min: [0.0; 3], max: [1.0; 3] };
+    Bsp {
+        bounds: cell,
+        nodes: nodes.into(),
+        leaves: vec![Leaf { first: 0, count: 0 }; n].into(),
+        refs: Vec::new().into(),
+        ropes: vec![[Rope(ROPE_INDIRECT); 6]; n].into(),
+        leaf_boxes: vec![cell; n].into(),
+        rope_nodes: Vec::new().into(),
+        rope_mode: RopeMode::Ropes,
+    }
+}
+
+#[test]
+fn neighbour_count_is_bounded_where_ropes_do_not_describe_the_tree() {
+    let scene = spd::generate("tetra", 4).unwrap();
+    let record = BuildRecord::sah(&Default::default(), scene.len(), "test");
+    let stats = |bsp: &Bsp| {
+        let bytes = file::to_bytes(&Contents::of_tree(&scene, bsp, &record)).unwrap();
+        TreeStats::of_view(&open(&bytes).unwrap().tree().unwrap(), scene.len(), &CostModel::AUTO)
+    };
+    // The honest tree's faces have one neighbour leaf or more each.
+    let mut honest = sah::build(&scene.view(), &sah::SahOptions::default());
+    add_ropes(&mut honest, RopeMode::Ropes);
+    let s = stats(&honest);
+    assert!(s.rope_faces > 0 && s.neighbours().is_some_and(|x| x >= 1.0), "{s:?}");
+    // 4096 leaves: every ±x face would count all of them.
+    let s = stats(&ropes_to_the_root(12));
+    assert_eq!((s.rope_faces, s.neighbour_leaves, s.neighbours()), (6 * 4096, None, None));
 }

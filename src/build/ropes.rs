@@ -274,15 +274,20 @@ impl Layout<'_> {
 }
 
 /// The number of leaves of the subtree of `node` whose cells touch the face `rect`:
-/// the leaves of the face's rope tree.
-pub fn neighbour_leaves(nodes: &[Node], node: u32, rect: &Aabb) -> usize {
+/// the leaves of the face's rope tree. Each node passed takes one from `budget`;
+/// `None` once it is spent (a file's ropes can make this count quadratic).
+pub fn neighbour_leaves(nodes: &[Node], node: u32, rect: &Aabb, budget: &mut usize) -> Option<usize> {
     let node = neighbour(nodes, node, rect);
+    *budget = budget.checked_sub(1)?;
     let n = nodes[node as usize];
     if n.is_leaf() {
-        return 1;
+        return Some(1);
     }
     let (below, above) = halves(*rect, n.axis(), n.split);
-    neighbour_leaves(nodes, node + 1, &below) + neighbour_leaves(nodes, n.index(), &above)
+    Some(
+        neighbour_leaves(nodes, node + 1, &below, budget)?
+            + neighbour_leaves(nodes, n.index(), &above, budget)?,
+    )
 }
 
 /// The number of leaves below each node of `nodes`, in one pass from the last

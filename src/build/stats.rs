@@ -9,6 +9,13 @@ use crate::geom::{Aabb, GeometryView};
 use crate::layout::{ROPE_INDIRECT, Rope};
 use crate::view::{BspView, GridView, RopeMode};
 
+/// The node visits per node that counting a tree's neighbour leaves may take. A
+/// face's count visits its neighbour leaves and the nodes above them in its
+/// subtree: 2.6–7.4 per node in the trees built for the SPD scenes and the
+/// models, but quadratically many in a file whose ropes and leaf boxes do not
+/// describe its tree.
+pub const NEIGHBOUR_BUDGET: usize = 256;
+
 /// What a tree is made of.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TreeStats {
@@ -30,8 +37,10 @@ pub struct TreeStats {
     pub sah_cost: f64,
     /// Faces with a neighbour (not on the scene boundary), with ropes.
     pub rope_faces: usize,
-    /// Neighbour leaves over all those faces (C(x) of Table 2 is their ratio).
-    pub neighbour_leaves: usize,
+    /// Neighbour leaves over all those faces (C(x) of Table 2 is their ratio);
+    /// `None` where counting them took more than [`NEIGHBOUR_BUDGET`] node visits
+    /// per node (only ropes that do not describe the tree can).
+    pub neighbour_leaves: Option<usize>,
     /// Interior nodes of the rope trees of all faces, each face's tree counted
     /// whole, though faces share stored subtrees (as the paper counts them).
     pub rope_tree_interior: usize,
@@ -45,8 +54,14 @@ impl TreeStats {
 
     /// The statistics of the tree `bsp` borrows (of a [`Bsp`] or of a mapped file).
     pub fn of_view(bsp: &BspView<'_>, primitives: usize, cost: &CostModel) -> TreeStats {
-        let mut s =
-            TreeStats { primitives, nodes: bsp.nodes.len(), refs: bsp.refs.len(), ..Default::default() };
+        let mut s = TreeStats {
+            primitives,
+            nodes: bsp.nodes.len(),
+            refs: bsp.refs.len(),
+            neighbour_leaves: Some(0),
+            ..Default::default()
+        };
+        let mut budget = NEIGHBOUR_BUDGET.saturating_mul(bsp.nodes.len());
         let root = bsp.bounds;
         let (area, volume) = (root.surface_area() as f64, root.volume() as f64);
         let mut todo = vec![(0u32, root, 0usize)];
@@ -82,44 +97,36 @@ impl TreeStats {
                     continue;
                 }
                 s.rope_faces += 1;
-                if rope.0 & ROPE_INDIRECT == 0 {
-                    s.neighbour_leaves += 1;
-                    continue;
-                }
                 let k = rope.0 & !ROPE_INDIRECT;
-                let leaves = match bsp.rope_mode {
-                    RopeMode::Trees => tree_leaves[k as usize],
-                    _ => neighbour_leaves(bsp.nodes, k, &face_rect(Aabb::from(*cell), f)),
-                };
-                s.neighbour_leaves = s.neighbour_leaves.saturating_add(leaves);
-                // A binary tree has one interior node fewer than leaves; what
-                // several faces share counts once for each, as in the paper.
-                if bsp.rope_mode == RopeMode::Trees {
+                let leaves = if rope.0 & ROPE_INDIRECT == 0 {
+                    Some(1)
+                } else if bsp.rope_mode == RopeMode::Trees {
+                    // A binary tree has one interior node fewer than leaves; what
+                    // several faces share counts once for each, as in the paper.
+                    let leaves = tree_leaves[k as usize];
                     s.rope_tree_interior = s.rope_tree_interior.saturating_add(leaves - 1);
-                }
+                    Some(leaves)
+                } else if s.neighbour_leaves.is_some() {
+                    neighbour_leaves(bsp.nodes, k, &face_rect(Aabb::from(*cell), f), &mut budget)
+                } else {
+                    None
+                };
+                s.neighbour_leaves = s.neighbour_leaves.zip(leaves).map(|(a, b)| a.saturating_add(b));
             }
         }
         s
     }
 
-    /// The x of C(x) in Table 2 for a tree with ropes, `None` without.
+    /// Average neighbour leaves per leaf face, the x of C(x) in Table 2, for a
+    /// tree with ropes; `None` without, or where they were not counted.
     pub fn neighbours(&self) -> Option<f64> {
-        (self.rope_faces > 0).then(|| self.neighbours_per_face())
-    }
-
-    /// Average neighbour leaves per leaf face: the x of C(x) in Table 2.
-    pub fn neighbours_per_face(&self) -> f64 {
-        self.neighbour_leaves as f64 / self.rope_faces.max(1) as f64
+        let leaves = self.neighbour_leaves.filter(|_| self.rope_faces > 0)?;
+        Some(leaves as f64 / self.rope_faces as f64)
     }
 
     /// Interior rope-tree nodes over interior BSP nodes (the paper: 3.77 to 6.27).
     pub fn rope_tree_ratio(&self) -> f64 {
         self.rope_tree_interior as f64 / (self.nodes - self.leaves).max(1) as f64
-    }
-
-    /// Primitive references per non-empty leaf: NAOIFC of Table 1.
-    pub fn objects_per_nonempty_leaf(&self) -> f64 {
-        self.refs as f64 / (self.leaves - self.empty_leaves).max(1) as f64
     }
 
     /// References per primitive.

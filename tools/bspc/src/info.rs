@@ -96,7 +96,7 @@ pub fn run(a: Args) -> Outcome {
             t.raw("depth", s.depth.to_string());
             t.raw("references", s.refs.to_string());
             t.raw("sah_cost", format!("{:.6}", s.sah_cost));
-            t.raw("neighbours_per_face", format!("{:.6}", s.neighbours_per_face()));
+            t.raw("neighbours_per_face", s.neighbours().map_or("null".into(), |x| format!("{x:.6}")));
             t.raw("rope_tree_interior", s.rope_tree_interior.to_string());
             t.finish()
         });
@@ -243,7 +243,7 @@ impl Json {
 pub fn describe_tree(s: &TreeStats, mode: RopeMode) -> String {
     format!(
         "tree: {} nodes ({} interior), {} leaves ({} empty), depth {}, {} references ({:.3} per primitive), \
-         SAH cost {:.3}, {mode:?} ropes, {:.3} neighbours per face, {} interior rope-tree nodes over all faces' trees",
+         SAH cost {:.3}, {mode:?} ropes, {} neighbours per face, {} interior rope-tree nodes over all faces' trees",
         s.nodes,
         s.nodes - s.leaves,
         s.leaves,
@@ -252,7 +252,7 @@ pub fn describe_tree(s: &TreeStats, mode: RopeMode) -> String {
         s.refs,
         s.refs_per_primitive(),
         s.sah_cost,
-        s.neighbours_per_face(),
+        s.neighbours().map_or("-".into(), |x| format!("{x:.3}")),
         s.rope_tree_interior
     )
 }

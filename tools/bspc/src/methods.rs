@@ -194,8 +194,8 @@ pub fn print_stats(scene: &Scene, build: &BuildArgs, grid_args: &GridArgs) -> Ou
         ("A", tree(&m.a), 0, None),
         ("B", tree(&m.b), 0, None),
         ("BC", tree(&m.bc), m.removed.0, None),
-        ("C", tree(&m.c), 0, Some(c.neighbours_per_face())),
-        ("CC", tree(&m.cc), m.removed.0, Some(TreeStats::of(&m.cc, n, &cost).neighbours_per_face())),
+        ("C", tree(&m.c), 0, c.neighbours()),
+        ("CC", tree(&m.cc), m.removed.0, TreeStats::of(&m.cc, n, &cost).neighbours()),
         ("G", CellStats::of_grid(&m.g.view(scene.view())), 0, None),
         ("GC", CellStats::of_grid(&m.gc.view(scene.view())), m.removed.1, None),
     ];

@@ -90,7 +90,13 @@ fn print_stats(s: &TreeStats) {
     println!("  depth            {}", s.depth);
     println!("  references       {} ({:.3} per primitive)", s.refs, s.refs_per_primitive());
     println!("  SAH cost         {:.3}", s.sah_cost);
-    println!("  neighbours/face  {:.3} (C(x) of Table 2)", s.neighbours_per_face());
+    match s.neighbours() {
+        Some(x) => println!("  neighbours/face  {x:.3} (C(x) of Table 2)"),
+        None if s.rope_faces > 0 => {
+            println!("  neighbours/face  not counted: the ropes do not describe the tree")
+        }
+        None => println!("  neighbours/face  - (no ropes)"),
+    }
     println!(
         "  rope-tree nodes  {} interior over all faces' trees, {:.3} per interior BSP node",
         s.rope_tree_interior,
