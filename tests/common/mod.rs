@@ -7,6 +7,7 @@ use ropebsp::geom::Ray;
 use ropebsp::layout::{Camera, Cone, Light, Material, Sphere};
 use ropebsp::rays::{Rng, random_rays};
 use ropebsp::scene::{DEFAULT_MATERIAL, Scene, SceneBuilder, load};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The reference data folder `../shared` beside the checkout (or `$ROPEBSP_SHARED`).
@@ -17,14 +18,22 @@ pub fn shared_dir(test: &str) -> Option<PathBuf> {
     let dir = std::env::var_os("ROPEBSP_SHARED")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared"));
-    if dir.join("spd").is_dir() {
+    let missing: Vec<String> = ["spd", "models"]
+        .iter()
+        .map(|d| dir.join(d))
+        .filter(|d| !d.is_dir())
+        .map(|d| d.display().to_string())
+        .collect();
+    if missing.is_empty() {
         return Some(dir);
     }
-    let reason = format!("{test}: skipped, reference data not found at {}", dir.display());
+    let reason = format!("{test}: skipped, reference data not found: {}", missing.join(", "));
     if std::env::var("ROPEBSP_REQUIRE_SHARED").as_deref() == Ok("1") {
         panic!("{reason} and ROPEBSP_REQUIRE_SHARED=1");
     }
-    eprintln!("{reason}");
+    // Written to the process's stderr, not through `eprintln!`, which the test
+    // harness captures and shows only for a test that fails.
+    let _ = writeln!(std::io::stderr(), "{reason}");
     None
 }
 
