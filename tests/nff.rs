@@ -208,3 +208,23 @@ fn odd_spheres_and_cones_warn() {
 fn missing_file_is_an_io_error() {
     assert!(matches!(nff::load(&data("no such file.nff")), Err(SceneError::Io { .. })));
 }
+
+#[test]
+fn what_f32_cannot_hold_is_refused_or_skipped() {
+    // A sphere or cone whose box overflows is an error at its line.
+    assert_eq!(
+        syntax(parse("s 0 0 0 1\ns 3e38 0 0 1e38\n")),
+        (2, "the sphere reaches beyond the range of f32".into())
+    );
+    let (line, message) = syntax(parse("c 0 0 0 1 1e20 1e20 1e20 2\n"));
+    assert_eq!((line, message.as_str()), (1, "the cone reaches beyond the range of f32"));
+    // A cone whose axis is too short to square has no length: skipped, with a warning.
+    let s = parse("s 0 0 0 1\nc 0 0 0 1 1e-30 0 0 1\n").unwrap();
+    assert!(s.geometry.cones.is_empty() && s.bounds().is_finite());
+    assert!(s.warnings.iter().any(|w| w.contains("cones with no length")), "{:?}", s.warnings);
+    // Finite primitives whose box is wider than f32 holds.
+    match parse("s -2e38 0 0 1\ns 2e38 0 0 1\n") {
+        Err(SceneError::Range { message, .. }) => assert!(message.contains("on x"), "{message}"),
+        other => panic!("expected a range error, got {other:?}"),
+    }
+}

@@ -102,3 +102,11 @@ fn infinite_coordinate_names_the_line() {
     let (_, line, message) = syntax(obj::load(&data("infinite.obj")));
     assert_eq!((line, message.as_str()), (2, "a vertex coordinate is not a finite number"));
 }
+
+#[test]
+fn box_wider_than_f32_holds_is_an_error() {
+    let text = "v -2e38 0 0\nv 2e38 0 0\nv 0 1 0\nf 1 2 3\n";
+    let err = obj::parse(text, Path::new("wide.obj")).unwrap_err();
+    assert!(matches!(err, SceneError::Range { .. }), "{err:?}");
+    assert!(err.to_string().starts_with("wide.obj: the scene's box spans -2e38 .. 2e38 on x"), "{err}");
+}

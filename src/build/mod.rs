@@ -110,7 +110,7 @@ impl Boxes {
         let prims: Vec<u32> = (0..geometry.len() as u32)
             .filter(|&id| {
                 let b = boxes[id as usize];
-                b.min.is_finite() && b.max.is_finite() && !b.is_empty()
+                b.is_finite() && !b.is_empty()
             })
             .collect();
         let bounds = prims.iter().fold(Aabb::EMPTY, |b, &id| b.union(boxes[id as usize]));

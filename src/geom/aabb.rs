@@ -40,6 +40,11 @@ impl Aabb {
         Aabb { min: self.min.max(o.min), max: self.max.min(o.max) }
     }
 
+    /// Are both corners finite?
+    pub fn is_finite(&self) -> bool {
+        self.min.is_finite() && self.max.is_finite()
+    }
+
     /// Is the box empty?
     pub fn is_empty(&self) -> bool {
         !(self.min.cmple(self.max).all())

@@ -129,6 +129,14 @@ pub enum SceneError {
         /// The reader's message.
         message: String,
     },
+    /// The scene's box is wider than `f32` can hold.
+    #[error("{path}: {message}")]
+    Range {
+        /// The file.
+        path: PathBuf,
+        /// Which extent overflows.
+        message: String,
+    },
     /// A scene spec that names no known file type or generator.
     #[error("{0}")]
     Spec(String),
@@ -220,6 +228,24 @@ impl SceneBuilder {
             background: self.background,
             warnings: self.warnings,
         }
+    }
+}
+
+/// `scene`, if the extent of its box is finite on every axis: the builders and
+/// traversals compute differences of coordinates, which must not overflow.
+fn within_range(scene: Scene, path: &Path) -> Result<Scene, SceneError> {
+    let b = scene.bounds();
+    match (0..3).find(|&a| !scene.is_empty() && !(b.max[a] - b.min[a]).is_finite()) {
+        Some(a) => Err(SceneError::Range {
+            path: path.to_path_buf(),
+            message: format!(
+                "the scene's box spans {:e} .. {:e} on {}, wider than f32 can hold",
+                b.min[a],
+                b.max[a],
+                ["x", "y", "z"][a]
+            ),
+        }),
+        None => Ok(scene),
     }
 }
 

@@ -13,7 +13,8 @@
 //! skipped, and negative radii and polygons whose vertices leave their plane
 //! read as they are, each counted in a warning.
 
-use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, newell_normal, read_text};
+use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, newell_normal, read_text, within_range};
+use crate::geom::{cone_bounds, sphere_bounds};
 use crate::layout::{Camera, Cone, Light, Material, Sphere};
 use glam::Vec3;
 use std::ops::RangeInclusive;
@@ -366,7 +367,11 @@ impl Parser<'_> {
                     if r < 0.0 {
                         self.tallies.inside_spheres.add(line);
                     }
-                    self.b.sphere(Sphere { center: [x, y, z], radius: r.abs() }, m);
+                    let sphere = Sphere { center: [x, y, z], radius: r.abs() };
+                    if !sphere_bounds(&sphere).is_finite() {
+                        return Err(self.error(line, "the sphere reaches beyond the range of f32".into()));
+                    }
+                    self.b.sphere(sphere, m);
                 }
             }
             "c" => {
@@ -386,13 +391,19 @@ impl Parser<'_> {
                 )?;
                 let m = self.current_material();
                 let (base, apex) = ([bx, by, bz], [ax, ay, az]);
-                if base == apex || (br == 0.0 && ar == 0.0) {
+                // An axis whose squared length rounds to zero has no direction either.
+                let axis = Vec3::from_array(apex) - Vec3::from_array(base);
+                if axis.length_squared() == 0.0 || (br == 0.0 && ar == 0.0) {
                     self.tallies.empty_cones.add(line);
                 } else {
                     if br < 0.0 || ar < 0.0 {
                         self.tallies.inside_cones.add(line);
                     }
-                    self.b.cone(Cone { base, base_radius: br.abs(), apex, apex_radius: ar.abs() }, m);
+                    let cone = Cone { base, base_radius: br.abs(), apex, apex_radius: ar.abs() };
+                    if !cone_bounds(&cone).is_finite() {
+                        return Err(self.error(line, "the cone reaches beyond the range of f32".into()));
+                    }
+                    self.b.cone(cone, m);
                 }
             }
             "p" => self.polygon(line, false)?,
@@ -485,7 +496,6 @@ impl Parser<'_> {
         t.empty_cones.report("cones with no length or no radius skipped", w);
         t.inside_cones.report("cones with a negative radius (inside visible) read as ordinary cones", w);
         let name = self.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        let scene = self.b.finish(name);
-        Ok(scene)
+        within_range(self.b.finish(name), self.path)
     }
 }

@@ -8,7 +8,7 @@
 //! (no ray hits them), each counted in a warning. An OBJ file has no camera and no
 //! lights.
 
-use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, read_text};
+use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, read_text, within_range};
 use crate::layout::Material;
 use glam::Vec3;
 use std::cell::RefCell;
@@ -141,8 +141,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
         b.warnings.push(format!("triangles with no area kept (no ray hits them): {degenerate}"));
     }
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let scene = b.finish(name);
-    Ok(scene)
+    within_range(b.finish(name), path)
 }
 
 /// An `.mtl` material: the diffuse colour with Kd 1; Ks the mean specular

@@ -124,7 +124,7 @@ impl BuildArgs {
 pub fn load_scene(spec: &str) -> Result<Scene, Box<dyn Error>> {
     let scene = ropebsp::scene::load(spec)?;
     for w in &scene.warnings {
-        eprintln!("bspc: warning: {w}");
+        eprintln!("bspc: warning: {spec}: {w}");
     }
     Ok(scene)
 }
