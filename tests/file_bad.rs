@@ -885,3 +885,23 @@ fn neighbour_count_is_bounded_where_ropes_do_not_describe_the_tree() {
     let s = stats(&ropes_to_the_root(12));
     assert_eq!((s.rope_faces, s.neighbour_leaves, s.neighbours()), (6 * 4096, None, None));
 }
+
+#[test]
+fn a_directory_is_neither_opened_nor_written() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("a-directory.bsp");
+    std::fs::create_dir_all(&dir).unwrap();
+    let is_a_directory =
+        |e: FileError| matches!(e, FileError::Io { .. }) && e.to_string().ends_with("is a directory");
+    assert!(file::open(&dir).err().is_some_and(is_a_directory));
+    let (bsp, scene) = tetra();
+    let record = BuildRecord::sah(&Default::default(), scene.len(), "test");
+    assert!(is_a_directory(file::write(&dir, &Contents::of_tree(&scene, &bsp, &record)).unwrap_err()));
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+    let parent = dir.parent().unwrap();
+    let left: Vec<_> = std::fs::read_dir(parent)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}

@@ -59,7 +59,13 @@ pub fn open(path: impl AsRef<Path>) -> Result<BspFile, FileError> {
     let path = path.as_ref();
     let io = |source| FileError::Io { path: path.to_path_buf(), source };
     let file = std::fs::File::open(path).map_err(io)?;
-    let len = file.metadata().map_err(io)?.len();
+    let meta = file.metadata().map_err(io)?;
+    if meta.is_dir() {
+        return Err(io(std::io::ErrorKind::IsADirectory.into()));
+    } else if !meta.is_file() {
+        return Err(io(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file")));
+    }
+    let len = meta.len();
     if len < HEADER_LEN as u64 {
         return Err(FileError::Truncated {
             section: Section::Header,

@@ -81,6 +81,9 @@ pub fn write(path: impl AsRef<Path>, contents: &Contents<'_>) -> Result<(), File
     let tree = contents.tree_record();
     let plan = Plan::new(contents, &tree)?;
     let io = |source| FileError::Io { path: path.to_path_buf(), source };
+    if path.is_dir() {
+        return Err(io(io::ErrorKind::IsADirectory.into()));
+    }
     let name =
         path.file_name().ok_or_else(|| io(io::Error::new(io::ErrorKind::InvalidInput, "no file name")))?;
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));

@@ -5,7 +5,9 @@
 //! per ray (the numerator of the paper's NRPRT, Table 1) and its traversal steps
 //! per ray (NAT), where the structure lets them be counted.
 
-use crate::options::{Outcome, TreeArgs, at_least_one, describe, json_string, load_scene, open_bsp};
+use crate::options::{
+    Outcome, TreeArgs, at_least_one, describe, json_string, load_scene, open_bsp, random_ray_count,
+};
 use clap::Args as ClapArgs;
 use glam::Vec3;
 use rayon::prelude::*;
@@ -39,7 +41,7 @@ pub struct Args {
     #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=ropebsp::render::MAX_SIZE as i64))]
     size: u32,
     /// Random rays.
-    #[arg(long, default_value_t = 100_000)]
+    #[arg(long, default_value_t = 100_000, value_parser = random_ray_count)]
     rays: usize,
     /// Print one JSON object per scene instead of tables.
     #[arg(long)]

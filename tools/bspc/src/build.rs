@@ -4,20 +4,21 @@
 use crate::info::{describe_tree, print_sections};
 use crate::methods::GridChoice;
 use crate::options::{
-    BuildArgs, Outcome, describe, describe_grid, load_scene, open_bsp, parse_resolution, usage_error,
+    BuildArgs, OneTermination, Outcome, describe, describe_grid, load_scene, open_bsp, parse_resolution,
+    usage_error,
 };
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use ropebsp::build::clean::{clean_bsp, clean_grid};
 use ropebsp::build::grid::DEFAULT_DENSITY;
 use ropebsp::build::median::{self, MedianOptions};
-use ropebsp::build::{Termination, ropes::add_ropes, sah, stats::TreeStats};
-use ropebsp::file::{self, BspFile, Contents};
+use ropebsp::build::{ropes::add_ropes, sah, stats::TreeStats};
+use ropebsp::file::{self, BspFile, Contents, FileError};
 use ropebsp::layout::BuildRecord;
 use ropebsp::scene::Scene;
 use ropebsp::view::RopeMode;
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::{Duration, Instant};
@@ -36,7 +37,7 @@ pub struct Args {
     /// Trees: what to link the leaves with [default: trees].
     #[arg(long, value_enum)]
     ropes: Option<RopeArg>,
-    /// Trees: when a node becomes a leaf [default: auto].
+    /// SAH trees: when a node becomes a leaf [default: auto].
     #[arg(long, value_enum)]
     termination: Option<OneTermination>,
     /// Remove from every leaf or grid cell the primitives that do not meet it
@@ -111,15 +112,6 @@ enum RopeArg {
     Trees,
 }
 
-/// One termination mode.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-enum OneTermination {
-    /// Maximum depth 18; at most 2 primitives make a leaf (the paper's).
-    Paper,
-    /// The cost alone decides; depth bound 8 + 1.3 log2 N.
-    Auto,
-}
-
 /// The name of a method on the command line.
 fn method_flag(m: Method) -> String {
     format!("--method {}", m.to_possible_value().map_or("?".into(), |v| v.get_name().to_string()))
@@ -143,7 +135,21 @@ pub fn run(a: Args) -> Outcome {
         (m, Some(flag)) => {
             usage_error("build", format!("{flag} applies to --method grid, not to {}", method_flag(m)))
         }
-        _ => {}
+        (Method::Median, None) => {
+            let t = &a.build.tree;
+            let sah_only = [
+                ("--termination", a.termination.is_some()),
+                ("--splits", t.splits.is_some()),
+                ("a --cost-* flag", t.cost_given()),
+            ];
+            if let Some((flag, _)) = sah_only.iter().find(|f| f.1) {
+                usage_error(
+                    "build",
+                    format!("{flag} applies to --method sah, not to {}", method_flag(a.method)),
+                );
+            }
+        }
+        (Method::Sah, None) => {}
     }
     a.build.init_threads()?;
     let (scene, load_s) = stage(a.quiet, "loading the scene", || load_scene(&a.scene));
@@ -176,10 +182,7 @@ struct Built {
 const TOOL: &str = concat!("bspc ", env!("CARGO_PKG_VERSION"));
 
 fn build_tree(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Error>> {
-    let termination = match a.termination.unwrap_or(OneTermination::Auto) {
-        OneTermination::Paper => Termination::Paper,
-        OneTermination::Auto => Termination::Auto,
-    };
+    let termination = a.termination.unwrap_or(OneTermination::Auto).mode();
     let opts = a.build.sah(termination);
     let (built, build_s) = stage(a.quiet, "building the tree", || {
         if a.method == Method::Median {
@@ -204,7 +207,7 @@ fn build_tree(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Erro
     let (written, write_s) = stage(a.quiet, "writing", || {
         file::write(&a.output, &Contents::of_tree(scene, &bsp, &record).cleaned(a.clean))
     });
-    written?;
+    named(&a.output, written)?;
     let f = open_bsp(&a.output)?;
     let v = f.tree().ok_or("the file written holds no tree")?;
     let s = TreeStats::of_view(&v, scene.len(), &opts.cost);
@@ -225,7 +228,7 @@ fn build_grid(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Erro
     let (written, write_s) = stage(a.quiet, "writing", || {
         file::write(&a.output, &Contents::of_grid(scene, &grid, &record).cleaned(a.clean))
     });
-    written?;
+    named(&a.output, written)?;
     let f = open_bsp(&a.output)?;
     println!("grid chosen: {how}, resolution {},{},{}", r[0], r[1], r[2]);
     println!("{}", describe_grid(&f.grid().ok_or("the file written holds no grid")?));
@@ -264,4 +267,12 @@ fn stage<T>(quiet: bool, message: &str, f: impl FnOnce() -> T) -> (T, f64) {
         out
     });
     (out, t.elapsed().as_secs_f64())
+}
+
+/// A write's error, naming the file where the error itself does not.
+fn named(path: &Path, written: Result<(), FileError>) -> Result<(), Box<dyn std::error::Error>> {
+    written.map_err(|e| match e {
+        FileError::Io { .. } => e.into(),
+        e => format!("{}: not written: {e}", path.display()).into(),
+    })
 }

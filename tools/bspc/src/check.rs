@@ -3,6 +3,7 @@
 use crate::methods::{GridArgs, check_all};
 use crate::options::{
     BuildArgs, Outcome, TerminationArg, describe, describe_grid, is_bsp, load_scene, open_bsp,
+    random_ray_count,
 };
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -19,13 +20,13 @@ pub struct Args {
     /// The scene: a .nff or .obj file, or a built-in generator such as spd:balls:4.
     scene: String,
     /// Random rays besides the eye rays.
-    #[arg(long, default_value_t = 100_000)]
+    #[arg(long, default_value_t = 100_000, value_parser = random_ray_count)]
     rays: usize,
     /// Seed of the random rays.
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Eye rays through the pixel corners of a SIZE × SIZE image: (SIZE + 1)² rays.
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=ropebsp::render::MAX_SIZE as i64))]
     size: u32,
     /// Show no progress while working; the summary is printed all the same.
     #[arg(long)]

@@ -36,7 +36,8 @@ pub fn run(a: Args) -> Outcome {
     let g = f.geometry();
     let tree = f.tree_record();
     let build = f.build_record();
-    let cost = build.map_or(CostModel::AUTO, |b| b.cost());
+    // A median tree has no cost model: its SAH cost is the automatic one's.
+    let cost = build.filter(|b| b.method != BuildRecord::MEDIAN).map_or(CostModel::AUTO, |b| b.cost());
     let tree_stats = f.tree().map(|v| TreeStats::of_view(&v, g.len(), &cost));
     let grid = f.grid();
     let gbps = |secs: f64| f.bytes().len() as f64 / secs.max(1e-9) / 1e9;
@@ -149,13 +150,16 @@ pub fn run(a: Args) -> Outcome {
                 let mut line = format!("built by {}: method {}", b.tool_name(), b.method_name());
                 if b.method != BuildRecord::GRID {
                     line += &format!(
-                        ", termination {} (depth bound {}, leaf size {}), T_T {} T_i {} T_P {}",
+                        ", termination {} (depth bound {}, leaf size {})",
                         b.termination_name(),
                         b.max_depth,
-                        b.leaf_size,
-                        b.cost_traversal,
-                        b.cost_intersection,
-                        b.cost_parent,
+                        b.leaf_size
+                    );
+                }
+                if b.method == BuildRecord::SAH || b.method == BuildRecord::SAH_PERFECT_SPLITS {
+                    line += &format!(
+                        ", T_T {} T_i {} T_P {}",
+                        b.cost_traversal, b.cost_intersection, b.cost_parent
                     );
                 }
                 if let Some((r, density)) = b.grid_parameters() {

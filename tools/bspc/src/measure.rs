@@ -2,7 +2,7 @@
 //! paper's row beside each one, the TTR ratios the paper discusses, and the check
 //! that every method casts the same rays.
 
-use crate::options::{BuildArgs, Outcome, TerminationArg, at_least_one, json_string, load_scene};
+use crate::options::{BuildArgs, OneTermination, Outcome, at_least_one, json_string, load_scene};
 use crate::render::print_counts;
 use clap::Args as ClapArgs;
 use ropebsp::build::clean::clean_bsp;
@@ -54,7 +54,7 @@ pub struct Args {
     reps: usize,
     /// When a node becomes a leaf (the paper's: depth 18, 2 primitives).
     #[arg(long, value_enum, default_value = "paper")]
-    termination: TerminationArg,
+    termination: OneTermination,
     #[command(flatten)]
     build: BuildArgs,
 }
@@ -205,9 +205,7 @@ pub fn run(a: Args) -> Outcome {
         return Ok(ExitCode::SUCCESS);
     }
     a.build.init_threads()?;
-    let [termination] = a.termination.modes()[..] else {
-        return Err("measure takes one termination mode, paper or auto".into());
-    };
+    let termination = a.termination.mode();
     let methods = a
         .methods
         .iter()

@@ -35,6 +35,37 @@ impl TerminationArg {
     }
 }
 
+/// One termination mode on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum OneTermination {
+    /// Maximum depth 18; at most 2 primitives make a leaf (the paper's).
+    Paper,
+    /// The cost alone decides; depth bound 8 + 1.3 log2 N.
+    Auto,
+}
+
+impl OneTermination {
+    /// The mode this stands for.
+    pub fn mode(self) -> Termination {
+        match self {
+            OneTermination::Paper => Termination::Paper,
+            OneTermination::Auto => Termination::Auto,
+        }
+    }
+}
+
+/// The most random rays a command casts.
+pub const MAX_RANDOM_RAYS: usize = 100_000_000;
+
+/// A count of random rays, at most [`MAX_RANDOM_RAYS`].
+pub fn random_ray_count(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if n <= MAX_RANDOM_RAYS => Ok(n),
+        Ok(_) => Err(format!("must be at most {MAX_RANDOM_RAYS}")),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
 /// How to build the tree.
 #[derive(Args, Clone, Debug)]
 pub struct BuildArgs {
@@ -49,14 +80,14 @@ pub struct BuildArgs {
 #[derive(Args, Clone, Debug)]
 pub struct TreeArgs {
     /// T_T of formula 3: the cost of one traversal step [default: 1].
-    #[arg(long)]
+    #[arg(long, value_parser = positive)]
     pub cost_traversal: Option<f32>,
     /// T_i of formula 3: the cost of one intersection test [default: 0.75 with the
     /// automatic termination, 1.5 with the paper's].
-    #[arg(long)]
+    #[arg(long, value_parser = positive)]
     pub cost_intersection: Option<f32>,
     /// T_P of formula 3: the cost of the decision in the parent node [default: 0].
-    #[arg(long)]
+    #[arg(long, value_parser = not_negative)]
     pub cost_parent: Option<f32>,
     /// How a straddling primitive is counted: clipped to each half ("perfect
     /// splits"), or by its whole box as in the paper's method B. Default: perfect
@@ -212,6 +243,24 @@ pub fn at_least_one(s: &str) -> Result<usize, String> {
     match s.trim().parse::<usize>() {
         Ok(0) => Err("must be at least 1".into()),
         Ok(n) => Ok(n),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// A finite number above zero.
+fn positive(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        Ok(_) => Err("must be a finite number above 0".into()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// A finite number, zero or more.
+fn not_negative(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        Ok(_) => Err("must be a finite number, 0 or more".into()),
         Err(e) => Err(e.to_string()),
     }
 }

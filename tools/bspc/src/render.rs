@@ -1,7 +1,7 @@
 //! `bspc render`: a Whitted rendering by the SPD rules to a PNG, or a heatmap of its
 //! traversal steps or intersection tests per pixel.
 
-use crate::options::{BuildArgs, Outcome, TerminationArg, describe, load_scene};
+use crate::options::{BuildArgs, OneTermination, Outcome, describe, load_scene};
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use ropebsp::build::{ropes::add_ropes, sah};
@@ -36,7 +36,7 @@ pub struct Args {
     heatmap: Option<Heat>,
     /// When a node becomes a leaf.
     #[arg(long, value_enum, default_value = "paper")]
-    termination: TerminationArg,
+    termination: OneTermination,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -68,9 +68,7 @@ pub fn run(a: Args) -> Outcome {
     a.build.init_threads()?;
     let scene = load_scene(&a.scene)?;
     println!("{}", describe(&scene));
-    let [termination] = a.termination.modes()[..] else {
-        return Err("render takes one termination mode, paper or auto".into());
-    };
+    let termination = a.termination.mode();
     let g = scene.view();
     let t = Instant::now();
     let mut bsp = sah::build(&g, &a.build.sah(termination));

@@ -1,5 +1,5 @@
-//! Counts and sizes out of range are refused as usage errors, naming the flag,
-//! before anything is built or written.
+//! Counts, sizes and costs out of range, and flags that do not apply, are refused
+//! as usage errors, naming the flag, before anything is built or written.
 
 use std::process::Command;
 
@@ -9,7 +9,7 @@ fn counts_and_sizes_out_of_range_are_refused_before_any_work() {
     std::fs::create_dir_all(&dir).unwrap();
     let png = dir.join("never.png");
     let png = png.to_str().unwrap();
-    let cases: [&[&str]; 9] = [
+    let cases: [&[&str]; 18] = [
         &["render", "spd:balls:2", "-o", png, "--size", "0"],
         &["render", "spd:balls:2", "-o", png, "--size", "16385"],
         &["render", "spd:balls:2", "-o", png, "--depth", "0"],
@@ -19,6 +19,15 @@ fn counts_and_sizes_out_of_range_are_refused_before_any_work() {
         &["measure", "spd:balls:2", "--reps", "0"],
         &["build", "spd:balls:2", "-o", png, "--threads", "0"],
         &["bench", "spd:balls:2", "--size", "16385"],
+        &["bench", "spd:balls:2", "--rays", "100000001"],
+        &["check", "spd:balls:2", "--size", "0"],
+        &["check", "spd:balls:2", "--size", "16385"],
+        &["check", "spd:balls:2", "--rays", "100000001"],
+        &["build", "spd:balls:2", "-o", png, "--cost-intersection", "nan"],
+        &["build", "spd:balls:2", "-o", png, "--cost-traversal", "0"],
+        &["build", "spd:balls:2", "-o", png, "--cost-parent", "inf"],
+        &["build", "spd:balls:2", "-o", png, "--method", "median", "--termination", "auto"],
+        &["render", "spd:balls:2", "-o", png, "--termination", "both"],
     ];
     for args in cases {
         let o = Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs");
