@@ -311,7 +311,7 @@ fn read_table(bytes: &[u8]) -> Result<(FileHeader, Ranges), FileError> {
     if header.flags & REQUIRED_FLAGS & !KNOWN_REQUIRED_FLAGS != 0 {
         return Err(FileError::Flags { flags: header.flags });
     }
-    if bytes.as_ptr() as usize % ALIGN != 0 {
+    if !(bytes.as_ptr() as usize).is_multiple_of(ALIGN) {
         return Err(FileError::Misaligned { section: Section::Header, offset: bytes.as_ptr() as u64 });
     }
     let table_end = HEADER_LEN as u64 + header.section_count as u64 * ENTRY_LEN as u64;

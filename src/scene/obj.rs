@@ -87,14 +87,14 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
     b.materials.extend(materials.iter().map(material));
     let known: HashSet<&str> = materials.iter().map(|m| m.name.as_str()).collect();
     for (i, line) in text.lines().enumerate() {
-        if let Some(("usemtl", name)) = line.trim().split_once(char::is_whitespace) {
-            if !known.contains(name.trim()) {
-                b.warnings.push(format!(
-                    "line {}: material '{}' not found; the default is used",
-                    i + 1,
-                    name.trim()
-                ));
-            }
+        if let Some(("usemtl", name)) = line.trim().split_once(char::is_whitespace)
+            && !known.contains(name.trim())
+        {
+            b.warnings.push(format!(
+                "line {}: material '{}' not found; the default is used",
+                i + 1,
+                name.trim()
+            ));
         }
     }
 
