@@ -378,7 +378,8 @@ packed! {
     /// It holds no time or date, so that the same input always gives the same file.
     pub struct BuildRecord {
         /// 1: surface-area heuristic (method B); 2: spatial median (method A);
-        /// 3: uniform grid (method G), in a file without a tree.
+        /// 3: uniform grid (method G), in a file without a tree; 4: surface-area
+        /// heuristic with perfect splits.
         pub method: u32,
         /// 1: the paper's termination; 2: automatic.
         pub termination: u32,

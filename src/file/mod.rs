@@ -196,6 +196,15 @@ pub enum Section {
     Data(SectionKind),
 }
 
+/// Where in `section` a bad value lies: a byte offset in the header and the
+/// table, an element elsewhere.
+fn place(section: &Section, index: &u64) -> String {
+    match section {
+        Section::Header | Section::Table => format!("byte {index}"),
+        Section::Data(_) => format!("element {index}"),
+    }
+}
+
 impl fmt::Display for Section {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -306,7 +315,7 @@ pub enum FileError {
         limit: u64,
     },
     /// A value that breaks a rule of the format other than an index bound.
-    #[error("{section}: element {index}: {message}")]
+    #[error("{section}: {}: {message}", place(.section, .index))]
     BadValue {
         /// The section.
         section: Section,

@@ -4,7 +4,7 @@
 use super::open::{Parts, check, header_crc};
 use super::{
     ENDIAN_MARK, ENTRY_LEN, FLAG_CLEANED, FLAG_INLINE_LEAVES, FLAG_SHARED_SUBTREES, FileError, HEADER_LEN,
-    MAGIC, SectionKind, VERSION_MAJOR,
+    MAGIC, SectionKind, VERSION_MAJOR, VERSION_MINOR,
 };
 use crate::aligned::ALIGN;
 use crate::build::{Bsp, grid::Grid};
@@ -207,7 +207,7 @@ impl<'a> Plan<'a> {
         // subtrees (1.2); a grid is 1.1; a file with none of these uses nothing
         // after 1.0, and is a 1.0 file.
         let shared = c.tree.is_some_and(|t| !t.rope_nodes.is_empty());
-        let minor = [(inline, 4), (c.cleaned, 3), (shared, 2), (c.grid.is_some(), 1)];
+        let minor = [(inline, VERSION_MINOR), (c.cleaned, 3), (shared, 2), (c.grid.is_some(), 1)];
         let mut header = FileHeader {
             magic: MAGIC,
             major: VERSION_MAJOR,

@@ -3,7 +3,7 @@
 pub trait Counters {
     /// One traversal step: an interior node, rope-tree node or grid cell passed.
     fn traversal_step(&mut self);
-    /// A leaf (or non-empty grid cell) whose primitives are tested.
+    /// A leaf or grid cell whose primitives are tested (an empty one too).
     fn leaf_visited(&mut self);
     /// One ray–primitive intersection test.
     fn intersection_test(&mut self);
