@@ -137,7 +137,7 @@ impl Methods {
         each!("A", StackTracer(self.a.view(g)));
         each!("B", StackTracer(self.b.view(g)));
         each!("BC", StackTracer(self.bc.view(g)));
-        each!("C", RopeTracer(self.b_ropes.view(g)));
+        each!("R", RopeTracer(self.b_ropes.view(g)));
         each!("C", RopeTracer(self.c.view(g)));
         each!("CC", RopeTracer(self.cc.view(g)));
         each!("G", GridTracer(self.g.view(g)));
