@@ -1,7 +1,9 @@
 //! `format/golden.bsp`: a small file of format 1.0 with every primitive kind and
-//! rope trees; `format/golden-grid.bsp`: the same scene with a uniform grid and no
-//! tree, format 1.1. They open, traverse to known hits, and today's writer still
-//! writes them byte for byte (set `ROPEBSP_BLESS_GOLDEN=1` to rewrite them after a
+//! rope trees, its tree one leaf; `format/golden-ropes.bsp`: the same scene in a
+//! tree of 6 leaves with rope trees that share subtrees, format 1.2;
+//! `format/golden-grid.bsp`: the same scene with a uniform grid and no tree,
+//! format 1.1. They open, traverse to known hits, and today's writer still writes
+//! them byte for byte (set `ROPEBSP_BLESS_GOLDEN=1` to rewrite them after a
 //! deliberate format change, with a new version number).
 
 mod common;
@@ -11,17 +13,27 @@ use ropebsp::build::grid::{self, Resolution};
 use ropebsp::build::{CostModel, ropes::add_ropes, sah};
 use ropebsp::file::{self, Contents};
 use ropebsp::geom::{Hit, Ray};
-use ropebsp::layout::BuildRecord;
+use ropebsp::layout::{BuildRecord, ROPE_INDIRECT, Rope};
 use ropebsp::trace::mailbox::StampMailbox;
 use ropebsp::trace::{NoCounters, brute, grid as dda, rope, stack};
 use ropebsp::view::RopeMode;
 
 const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/format/golden.bsp");
+const GOLDEN_ROPES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/format/golden-ropes.bsp");
 const GOLDEN_GRID: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/format/golden-grid.bsp");
 
 fn bytes() -> Vec<u8> {
+    tree_bytes(sah::SahOptions { perfect_splits: false, cost: CostModel::PAPER, ..Default::default() })
+}
+
+/// The tree file of divided cells: T_i = 4 makes the automatic termination split.
+fn ropes_bytes() -> Vec<u8> {
+    let cost = CostModel { traversal: 1.0, intersection: 4.0, parent: 0.0 };
+    tree_bytes(sah::SahOptions { cost, ..Default::default() })
+}
+
+fn tree_bytes(opts: sah::SahOptions) -> Vec<u8> {
     let scene = common::every_kind();
-    let opts = sah::SahOptions { perfect_splits: false, cost: CostModel::PAPER, ..Default::default() };
     let mut bsp = sah::build(&scene.view(), &opts);
     add_ropes(&mut bsp, RopeMode::Trees);
     let record = BuildRecord::sah(&opts, scene.len(), "ropebsp golden");
@@ -79,6 +91,33 @@ fn golden_file_opens_and_traces_to_known_hits() {
         assert_eq!(brute, want, "brute force, {ray:?}");
         assert_eq!(stack::closest(&v, &ray, c), want, "stack, {ray:?}");
         assert_eq!(rope::closest(&v, &ray, None, c).unwrap().hit, want, "rope trees, {ray:?}");
+    }
+}
+
+#[test]
+fn golden_ropes_file_opens_and_traces_to_known_hits() {
+    same_as_writer(GOLDEN_ROPES, ropes_bytes());
+    let f = file::open(GOLDEN_ROPES).unwrap();
+    f.verify().unwrap();
+    assert_eq!((f.header().major, f.header().minor), (1, 2));
+    assert_eq!(f.header().flags, file::FLAG_SHARED_SUBTREES);
+    let v = f.tree().unwrap();
+    assert_eq!(
+        (v.rope_mode, v.nodes.len(), v.leaves.len(), v.rope_nodes.len()),
+        (RopeMode::Trees, 11, 6, 13)
+    );
+    let ropes = v.ropes.iter().flatten();
+    assert!(ropes.clone().any(|r| r.0 & ROPE_INDIRECT != 0) && ropes.clone().any(|r| *r == Rope::NONE));
+    for (ray, want) in known() {
+        let want = want.map(|(t, prim)| Hit { t, prim });
+        let c = &mut NoCounters;
+        assert_eq!(stack::closest(&v, &ray, c), want, "stack, {ray:?}");
+        assert_eq!(rope::closest(&v, &ray, None, c).unwrap().hit, want, "rope trees, {ray:?}");
+        assert_eq!(
+            rope::occluded(&v, &ray, None, c).unwrap(),
+            want.is_some(),
+            "rope trees, any hit, {ray:?}"
+        );
     }
 }
 
