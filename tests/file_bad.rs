@@ -905,3 +905,31 @@ fn a_directory_is_neither_opened_nor_written() {
         .collect();
     assert!(left.is_empty(), "{left:?}");
 }
+
+#[test]
+fn rope_trees_deeper_than_any_tree_are_answered_by_the_stack() {
+    let (bsp, scene) = tetra();
+    let bytes = valid();
+    // A chain of 1000 rope-tree nodes, each passing every point to the next, and
+    // every indirect rope pointing to its head.
+    let n = 1000u32;
+    let chain: Vec<Node> =
+        (0..=n).map(|i| if i + 1 < n { Node::interior(0, f32::MAX, n) } else { Node::leaf(0) }).collect();
+    let mut b = replace_section(&bytes, SectionKind::ROPE_NODES, chain.as_bytes(), chain.len() as u64);
+    for (leaf, ropes) in bsp.ropes.iter().enumerate() {
+        for (face, rope) in ropes.iter().enumerate() {
+            if rope.0 & ROPE_INDIRECT != 0 {
+                set_u32(&mut b, SectionKind::ROPES, leaf, 24, 4 * face, ROPE_INDIRECT);
+            }
+        }
+    }
+    let f = open(&b).unwrap();
+    let v = f.tree().unwrap();
+    assert_eq!(v.rope_nodes.len(), chain.len());
+    let c = &mut ropebsp::trace::NoCounters;
+    for ray in random_rays(&scene.bounds(), 300, 7) {
+        let want = ropebsp::trace::brute::closest(&v.geometry, &ray, c);
+        assert_eq!(ropebsp::trace::rope::closest(&v, &ray, None, c).unwrap().hit, want, "{ray:?}");
+        assert_eq!(ropebsp::trace::rope::occluded(&v, &ray, None, c).unwrap(), want.is_some(), "{ray:?}");
+    }
+}

@@ -10,6 +10,7 @@
 //! visits every cell the ray touches.
 
 use super::{Counters, Mailbox, NoMailbox, keep_branch, leaf_closest, near_enough, prims_any, stack};
+use crate::build::MAX_DEPTH;
 use crate::geom::{Aabb, Hit, Ray};
 use crate::layout::{Node, ROPE_INDIRECT, Rope};
 use crate::view::{BspView, RopeMode};
@@ -250,7 +251,10 @@ pub fn leaf_at(bsp: &BspView<'_>, p: Vec3) -> Option<u32> {
 ///
 /// `None` when `p` lies within `tol` of a splitting plane: then the ray passes
 /// through (or lies in) the boundary of two cells and touches both, which one
-/// chain of cells cannot follow.
+/// chain of cells cannot follow. `None` too past [`MAX_DEPTH`] levels, which no
+/// tree that `file::open` accepts has, nor any rope tree, a pruned subtree of it;
+/// `open` does not hold a file's rope trees to that depth, and for such a file
+/// the stack traversal answers.
 #[inline(always)]
 pub fn locate<C: Counters>(
     nodes: &[Node],
@@ -259,7 +263,7 @@ pub fn locate<C: Counters>(
     tol: [f32; 3],
     c: &mut C,
 ) -> Option<u32> {
-    loop {
+    for _ in 0..=MAX_DEPTH {
         let n = nodes[node as usize];
         if n.is_leaf() {
             return Some(n.index());
@@ -277,6 +281,7 @@ pub fn locate<C: Counters>(
             node = n.index();
         }
     }
+    None
 }
 
 /// Does the cell of `leaf` hold `p` farther than `tol` from each of its faces that
