@@ -1,8 +1,7 @@
 //! `bspc info`: what a `.bsp` file holds and how it was made (`format/SPEC.md`).
 
-use crate::options::{Outcome, describe_geometry, describe_grid, json_string, open_bsp};
+use crate::options::{Outcome, built_cost, describe_geometry, describe_grid, json_string, open_bsp};
 use clap::Args as ClapArgs;
-use ropebsp::build::CostModel;
 use ropebsp::build::stats::{CellStats, TreeStats};
 use ropebsp::file::{BspFile, SectionKind};
 use ropebsp::layout::BuildRecord;
@@ -36,8 +35,7 @@ pub fn run(a: Args) -> Outcome {
     let g = f.geometry();
     let tree = f.tree_record();
     let build = f.build_record();
-    // A median tree has no cost model: its SAH cost is the automatic one's.
-    let cost = build.filter(|b| b.method != BuildRecord::MEDIAN).map_or(CostModel::AUTO, |b| b.cost());
+    let cost = built_cost(&f);
     let tree_stats = f.tree().map(|v| TreeStats::of_view(&v, g.len(), &cost));
     let grid = f.grid();
     let gbps = |secs: f64| f.bytes().len() as f64 / secs.max(1e-9) / 1e9;

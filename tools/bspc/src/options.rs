@@ -5,6 +5,7 @@ use ropebsp::build::stats::CellStats;
 use ropebsp::build::{CostModel, Termination, sah::SahOptions};
 use ropebsp::file::{BspFile, FileError};
 use ropebsp::geom::GeometryView;
+use ropebsp::layout::BuildRecord;
 use ropebsp::scene::Scene;
 use ropebsp::view::GridView;
 use std::error::Error;
@@ -149,6 +150,12 @@ impl BuildArgs {
         }
         Ok(())
     }
+}
+
+/// The cost model a file's tree was built with; the automatic termination's for a
+/// median tree, which has none, or a file without a build record.
+pub fn built_cost(f: &BspFile) -> CostModel {
+    f.build_record().filter(|b| b.method != BuildRecord::MEDIAN).map_or(CostModel::AUTO, |b| b.cost())
 }
 
 /// Loads a scene and says what it holds.

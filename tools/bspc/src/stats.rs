@@ -3,11 +3,12 @@
 use crate::info::print_sections;
 use crate::methods::{GridArgs, print_stats as print_method_stats};
 use crate::options::{
-    BuildArgs, Outcome, TerminationArg, describe, describe_geometry, is_bsp, load_scene, open_bsp,
+    BuildArgs, Outcome, TerminationArg, built_cost, describe, describe_geometry, is_bsp, load_scene,
+    open_bsp, usage_error,
 };
 use clap::Args as ClapArgs;
 use ropebsp::build::stats::{CellStats, TreeStats};
-use ropebsp::build::{CostModel, ropes::add_ropes, sah};
+use ropebsp::build::{ropes::add_ropes, sah};
 use ropebsp::view::{GridView, RopeMode};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -33,11 +34,13 @@ pub struct Args {
 pub fn run(a: Args) -> Outcome {
     a.build.init_threads()?;
     if is_bsp(&a.scene) {
+        if a.all_methods {
+            usage_error("stats", "--all-methods builds every method from a scene, not from a .bsp file");
+        }
         let f = open_bsp(&a.scene)?;
         println!("{}", describe_geometry(&a.scene, &f.geometry()));
         if let Some(v) = f.tree() {
-            let cost = f.build_record().map_or(CostModel::AUTO, |b| b.cost());
-            let s = TreeStats::of_view(&v, v.geometry.len(), &cost);
+            let s = TreeStats::of_view(&v, v.geometry.len(), &built_cost(&f));
             println!("file ({:?} ropes):", v.rope_mode);
             print_stats(&s);
         }

@@ -39,3 +39,13 @@ fn counts_and_sizes_out_of_range_are_refused_before_any_work() {
         assert!(!std::path::Path::new(png).exists(), "{args:?} wrote {png}");
     }
 }
+
+#[test]
+fn all_methods_of_a_file_is_a_usage_error() {
+    let golden = concat!(env!("CARGO_MANIFEST_DIR"), "/../../format/golden.bsp");
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_bspc")).args(["stats", golden, "--all-methods"]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--all-methods") && o.stdout.is_empty(), "{err}");
+}
