@@ -53,6 +53,9 @@ pub enum GridError {
     /// More references than a `u32` index can address.
     #[error("the grid would hold {0} primitive references, more than 2^32 - 1")]
     TooManyReferences(u64),
+    /// A box whose extent `f32` cannot hold on some axis.
+    #[error("the primitives' box spans {0:e} .. {1:e} on an axis, wider than f32 can hold")]
+    Extent(f32, f32),
     /// `best` was given no density to try.
     #[error("no grid density to try")]
     NoDensity,
@@ -89,6 +92,9 @@ pub fn build(geometry: &GeometryView<'_>, resolution: Resolution) -> Result<Grid
     }
     let (min, max) =
         if bounds.is_empty() { (glam::Vec3::ZERO, glam::Vec3::ZERO) } else { (bounds.min, bounds.max) };
+    if let Some(a) = (0..3).find(|&a| !(max[a] - min[a]).is_finite()) {
+        return Err(GridError::Extent(min[a], max[a]));
+    }
     // A flat axis has one cell of size zero.
     let res: [u32; 3] = std::array::from_fn(|a| if max[a] > min[a] { res[a] } else { 1 });
     let header = GridHeader::new(min.to_array(), max.to_array(), res);
@@ -243,6 +249,15 @@ mod tests {
         assert_eq!(density_resolution(&wide, 8, 8.0).unwrap(), [4, 4, 4]);
         let needle = Aabb::new(glam::Vec3::ZERO, glam::Vec3::new(1e-3, 1e-3, 1e3));
         assert_eq!(density_resolution(&needle, 100, 10.0).unwrap(), [1, 1, 1000]);
+    }
+
+    #[test]
+    fn a_box_wider_than_f32_holds_is_an_error() {
+        let mut b = SceneBuilder::default();
+        b.sphere(Sphere { center: [-2e38, 0.0, 0.0], radius: 1.0 }, 0);
+        b.sphere(Sphere { center: [2e38, 0.0, 0.0], radius: 1.0 }, 0);
+        let scene = b.finish("wide");
+        assert!(matches!(build(&scene.view(), Resolution::Cells([2, 1, 1])), Err(GridError::Extent(..))));
     }
 
     #[test]
