@@ -3,7 +3,7 @@
 use crate::methods::{GridArgs, check_all};
 use crate::options::{
     BuildArgs, Outcome, TerminationArg, describe, describe_grid, is_bsp, load_scene, open_bsp,
-    random_ray_count,
+    random_ray_count, usage_error,
 };
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -44,6 +44,9 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Outcome {
+    if let Some(flag) = a.grid.given().filter(|_| a.sah_only) {
+        usage_error("check", format!("{flag} sets the grid of Table 2's methods, which --sah-only skips"));
+    }
     a.build.init_threads()?;
     // A .bsp file is traversed in place; the oracle tests a copy of its primitives.
     let file = if is_bsp(&a.scene) { Some(open_bsp(&a.scene)?) } else { None };

@@ -30,6 +30,13 @@ pub struct GridArgs {
     pub grid_res: Option<[u32; 3]>,
 }
 
+impl GridArgs {
+    /// The first grid flag given, by name.
+    pub fn given(&self) -> Option<&'static str> {
+        if self.grid_density.is_some() { Some("--grid-density") } else { self.grid_res.map(|_| "--grid-res") }
+    }
+}
+
 /// How the resolution of a grid is chosen.
 #[derive(Clone, Copy, Debug)]
 pub enum GridChoice {

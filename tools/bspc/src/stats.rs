@@ -32,6 +32,9 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Outcome {
+    if let Some(flag) = a.grid.given().filter(|_| !a.all_methods) {
+        usage_error("stats", format!("{flag} sets the grid of --all-methods, which was not given"));
+    }
     a.build.init_threads()?;
     if is_bsp(&a.scene) {
         if a.all_methods {

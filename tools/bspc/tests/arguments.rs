@@ -9,7 +9,7 @@ fn counts_and_sizes_out_of_range_are_refused_before_any_work() {
     std::fs::create_dir_all(&dir).unwrap();
     let png = dir.join("never.png");
     let png = png.to_str().unwrap();
-    let cases: [&[&str]; 18] = [
+    let cases: [&[&str]; 20] = [
         &["render", "spd:balls:2", "-o", png, "--size", "0"],
         &["render", "spd:balls:2", "-o", png, "--size", "16385"],
         &["render", "spd:balls:2", "-o", png, "--depth", "0"],
@@ -28,6 +28,8 @@ fn counts_and_sizes_out_of_range_are_refused_before_any_work() {
         &["build", "spd:balls:2", "-o", png, "--cost-parent", "inf"],
         &["build", "spd:balls:2", "-o", png, "--method", "median", "--termination", "auto"],
         &["render", "spd:balls:2", "-o", png, "--termination", "both"],
+        &["check", "spd:balls:2", "--sah-only", "--grid-res", "2,2,2"],
+        &["stats", "spd:balls:2", "--grid-density", "4"],
     ];
     for args in cases {
         let o = Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs");
