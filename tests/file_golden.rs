@@ -16,7 +16,7 @@ use ropebsp::geom::{Hit, Ray};
 use ropebsp::layout::{BuildRecord, ROPE_INDIRECT, Rope};
 use ropebsp::trace::mailbox::StampMailbox;
 use ropebsp::trace::{NoCounters, brute, grid as dda, rope, stack};
-use ropebsp::view::RopeMode;
+use ropebsp::view::{BspView, RopeMode};
 
 const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/format/golden.bsp");
 const GOLDEN_ROPES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/format/golden-ropes.bsp");
@@ -63,19 +63,33 @@ fn known() -> Vec<(Ray, Option<(f32, u32)>)> {
     ]
 }
 
-/// The file at `path` is what `bytes` gives (or becomes it, when blessing).
-fn same_as_writer(path: &str, bytes: Vec<u8>) {
+/// The file at `path`, opened and verified, after checking that it is what
+/// `bytes` gives (or making it so, when blessing).
+fn golden(path: &str, bytes: Vec<u8>) -> file::BspFile {
     if std::env::var("ROPEBSP_BLESS_GOLDEN").as_deref() == Ok("1") {
         std::fs::write(path, &bytes).unwrap();
     }
     assert!(std::fs::read(path).unwrap() == bytes, "{path} differs from what the writer writes");
+    let f = file::open(path).unwrap();
+    f.verify().unwrap();
+    f
+}
+
+/// The tree's traversals find the known hits: brute force, the stack, rope trees.
+fn traces_to_known_hits(v: &BspView<'_>) {
+    for (ray, want) in known() {
+        let want = want.map(|(t, prim)| Hit { t, prim });
+        let c = &mut NoCounters;
+        assert_eq!(brute::closest(&v.geometry, &ray, c), want, "brute force, {ray:?}");
+        assert_eq!(stack::closest(v, &ray, c), want, "stack, {ray:?}");
+        assert_eq!(rope::closest(v, &ray, None, c).unwrap().hit, want, "rope trees, {ray:?}");
+        assert_eq!(rope::occluded(v, &ray, None, c).unwrap(), want.is_some(), "rope trees, any hit, {ray:?}");
+    }
 }
 
 #[test]
 fn golden_file_opens_and_traces_to_known_hits() {
-    same_as_writer(GOLDEN, bytes());
-    let f = file::open(GOLDEN).unwrap();
-    f.verify().unwrap();
+    let f = golden(GOLDEN, bytes());
     assert_eq!((f.header().major, f.header().minor), (1, 0));
     assert!(f.grid().is_none());
     let v = f.tree().unwrap();
@@ -84,21 +98,12 @@ fn golden_file_opens_and_traces_to_known_hits() {
     assert_eq!(f.lights().len(), 1);
     assert_eq!(f.tree_record().background, [0.1, 0.2, 0.3]);
     assert_eq!(f.build_record().unwrap().tool_name(), "ropebsp golden");
-    for (ray, want) in known() {
-        let want = want.map(|(t, prim)| Hit { t, prim });
-        let c = &mut NoCounters;
-        let brute = brute::closest(&v.geometry, &ray, c);
-        assert_eq!(brute, want, "brute force, {ray:?}");
-        assert_eq!(stack::closest(&v, &ray, c), want, "stack, {ray:?}");
-        assert_eq!(rope::closest(&v, &ray, None, c).unwrap().hit, want, "rope trees, {ray:?}");
-    }
+    traces_to_known_hits(&v);
 }
 
 #[test]
 fn golden_ropes_file_opens_and_traces_to_known_hits() {
-    same_as_writer(GOLDEN_ROPES, ropes_bytes());
-    let f = file::open(GOLDEN_ROPES).unwrap();
-    f.verify().unwrap();
+    let f = golden(GOLDEN_ROPES, ropes_bytes());
     assert_eq!((f.header().major, f.header().minor), (1, 2));
     assert_eq!(f.header().flags, file::FLAG_SHARED_SUBTREES);
     let v = f.tree().unwrap();
@@ -108,24 +113,12 @@ fn golden_ropes_file_opens_and_traces_to_known_hits() {
     );
     let ropes = v.ropes.iter().flatten();
     assert!(ropes.clone().any(|r| r.0 & ROPE_INDIRECT != 0) && ropes.clone().any(|r| *r == Rope::NONE));
-    for (ray, want) in known() {
-        let want = want.map(|(t, prim)| Hit { t, prim });
-        let c = &mut NoCounters;
-        assert_eq!(stack::closest(&v, &ray, c), want, "stack, {ray:?}");
-        assert_eq!(rope::closest(&v, &ray, None, c).unwrap().hit, want, "rope trees, {ray:?}");
-        assert_eq!(
-            rope::occluded(&v, &ray, None, c).unwrap(),
-            want.is_some(),
-            "rope trees, any hit, {ray:?}"
-        );
-    }
+    traces_to_known_hits(&v);
 }
 
 #[test]
 fn golden_grid_file_opens_and_traces_to_known_hits() {
-    same_as_writer(GOLDEN_GRID, grid_bytes());
-    let f = file::open(GOLDEN_GRID).unwrap();
-    f.verify().unwrap();
+    let f = golden(GOLDEN_GRID, grid_bytes());
     assert_eq!((f.header().major, f.header().minor), (1, 1));
     assert!(f.tree().is_none());
     let g = f.grid().unwrap();
