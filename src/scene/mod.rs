@@ -234,8 +234,11 @@ impl SceneBuilder {
 /// `scene`, if the extent of its box is finite on every axis: the builders and
 /// traversals compute differences of coordinates, which must not overflow.
 fn within_range(scene: Scene, path: &Path) -> Result<Scene, SceneError> {
+    if scene.is_empty() {
+        return Ok(scene);
+    }
     let b = scene.bounds();
-    match (0..3).find(|&a| !scene.is_empty() && !(b.max[a] - b.min[a]).is_finite()) {
+    match (0..3).find(|&a| !(b.max[a] - b.min[a]).is_finite()) {
         Some(a) => Err(SceneError::Range {
             path: path.to_path_buf(),
             message: format!(

@@ -9,7 +9,9 @@
 //! of the SPD programs (all on the `c` line) are both accepted.
 //!
 //! Every error is a [`SceneError::Syntax`] naming the line, what was expected
-//! and what stood there. Polygons with no area, empty spheres and cones are
+//! and what stood there (a sphere or cone that reaches beyond `f32`'s range is
+//! one), but a scene whose box is wider than `f32` holds, a
+//! [`SceneError::Range`]. Polygons with no area, empty spheres and cones are
 //! skipped, and negative radii and polygons whose vertices leave their plane
 //! read as they are, each counted in a warning.
 
