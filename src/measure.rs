@@ -74,8 +74,9 @@ pub enum MeasureError {
 /// Measures `tracer` on `scene`, all but TTR (left at +∞, for [`replay`] to
 /// set), and returns the rays the rendering cast. `cells`, `x` (the neighbour
 /// leaves per face of a rope method) and `build_seconds` are what its structure
-/// reports; `opts.size` and `opts.depth` set the rendering (the paper: 512, i.e.
-/// 513 × 513 eye rays, and 5 levels).
+/// reports; `opts.size` and `opts.depth` set the rendering (the paper: 513 × 513
+/// eye rays, size 512, and "maximal ray-recursion depth 4", read as 5 levels: the
+/// eye ray and 4 bounces).
 pub fn count(
     scene: &Scene,
     tracer: &dyn Tracer,

@@ -220,11 +220,10 @@ fn assert_agrees(b: &dyn Baseline, rays: &[Ray], oracle: &Oracle) {
     }
     let hits = oracle.closest.iter().filter(|h| h.is_some()).count();
     eprintln!(
-        "{}: {} rays ({hits} hit), {} structure bytes, {} geometry bytes, {} disagreements",
+        "{}: {} rays ({hits} hit), {} structure bytes, {} disagreements",
         b.name(),
         rays.len(),
         b.bytes(),
-        b.geometry_bytes(),
         wrong.len()
     );
     assert!(

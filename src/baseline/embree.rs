@@ -4,7 +4,8 @@
 //! index: Embree builds its BVH over `padded_bounds` and calls back into
 //! [`GeometryView::intersect`] on the caller's own [`Ray`], which the query carries
 //! in an extended `RTCIntersectContext`. The scene is built with
-//! `RTC_SCENE_FLAG_ROBUST`; `tnear` is `max(t_min, 0)`.
+//! `RTC_SCENE_FLAG_ROBUST`, on one build thread (`threads=1`, as every other
+//! structure of `bspc bench` builds); `tnear` is `max(t_min, 0)`.
 //!
 //! Every build and query runs with the MXCSR flush-to-zero and denormals-are-zero
 //! flags set, as Embree asks, and restores the caller's flags afterwards; the
@@ -76,7 +77,8 @@ impl<'g> Embree<'g> {
         // by the returned value, which releases it; the pointers handed to Embree
         // (the boxed geometry and counters) live as long as the device.
         unsafe {
-            let device = rtcNewDevice(c"".as_ptr());
+            // One build thread, as the other structures build on one.
+            let device = rtcNewDevice(c"threads=1".as_ptr());
             if device.is_null() {
                 return Err(error(&format!("no device: {:?}", rtcGetDeviceError(device))));
             }
@@ -206,10 +208,6 @@ impl Baseline for Embree<'_> {
 
     fn bytes(&self) -> usize {
         self.memory.now.load(Ordering::Relaxed).max(0) as usize
-    }
-
-    fn geometry_bytes(&self) -> usize {
-        0
     }
 }
 

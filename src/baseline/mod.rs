@@ -40,10 +40,9 @@ pub trait Baseline: Sync {
     fn counts_steps(&self) -> bool {
         false
     }
-    /// Bytes of the acceleration structure alone.
+    /// Bytes of the acceleration structure alone (it keeps no copy of the
+    /// geometry: its leaves test our primitives).
     fn bytes(&self) -> usize;
-    /// Bytes of any copy of the geometry the structure keeps besides it.
-    fn geometry_bytes(&self) -> usize;
 }
 
 /// Why a baseline could not be built.

@@ -175,10 +175,6 @@ impl Baseline for ObvhsBvh2<'_> {
     fn bytes(&self) -> usize {
         vec_bytes(&self.bvh.nodes) + vec_bytes(&self.bvh.primitive_indices)
     }
-
-    fn geometry_bytes(&self) -> usize {
-        0
-    }
 }
 
 /// An obvhs compressed 8-wide BVH (80-byte nodes, leaves of up to 3 primitives).
@@ -271,10 +267,6 @@ impl Baseline for ObvhsCwBvh<'_> {
         vec_bytes(&b.nodes)
             + vec_bytes(&b.primitive_indices)
             + b.exact_node_aabbs.as_ref().map_or(0, |v| vec_bytes(v))
-    }
-
-    fn geometry_bytes(&self) -> usize {
-        0
     }
 }
 

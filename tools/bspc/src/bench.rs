@@ -73,7 +73,6 @@ struct Subject<'a> {
     /// Opening our file of the structure: mapping and checking, as a renderer loads it.
     load_ms: Option<f64>,
     bytes: usize,
-    geometry_bytes: usize,
     query: Box<dyn Query + 'a>,
 }
 
@@ -221,7 +220,8 @@ fn load_ms(
     let path = std::env::temp_dir().join(format!("bspc-bench-{}.bsp", std::process::id()));
     let record = BuildRecord::sah(opts, scene.len(), concat!("bspc ", env!("CARGO_PKG_VERSION")));
     file::write(&path, &Contents::of_tree(scene, bsp, &record))?;
-    let times: Result<Vec<f64>, _> = (0..reps)
+    // One open untimed first, as every structure's first trace is.
+    let times: Result<Vec<f64>, _> = (0..=reps)
         .map(|_| {
             let t = Instant::now();
             open_bsp(&path).map(|f| {
@@ -231,15 +231,18 @@ fn load_ms(
         })
         .collect();
     let _ = std::fs::remove_file(&path);
-    Ok(median(times?))
+    Ok(median(times?[1..].to_vec()))
 }
 
+/// The median of `v` (of the two middle values, their mean).
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 }
 }
 
-/// Builds our three structures: the tree alone, with ropes, with rope trees.
+/// Builds our three structures: the tree alone, with ropes, with rope trees; on
+/// one thread, as the baselines build.
 fn ours(g: &GeometryView<'_>, a: &Args) -> ([Bsp; 3], [f64; 3]) {
     let opts = a.build.sah(Termination::Auto);
     let mut times = [Vec::new(), Vec::new(), Vec::new()];
@@ -281,7 +284,7 @@ fn baseline<'g>(
         "obvhs" => {
             use ropebsp::baseline::Baseline;
             use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
-            let info = |b: &dyn Baseline| (b.name(), b.bytes(), b.geometry_bytes());
+            let info = |b: &dyn Baseline| (b.name(), b.bytes());
             let mut out = Vec::new();
             for preset in ObvhsPreset::ALL {
                 out.push(timed_build(
@@ -303,8 +306,8 @@ fn baseline<'g>(
         "embree" => {
             use ropebsp::baseline::Baseline;
             use ropebsp::baseline::embree::{Embree, EmbreeQuality};
-            let info = |b: &dyn Baseline| (b.name(), b.bytes(), b.geometry_bytes());
-            [EmbreeQuality::Medium, EmbreeQuality::High]
+            let info = |b: &dyn Baseline| (b.name(), b.bytes());
+            EmbreeQuality::ALL
                 .into_iter()
                 .map(|q| timed_build(reps, || Embree::build(g, q), |b| info(b), |b| Box::new(Base(b))))
                 .collect()
@@ -339,9 +342,12 @@ fn enabled() -> &'static str {
 fn timed_build<'g, B, E: std::error::Error + 'static>(
     reps: usize,
     build: impl Fn() -> Result<B, E>,
-    info: impl Fn(&B) -> (&'static str, usize, usize),
+    info: impl Fn(&B) -> (&'static str, usize),
     wrap: impl FnOnce(B) -> Box<dyn Query + 'g>,
 ) -> Result<Subject<'g>, Box<dyn std::error::Error>> {
+    // One build untimed first: a library's first build pays its own start-up
+    // (Embree starts its task scheduler).
+    build()?;
     let mut times = Vec::new();
     let mut last = None;
     for _ in 0..reps {
@@ -351,15 +357,8 @@ fn timed_build<'g, B, E: std::error::Error + 'static>(
         last = Some(b);
     }
     let b = last.expect("at least one repetition");
-    let (name, bytes, geometry_bytes) = info(&b);
-    Ok(Subject {
-        name: name.to_string(),
-        build_ms: median(times),
-        load_ms: None,
-        bytes,
-        geometry_bytes,
-        query: wrap(b),
-    })
+    let (name, bytes) = info(&b);
+    Ok(Subject { name: name.to_string(), build_ms: median(times), load_ms: None, bytes, query: wrap(b) })
 }
 
 pub fn run(mut a: Args) -> Outcome {
@@ -378,7 +377,8 @@ pub fn run(mut a: Args) -> Outcome {
     for spec in &a.scenes {
         let scene = load_scene(spec)?;
         let g = scene.view();
-        let ([base, ropes, trees], build_ms) = ours(&g, &a);
+        let ([base, ropes, trees], build_ms) =
+            rayon::ThreadPoolBuilder::new().num_threads(1).build()?.install(|| ours(&g, &a));
         let rays = &RaySet::new(&scene, &RopeTracer(trees.view(g)), a.size, a.rays);
         let geo = g.bytes();
         let opts = a.build.sah(Termination::Auto);
@@ -389,7 +389,6 @@ pub fn run(mut a: Args) -> Outcome {
                 build_ms: build_ms[0],
                 load_ms: Some(load(&base)?),
                 bytes: base.bytes(),
-                geometry_bytes: 0,
                 query: Box::new(StackTracer(base.view(g))),
             },
             Subject {
@@ -397,7 +396,6 @@ pub fn run(mut a: Args) -> Outcome {
                 build_ms: build_ms[1],
                 load_ms: Some(load(&ropes)?),
                 bytes: ropes.bytes(),
-                geometry_bytes: 0,
                 query: Box::new(RopeTracer(ropes.view(g))),
             },
             Subject {
@@ -405,7 +403,6 @@ pub fn run(mut a: Args) -> Outcome {
                 build_ms: build_ms[2],
                 load_ms: Some(load(&trees)?),
                 bytes: trees.bytes(),
-                geometry_bytes: 0,
                 query: Box::new(RopeTracer(trees.view(g))),
             },
         ];
@@ -423,7 +420,6 @@ pub fn run(mut a: Args) -> Outcome {
                 build_ms: build_ms[i],
                 load_ms: subjects[i].load_ms,
                 bytes: bsp.bytes(),
-                geometry_bytes: 0,
                 query,
             });
         }
@@ -434,12 +430,15 @@ pub fn run(mut a: Args) -> Outcome {
         let mut hits = vec![[0usize; 4]; subjects.len()];
         for (ti, &threads) in a.threads.iter().enumerate() {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
-            for _ in 0..a.reps {
+            // A first round untimed, so that no structure is timed cold.
+            for rep in 0..=a.reps {
                 for (si, s) in subjects.iter().enumerate() {
                     for kind in 0..KINDS.len() {
                         let t = Instant::now();
                         let (h, _) = pool.install(|| trace(s.query.as_ref(), rays, kind, false));
-                        samples[si][ti][kind].push(t.elapsed().as_secs_f64());
+                        if rep > 0 {
+                            samples[si][ti][kind].push(t.elapsed().as_secs_f64());
+                        }
                         hits[si][kind] = h;
                     }
                 }
@@ -481,7 +480,7 @@ pub fn run(mut a: Args) -> Outcome {
                 s.build_ms,
                 s.load_ms.map_or("-".into(), |ms| format!("{ms:.2}")),
                 s.bytes as f64 / n,
-                (s.bytes + s.geometry_bytes.max(geo)) as f64 / n
+                (s.bytes + geo) as f64 / n
             );
             for ti in 0..a.threads.len() {
                 for k in 0..KINDS.len() {

@@ -6,9 +6,9 @@ use crate::options::{BuildArgs, OneTermination, Outcome, at_least_one, json_stri
 use crate::render::print_counts;
 use clap::Args as ClapArgs;
 use ropebsp::build::clean::clean_bsp;
-use ropebsp::build::grid::{self, DENSITIES, Grid};
+use ropebsp::build::grid::{self, DENSITIES, Grid, Resolution};
 use ropebsp::build::stats::TreeStats;
-use ropebsp::build::{Bsp, median, ropes::add_ropes, sah};
+use ropebsp::build::{Bsp, CostModel, median, ropes::add_ropes, sah};
 use ropebsp::geom::GeometryView;
 use ropebsp::measure::{CellStats, Measure, PaperRow, RATIOS, count, paper_row, paper_rows, replay};
 use ropebsp::rays::random_rays;
@@ -73,12 +73,14 @@ struct Method {
     name: &'static str,
     /// One line about it.
     about: &'static str,
-    /// Builds the structure over the scene's primitives.
-    build: for<'a> fn(GeometryView<'a>, &Settings) -> Built<'a>,
+    /// Builds the structure over the scene's primitives. TCB is timed from the
+    /// `Instant` given; a builder that prepares untimed first sets it anew.
+    build: for<'a> fn(GeometryView<'a>, &Settings, &mut Instant) -> Built<'a>,
 }
 
 /// The methods `--methods` can name. A new method is one more entry here.
-/// As in the paper, every method casts with a mailbox (the hashed one).
+/// As in the paper, every method casts with a mailbox (the hashed one, which may
+/// test a primitive again where two share an entry).
 const METHODS: &[Method] = &[
     Method {
         name: "A",
@@ -110,7 +112,8 @@ struct Settings {
 struct Tree<'a> {
     bsp: Bsp,
     geometry: GeometryView<'a>,
-    stats: TreeStats,
+    /// The cost model of its SAH cost.
+    cost: CostModel,
 }
 
 impl Structure for Tree<'_> {
@@ -122,7 +125,8 @@ impl Structure for Tree<'_> {
         }
     }
     fn cells(&self) -> (CellStats, Option<f64>) {
-        (CellStats::from(&self.stats), self.stats.neighbours())
+        let stats = TreeStats::of(&self.bsp, self.geometry.len(), &self.cost);
+        (CellStats::from(&stats), stats.neighbours())
     }
 }
 
@@ -132,35 +136,34 @@ fn tree<'a>(g: GeometryView<'a>, s: &Settings, mut bsp: Bsp, clean: bool, mode: 
         clean_bsp(&mut bsp, &g);
     }
     add_ropes(&mut bsp, mode);
-    let stats = TreeStats::of(&bsp, g.len(), &s.build.cost(s.termination));
-    Ok(Box::new(Tree { bsp, geometry: g, stats }))
+    Ok(Box::new(Tree { bsp, geometry: g, cost: s.build.cost(s.termination) }))
 }
 
 fn sah_tree<'a>(g: GeometryView<'a>, s: &Settings, clean: bool, mode: RopeMode) -> Built<'a> {
     tree(g, s, sah::build(&g, &s.build.sah(s.termination)), clean, mode)
 }
 
-fn median_stack<'a>(g: GeometryView<'a>, s: &Settings) -> Built<'a> {
+fn median_stack<'a>(g: GeometryView<'a>, s: &Settings, _: &mut Instant) -> Built<'a> {
     tree(g, s, median::build(&g, &median::MedianOptions::default()), false, RopeMode::None)
 }
 
-fn sah_stack<'a>(g: GeometryView<'a>, s: &Settings) -> Built<'a> {
+fn sah_stack<'a>(g: GeometryView<'a>, s: &Settings, _: &mut Instant) -> Built<'a> {
     sah_tree(g, s, false, RopeMode::None)
 }
 
-fn sah_stack_clean<'a>(g: GeometryView<'a>, s: &Settings) -> Built<'a> {
+fn sah_stack_clean<'a>(g: GeometryView<'a>, s: &Settings, _: &mut Instant) -> Built<'a> {
     sah_tree(g, s, true, RopeMode::None)
 }
 
-fn sah_ropes<'a>(g: GeometryView<'a>, s: &Settings) -> Built<'a> {
+fn sah_ropes<'a>(g: GeometryView<'a>, s: &Settings, _: &mut Instant) -> Built<'a> {
     sah_tree(g, s, false, RopeMode::Ropes)
 }
 
-fn sah_rope_trees<'a>(g: GeometryView<'a>, s: &Settings) -> Built<'a> {
+fn sah_rope_trees<'a>(g: GeometryView<'a>, s: &Settings, _: &mut Instant) -> Built<'a> {
     sah_tree(g, s, false, RopeMode::Trees)
 }
 
-fn sah_rope_trees_clean<'a>(g: GeometryView<'a>, s: &Settings) -> Built<'a> {
+fn sah_rope_trees_clean<'a>(g: GeometryView<'a>, s: &Settings, _: &mut Instant) -> Built<'a> {
     sah_tree(g, s, true, RopeMode::Trees)
 }
 
@@ -180,10 +183,13 @@ impl Structure for UniformGrid<'_> {
 }
 
 /// Method G: the density that traces 4,096 random rays about the scene fastest, as
-/// the paper chose each scene's grid by measurement.
-fn uniform_grid<'a>(g: GeometryView<'a>, _: &Settings) -> Built<'a> {
+/// the paper chose each scene's grid by measurement before timing it. TCB is one
+/// build at that density, not the search.
+fn uniform_grid<'a>(g: GeometryView<'a>, _: &Settings, start: &mut Instant) -> Built<'a> {
     let rays = random_rays(&g.bounds_all(), 4096, 1);
-    let (grid, _) = grid::best(&g, &rays, &DENSITIES)?;
+    let (_, density) = grid::best(&g, &rays, &DENSITIES)?;
+    *start = Instant::now();
+    let grid = grid::build(&g, Resolution::Density(density))?;
     Ok(Box::new(UniformGrid { grid, geometry: g }))
 }
 
@@ -325,8 +331,8 @@ fn count_one<'a>(
     s: &Settings,
     opts: &RenderOptions,
 ) -> Result<Counted<'a>, Box<dyn Error>> {
-    let t = Instant::now();
-    let structure = (m.build)(scene.view(), s)?;
+    let mut t = Instant::now();
+    let structure = (m.build)(scene.view(), s, &mut t)?;
     let tcb = t.elapsed().as_secs_f64();
     let (cells, x) = structure.cells();
     let (measure, casts) = count(scene, structure.tracer().as_ref(), &cells, x, tcb, opts)?;

@@ -166,7 +166,7 @@ fn baselines(g: &GeometryView<'_>, rows: &mut Vec<Row>) {
     {
         use ropebsp::baseline::Baseline;
         use ropebsp::baseline::embree::{Embree, EmbreeQuality};
-        for q in [EmbreeQuality::Medium, EmbreeQuality::High] {
+        for q in EmbreeQuality::ALL {
             // Embree allocates through its own allocator: its device's peak is added
             // (the two peaks need not coincide, so the sum is an upper bound).
             match peak_of(|| Embree::build(g, q)) {
