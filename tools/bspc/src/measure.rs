@@ -4,7 +4,7 @@
 
 use crate::options::{BuildArgs, OneTermination, Outcome, at_least_one, json_string, load_scene};
 use crate::render::print_counts;
-use clap::Args as ClapArgs;
+use clap::{Args as ClapArgs, ValueEnum};
 use ropebsp::build::clean::clean_bsp;
 use ropebsp::build::grid::{self, DENSITIES, Grid, Resolution};
 use ropebsp::build::stats::TreeStats;
@@ -55,8 +55,22 @@ pub struct Args {
     /// When a node becomes a leaf (the paper's: depth 18, 2 primitives).
     #[arg(long, value_enum, default_value = "paper")]
     termination: OneTermination,
+    /// The mailbox every method casts with.
+    #[arg(long, value_enum, default_value = "hashed")]
+    mailbox: MailboxArg,
     #[command(flatten)]
     build: BuildArgs,
+}
+
+/// The mailboxes on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum MailboxArg {
+    /// 32 entries on the ray's stack, direct-mapped: a primitive whose entry
+    /// another took is tested again.
+    Hashed,
+    /// A stamp per primitive and thread, as the paper's ray number kept with each
+    /// object: no primitive is tested twice by one ray.
+    Stamps,
 }
 
 /// What a method built: it hands out its tracer and its cells.
@@ -79,8 +93,7 @@ struct Method {
 }
 
 /// The methods `--methods` can name. A new method is one more entry here.
-/// As in the paper, every method casts with a mailbox (the hashed one, which may
-/// test a primitive again where two share an entry).
+/// As in the paper, every method casts with a mailbox (`--mailbox`).
 const METHODS: &[Method] = &[
     Method {
         name: "A",
@@ -106,6 +119,7 @@ type Built<'a> = Result<Box<dyn Structure + 'a>, Box<dyn Error>>;
 struct Settings {
     build: BuildArgs,
     termination: ropebsp::build::Termination,
+    mailbox: MailboxKind,
 }
 
 /// A BSP tree with the traversal that a method uses on it.
@@ -114,14 +128,15 @@ struct Tree<'a> {
     geometry: GeometryView<'a>,
     /// The cost model of its SAH cost.
     cost: CostModel,
+    mailbox: MailboxKind,
 }
 
 impl Structure for Tree<'_> {
     fn tracer(&self) -> Box<dyn Tracer + '_> {
         let v = self.bsp.view(self.geometry);
         match self.bsp.rope_mode {
-            RopeMode::None => Box::new(Mailboxed::new(StackTracer(v), MailboxKind::Hashed)),
-            _ => Box::new(Mailboxed::new(RopeTracer(v), MailboxKind::Hashed)),
+            RopeMode::None => Box::new(Mailboxed::new(StackTracer(v), self.mailbox)),
+            _ => Box::new(Mailboxed::new(RopeTracer(v), self.mailbox)),
         }
     }
     fn cells(&self) -> (CellStats, Option<f64>) {
@@ -136,7 +151,7 @@ fn tree<'a>(g: GeometryView<'a>, s: &Settings, mut bsp: Bsp, clean: bool, mode: 
         clean_bsp(&mut bsp, &g);
     }
     add_ropes(&mut bsp, mode);
-    Ok(Box::new(Tree { bsp, geometry: g, cost: s.build.cost(s.termination) }))
+    Ok(Box::new(Tree { bsp, geometry: g, cost: s.build.cost(s.termination), mailbox: s.mailbox }))
 }
 
 fn sah_tree<'a>(g: GeometryView<'a>, s: &Settings, clean: bool, mode: RopeMode) -> Built<'a> {
@@ -171,11 +186,12 @@ fn sah_rope_trees_clean<'a>(g: GeometryView<'a>, s: &Settings, _: &mut Instant) 
 struct UniformGrid<'a> {
     grid: Grid,
     geometry: GeometryView<'a>,
+    mailbox: MailboxKind,
 }
 
 impl Structure for UniformGrid<'_> {
     fn tracer(&self) -> Box<dyn Tracer + '_> {
-        Box::new(Mailboxed::new(GridTracer(self.grid.view(self.geometry)), MailboxKind::Hashed))
+        Box::new(Mailboxed::new(GridTracer(self.grid.view(self.geometry)), self.mailbox))
     }
     fn cells(&self) -> (CellStats, Option<f64>) {
         (CellStats::of_grid(&self.grid.view(self.geometry)), None)
@@ -185,12 +201,12 @@ impl Structure for UniformGrid<'_> {
 /// Method G: the density that traces 4,096 random rays about the scene fastest, as
 /// the paper chose each scene's grid by measurement before timing it. TCB is one
 /// build at that density, not the search.
-fn uniform_grid<'a>(g: GeometryView<'a>, _: &Settings, start: &mut Instant) -> Built<'a> {
+fn uniform_grid<'a>(g: GeometryView<'a>, s: &Settings, start: &mut Instant) -> Built<'a> {
     let rays = random_rays(&g.bounds_all(), 4096, 1);
     let (_, density) = grid::best(&g, &rays, &DENSITIES)?;
     *start = Instant::now();
     let grid = grid::build(&g, Resolution::Density(density))?;
-    Ok(Box::new(UniformGrid { grid, geometry: g }))
+    Ok(Box::new(UniformGrid { grid, geometry: g, mailbox: s.mailbox }))
 }
 
 /// The six SPD scenes of the paper.
@@ -229,7 +245,11 @@ pub fn run(a: Args) -> Outcome {
     if scenes.is_empty() {
         return Err("no scene: name one or more, or give --spd-all".into());
     }
-    let settings = Settings { build: a.build.clone(), termination };
+    let mailbox = match a.mailbox {
+        MailboxArg::Hashed => MailboxKind::Hashed,
+        MailboxArg::Stamps => MailboxKind::Stamps,
+    };
+    let settings = Settings { build: a.build.clone(), termination, mailbox };
     let opts = RenderOptions { size: a.size, depth: a.depth, ..RenderOptions::default() };
     let paper = paper_rows();
     let text = !a.tsv && !a.json;
