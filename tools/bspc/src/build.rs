@@ -118,39 +118,7 @@ fn method_flag(m: Method) -> String {
 }
 
 pub fn run(a: Args) -> Outcome {
-    match (a.method, a.grid.given()) {
-        (Method::Grid, _) => {
-            let t = &a.build.tree;
-            let cost = t.cost_given();
-            let tree_only = [
-                ("--ropes", a.ropes.is_some()),
-                ("--termination", a.termination.is_some()),
-                ("--splits", t.splits.is_some()),
-                ("a --cost-* flag", cost),
-            ];
-            if let Some((flag, _)) = tree_only.iter().find(|f| f.1) {
-                usage_error("build", format!("{flag} applies to trees, not to {}", method_flag(a.method)));
-            }
-        }
-        (m, Some(flag)) => {
-            usage_error("build", format!("{flag} applies to --method grid, not to {}", method_flag(m)))
-        }
-        (Method::Median, None) => {
-            let t = &a.build.tree;
-            let sah_only = [
-                ("--termination", a.termination.is_some()),
-                ("--splits", t.splits.is_some()),
-                ("a --cost-* flag", t.cost_given()),
-            ];
-            if let Some((flag, _)) = sah_only.iter().find(|f| f.1) {
-                usage_error(
-                    "build",
-                    format!("{flag} applies to --method sah, not to {}", method_flag(a.method)),
-                );
-            }
-        }
-        (Method::Sah, None) => {}
-    }
+    refuse_misplaced_flags(&a);
     a.build.init_threads()?;
     let (scene, load_s) = stage(a.quiet, "loading the scene", || load_scene(&a.scene));
     let scene = scene?;
@@ -170,6 +138,22 @@ pub fn run(a: Args) -> Outcome {
     );
     print_sections(&built.file);
     Ok(ExitCode::SUCCESS)
+}
+
+/// Exits with a usage error when a flag is given to a method it does not apply to.
+fn refuse_misplaced_flags(a: &Args) {
+    use Method::{Grid, Median, Sah};
+    let (t, grid) = (&a.build.tree, a.grid.given());
+    let flags: [(&str, bool, &[Method], &str); 5] = [
+        ("--ropes", a.ropes.is_some(), &[Sah, Median], "trees"),
+        ("--termination", a.termination.is_some(), &[Sah], "--method sah"),
+        ("--splits", t.splits.is_some(), &[Sah], "--method sah"),
+        ("a --cost-* flag", t.cost_given(), &[Sah], "--method sah"),
+        (grid.unwrap_or_default(), grid.is_some(), &[Grid], "--method grid"),
+    ];
+    if let Some((flag, _, _, to)) = flags.iter().find(|(_, given, to, _)| *given && !to.contains(&a.method)) {
+        usage_error("build", format!("{flag} applies to {to}, not to {}", method_flag(a.method)));
+    }
 }
 
 /// The file written, and the seconds each stage took.

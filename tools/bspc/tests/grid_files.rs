@@ -91,9 +91,16 @@ fn flags_that_do_not_go_together_are_usage_errors() {
         (&["--grid-best"][..], "--grid-best applies to --method grid"),
         (&["--method", "median", "--grid-density", "2"][..], "--grid-density applies to --method grid"),
         (&["--method", "grid", "--ropes", "none"][..], "--ropes applies to trees, not to --method grid"),
-        (&["--method", "grid", "--termination", "paper"][..], "--termination applies to trees"),
-        (&["--method", "grid", "--splits", "boxes"][..], "--splits applies to trees"),
-        (&["--method", "grid", "--cost-intersection", "3"][..], "a --cost-* flag applies to trees"),
+        (
+            &["--method", "grid", "--termination", "paper"][..],
+            "--termination applies to --method sah, not to --method grid",
+        ),
+        (&["--method", "grid", "--splits", "boxes"][..], "--splits applies to --method sah"),
+        (&["--method", "grid", "--cost-intersection", "3"][..], "a --cost-* flag applies to --method sah"),
+        (
+            &["--method", "median", "--splits", "boxes"][..],
+            "--splits applies to --method sah, not to --method median",
+        ),
         (&["--method", "grid", "--grid-res", "4,4,4", "--grid-best"][..], "cannot be used with"),
         (&["--method", "grid", "--grid-res", "4,4"][..], "is not a resolution such as 64,64,32"),
     ] {
