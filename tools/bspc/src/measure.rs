@@ -2,16 +2,16 @@
 //! paper's row beside each one, the TTR ratios the paper discusses, and the check
 //! that every method casts the same rays.
 
+use crate::methods::GridChoice;
 use crate::options::{BuildArgs, OneTermination, Outcome, at_least_one, json_string, load_scene};
 use crate::render::print_counts;
 use clap::{Args as ClapArgs, ValueEnum};
 use ropebsp::build::clean::clean_bsp;
-use ropebsp::build::grid::{self, DENSITIES, Grid, Resolution};
+use ropebsp::build::grid::{self, Grid, Resolution};
 use ropebsp::build::stats::TreeStats;
 use ropebsp::build::{Bsp, CostModel, median, ropes::add_ropes, sah};
 use ropebsp::geom::GeometryView;
 use ropebsp::measure::{CellStats, Measure, PaperRow, RATIOS, count, paper_row, paper_rows, replay};
-use ropebsp::rays::random_rays;
 use ropebsp::render::{Cast, RayCounts, RenderOptions};
 use ropebsp::scene::Scene;
 use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
@@ -89,7 +89,7 @@ struct Method {
     about: &'static str,
     /// Builds the structure over the scene's primitives. TCB is timed from the
     /// `Instant` given; a builder that prepares untimed first sets it anew.
-    build: for<'a> fn(GeometryView<'a>, &Settings, &mut Instant) -> Built<'a>,
+    build: for<'a> fn(&'a Scene, &Settings, &mut Instant) -> Built<'a>,
 }
 
 /// The methods `--methods` can name. A new method is one more entry here.
@@ -107,7 +107,7 @@ const METHODS: &[Method] = &[
     Method { name: "R", about: "SAH BSP tree, plain ropes (not in the paper)", build: sah_ropes },
     Method {
         name: "G",
-        about: "uniform grid, 3D-DDA, the fastest density on sample rays",
+        about: "uniform grid, 3D-DDA, the fastest density on the scene's eye rays",
         build: uniform_grid,
     },
 ];
@@ -146,7 +146,8 @@ impl Structure for Tree<'_> {
 }
 
 /// A tree from `bsp`, cleaned if asked, with ropes of `mode`.
-fn tree<'a>(g: GeometryView<'a>, s: &Settings, mut bsp: Bsp, clean: bool, mode: RopeMode) -> Built<'a> {
+fn tree<'a>(scene: &'a Scene, s: &Settings, mut bsp: Bsp, clean: bool, mode: RopeMode) -> Built<'a> {
+    let g = scene.view();
     if clean {
         clean_bsp(&mut bsp, &g);
     }
@@ -154,32 +155,32 @@ fn tree<'a>(g: GeometryView<'a>, s: &Settings, mut bsp: Bsp, clean: bool, mode: 
     Ok(Box::new(Tree { bsp, geometry: g, cost: s.build.cost(s.termination), mailbox: s.mailbox }))
 }
 
-fn sah_tree<'a>(g: GeometryView<'a>, s: &Settings, clean: bool, mode: RopeMode) -> Built<'a> {
-    tree(g, s, sah::build(&g, &s.build.sah(s.termination)), clean, mode)
+fn sah_tree<'a>(scene: &'a Scene, s: &Settings, clean: bool, mode: RopeMode) -> Built<'a> {
+    tree(scene, s, sah::build(&scene.view(), &s.build.sah(s.termination)), clean, mode)
 }
 
-fn median_stack<'a>(g: GeometryView<'a>, s: &Settings, _: &mut Instant) -> Built<'a> {
-    tree(g, s, median::build(&g, &median::MedianOptions::default()), false, RopeMode::None)
+fn median_stack<'a>(scene: &'a Scene, s: &Settings, _: &mut Instant) -> Built<'a> {
+    tree(scene, s, median::build(&scene.view(), &median::MedianOptions::default()), false, RopeMode::None)
 }
 
-fn sah_stack<'a>(g: GeometryView<'a>, s: &Settings, _: &mut Instant) -> Built<'a> {
-    sah_tree(g, s, false, RopeMode::None)
+fn sah_stack<'a>(scene: &'a Scene, s: &Settings, _: &mut Instant) -> Built<'a> {
+    sah_tree(scene, s, false, RopeMode::None)
 }
 
-fn sah_stack_clean<'a>(g: GeometryView<'a>, s: &Settings, _: &mut Instant) -> Built<'a> {
-    sah_tree(g, s, true, RopeMode::None)
+fn sah_stack_clean<'a>(scene: &'a Scene, s: &Settings, _: &mut Instant) -> Built<'a> {
+    sah_tree(scene, s, true, RopeMode::None)
 }
 
-fn sah_ropes<'a>(g: GeometryView<'a>, s: &Settings, _: &mut Instant) -> Built<'a> {
-    sah_tree(g, s, false, RopeMode::Ropes)
+fn sah_ropes<'a>(scene: &'a Scene, s: &Settings, _: &mut Instant) -> Built<'a> {
+    sah_tree(scene, s, false, RopeMode::Ropes)
 }
 
-fn sah_rope_trees<'a>(g: GeometryView<'a>, s: &Settings, _: &mut Instant) -> Built<'a> {
-    sah_tree(g, s, false, RopeMode::Trees)
+fn sah_rope_trees<'a>(scene: &'a Scene, s: &Settings, _: &mut Instant) -> Built<'a> {
+    sah_tree(scene, s, false, RopeMode::Trees)
 }
 
-fn sah_rope_trees_clean<'a>(g: GeometryView<'a>, s: &Settings, _: &mut Instant) -> Built<'a> {
-    sah_tree(g, s, true, RopeMode::Trees)
+fn sah_rope_trees_clean<'a>(scene: &'a Scene, s: &Settings, _: &mut Instant) -> Built<'a> {
+    sah_tree(scene, s, true, RopeMode::Trees)
 }
 
 /// A uniform grid with its 3D-DDA traversal.
@@ -198,12 +199,14 @@ impl Structure for UniformGrid<'_> {
     }
 }
 
-/// Method G: the density that traces 4,096 random rays about the scene fastest, as
-/// the paper chose each scene's grid by measurement before timing it. TCB is one
-/// build at that density, not the search.
-fn uniform_grid<'a>(g: GeometryView<'a>, s: &Settings, start: &mut Instant) -> Built<'a> {
-    let rays = random_rays(&g.bounds_all(), 4096, 1);
-    let (_, density) = grid::best(&g, &rays, &DENSITIES)?;
+/// Method G: the density that traces the scene's eye rays fastest
+/// ([`GridChoice::Fastest`], as `check`, `stats` and `build --grid-best` choose
+/// it), as the paper chose each scene's grid by measurement before timing it. TCB
+/// is one build at that density, not the search.
+fn uniform_grid<'a>(scene: &'a Scene, s: &Settings, start: &mut Instant) -> Built<'a> {
+    let (_, density, _) = GridChoice::Fastest.build(scene)?;
+    let density = density.ok_or("the fastest grid has no density")?;
+    let g = scene.view();
     *start = Instant::now();
     let grid = grid::build(&g, Resolution::Density(density))?;
     Ok(Box::new(UniformGrid { grid, geometry: g, mailbox: s.mailbox }))
@@ -352,7 +355,7 @@ fn count_one<'a>(
     opts: &RenderOptions,
 ) -> Result<Counted<'a>, Box<dyn Error>> {
     let mut t = Instant::now();
-    let structure = (m.build)(scene.view(), s, &mut t)?;
+    let structure = (m.build)(scene, s, &mut t)?;
     let tcb = t.elapsed().as_secs_f64();
     let (cells, x) = structure.cells();
     let (measure, casts) = count(scene, structure.tracer().as_ref(), &cells, x, tcb, opts)?;
