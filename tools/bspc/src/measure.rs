@@ -2,24 +2,17 @@
 //! paper's row beside each one, the TTR ratios the paper discusses, and the check
 //! that every method casts the same rays.
 
-use crate::methods::GridChoice;
+use crate::methods::{Built, GridChoice, METHODS, Settings, build_all, find};
 use crate::options::{BuildArgs, OneTermination, Outcome, at_least_one, json_string, load_scene};
 use crate::render::print_counts;
 use clap::{Args as ClapArgs, ValueEnum};
-use ropebsp::build::clean::clean_bsp;
-use ropebsp::build::grid::{self, Grid, Resolution};
-use ropebsp::build::stats::TreeStats;
-use ropebsp::build::{Bsp, CostModel, median, ropes::add_ropes, sah};
-use ropebsp::geom::GeometryView;
-use ropebsp::measure::{CellStats, Measure, PaperRow, RATIOS, count, paper_row, paper_rows, replay};
+use ropebsp::measure::{Measure, PaperRow, RATIOS, count, paper_row, paper_rows, replay};
 use ropebsp::render::{Cast, RayCounts, RenderOptions};
 use ropebsp::scene::Scene;
-use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
-use ropebsp::view::RopeMode;
+use ropebsp::trace::MailboxKind;
 use std::error::Error;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Instant;
 
 /// Arguments of `bspc measure`.
 #[derive(ClapArgs)]
@@ -73,145 +66,6 @@ enum MailboxArg {
     Stamps,
 }
 
-/// What a method built: it hands out its tracer and its cells.
-trait Structure {
-    /// The traversal over the structure.
-    fn tracer(&self) -> Box<dyn Tracer + '_>;
-    /// The numbers of the structure, and the x of C(x) for rope methods.
-    fn cells(&self) -> (CellStats, Option<f64>);
-}
-
-/// A method of Table 2: its name and how to build its structure.
-struct Method {
-    /// The paper's letter, or a name of our own for methods it does not have.
-    name: &'static str,
-    /// One line about it.
-    about: &'static str,
-    /// Builds the structure over the scene's primitives. TCB is timed from the
-    /// `Instant` given; a builder that prepares untimed first sets it anew.
-    build: for<'a> fn(&'a Scene, &Settings, &mut Instant) -> Built<'a>,
-}
-
-/// The methods `--methods` can name. A new method is one more entry here.
-/// As in the paper, every method casts with a mailbox (`--mailbox`).
-const METHODS: &[Method] = &[
-    Method {
-        name: "A",
-        about: "Kaplan's spatial-median BSP tree, recursive (stack) traversal",
-        build: median_stack,
-    },
-    Method { name: "B", about: "SAH BSP tree, recursive (stack) traversal", build: sah_stack },
-    Method { name: "BC", about: "B, cleaned up (section 5)", build: sah_stack_clean },
-    Method { name: "C", about: "SAH BSP tree, rope-tree traversal", build: sah_rope_trees },
-    Method { name: "CC", about: "C, cleaned up (section 5)", build: sah_rope_trees_clean },
-    Method { name: "R", about: "SAH BSP tree, plain ropes (not in the paper)", build: sah_ropes },
-    Method {
-        name: "G",
-        about: "uniform grid, 3D-DDA, the fastest density on the scene's eye rays",
-        build: uniform_grid,
-    },
-];
-
-/// A built structure, or why it could not be built.
-type Built<'a> = Result<Box<dyn Structure + 'a>, Box<dyn Error>>;
-
-/// What every builder gets.
-struct Settings {
-    build: BuildArgs,
-    termination: ropebsp::build::Termination,
-    mailbox: MailboxKind,
-}
-
-/// A BSP tree with the traversal that a method uses on it.
-struct Tree<'a> {
-    bsp: Bsp,
-    geometry: GeometryView<'a>,
-    /// The cost model of its SAH cost.
-    cost: CostModel,
-    mailbox: MailboxKind,
-}
-
-impl Structure for Tree<'_> {
-    fn tracer(&self) -> Box<dyn Tracer + '_> {
-        let v = self.bsp.view(self.geometry);
-        match self.bsp.rope_mode {
-            RopeMode::None => Box::new(Mailboxed::new(StackTracer(v), self.mailbox)),
-            _ => Box::new(Mailboxed::new(RopeTracer(v), self.mailbox)),
-        }
-    }
-    fn cells(&self) -> (CellStats, Option<f64>) {
-        let stats = TreeStats::of(&self.bsp, self.geometry.len(), &self.cost);
-        (CellStats::from(&stats), stats.neighbours())
-    }
-}
-
-/// A tree from `bsp`, cleaned if asked, with ropes of `mode`.
-fn tree<'a>(scene: &'a Scene, s: &Settings, mut bsp: Bsp, clean: bool, mode: RopeMode) -> Built<'a> {
-    let g = scene.view();
-    if clean {
-        clean_bsp(&mut bsp, &g);
-    }
-    add_ropes(&mut bsp, mode);
-    Ok(Box::new(Tree { bsp, geometry: g, cost: s.build.cost(s.termination), mailbox: s.mailbox }))
-}
-
-fn sah_tree<'a>(scene: &'a Scene, s: &Settings, clean: bool, mode: RopeMode) -> Built<'a> {
-    tree(scene, s, sah::build(&scene.view(), &s.build.sah(s.termination)), clean, mode)
-}
-
-fn median_stack<'a>(scene: &'a Scene, s: &Settings, _: &mut Instant) -> Built<'a> {
-    tree(scene, s, median::build(&scene.view(), &median::MedianOptions::default()), false, RopeMode::None)
-}
-
-fn sah_stack<'a>(scene: &'a Scene, s: &Settings, _: &mut Instant) -> Built<'a> {
-    sah_tree(scene, s, false, RopeMode::None)
-}
-
-fn sah_stack_clean<'a>(scene: &'a Scene, s: &Settings, _: &mut Instant) -> Built<'a> {
-    sah_tree(scene, s, true, RopeMode::None)
-}
-
-fn sah_ropes<'a>(scene: &'a Scene, s: &Settings, _: &mut Instant) -> Built<'a> {
-    sah_tree(scene, s, false, RopeMode::Ropes)
-}
-
-fn sah_rope_trees<'a>(scene: &'a Scene, s: &Settings, _: &mut Instant) -> Built<'a> {
-    sah_tree(scene, s, false, RopeMode::Trees)
-}
-
-fn sah_rope_trees_clean<'a>(scene: &'a Scene, s: &Settings, _: &mut Instant) -> Built<'a> {
-    sah_tree(scene, s, true, RopeMode::Trees)
-}
-
-/// A uniform grid with its 3D-DDA traversal.
-struct UniformGrid<'a> {
-    grid: Grid,
-    geometry: GeometryView<'a>,
-    mailbox: MailboxKind,
-}
-
-impl Structure for UniformGrid<'_> {
-    fn tracer(&self) -> Box<dyn Tracer + '_> {
-        Box::new(Mailboxed::new(GridTracer(self.grid.view(self.geometry)), self.mailbox))
-    }
-    fn cells(&self) -> (CellStats, Option<f64>) {
-        (CellStats::of_grid(&self.grid.view(self.geometry)), None)
-    }
-}
-
-/// Method G: the density that traces the scene's eye rays fastest
-/// ([`GridChoice::Fastest`], as `check`, `stats` and `build --grid-best` choose
-/// it), as the paper chose each scene's grid by measurement before timing it. TCB
-/// is one build at that density, not the search.
-fn uniform_grid<'a>(scene: &'a Scene, s: &Settings, start: &mut Instant) -> Built<'a> {
-    let (_, density, _) = GridChoice::Fastest.build(scene)?;
-    let density = density.ok_or("the fastest grid has no density")?;
-    let g = scene.view();
-    *start = Instant::now();
-    let grid = grid::build(&g, Resolution::Density(density))?;
-    Ok(Box::new(UniformGrid { grid, geometry: g, mailbox: s.mailbox }))
-}
-
 /// The six SPD scenes of the paper.
 const SPD: [&str; 6] = ["balls", "gears", "mount", "rings", "tetra", "tree"];
 
@@ -231,16 +85,7 @@ pub fn run(a: Args) -> Outcome {
     }
     a.build.init_threads()?;
     let termination = a.termination.mode();
-    let methods = a
-        .methods
-        .iter()
-        .map(|name| {
-            METHODS.iter().find(|m| m.name.eq_ignore_ascii_case(name.trim())).ok_or_else(|| {
-                let known: Vec<_> = METHODS.iter().map(|m| m.name).collect();
-                format!("unknown method '{name}' (known: {})", known.join(", "))
-            })
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let methods = a.methods.iter().map(|name| find(name)).collect::<Result<Vec<_>, _>>()?;
     let mut scenes = a.scenes.clone();
     if a.spd_all {
         scenes.extend(spd_files()?);
@@ -252,7 +97,9 @@ pub fn run(a: Args) -> Outcome {
         MailboxArg::Hashed => MailboxKind::Hashed,
         MailboxArg::Stamps => MailboxKind::Stamps,
     };
-    let settings = Settings { build: a.build.clone(), termination, mailbox };
+    // Method G takes the density that traces the scene's eye rays fastest, as
+    // the paper chose each scene's grid by measurement before timing it.
+    let settings = Settings { build: &a.build, termination, grid: GridChoice::Fastest };
     let opts = RenderOptions { size: a.size, depth: a.depth, ..RenderOptions::default() };
     let paper = paper_rows();
     let text = !a.tsv && !a.json;
@@ -267,17 +114,27 @@ pub fn run(a: Args) -> Outcome {
         let name = scene.name.clone();
         if text {
             println!("{name}: {} objects, {} × {} eye rays", scene.len(), a.size + 1, a.size + 1);
-            println!("{}", header());
         }
         // Every method built and counted; then the rays of each cast again in
         // alternation, round after round, the fastest of each kept, so that the
         // machine's drift falls on all methods alike.
-        let counted =
-            methods.iter().map(|m| count_one(&scene, m, &settings, &opts)).collect::<Result<Vec<_>, _>>()?;
-        let mut measures: Vec<Measure> = counted.iter().map(|c| c.1.clone()).collect();
+        let built = build_all(&scene, &methods, &settings)?;
+        if text {
+            if let Some(grid) = &built.grid {
+                println!("grid {grid}");
+            }
+            println!("{}", header());
+        }
+        let counted = built
+            .built
+            .iter()
+            .map(|b| count_one(&scene, b, &settings, mailbox, &opts))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut measures: Vec<Measure> = counted.iter().map(|c| c.0.clone()).collect();
         for _ in 0..a.reps {
-            for ((structure, _, casts), m) in counted.iter().zip(&mut measures) {
-                m.ttr = m.ttr.min(replay(structure.tracer().as_ref(), casts, m.counts.hits())?);
+            for ((b, (_, casts)), m) in built.built.iter().zip(&counted).zip(&mut measures) {
+                let tracer = b.structure.tracer(scene.view(), Some(mailbox));
+                m.ttr = m.ttr.min(replay(tracer.as_ref(), casts, m.counts.hits())?);
             }
         }
         let mut first: Option<(&str, RayCounts)> = None;
@@ -344,22 +201,17 @@ pub fn run(a: Args) -> Outcome {
     }
 }
 
-/// A method's structure, its measure but TTR, and the rays its rendering cast.
-type Counted<'a> = (Box<dyn Structure + 'a>, Measure, Vec<Cast>);
-
-/// Builds one method on one scene and makes its counted rendering.
-fn count_one<'a>(
-    scene: &'a Scene,
-    m: &Method,
-    s: &Settings,
+/// Makes a built method's counted rendering: its measure but TTR, and the rays
+/// it cast.
+fn count_one(
+    scene: &Scene,
+    b: &Built,
+    s: &Settings<'_>,
+    mailbox: MailboxKind,
     opts: &RenderOptions,
-) -> Result<Counted<'a>, Box<dyn Error>> {
-    let mut t = Instant::now();
-    let structure = (m.build)(scene, s, &mut t)?;
-    let tcb = t.elapsed().as_secs_f64();
-    let (cells, x) = structure.cells();
-    let (measure, casts) = count(scene, structure.tracer().as_ref(), &cells, x, tcb, opts)?;
-    Ok((structure, measure, casts))
+) -> Result<(Measure, Vec<Cast>), Box<dyn Error>> {
+    let (cells, x) = b.structure.cells(scene.view(), &s.cost());
+    Ok(count(scene, b.structure.tracer(scene.view(), Some(mailbox)).as_ref(), &cells, x, b.tcb, opts)?)
 }
 
 /// The six SPD files, from `$ROPEBSP_SHARED/spd` or `../shared/spd`.

@@ -1,7 +1,8 @@
 //! The methods of Table 2 — A (median BSP, stack), B (SAH BSP, stack), BC (B
-//! cleaned), C (SAH BSP, rope trees; also plain ropes), CC (C cleaned), G (uniform
-//! grid, 3D-DDA; GC cleaned) — each without and with mailboxes, for `bspc check`
-//! and `bspc stats`.
+//! cleaned), C (SAH BSP, rope trees), CC (C cleaned), G (uniform grid, 3D-DDA) —
+//! and two the paper does not measure, R (plain ropes) and GC (G cleaned): one
+//! list, [`METHODS`], that `bspc check`, `bspc stats --all-methods` and `bspc
+//! measure` build from.
 
 use crate::check::{print_header, report};
 use crate::options::{BuildArgs, Outcome, parse_resolution};
@@ -9,11 +10,12 @@ use clap::Args as ClapArgs;
 use ropebsp::build::clean::{clean_bsp, clean_grid};
 use ropebsp::build::grid::{self, DENSITIES, Grid, GridError, Resolution};
 use ropebsp::build::stats::{CellStats, TreeStats};
-use ropebsp::build::{Bsp, Termination, median, ropes::add_ropes, sah};
+use ropebsp::build::{Bsp, CostModel, Termination, median, ropes::add_ropes, sah};
 use ropebsp::check::{Workload, camera_of};
+use ropebsp::geom::GeometryView;
 use ropebsp::rays::eye_rays;
 use ropebsp::scene::Scene;
-use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
+use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer, TraverseMailbox};
 use ropebsp::view::RopeMode;
 use std::error::Error;
 use std::process::ExitCode;
@@ -35,6 +37,15 @@ impl GridArgs {
     pub fn given(&self) -> Option<&'static str> {
         if self.grid_density.is_some() { Some("--grid-density") } else { self.grid_res.map(|_| "--grid-res") }
     }
+
+    /// The grid the flags ask for: by default the fastest.
+    pub fn choice(&self) -> GridChoice {
+        match (self.grid_res, self.grid_density) {
+            (Some(r), _) => GridChoice::Cells(r),
+            (None, Some(k)) => GridChoice::Density(k),
+            (None, None) => GridChoice::Fastest,
+        }
+    }
 }
 
 /// How the resolution of a grid is chosen.
@@ -50,172 +61,264 @@ pub enum GridChoice {
 }
 
 impl GridChoice {
-    /// Builds the grid over `scene`: the grid, the density its resolution came
-    /// from, and how it was chosen, in words.
-    pub fn build(self, scene: &Scene) -> Result<(Grid, Option<f32>, String), GridError> {
-        let g = scene.view();
+    /// The resolution over `scene`, and how it was chosen, in words. `Fastest`
+    /// builds and times a grid of every density.
+    pub fn resolve(self, scene: &Scene) -> Result<(Resolution, String), GridError> {
         Ok(match self {
-            GridChoice::Cells(r) => (grid::build(&g, Resolution::Cells(r))?, None, "as given".to_string()),
-            GridChoice::Density(k) => {
-                (grid::build(&g, Resolution::Density(k))?, Some(k), format!("density K = {k}"))
-            }
+            GridChoice::Cells(r) => (Resolution::Cells(r), "as given".to_string()),
+            GridChoice::Density(k) => (Resolution::Density(k), format!("density K = {k}")),
             GridChoice::Fastest => {
                 let rays = eye_rays(&camera_of(scene), 64);
-                let (grid, k) = grid::best(&g, &rays, &DENSITIES)?;
+                let (_, k) = grid::best(&scene.view(), &rays, &DENSITIES)?;
                 let how = format!("fastest density K = {k} of {DENSITIES:?} on {} eye rays", rays.len());
-                (grid, Some(k), how)
+                (Resolution::Density(k), how)
             }
         })
     }
 }
 
-/// Every structure of Table 2, built over one scene.
-pub struct Methods {
-    a: Bsp,
-    b: Bsp,
-    b_ropes: Bsp,
-    c: Bsp,
-    bc: Bsp,
-    cc: Bsp,
-    g: Grid,
-    gc: Grid,
-    /// References removed by cleaning B and G.
-    removed: (usize, usize),
-    /// How the grid was chosen.
-    grid_choice: String,
-    /// Build times (s) of A, B, G.
-    times: [f64; 3],
+/// The structure a method starts from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Base {
+    /// Kaplan's spatial-median tree.
+    Median,
+    /// The SAH tree of formula 3.
+    Sah,
+    /// The uniform grid.
+    Grid,
 }
 
-impl Methods {
-    /// Builds them all with the paper's termination.
-    pub fn build(scene: &Scene, build: &BuildArgs, grid_args: &GridArgs) -> Result<Methods, Box<dyn Error>> {
-        let g = scene.view();
-        let t = Instant::now();
-        let a = median::build(&g, &median::MedianOptions::default());
-        let ta = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let b = sah::build(&g, &build.sah(Termination::Paper));
-        let tb = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let choice = match (grid_args.grid_res, grid_args.grid_density) {
-            (Some(r), _) => GridChoice::Cells(r),
-            (None, Some(k)) => GridChoice::Density(k),
-            (None, None) => GridChoice::Fastest,
-        };
-        let (grid, _, grid_choice) = choice.build(scene)?;
-        let tg = t.elapsed().as_secs_f64();
-        let mut bc = b.clone();
-        let removed_b = clean_bsp(&mut bc, &g);
-        let mut gc = grid.clone();
-        let removed_g = clean_grid(&mut gc, &g);
-        let with = |base: &Bsp, mode| {
-            let mut t = base.clone();
-            add_ropes(&mut t, mode);
-            t
-        };
-        Ok(Methods {
-            b_ropes: with(&b, RopeMode::Ropes),
-            c: with(&b, RopeMode::Trees),
-            cc: with(&bc, RopeMode::Trees),
-            a,
-            b,
-            bc,
-            g: grid,
-            gc,
-            removed: (removed_b, removed_g),
-            grid_choice,
-            times: [ta, tb, tg],
-        })
+/// A method: its base structure, whether it is cleaned up (section 5), and the
+/// ropes a tree gets (none: the stack traversal).
+#[derive(Debug)]
+pub struct Method {
+    /// The paper's letter, or a name of our own for a method it does not have.
+    pub name: &'static str,
+    /// One line about it.
+    pub about: &'static str,
+    base: Base,
+    clean: bool,
+    ropes: RopeMode,
+}
+
+impl Method {
+    const fn new(
+        name: &'static str,
+        base: Base,
+        clean: bool,
+        ropes: RopeMode,
+        about: &'static str,
+    ) -> Method {
+        Method { name, about, base, clean, ropes }
+    }
+}
+
+/// Every method. A new method is one more entry here.
+pub const METHODS: &[Method] = &[
+    Method::new("A", Base::Median, false, RopeMode::None, "Kaplan's spatial-median BSP, stack traversal"),
+    Method::new("B", Base::Sah, false, RopeMode::None, "SAH BSP tree (formula 3), stack traversal"),
+    Method::new("BC", Base::Sah, true, RopeMode::None, "B, cleaned up (section 5)"),
+    Method::new("R", Base::Sah, false, RopeMode::Ropes, "SAH BSP tree, plain ropes (not in the paper)"),
+    Method::new("C", Base::Sah, false, RopeMode::Trees, "SAH BSP tree, rope-tree traversal (section 3)"),
+    Method::new("CC", Base::Sah, true, RopeMode::Trees, "C, cleaned up (section 5)"),
+    Method::new("G", Base::Grid, false, RopeMode::None, "uniform grid, 3D-DDA"),
+    Method::new("GC", Base::Grid, true, RopeMode::None, "G, cleaned up (not in Table 2)"),
+];
+
+/// The method called `name` (in any case).
+pub fn find(name: &str) -> Result<&'static Method, String> {
+    METHODS.iter().find(|m| m.name.eq_ignore_ascii_case(name.trim())).ok_or_else(|| {
+        let known: Vec<_> = METHODS.iter().map(|m| m.name).collect();
+        format!("unknown method '{name}' (known: {})", known.join(", "))
+    })
+}
+
+/// What the methods are built with.
+pub struct Settings<'s> {
+    /// The SAH tree's flags.
+    pub build: &'s BuildArgs,
+    /// The SAH tree's termination.
+    pub termination: Termination,
+    /// The grid's resolution.
+    pub grid: GridChoice,
+}
+
+impl Settings<'_> {
+    /// The cost model of the SAH tree's cost.
+    pub fn cost(&self) -> CostModel {
+        self.build.cost(self.termination)
+    }
+}
+
+/// A method's structure.
+pub enum Structure {
+    /// A tree, with the ropes its method uses.
+    Tree(Bsp),
+    /// A grid.
+    Grid(Grid),
+}
+
+impl Structure {
+    /// The method's traversal over the structure, with `mailbox` if one is given.
+    pub fn tracer<'a>(&'a self, g: GeometryView<'a>, mailbox: Option<MailboxKind>) -> Box<dyn Tracer + 'a> {
+        fn boxed<'a, T: Tracer + TraverseMailbox + 'a>(
+            t: T,
+            mailbox: Option<MailboxKind>,
+        ) -> Box<dyn Tracer + 'a> {
+            match mailbox {
+                Some(kind) => Box::new(Mailboxed::new(t, kind)),
+                None => Box::new(t),
+            }
+        }
+        match self {
+            Structure::Tree(b) if b.rope_mode == RopeMode::None => boxed(StackTracer(b.view(g)), mailbox),
+            Structure::Tree(b) => boxed(RopeTracer(b.view(g)), mailbox),
+            Structure::Grid(grid) => boxed(GridTracer(grid.view(g)), mailbox),
+        }
     }
 
-    /// The tracers: each method plain, then with each kind of mailbox.
-    pub fn tracers<'a>(&'a self, scene: &'a Scene) -> Vec<(&'static str, Box<dyn Tracer + 'a>)> {
-        let g = scene.view();
-        let mut out: Vec<(&'static str, Box<dyn Tracer + 'a>)> = Vec::new();
-        macro_rules! each {
-            ($method:expr, $t:expr) => {
-                out.push(($method, Box::new($t)));
-                for kind in [MailboxKind::Hashed, MailboxKind::Stamps] {
-                    out.push(($method, Box::new(Mailboxed::new($t, kind))));
+    /// The numbers of the structure, and the x of C(x) for rope trees.
+    pub fn cells(&self, g: GeometryView<'_>, cost: &CostModel) -> (CellStats, Option<f64>) {
+        match self {
+            Structure::Tree(b) => {
+                let stats = TreeStats::of(b, g.len(), cost);
+                (CellStats::from(&stats), stats.neighbours())
+            }
+            Structure::Grid(grid) => (CellStats::of_grid(&grid.view(g)), None),
+        }
+    }
+}
+
+/// A method built over a scene.
+pub struct Built {
+    /// The method.
+    pub method: &'static Method,
+    /// Its structure.
+    pub structure: Structure,
+    /// TCB: the seconds its base structure took to build, then its cleaning and
+    /// ropes (a grid's choice of density not included).
+    pub tcb: f64,
+    /// The references cleaning removed.
+    pub removed: usize,
+}
+
+/// Methods built over one scene.
+pub struct Methods {
+    /// Each method, in the order asked.
+    pub built: Vec<Built>,
+    /// The grid's resolution and how it was chosen, in words, if a method has one.
+    pub grid: Option<String>,
+}
+
+/// Builds `methods` over `scene`. Each base structure is built once, and each
+/// method cleans and ropes a copy of it.
+pub fn build_all(
+    scene: &Scene,
+    methods: &[&'static Method],
+    s: &Settings<'_>,
+) -> Result<Methods, Box<dyn Error>> {
+    let g = scene.view();
+    let mut bases: Vec<(Base, Structure, f64)> = Vec::new();
+    let mut out = Methods { built: Vec::new(), grid: None };
+    for &method in methods {
+        let i = bases.iter().position(|b| b.0 == method.base).unwrap_or(bases.len());
+        if i == bases.len() {
+            let t;
+            let base = match method.base {
+                Base::Median => {
+                    t = Instant::now();
+                    Structure::Tree(median::build(&g, &median::MedianOptions::default()))
+                }
+                Base::Sah => {
+                    t = Instant::now();
+                    Structure::Tree(sah::build(&g, &s.build.sah(s.termination)))
+                }
+                Base::Grid => {
+                    let (resolution, how) = s.grid.resolve(scene)?;
+                    t = Instant::now();
+                    let grid = grid::build(&g, resolution)?;
+                    let [x, y, z] = grid.header.resolution;
+                    out.grid = Some(format!("{x}x{y}x{z} ({how})"));
+                    Structure::Grid(grid)
                 }
             };
+            bases.push((method.base, base, t.elapsed().as_secs_f64()));
         }
-        each!("A", StackTracer(self.a.view(g)));
-        each!("B", StackTracer(self.b.view(g)));
-        each!("BC", StackTracer(self.bc.view(g)));
-        each!("R", RopeTracer(self.b_ropes.view(g)));
-        each!("C", RopeTracer(self.c.view(g)));
-        each!("CC", RopeTracer(self.cc.view(g)));
-        each!("G", GridTracer(self.g.view(g)));
-        each!("GC", GridTracer(self.gc.view(g)));
-        out
+        let (_, base, base_s) = &bases[i];
+        let t = Instant::now();
+        let (structure, removed) = match base {
+            Structure::Tree(b) => {
+                let mut b = b.clone();
+                let removed = if method.clean { clean_bsp(&mut b, &g) } else { 0 };
+                add_ropes(&mut b, method.ropes);
+                (Structure::Tree(b), removed)
+            }
+            Structure::Grid(grid) => {
+                let mut grid = grid.clone();
+                let removed = if method.clean { clean_grid(&mut grid, &g) } else { 0 };
+                (Structure::Grid(grid), removed)
+            }
+        };
+        out.built.push(Built { method, structure, tcb: base_s + t.elapsed().as_secs_f64(), removed });
     }
+    Ok(out)
 }
 
-/// `bspc check`, the methods of Table 2: casts every ray of `work` with every
-/// tracer and prints a table; `true` when some method disagrees with brute force.
+/// Every method with the paper's termination, for `check` and `stats`.
+fn build_every(scene: &Scene, build: &BuildArgs, grid: &GridArgs) -> Result<Methods, Box<dyn Error>> {
+    let all: Vec<&'static Method> = METHODS.iter().collect();
+    build_all(scene, &all, &Settings { build, termination: Termination::Paper, grid: grid.choice() })
+}
+
+/// `bspc check`, every method: casts every ray of `work` with every method,
+/// without and with each kind of mailbox, and prints a table; `true` when some
+/// method disagrees with brute force.
 pub fn check_all(
     scene: &Scene,
     work: &Workload,
     build: &BuildArgs,
     grid_args: &GridArgs,
 ) -> Result<bool, Box<dyn Error>> {
-    let m = Methods::build(scene, build, grid_args)?;
-    let r = m.g.header.resolution;
+    let m = build_every(scene, build, grid_args)?;
+    let removed = |name| m.built.iter().find(|b| b.method.name == name).map_or(0, |b| b.removed);
     println!(
-        "methods of Table 2 (paper termination): grid {}x{}x{} ({}); cleaning removed {} BSP and {} grid references",
-        r[0], r[1], r[2], m.grid_choice, m.removed.0, m.removed.1
+        "methods of Table 2 (paper termination): grid {}; cleaning removed {} BSP and {} grid references",
+        m.grid.as_deref().unwrap_or("-"),
+        removed("BC"),
+        removed("GC")
     );
     print_header();
     let mut failed = false;
-    for (method, tracer) in m.tracers(scene) {
-        failed |= report(tracer.as_ref(), method, work);
+    for b in &m.built {
+        for mailbox in [None, Some(MailboxKind::Hashed), Some(MailboxKind::Stamps)] {
+            failed |= report(b.structure.tracer(scene.view(), mailbox).as_ref(), b.method.name, work);
+        }
     }
     Ok(failed)
 }
 
 /// `bspc stats --all-methods`: the structure part of Table 2 for every method.
 pub fn print_stats(scene: &Scene, build: &BuildArgs, grid_args: &GridArgs) -> Outcome {
-    let m = Methods::build(scene, build, grid_args)?;
-    let n = scene.len();
+    let m = build_every(scene, build, grid_args)?;
     let cost = build.cost(Termination::Paper);
-    let tree = |b: &Bsp| CellStats::from(&TreeStats::of(b, n, &cost));
-    let c = TreeStats::of(&m.c, n, &cost);
-    let r = m.g.header.resolution;
-    println!(
-        "build: A {:.1} ms, B {:.1} ms, G {:.1} ms (grid {}x{}x{}, {})",
-        m.times[0] * 1e3,
-        m.times[1] * 1e3,
-        m.times[2] * 1e3,
-        r[0],
-        r[1],
-        r[2],
-        m.grid_choice
-    );
+    let times: Vec<String> =
+        m.built.iter().map(|b| format!("{} {:.1} ms", b.method.name, b.tcb * 1e3)).collect();
+    println!("build: {}; grid {}", times.join(", "), m.grid.as_deref().unwrap_or("-"));
     println!(
         "{:<6} {:>9} {:>7} {:>7} {:>8} {:>8} {:>9} {:>8}",
         "method", "NC", "RETNC", "REVWV", "NADC", "NAOIFC", "removed", "x_neigh"
     );
-    let rows = [
-        ("A", tree(&m.a), 0, None),
-        ("B", tree(&m.b), 0, None),
-        ("BC", tree(&m.bc), m.removed.0, None),
-        ("C", tree(&m.c), 0, c.neighbours()),
-        ("CC", tree(&m.cc), m.removed.0, TreeStats::of(&m.cc, n, &cost).neighbours()),
-        ("G", CellStats::of_grid(&m.g.view(scene.view())), 0, None),
-        ("GC", CellStats::of_grid(&m.gc.view(scene.view())), m.removed.1, None),
-    ];
-    for (name, s, removed, x) in rows {
+    for b in &m.built {
+        let (s, x) = b.structure.cells(scene.view(), &cost);
         println!(
             "{:<6} {:>9} {:>7.1} {:>7.1} {:>8.3} {:>8.2} {:>9} {:>8}",
-            name,
+            b.method.name,
             s.cells,
             s.retnc(),
             s.revwv(),
             s.nadc(),
             s.naoifc(),
-            removed,
+            b.removed,
             x.map_or("-".to_string(), |x| format!("{x:.2}"))
         );
     }
