@@ -161,9 +161,10 @@ impl CellStats {
         100.0 * self.empty_volume
     }
 
-    /// NADC: references per primitive, minus one (the duplication).
+    /// NADC: references per primitive, minus one (the duplication); none in a
+    /// scene without primitives.
     pub fn nadc(&self) -> f64 {
-        self.refs as f64 / self.primitives.max(1) as f64 - 1.0
+        if self.primitives == 0 { 0.0 } else { self.refs as f64 / self.primitives as f64 - 1.0 }
     }
 
     /// NAOIFC: the average number of primitives in a non-empty cell.
@@ -197,5 +198,19 @@ impl CellStats {
             empty_volume: empty_cells as f64 / cells.max(1) as f64,
             refs: grid.refs.len(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_measures_of_cells_count_what_they_say() {
+        let s = CellStats { primitives: 4, cells: 10, empty_cells: 4, empty_volume: 0.25, refs: 6 };
+        assert_eq!((s.retnc(), s.revwv(), s.nadc(), s.naoifc()), (40.0, 25.0, 0.5, 1.0));
+        // No primitive, one empty cell: nothing duplicated, nothing in a cell.
+        let none = CellStats { primitives: 0, cells: 1, empty_cells: 1, empty_volume: 1.0, refs: 0 };
+        assert_eq!((none.retnc(), none.nadc(), none.naoifc()), (100.0, 0.0, 0.0));
     }
 }
