@@ -5,7 +5,7 @@ use crate::info::{describe_tree, print_sections};
 use crate::methods::GridChoice;
 use crate::options::{
     BuildArgs, OneTermination, Outcome, describe, describe_grid, load_scene, open_bsp, parse_resolution,
-    usage_error,
+    refuse_to_overwrite, usage_error,
 };
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -119,6 +119,7 @@ fn method_flag(m: Method) -> String {
 
 pub fn run(a: Args) -> Outcome {
     refuse_misplaced_flags(&a);
+    refuse_to_overwrite("build", &a.scene, &a.output);
     a.build.init_threads()?;
     let (scene, load_s) = stage(a.quiet, "loading the scene", || load_scene(&a.scene));
     let scene = scene?;

@@ -10,6 +10,7 @@ use ropebsp::scene::Scene;
 use ropebsp::view::GridView;
 use std::error::Error;
 use std::fmt::Display;
+use std::path::Path;
 
 /// The result of a subcommand: an exit code, or an error to print.
 pub type Outcome = Result<std::process::ExitCode, Box<dyn Error>>;
@@ -281,6 +282,19 @@ pub fn usage_error(name: &str, message: impl Display) -> ! {
         None => cli.error(ErrorKind::ArgumentConflict, message),
     };
     error.exit()
+}
+
+/// Stops with a usage error of the subcommand `name` when `output` is the file
+/// `scene` itself, which writing would replace.
+pub fn refuse_to_overwrite(name: &str, scene: &str, output: &Path) {
+    let same =
+        Path::new(scene).canonicalize().ok().zip(output.canonicalize().ok()).is_some_and(|(a, b)| a == b);
+    if same {
+        usage_error(
+            name,
+            format!("-o {}: that is the scene being read; writing would replace it", output.display()),
+        );
+    }
 }
 
 /// One line about a grid: resolution, cell size, cells, empty cells, references.

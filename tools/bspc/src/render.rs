@@ -1,7 +1,7 @@
 //! `bspc render`: a Whitted rendering by the SPD rules to a PNG, or a heatmap of its
 //! traversal steps or intersection tests per pixel.
 
-use crate::options::{BuildArgs, OneTermination, Outcome, describe, load_scene};
+use crate::options::{BuildArgs, OneTermination, Outcome, describe, load_scene, refuse_to_overwrite};
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use ropebsp::build::{ropes::add_ropes, sah};
@@ -65,6 +65,7 @@ enum Heat {
 }
 
 pub fn run(a: Args) -> Outcome {
+    refuse_to_overwrite("render", &a.scene, &a.output);
     a.build.init_threads()?;
     let scene = load_scene(&a.scene)?;
     println!("{}", describe(&scene));

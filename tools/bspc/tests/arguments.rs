@@ -1,5 +1,6 @@
-//! Counts, sizes and costs out of range, and flags that do not apply, are refused
-//! as usage errors, naming the flag, before anything is built or written.
+//! Counts, sizes and costs out of range, flags that do not apply, and an output
+//! that is the scene are refused as usage errors, naming the flag, before anything
+//! is built or written.
 
 use std::process::Command;
 
@@ -50,4 +51,24 @@ fn all_methods_of_a_file_is_a_usage_error() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("--all-methods") && o.stdout.is_empty(), "{err}");
+}
+
+#[test]
+fn an_output_that_is_the_scene_is_refused_and_the_scene_kept() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bspc-arguments-overwrite");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("one.obj");
+    let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    std::fs::write(&scene, text).unwrap();
+    let path = scene.to_str().unwrap();
+    // The same file, also by another name.
+    let other = format!("{}/./one.obj", dir.display());
+    for args in [["build", path, "-o", path], ["render", path, "-o", &other]] {
+        let o = Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("-o") && err.contains("scene being read"), "{args:?}: {err}");
+        assert!(o.stdout.is_empty(), "{args:?} did work");
+        assert_eq!(std::fs::read_to_string(&scene).unwrap(), text, "{args:?} replaced the scene");
+    }
 }
