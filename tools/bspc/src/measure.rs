@@ -20,8 +20,8 @@ pub struct Args {
     /// Scenes: .nff or .obj files, or built-in generators such as spd:balls:4.
     scenes: Vec<String>,
     /// Methods, comma-separated, by the paper's letters where it has them (see
-    /// `--list-methods`).
-    #[arg(long, value_delimiter = ',', default_value = "A,B,BC,C,CC,G")]
+    /// `--list-methods`) [default: those of the paper's Table 2, A,B,BC,C,CC,G].
+    #[arg(long, value_delimiter = ',')]
     methods: Vec<String>,
     /// Print the methods known and stop.
     #[arg(long)]
@@ -71,6 +71,9 @@ const SPD: [&str; 6] = ["balls", "gears", "mount", "rings", "tetra", "tree"];
 
 /// One measured row.
 struct Row {
+    /// The scene as named on the command line.
+    source: String,
+    /// The scene's name.
     scene: String,
     method: &'static str,
     measure: Measure,
@@ -85,7 +88,12 @@ pub fn run(a: Args) -> Outcome {
     }
     a.build.init_threads()?;
     let termination = a.termination.mode();
-    let methods = a.methods.iter().map(|name| find(name)).collect::<Result<Vec<_>, _>>()?;
+    let paper = paper_rows();
+    let methods = if a.methods.is_empty() {
+        METHODS.iter().filter(|m| paper.iter().any(|r| r.method == m.name)).collect()
+    } else {
+        a.methods.iter().map(|name| find(name)).collect::<Result<Vec<_>, _>>()?
+    };
     let mut scenes = a.scenes.clone();
     if a.spd_all {
         scenes.extend(spd_files()?);
@@ -101,7 +109,6 @@ pub fn run(a: Args) -> Outcome {
     // the paper chose each scene's grid by measurement before timing it.
     let settings = Settings { build: &a.build, termination, grid: GridChoice::Fastest };
     let opts = RenderOptions { size: a.size, depth: a.depth, ..RenderOptions::default() };
-    let paper = paper_rows();
     let text = !a.tsv && !a.json;
     let mut rows = Vec::new();
     let mut mismatches = Vec::new();
@@ -149,7 +156,7 @@ pub fn run(a: Args) -> Outcome {
                 }
                 Some(_) => {}
             }
-            let ours = Row { scene: name.clone(), method: m.name, measure: row };
+            let ours = Row { source: spec.clone(), scene: name.clone(), method: m.name, measure: row };
             let theirs = paper_row(&paper, &name, m.name);
             if a.tsv {
                 println!("{}", tsv("ours", &ours.scene, ours.method, &ours.measure));
@@ -164,7 +171,7 @@ pub fn run(a: Args) -> Outcome {
             }
             rows.push(ours);
         }
-        let ratios = ratios(&rows, &paper, &name);
+        let ratios = ratios(&rows[rows.len() - methods.len()..], &paper, &name);
         if text {
             if let Some((_, counts)) = first {
                 print_counts(&counts);
@@ -182,8 +189,9 @@ pub fn run(a: Args) -> Outcome {
                 }
             }
         }
-        all_ratios
-            .extend(ratios.into_iter().map(|(label, ours, theirs)| (name.clone(), label, ours, theirs)));
+        all_ratios.extend(
+            ratios.into_iter().map(|(label, ours, theirs)| (spec.clone(), name.clone(), label, ours, theirs)),
+        );
     }
     if a.json {
         println!("{}", json(&rows, &paper, &all_ratios));
@@ -235,9 +243,10 @@ fn spd_files() -> Result<Vec<String>, Box<dyn Error>> {
         .collect()
 }
 
-/// The TTR ratios of `scene` whose two methods were measured: ours and the paper's.
+/// The TTR ratios between the methods of `rows`, one scene's, whose two methods
+/// were measured: ours and the paper's for `scene`.
 fn ratios(rows: &[Row], paper: &[PaperRow], scene: &str) -> Vec<(String, f64, Option<f64>)> {
-    let ours = |m: &str| rows.iter().find(|r| r.scene == scene && r.method == m).map(|r| r.measure.ttr);
+    let ours = |m: &str| rows.iter().find(|r| r.method == m).map(|r| r.measure.ttr);
     let theirs = |m: &str| paper_row(paper, scene, m).map(|r| r.measure.ttr);
     RATIOS
         .iter()
@@ -293,8 +302,9 @@ fn tsv(source: &str, scene: &str, method: &str, m: &Measure) -> String {
 }
 
 /// The measure as JSON: one object per measured row, with the paper's beside it,
-/// and the TTR ratios.
-fn json(rows: &[Row], paper: &[PaperRow], ratios: &[(String, String, f64, Option<f64>)]) -> String {
+/// and the TTR ratios (each with the scene as named on the command line, its
+/// `source`).
+fn json(rows: &[Row], paper: &[PaperRow], ratios: &[(String, String, String, f64, Option<f64>)]) -> String {
     let tuple = |m: &Measure| {
         format!(
             "{{\"x\": {}, \"NC\": {}, \"RETNC\": {}, \"REVWV\": {}, \"NADC\": {}, \"NAOIFC\": {}, \"NRPRT\": {}, \"NAT\": {}, \"TCB\": {}, \"TTR\": {}}}",
@@ -315,7 +325,8 @@ fn json(rows: &[Row], paper: &[PaperRow], ratios: &[(String, String, f64, Option
         .map(|r| {
             let c = &r.measure.counts;
             format!(
-                "  {{\"scene\": {}, \"method\": {}, \"ours\": {}, \"paper\": {}, \"rays\": {{\"eye\": {}, \"eye_hits\": {}, \"shadow\": {}, \"shadow_blocked\": {}, \"reflected\": {}, \"refracted\": {}, \"secondary_hits\": {}}}}}",
+                "  {{\"source\": {}, \"scene\": {}, \"method\": {}, \"ours\": {}, \"paper\": {}, \"rays\": {{\"eye\": {}, \"eye_hits\": {}, \"shadow\": {}, \"shadow_blocked\": {}, \"reflected\": {}, \"refracted\": {}, \"secondary_hits\": {}}}}}",
+                json_string(&r.source),
                 json_string(&r.scene),
                 json_string(r.method),
                 tuple(&r.measure),
@@ -332,9 +343,10 @@ fn json(rows: &[Row], paper: &[PaperRow], ratios: &[(String, String, f64, Option
         .collect();
     let ratios: Vec<String> = ratios
         .iter()
-        .map(|(scene, label, ours, theirs)| {
+        .map(|(source, scene, label, ours, theirs)| {
             format!(
-                "  {{\"scene\": {}, \"ratio\": {}, \"ours\": {}, \"paper\": {}}}",
+                "  {{\"source\": {}, \"scene\": {}, \"ratio\": {}, \"ours\": {}, \"paper\": {}}}",
+                json_string(source),
                 json_string(scene),
                 json_string(label),
                 num(*ours),

@@ -34,3 +34,45 @@ fn the_stamp_mailbox_tests_no_more_than_the_hashed_one() {
     }
     assert!(fewer > 0, "the hashed mailbox loses some entries on balls: {hashed:?} {stamps:?}");
 }
+
+/// The value after `key` in one line of `bspc measure --json`: a string's
+/// contents or a number's text.
+fn field<'a>(line: &'a str, key: &str) -> &'a str {
+    let rest = &line
+        [line.find(&format!("\"{key}\": ")).unwrap_or_else(|| panic!("no {key}: {line}")) + key.len() + 4..];
+    let rest = rest.strip_prefix('"').map_or(rest, |r| &r[..r.find('"').unwrap()]);
+    &rest[..rest.find([',', '}']).unwrap_or(rest.len())]
+}
+
+#[test]
+fn two_scenes_of_one_name_keep_their_own_ratios() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bspc-measure-names");
+    let mut scenes = Vec::new();
+    for (sub, triangles) in [("a", 1), ("b", 40)] {
+        std::fs::create_dir_all(dir.join(sub)).unwrap();
+        let text: String = (0..triangles)
+            .map(|i| {
+                format!("v 0 0 {i}\nv 1 0 {i}\nv 0 1 {i}\nf {} {} {}\n", 3 * i + 1, 3 * i + 2, 3 * i + 3)
+            })
+            .collect();
+        let path = dir.join(sub).join("scene.obj");
+        std::fs::write(&path, text).unwrap();
+        scenes.push(path.to_str().unwrap().to_string());
+    }
+    let args = ["measure", "--size", "16", "--methods", "A,B", "--reps", "1", "--json"];
+    let o = Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).args(&scenes).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let ttr = |source: &str, method: &str| -> f64 {
+        let line = out
+            .lines()
+            .find(|l| l.contains("\"rays\"") && field(l, "source") == source && field(l, "method") == method);
+        field(line.unwrap_or_else(|| panic!("no row {source} {method}: {out}")), "TTR").parse().unwrap()
+    };
+    for source in &scenes {
+        let line = out.lines().find(|l| l.contains("\"ratio\": \"B/A\"") && field(l, "source") == source);
+        let ratio: f64 =
+            field(line.unwrap_or_else(|| panic!("no B/A of {source}: {out}")), "ours").parse().unwrap();
+        assert_eq!(ratio, ttr(source, "B") / ttr(source, "A"), "{source}: {out}");
+    }
+}
