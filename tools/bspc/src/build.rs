@@ -5,7 +5,7 @@ use crate::info::{describe_tree, print_sections};
 use crate::methods::GridChoice;
 use crate::options::{
     BuildArgs, OneTermination, Outcome, describe, describe_grid, load_scene, open_bsp, parse_resolution,
-    refuse_to_overwrite, usage_error,
+    positive, refuse_to_overwrite, usage_error,
 };
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -58,10 +58,10 @@ pub struct Args {
 #[group(multiple = false)]
 struct GridFlags {
     /// Grid: X × Y × Z cells, written X,Y,Z.
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_resolution)]
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_resolution, alias = "grid-resolution")]
     grid_res: Option<[u32; 3]>,
     /// Grid: about K · N cells for N primitives [default: 8].
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", value_parser = positive)]
     grid_density: Option<f32>,
     /// Grid: the fastest density of K = 1, 2, 4 … 32 on the scene's 65 × 65 eye rays.
     #[arg(long)]

@@ -3,7 +3,7 @@
 use crate::methods::{GridArgs, check_all};
 use crate::options::{
     BuildArgs, Outcome, TerminationArg, describe, describe_grid, is_bsp, load_scene, open_bsp,
-    random_ray_count, usage_error,
+    random_ray_count, refuse_build_flags_for_file, usage_error,
 };
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -31,9 +31,9 @@ pub struct Args {
     /// Show no progress while working; the summary is printed all the same.
     #[arg(long)]
     quiet: bool,
-    /// When a node becomes a leaf.
-    #[arg(long, value_enum, default_value = "both")]
-    termination: TerminationArg,
+    /// When a node becomes a leaf [default: both].
+    #[arg(long, value_enum)]
+    termination: Option<TerminationArg>,
     /// Check only the SAH tree's traversals, not every method of Table 2.
     #[arg(long)]
     sah_only: bool,
@@ -47,6 +47,7 @@ pub fn run(a: Args) -> Outcome {
     if let Some(flag) = a.grid.given().filter(|_| a.sah_only) {
         usage_error("check", format!("{flag} sets the grid of Table 2's methods, which --sah-only skips"));
     }
+    refuse_build_flags_for_file("check", &a.scene, a.termination.is_some(), &a.build);
     a.build.init_threads()?;
     // A .bsp file is traversed in place; the oracle tests a copy of its primitives.
     let file = if is_bsp(&a.scene) { Some(open_bsp(&a.scene)?) } else { None };
@@ -103,7 +104,8 @@ pub fn run(a: Args) -> Outcome {
             failed |= report(tracer.as_ref(), "file", &work);
         }
     }
-    let modes = if file.is_some() { Vec::new() } else { a.termination.modes() };
+    let modes =
+        if file.is_some() { Vec::new() } else { a.termination.unwrap_or(TerminationArg::Both).modes() };
     for termination in modes {
         let t = Instant::now();
         let base = sah::build(&g, &a.build.sah(termination));

@@ -5,7 +5,7 @@
 //! measure` build from.
 
 use crate::check::{print_header, report};
-use crate::options::{BuildArgs, Outcome, parse_resolution};
+use crate::options::{BuildArgs, Outcome, parse_resolution, positive};
 use clap::Args as ClapArgs;
 use ropebsp::build::clean::{clean_bsp, clean_grid};
 use ropebsp::build::grid::{self, DENSITIES, Grid, GridError, Resolution};
@@ -25,7 +25,7 @@ use std::time::Instant;
 #[derive(ClapArgs, Clone, Debug)]
 pub struct GridArgs {
     /// Grid of about K · N cells (default: the fastest of K = 1, 2, 4 … 32 on 65 × 65 eye rays).
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", value_parser = positive)]
     pub grid_density: Option<f32>,
     /// Grid of X × Y × Z cells, written X,Y,Z.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_resolution, conflicts_with = "grid_density", alias = "grid-resolution")]
@@ -195,8 +195,8 @@ pub struct Built {
     pub method: &'static Method,
     /// Its structure.
     pub structure: Structure,
-    /// TCB: the seconds its base structure took to build, then its cleaning and
-    /// ropes (a grid's choice of density not included).
+    /// TCB: the seconds its base structure took to build, and then its cleaning
+    /// and ropes (not the copy of the base, nor a grid's choice of density).
     pub tcb: f64,
     /// The references cleaning removed.
     pub removed: usize,
@@ -245,21 +245,22 @@ pub fn build_all(
             bases.push((method.base, base, t.elapsed().as_secs_f64()));
         }
         let (_, base, base_s) = &bases[i];
-        let t = Instant::now();
-        let (structure, removed) = match base {
+        let (structure, removed, steps_s) = match base {
             Structure::Tree(b) => {
                 let mut b = b.clone();
+                let t = Instant::now();
                 let removed = if method.clean { clean_bsp(&mut b, &g) } else { 0 };
                 add_ropes(&mut b, method.ropes);
-                (Structure::Tree(b), removed)
+                (Structure::Tree(b), removed, t.elapsed().as_secs_f64())
             }
             Structure::Grid(grid) => {
                 let mut grid = grid.clone();
+                let t = Instant::now();
                 let removed = if method.clean { clean_grid(&mut grid, &g) } else { 0 };
-                (Structure::Grid(grid), removed)
+                (Structure::Grid(grid), removed, t.elapsed().as_secs_f64())
             }
         };
-        out.built.push(Built { method, structure, tcb: base_s + t.elapsed().as_secs_f64(), removed });
+        out.built.push(Built { method, structure, tcb: base_s + steps_s, removed });
     }
     Ok(out)
 }

@@ -237,12 +237,14 @@ pub fn describe_geometry(name: &str, g: &GeometryView<'_>) -> String {
     )
 }
 
-/// A grid resolution on the command line: `X,Y,Z` (or `XxYxZ`, `X*Y*Z`).
+/// A grid resolution on the command line: `X,Y,Z` (or `XxYxZ`, `X*Y*Z`), each at
+/// least 1.
 pub fn parse_resolution(s: &str) -> Result<[u32; 3], String> {
     let parts: Vec<&str> = s.split([',', 'x', 'X', '*']).collect();
-    let bad = || format!("`{s}` is not a resolution such as 64,64,32");
+    let bad =
+        || format!("`{s}` is not a resolution such as 64,64,32 (three counts of cells, each at least 1)");
     let [x, y, z] = parts[..] else { return Err(bad()) };
-    let n = |p: &str| p.trim().parse::<u32>().map_err(|_| bad());
+    let n = |p: &str| p.trim().parse::<u32>().ok().filter(|&n| n > 0).ok_or_else(bad);
     Ok([n(x)?, n(y)?, n(z)?])
 }
 
@@ -256,7 +258,7 @@ pub fn at_least_one(s: &str) -> Result<usize, String> {
 }
 
 /// A finite number above zero.
-fn positive(s: &str) -> Result<f32, String> {
+pub fn positive(s: &str) -> Result<f32, String> {
     match s.trim().parse::<f32>() {
         Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
         Ok(_) => Err("must be a finite number above 0".into()),
@@ -282,6 +284,21 @@ pub fn usage_error(name: &str, message: impl Display) -> ! {
         None => cli.error(ErrorKind::ArgumentConflict, message),
     };
     error.exit()
+}
+
+/// Stops with a usage error of the subcommand `name` when `scene` is a `.bsp`
+/// file, whose tree is built already, and a flag that sets how a tree is built
+/// is given (`termination`: whether `--termination` was).
+pub fn refuse_build_flags_for_file(name: &str, scene: &str, termination: bool, build: &BuildArgs) {
+    let t = &build.tree;
+    let given = [
+        ("--termination", termination),
+        ("--splits", t.splits.is_some()),
+        ("a --cost-* flag", t.cost_given()),
+    ];
+    if let Some((flag, _)) = given.iter().find(|g| g.1).filter(|_| is_bsp(scene)) {
+        usage_error(name, format!("{flag} sets how a tree is built; {scene} holds one built already"));
+    }
 }
 
 /// Stops with a usage error of the subcommand `name` when `output` is the file

@@ -4,7 +4,7 @@ use crate::info::print_sections;
 use crate::methods::{GridArgs, print_stats as print_method_stats};
 use crate::options::{
     BuildArgs, Outcome, TerminationArg, built_cost, describe, describe_geometry, is_bsp, load_scene,
-    open_bsp, usage_error,
+    open_bsp, refuse_build_flags_for_file, usage_error,
 };
 use clap::Args as ClapArgs;
 use ropebsp::build::stats::{CellStats, TreeStats};
@@ -18,11 +18,12 @@ use std::time::Instant;
 pub struct Args {
     /// The scene: a .nff or .obj file, or a built-in generator such as spd:balls:4.
     scene: String,
-    /// When a node becomes a leaf.
-    #[arg(long, value_enum, default_value = "paper")]
-    termination: TerminationArg,
-    /// Print the structure part of Table 2 for every method (A, B, BC, C, CC, G)
-    /// instead of the SAH tree's numbers.
+    /// When a node becomes a leaf [default: paper].
+    #[arg(long, value_enum)]
+    termination: Option<TerminationArg>,
+    /// Print the structure part of Table 2 for every method (Table 2's A, B, BC,
+    /// C, CC, G, and R and GC; the trees in the paper's termination) instead of
+    /// the SAH tree's numbers.
     #[arg(long)]
     all_methods: bool,
     #[command(flatten)]
@@ -34,6 +35,13 @@ pub struct Args {
 pub fn run(a: Args) -> Outcome {
     if let Some(flag) = a.grid.given().filter(|_| !a.all_methods) {
         usage_error("stats", format!("{flag} sets the grid of --all-methods, which was not given"));
+    }
+    refuse_build_flags_for_file("stats", &a.scene, a.termination.is_some(), &a.build);
+    if a.termination.is_some() && a.all_methods {
+        usage_error(
+            "stats",
+            "--termination sets the SAH tree's; --all-methods builds every tree in the paper's",
+        );
     }
     a.build.init_threads()?;
     if is_bsp(&a.scene) {
@@ -59,7 +67,7 @@ pub fn run(a: Args) -> Outcome {
         return print_method_stats(&scene, &a.build, &a.grid);
     }
     let g = scene.view();
-    for termination in a.termination.modes() {
+    for termination in a.termination.unwrap_or(TerminationArg::Paper).modes() {
         let t = Instant::now();
         let mut bsp = sah::build(&g, &a.build.sah(termination));
         let built = t.elapsed().as_secs_f64();
@@ -119,6 +127,10 @@ fn print_grid_stats(g: &GridView<'_>) {
     println!("  cell size        {} x {} x {}", h.cell_size[0], h.cell_size[1], h.cell_size[2]);
     println!("  box              {:?} .. {:?}", h.min, h.max);
     println!("  cells (NC)       {} ({} empty, {:.1}%)", s.cells, s.empty_cells, s.retnc());
-    println!("  references       {} ({:.3} per primitive)", s.refs, s.nadc() + 1.0);
+    println!(
+        "  references       {} ({:.3} per primitive)",
+        s.refs,
+        s.refs as f64 / s.primitives.max(1) as f64
+    );
     println!("  per full cell    {:.2} primitives (NAOIFC)", s.naoifc());
 }

@@ -10,7 +10,8 @@ fn counts_and_sizes_out_of_range_are_refused_before_any_work() {
     std::fs::create_dir_all(&dir).unwrap();
     let png = dir.join("never.png");
     let png = png.to_str().unwrap();
-    let cases: [&[&str]; 20] = [
+    let golden = concat!(env!("CARGO_MANIFEST_DIR"), "/../../format/golden.bsp");
+    let cases: [&[&str]; 26] = [
         &["render", "spd:balls:2", "-o", png, "--size", "0"],
         &["render", "spd:balls:2", "-o", png, "--size", "16385"],
         &["render", "spd:balls:2", "-o", png, "--depth", "0"],
@@ -31,6 +32,12 @@ fn counts_and_sizes_out_of_range_are_refused_before_any_work() {
         &["render", "spd:balls:2", "-o", png, "--termination", "both"],
         &["check", "spd:balls:2", "--sah-only", "--grid-res", "2,2,2"],
         &["stats", "spd:balls:2", "--grid-density", "4"],
+        &["check", "spd:balls:2", "--grid-density", "0"],
+        &["check", "spd:balls:2", "--grid-res", "4,0,4"],
+        &["build", "spd:balls:2", "-o", png, "--method", "grid", "--grid-density", "inf"],
+        &["stats", "spd:balls:2", "--all-methods", "--termination", "auto"],
+        &["stats", golden, "--splits", "boxes"],
+        &["check", golden, "--termination", "paper"],
     ];
     for args in cases {
         let o = Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs");
