@@ -122,6 +122,8 @@ pub fn replay(tracer: &dyn Tracer, casts: &[Cast], hits: u64) -> Result<f64, Mea
 pub struct PaperRow {
     /// The SPD scene.
     pub scene: String,
+    /// Its objects, counted as the paper counts them (one per NFF entity).
+    pub objects: usize,
     /// The method: A, B, BC, C, CC or G.
     pub method: String,
     /// The n-tuple (its counts and `counts`/`stats` left zero).
@@ -141,6 +143,7 @@ pub fn paper_rows() -> Vec<PaperRow> {
             let num = |i: usize| f.get(i).and_then(|s| s.parse::<f64>().ok());
             Some(PaperRow {
                 scene: f.first()?.to_string(),
+                objects: f.get(1)?.parse().ok()?,
                 method: f.get(3)?.to_string(),
                 measure: Measure {
                     x: num(4),
@@ -160,9 +163,16 @@ pub fn paper_rows() -> Vec<PaperRow> {
         .collect()
 }
 
-/// The paper's row for `method` on `scene`.
-pub fn paper_row<'a>(rows: &'a [PaperRow], scene: &str, method: &str) -> Option<&'a PaperRow> {
-    rows.iter().find(|r| r.scene == scene && r.method == method)
+/// The paper's row of `method` for a scene called `scene` of `objects` objects:
+/// one of the SPD scenes, told by its name and its count (a file of the same name
+/// holding another scene has no row).
+pub fn paper_row<'a>(
+    rows: &'a [PaperRow],
+    scene: &str,
+    objects: usize,
+    method: &str,
+) -> Option<&'a PaperRow> {
+    rows.iter().find(|r| r.scene == scene && r.objects == objects && r.method == method)
 }
 
 /// The TTR ratios the paper discusses (section 6), as `(numerator, denominator)`.
@@ -176,9 +186,11 @@ mod tests {
     fn table2_has_six_methods_for_six_scenes() {
         let rows = paper_rows();
         assert_eq!(rows.len(), 36);
-        let c = paper_row(&rows, "balls", "C").unwrap();
+        let c = paper_row(&rows, "balls", 7382, "C").unwrap();
         assert_eq!((c.measure.x, c.measure.nc, c.measure.ttr), (Some(2.02), 8950, 56.7));
-        assert_eq!(paper_row(&rows, "tree", "G").unwrap().measure.nrprt, 8916.0);
-        assert_eq!(paper_row(&rows, "tetra", "B").unwrap().measure.x, None);
+        assert_eq!(paper_row(&rows, "tree", 8191, "G").unwrap().measure.nrprt, 8916.0);
+        assert_eq!(paper_row(&rows, "tetra", 4096, "B").unwrap().measure.x, None);
+        // Another scene of the same name is not the paper's.
+        assert_eq!(paper_row(&rows, "tetra", 64, "B"), None);
     }
 }

@@ -75,6 +75,8 @@ struct Row {
     source: String,
     /// The scene's name.
     scene: String,
+    /// Its objects.
+    objects: usize,
     method: &'static str,
     measure: Measure,
 }
@@ -156,8 +158,14 @@ pub fn run(a: Args) -> Outcome {
                 }
                 Some(_) => {}
             }
-            let ours = Row { source: spec.clone(), scene: name.clone(), method: m.name, measure: row };
-            let theirs = paper_row(&paper, &name, m.name);
+            let ours = Row {
+                source: spec.clone(),
+                scene: name.clone(),
+                objects: scene.len(),
+                method: m.name,
+                measure: row,
+            };
+            let theirs = paper_row(&paper, &name, scene.len(), m.name);
             if a.tsv {
                 println!("{}", tsv("ours", &ours.scene, ours.method, &ours.measure));
                 if let Some(p) = theirs {
@@ -171,7 +179,7 @@ pub fn run(a: Args) -> Outcome {
             }
             rows.push(ours);
         }
-        let ratios = ratios(&rows[rows.len() - methods.len()..], &paper, &name);
+        let ratios = ratios(&rows[rows.len() - methods.len()..], &paper);
         if text {
             if let Some((_, counts)) = first {
                 print_counts(&counts);
@@ -244,10 +252,11 @@ fn spd_files() -> Result<Vec<String>, Box<dyn Error>> {
 }
 
 /// The TTR ratios between the methods of `rows`, one scene's, whose two methods
-/// were measured: ours and the paper's for `scene`.
-fn ratios(rows: &[Row], paper: &[PaperRow], scene: &str) -> Vec<(String, f64, Option<f64>)> {
+/// were measured: ours and, where it is one of the paper's scenes, the paper's.
+fn ratios(rows: &[Row], paper: &[PaperRow]) -> Vec<(String, f64, Option<f64>)> {
     let ours = |m: &str| rows.iter().find(|r| r.method == m).map(|r| r.measure.ttr);
-    let theirs = |m: &str| paper_row(paper, scene, m).map(|r| r.measure.ttr);
+    let theirs =
+        |m: &str| rows.first().and_then(|r| paper_row(paper, &r.scene, r.objects, m)).map(|r| r.measure.ttr);
     RATIOS
         .iter()
         .filter_map(|&(n, d)| {
@@ -330,7 +339,7 @@ fn json(rows: &[Row], paper: &[PaperRow], ratios: &[(String, String, String, f64
                 json_string(&r.scene),
                 json_string(r.method),
                 tuple(&r.measure),
-                paper_row(paper, &r.scene, r.method).map_or("null".into(), |p| tuple(&p.measure)),
+                paper_row(paper, &r.scene, r.objects, r.method).map_or("null".into(), |p| tuple(&p.measure)),
                 c.eye,
                 c.eye_hits,
                 c.shadow,
