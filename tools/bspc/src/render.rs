@@ -9,6 +9,7 @@ use ropebsp::render::{RayCounts, RenderOptions, heatmap::heatmap, render};
 use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
 use ropebsp::view::RopeMode;
 use std::error::Error;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -134,20 +135,24 @@ pub fn print_counts(c: &RayCounts) {
     );
 }
 
-/// Writes an 8-bit RGB PNG: to a temporary file in the same folder, then renamed.
+/// Writes an 8-bit RGB PNG: encoded in memory, written to a temporary file in the
+/// same folder and synced, then renamed.
 fn write_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), Box<dyn Error>> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let name = path.file_name().ok_or_else(|| format!("{}: not a file name", path.display()))?;
     let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
     let result = (|| -> Result<(), Box<dyn Error>> {
-        let file = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-        let mut enc = png::Encoder::new(file, width, height);
+        let mut bytes = Vec::new();
+        let mut enc = png::Encoder::new(&mut bytes, width, height);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         enc.set_compression(png::Compression::Best);
         let mut w = enc.write_header()?;
         w.write_image_data(rgb)?;
         w.finish()?;
+        let mut file = std::fs::File::create(&tmp)?;
+        file.write_all(&bytes)?;
+        file.sync_all()?;
         std::fs::rename(&tmp, path)?;
         Ok(())
     })();
