@@ -2,10 +2,10 @@
 //! with ropes or rope trees, or a uniform grid.
 
 use crate::info::{describe_tree, print_sections};
-use crate::methods::GridChoice;
+use crate::methods::{GridArgs, GridChoice};
 use crate::options::{
-    BuildArgs, OneTermination, Outcome, describe, describe_grid, load_scene, open_bsp, parse_resolution,
-    positive, refuse_to_overwrite, usage_error,
+    BuildArgs, OneTermination, Outcome, describe, describe_grid, load_scene, open_bsp, refuse_to_overwrite,
+    usage_error,
 };
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -53,40 +53,27 @@ pub struct Args {
     build: BuildArgs,
 }
 
-/// The resolution of `--method grid`: at most one of these.
+/// The resolution of `--method grid`.
 #[derive(ClapArgs)]
-#[group(multiple = false)]
 struct GridFlags {
-    /// Grid: X × Y × Z cells, written X,Y,Z.
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_resolution, alias = "grid-resolution")]
-    grid_res: Option<[u32; 3]>,
-    /// Grid: about K · N cells for N primitives [default: 8].
-    #[arg(long, value_name = "K", value_parser = positive)]
-    grid_density: Option<f32>,
-    /// Grid: the fastest density of K = 1, 2, 4 … 32 on the scene's 65 × 65 eye rays.
-    #[arg(long)]
+    #[command(flatten)]
+    grid: GridArgs,
+    /// Grid: the fastest density of K = 1, 2, 4 … 32 on the scene's 65 × 65 eye
+    /// rays.
+    #[arg(long, conflicts_with_all = ["grid_density", "grid_res"])]
     grid_best: bool,
 }
 
 impl GridFlags {
     /// The first grid flag given, by name.
     fn given(&self) -> Option<&'static str> {
-        if self.grid_res.is_some() {
-            Some("--grid-res")
-        } else if self.grid_density.is_some() {
-            Some("--grid-density")
-        } else {
-            self.grid_best.then_some("--grid-best")
-        }
+        self.grid.given().or(self.grid_best.then_some("--grid-best"))
     }
 
     fn choice(&self) -> GridChoice {
-        match (self.grid_res, self.grid_density) {
-            (Some(r), _) => GridChoice::Cells(r),
-            (None, Some(k)) => GridChoice::Density(k),
-            (None, None) if self.grid_best => GridChoice::Fastest,
-            (None, None) => GridChoice::Density(DEFAULT_DENSITY),
-        }
+        let otherwise =
+            if self.grid_best { GridChoice::Fastest } else { GridChoice::Density(DEFAULT_DENSITY) };
+        self.grid.choice(otherwise)
     }
 }
 

@@ -21,13 +21,14 @@ use std::error::Error;
 use std::process::ExitCode;
 use std::time::Instant;
 
-/// How to build the grid of method G.
+/// The resolution of a grid: at most one of these.
 #[derive(ClapArgs, Clone, Debug)]
 pub struct GridArgs {
-    /// Grid of about K · N cells (default: the fastest of K = 1, 2, 4 … 32 on 65 × 65 eye rays).
+    /// Grid: about K · N cells for N primitives [default: the fastest of K = 1,
+    /// 2, 4 … 32 on 65 × 65 eye rays; for `build`, K = 8 unless --grid-best].
     #[arg(long, value_name = "K", value_parser = positive)]
     pub grid_density: Option<f32>,
-    /// Grid of X × Y × Z cells, written X,Y,Z.
+    /// Grid: X × Y × Z cells, written X,Y,Z.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_resolution, conflicts_with = "grid_density", alias = "grid-resolution")]
     pub grid_res: Option<[u32; 3]>,
 }
@@ -38,12 +39,12 @@ impl GridArgs {
         if self.grid_density.is_some() { Some("--grid-density") } else { self.grid_res.map(|_| "--grid-res") }
     }
 
-    /// The grid the flags ask for: by default the fastest.
-    pub fn choice(&self) -> GridChoice {
+    /// The grid the flags ask for, `otherwise` when none is given.
+    pub fn choice(&self, otherwise: GridChoice) -> GridChoice {
         match (self.grid_res, self.grid_density) {
             (Some(r), _) => GridChoice::Cells(r),
             (None, Some(k)) => GridChoice::Density(k),
-            (None, None) => GridChoice::Fastest,
+            (None, None) => otherwise,
         }
     }
 }
@@ -268,7 +269,11 @@ pub fn build_all(
 /// Every method with the paper's termination, for `check` and `stats`.
 fn build_every(scene: &Scene, build: &BuildArgs, grid: &GridArgs) -> Result<Methods, Box<dyn Error>> {
     let all: Vec<&'static Method> = METHODS.iter().collect();
-    build_all(scene, &all, &Settings { build, termination: Termination::Paper, grid: grid.choice() })
+    build_all(
+        scene,
+        &all,
+        &Settings { build, termination: Termination::Paper, grid: grid.choice(GridChoice::Fastest) },
+    )
 }
 
 /// `bspc check`, every method: casts every ray of `work` with every method,
