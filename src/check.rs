@@ -25,9 +25,6 @@ pub enum RayKind {
 }
 
 impl RayKind {
-    /// The kinds in report order.
-    pub const ALL: [RayKind; 4] = [RayKind::Eye, RayKind::Random, RayKind::Shadow, RayKind::Reflection];
-
     /// Its name in reports.
     pub fn name(self) -> &'static str {
         match self {
@@ -93,16 +90,6 @@ impl Workload {
             shadow.into_par_iter().map(|(r, i)| (r, i, oracle.occluded(&r, None).unwrap_or(false))).collect();
         let reflection = reflection.into_par_iter().map(|(r, i)| (r, i, closest(&r))).collect();
         Workload { viewpoint: Vec3::from_array(camera.from), eye, random, shadow, reflection }
-    }
-
-    /// The number of rays of a kind.
-    pub fn len(&self, kind: RayKind) -> usize {
-        match kind {
-            RayKind::Eye => self.eye.len(),
-            RayKind::Random => self.random.len(),
-            RayKind::Shadow => self.shadow.len(),
-            RayKind::Reflection => self.reflection.len(),
-        }
     }
 }
 

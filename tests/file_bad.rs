@@ -715,6 +715,13 @@ fn grid_section_errors() {
     assert_eq!(missing(relabel(&valid(), SectionKind::NODES, 99)), SectionKind::NODES);
     let both = tree_and_grid();
     assert_eq!(missing(relabel(&both, SectionKind::NODES, 99)), SectionKind::NODES);
+    // A grid file with a tree's ropes, leaf boxes and rope-tree nodes, but no tree.
+    let mut roped_grid = both.clone();
+    set_u32(&mut roped_grid, SectionKind::TREE, 0, 40, 24, 0);
+    for (kind, to) in [(SectionKind::NODES, 97), (SectionKind::LEAVES, 98), (SectionKind::REFS, 99)] {
+        roped_grid = relabel(&roped_grid, kind, to);
+    }
+    assert_eq!(missing(roped_grid), SectionKind::NODES);
     let grid_only = open(&relabel(&relabel(&both, header, 97), SectionKind::GRID_CELL_STARTS, 98));
     assert!(matches!(
         grid_only,

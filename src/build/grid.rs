@@ -66,11 +66,6 @@ impl Grid {
     pub fn view<'a>(&'a self, geometry: GeometryView<'a>) -> GridView<'a> {
         GridView { header: self.header, cell_start: &self.cell_start, refs: &self.refs, geometry }
     }
-
-    /// The closed box of cell `(i, j, k)`.
-    pub fn cell_box(&self, c: [u32; 3]) -> Aabb {
-        cell_box(&self.header, c)
-    }
 }
 
 /// The closed box of cell `c` of a grid.

@@ -29,7 +29,8 @@ pub struct CostModel {
 }
 
 impl CostModel {
-    /// The costs of the paper's termination (method B): `T_T = 1`, `T_i = 1.5`.
+    /// The costs of the paper's termination (method B): `T_T = 1`, `T_i = 1.5`
+    /// (the paper gives no values for formula 3's constants).
     pub const PAPER: CostModel = CostModel { traversal: 1.0, intersection: 1.5, parent: 0.0 };
 
     /// The costs of the automatic termination: `T_T = 1`, `T_i = 0.75`. A

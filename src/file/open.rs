@@ -429,7 +429,8 @@ pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
     }
     // A tree is its nodes; a grid is its header. A file holds one or both.
     let tree = !p.nodes.is_empty();
-    if !tree && (mode != RopeMode::None || !p.leaves.is_empty() || !p.refs.is_empty()) {
+    let tree_arrays = [p.leaves.len(), p.refs.len(), p.ropes.len(), p.leaf_boxes.len(), p.rope_nodes.len()];
+    if !tree && (mode != RopeMode::None || tree_arrays.iter().any(|&n| n > 0)) {
         return Err(FileError::Missing { section: data(SectionKind::NODES) });
     }
     if p.grid_headers.is_empty() && !(p.cell_start.is_empty() && p.cell_refs.is_empty()) {

@@ -61,7 +61,8 @@ pub struct GeometryView<'a> {
 
 impl<'a> GeometryView<'a> {
     /// A view over the given arrays. Each polygon's vertex run must lie inside
-    /// `polygon_vertices` (the file loader checks this before it builds a view).
+    /// `polygon_vertices`, and there must be fewer than 2^32 primitives in all
+    /// (the file loader checks both before it traverses a view).
     pub fn new(
         triangles: &'a [Triangle],
         polygons: &'a [Polygon],
@@ -69,9 +70,10 @@ impl<'a> GeometryView<'a> {
         spheres: &'a [Sphere],
         cones: &'a [Cone],
     ) -> Self {
-        let t = triangles.len() as u32;
-        let p = t + polygons.len() as u32;
-        let s = p + spheres.len() as u32;
+        let count = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+        let t = count(triangles.len());
+        let p = t.saturating_add(count(polygons.len()));
+        let s = p.saturating_add(count(spheres.len()));
         GeometryView { triangles, polygons, polygon_vertices, spheres, cones, ends: [t, p, s] }
     }
 

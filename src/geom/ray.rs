@@ -32,6 +32,12 @@ impl Ray {
         self.origin + self.dir * t
     }
 
+    /// The rounding error bound of the point [`at(t)`](Self::at), per axis.
+    #[inline(always)]
+    pub fn rounding(&self, t: f32) -> Vec3 {
+        (self.origin.abs() + (self.dir * t).abs()) * (4.0 * f32::EPSILON) + Vec3::splat(f32::MIN_POSITIVE)
+    }
+
     /// The ray with its interval ending just past `t` (if that is sooner): it
     /// still accepts a hit at `t` itself.
     #[inline(always)]

@@ -108,7 +108,7 @@ impl Dda {
         let bounds = Aabb::new(Vec3::from_array(h.min), Vec3::from_array(h.max));
         let (t0, t1) = bounds.clip(ray)?;
         let entry = ray.at(t0).clamp(bounds.min, bounds.max);
-        let tol = rounding(ray, t0);
+        let tol = ray.rounding(t0);
         let end = if t1.is_finite() { ray.at(t1) } else { entry };
         let mut dda = Dda {
             header: h,
@@ -126,7 +126,7 @@ impl Dda {
             if !ray.inv_dir[a].is_finite() {
                 // Not moving (or too little to cross a plane within the grid): every
                 // cell it lies in, from entry to exit.
-                let tol_end = rounding(ray, if t1.is_finite() { t1 } else { t0 });
+                let tol_end = ray.rounding(if t1.is_finite() { t1 } else { t0 });
                 dda.layers[a] = h.cell_range(a, lo.min(end[a] - tol_end[a]), hi.max(end[a] + tol_end[a]));
             } else if ray.dir[a] > 0.0 {
                 dda.step[a] = 1;
@@ -223,12 +223,6 @@ impl Dda {
         self.t_next[a] = self.crossing(a);
         true
     }
-}
-
-/// The rounding error bound of the point `ray.at(t)`, per axis.
-#[inline(always)]
-fn rounding(ray: &Ray, t: f32) -> Vec3 {
-    (ray.origin.abs() + (ray.dir * t).abs()) * (4.0 * f32::EPSILON) + Vec3::splat(f32::MIN_POSITIVE)
 }
 
 /// The 3D-DDA over a uniform grid. The start leaf is ignored and

@@ -26,7 +26,7 @@ pub enum TraceError {
     /// The tree holds no ropes.
     #[error("the tree has no ropes")]
     NoRopes,
-    /// The walk took more steps than there are leaves: the ropes are corrupt.
+    /// The walk took more than `2 × leaves + 2` steps: the ropes are corrupt.
     #[error("rope traversal exceeded {limit} steps: the ropes do not describe the tree")]
     StepLimit {
         /// The bound that was reached.
@@ -163,7 +163,7 @@ fn walk<C: Counters>(
         }
         None => {
             let entry = ray.at(t0).clamp(bsp.bounds.min, bsp.bounds.max);
-            let tol = rounding(ray, t0);
+            let tol = ray.rounding(t0);
             let found = start
                 .filter(|&l| holds_clearly(bsp, l, entry, tol))
                 .or_else(|| locate(bsp.nodes, 0, entry.to_array(), tol.to_array(), c));
@@ -180,7 +180,7 @@ fn walk<C: Counters>(
     let up = BVec3A::from(ray.dir.to_array().map(f32::is_sign_positive));
     let up_bits = up.bitmask() as usize;
     let (origin, dir, inv_dir) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir), Vec3A::from(ray.inv_dir));
-    // `rounding(ray, t)` as `err_o + err_d · |t|`.
+    // `ray.rounding(t)` as `err_o + err_d · |t|`.
     let err_o = origin.abs() * (4.0 * f32::EPSILON) + Vec3A::splat(f32::MIN_POSITIVE);
     let err_d = dir.abs() * (4.0 * f32::EPSILON);
     let limit = 2 * bsp.leaves.len() + 2;
@@ -300,12 +300,6 @@ fn holds_clearly(bsp: &BspView<'_>, leaf: u32, p: Vec3, tol: Vec3) -> bool {
     let below = (p - lo).cmpgt(tol) | (open(0) & p.cmpge(lo));
     let above = (hi - p).cmpgt(tol) | (open(1) & p.cmple(hi));
     (below & above).all()
-}
-
-/// The rounding error bound of the point `ray.at(t)`, per axis.
-#[inline(always)]
-fn rounding(ray: &Ray, t: f32) -> Vec3 {
-    (ray.origin.abs() + (ray.dir * t).abs()) * (4.0 * f32::EPSILON) + Vec3::splat(f32::MIN_POSITIVE)
 }
 
 /// Does the ray lie in a face plane of `cell`, moving parallel to it?

@@ -120,7 +120,7 @@ pub const METHODS: &[Method] = &[
     Method::new("B", Base::Sah, false, RopeMode::None, "SAH BSP tree (formula 3), stack traversal"),
     Method::new("BC", Base::Sah, true, RopeMode::None, "B, cleaned up (section 5)"),
     Method::new("R", Base::Sah, false, RopeMode::Ropes, "SAH BSP tree, plain ropes (not in the paper)"),
-    Method::new("C", Base::Sah, false, RopeMode::Trees, "SAH BSP tree, rope-tree traversal (section 3)"),
+    Method::new("C", Base::Sah, false, RopeMode::Trees, "SAH BSP tree, rope-tree traversal (section 4)"),
     Method::new("CC", Base::Sah, true, RopeMode::Trees, "C, cleaned up (section 5)"),
     Method::new("G", Base::Grid, false, RopeMode::None, "uniform grid, 3D-DDA"),
     Method::new("GC", Base::Grid, true, RopeMode::None, "G, cleaned up (not in Table 2)"),
