@@ -6,13 +6,12 @@
 mod common;
 
 use ropebsp::build::{Termination, ropes::add_ropes, sah};
-use ropebsp::check::Workload;
 use ropebsp::scene::{Scene, load};
 use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
 use ropebsp::view::RopeMode;
 
 fn agree(scene: &Scene, size: u32, random: usize) {
-    let work = Workload::new(scene, size, random, 17);
+    let work = common::workload(scene, size, random, 17);
     let g = scene.view();
     for termination in [Termination::Paper, Termination::Auto] {
         let base = sah::build(&g, &sah::SahOptions { termination, ..Default::default() });

@@ -2,6 +2,8 @@
 
 #![cfg(any(feature = "obvhs", feature = "embree"))]
 
+mod common;
+
 use glam::Vec3;
 use ropebsp::baseline::Baseline;
 use ropebsp::geom::{Aabb, Geometry, GeometryView, Hit, Ray};
@@ -184,9 +186,10 @@ struct Oracle {
 
 impl Oracle {
     fn new(geometry: &GeometryView<'_>, rays: &[Ray]) -> Oracle {
+        use rayon::prelude::*;
         Oracle {
-            closest: rays.iter().map(|r| brute::closest(geometry, r, &mut NoCounters)).collect(),
-            occluded: rays.iter().map(|r| brute::occluded(geometry, r, &mut NoCounters)).collect(),
+            closest: rays.par_iter().map(|r| brute::closest(geometry, r, &mut NoCounters)).collect(),
+            occluded: rays.par_iter().map(|r| brute::occluded(geometry, r, &mut NoCounters)).collect(),
         }
     }
 }
@@ -382,6 +385,37 @@ fn rays_that_start_next_to_small_triangles() {
         let oracle = Oracle::new(&g, &rays);
         let near = oracle.closest.iter().filter(|h| h.is_some_and(|h| h.t < 1e-4 * scale)).count();
         assert!(near > 1_000, "scale {scale}: {near} hits near the origin");
+        for b in baselines(&g) {
+            assert_agrees(b.as_ref(), &rays, &oracle);
+        }
+    }
+}
+
+/// The agreement workload's rays of a real scene: eye, random, shadow and
+/// reflection rays, each asked both queries.
+fn workload_rays(scene: &ropebsp::scene::Scene, size: u32, random: usize) -> Vec<Ray> {
+    let work = common::workload(scene, size, random, 29);
+    let eye = work.eye.iter().map(|(r, _)| *r);
+    let random = work.random.iter().map(|(r, _)| *r);
+    let shadow = work.shadow.iter().map(|(r, _, _)| *r);
+    eye.chain(random).chain(shadow).chain(work.reflection.iter().map(|(r, _, _)| *r)).collect()
+}
+
+#[test]
+fn shared_scenes_agree_with_brute_force() {
+    let Some(dir) = common::shared_dir("shared_scenes_agree_with_brute_force") else { return };
+    // Spheres on a floor, polygons of up to 144 vertices, cones, and two meshes.
+    let mut scenes: Vec<_> = ["balls", "gears", "tree"].iter().map(|n| common::spd_scene(&dir, n)).collect();
+    for name in ["teapot", "stanford-bunny"] {
+        scenes.push(
+            ropebsp::scene::load(dir.join("models").join(format!("{name}.obj")).to_str().unwrap()).unwrap(),
+        );
+    }
+    for scene in &scenes {
+        let g = scene.view();
+        let rays = workload_rays(scene, 24, 1_000);
+        let oracle = Oracle::new(&g, &rays);
+        eprintln!("{}:", scene.name);
         for b in baselines(&g) {
             assert_agrees(b.as_ref(), &rays, &oracle);
         }

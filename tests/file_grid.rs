@@ -101,7 +101,7 @@ fn mapped_grids_trace_like_memory_and_brute_force() {
         common::lattice(),
     ];
     for scene in scenes {
-        let work = Workload::new(&scene, 48, 3000, 11);
+        let work = common::workload(&scene, 48, 3000, 11);
         round_trip(&scene, &work);
     }
 }
@@ -112,7 +112,7 @@ fn shared_grids_round_trip() {
     // Polygons (gears), spheres and cones (rings), on fewer rays than a full check.
     for name in ["spd/gears.nff", "spd/rings.nff"] {
         let scene = ropebsp::scene::load(shared.join(name).to_str().unwrap()).unwrap();
-        let work = Workload::new(&scene, 24, 1000, 3);
+        let work = common::workload(&scene, 24, 1000, 3);
         round_trip(&scene, &work);
     }
 }
@@ -168,7 +168,7 @@ fn a_file_holds_a_tree_and_a_grid() {
     assert_eq!(f.tree_record().bounds, bsp.bounds);
     let (tree, mapped) = (f.tree().unwrap(), f.grid().unwrap());
     assert_eq!(tree.nodes, &bsp.nodes[..]);
-    let work = Workload::new(&scene, 32, 2000, 5);
+    let work = common::workload(&scene, 32, 2000, 5);
     same_answers("tree and grid", &grid.view(g), &mapped, &work);
     let built = bsp.view(g);
     for r in rays(&work) {

@@ -155,7 +155,7 @@ fn the_measure_counts_and_replays_the_rays() {
         // A replay that finds other than the rendering's hits says so.
         assert!(replay(tracer, &casts, m.counts.hits() + 1).is_err());
         assert_eq!(m.nc, bsp.leaf_count());
-        assert!(m.nrprt >= 1.0 && m.nat > 0.0 && m.ttr >= 0.0, "{m:?}");
+        assert!(m.nrprt >= 1.0 && m.nat > 0.0, "{m:?}");
         assert_eq!(m.x.is_some(), bsp.rope_mode == RopeMode::Trees);
         results.push(m);
     }

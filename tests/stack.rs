@@ -1,8 +1,9 @@
 //! The stack traversal agrees with brute force on generated scenes.
 
 use glam::Vec3;
+use rayon::prelude::*;
 use ropebsp::build::{Termination, sah};
-use ropebsp::geom::Aabb;
+use ropebsp::geom::{Hit, Ray};
 use ropebsp::layout::Sphere;
 use ropebsp::rays::{Rng, random_rays};
 use ropebsp::scene::{Scene, SceneBuilder};
@@ -24,26 +25,31 @@ fn soup(n: usize, seed: u64) -> Scene {
     b.finish("soup")
 }
 
+/// Random rays about `scene` with the oracle's answers: the closest hit, and
+/// whether the ray is blocked.
+fn oracle(scene: &Scene, n: usize, seed: u64) -> Vec<(Ray, Option<Hit>, bool)> {
+    let g = scene.view();
+    let rays = random_rays(&scene.bounds(), n, seed);
+    rays.into_par_iter()
+        .map(|r| (r, brute::closest(&g, &r, &mut NoCounters), brute::occluded(&g, &r, &mut NoCounters)))
+        .collect()
+}
+
 #[test]
 fn stack_agrees_with_brute_force_on_a_soup() {
     let scene = soup(3000, 1);
     let g = scene.view();
-    let bounds: Aabb = scene.bounds();
+    let rays = oracle(&scene, 20_000, 7);
     for termination in [Termination::Paper, Termination::Auto] {
         let opts = sah::SahOptions { termination, ..Default::default() };
         let bsp = sah::build(&g, &opts);
         let view = bsp.view(g);
         let mut bad = 0;
-        for ray in random_rays(&bounds, 20_000, 7) {
-            let want = brute::closest(&g, &ray, &mut NoCounters);
-            let got = stack::closest(&view, &ray, &mut NoCounters);
-            if want != got {
+        for (ray, want, blocked) in &rays {
+            if *want != stack::closest(&view, ray, &mut NoCounters) {
                 bad += 1;
             }
-            assert_eq!(
-                brute::occluded(&g, &ray, &mut NoCounters),
-                stack::occluded(&view, &ray, &mut NoCounters)
-            );
+            assert_eq!(*blocked, stack::occluded(&view, ray, &mut NoCounters));
         }
         assert_eq!(bad, 0, "{termination:?}: {} nodes", bsp.nodes.len());
     }
@@ -56,6 +62,7 @@ fn rope_traversals_agree_with_brute_force_on_a_soup() {
     use ropebsp::view::RopeMode;
     let scene = soup(3000, 2);
     let g = scene.view();
+    let rays = oracle(&scene, 20_000, 9);
     for termination in [Termination::Paper, Termination::Auto] {
         let opts = sah::SahOptions { termination, ..Default::default() };
         for mode in [RopeMode::Ropes, RopeMode::Trees] {
@@ -63,19 +70,15 @@ fn rope_traversals_agree_with_brute_force_on_a_soup() {
             add_ropes(&mut bsp, mode);
             let view = bsp.view(g);
             let mut bad = 0;
-            for ray in random_rays(&scene.bounds(), 20_000, 9) {
-                let want = brute::closest(&g, &ray, &mut NoCounters);
-                let got = rope::closest(&view, &ray, None, &mut NoCounters).unwrap();
-                if want != got.hit {
+            for (ray, want, blocked) in &rays {
+                let got = rope::closest(&view, ray, None, &mut NoCounters).unwrap();
+                if *want != got.hit {
                     bad += 1;
                     if bad < 5 {
                         eprintln!("{ray:?}: want {want:?} got {got:?}");
                     }
                 }
-                assert_eq!(
-                    brute::occluded(&g, &ray, &mut NoCounters),
-                    rope::occluded(&view, &ray, None, &mut NoCounters).unwrap()
-                );
+                assert_eq!(*blocked, rope::occluded(&view, ray, None, &mut NoCounters).unwrap());
             }
             assert_eq!(bad, 0, "{termination:?} {mode:?}");
         }

@@ -43,7 +43,7 @@ fn check_grid(scene: &Scene, work: &Workload, label: &str, grid: &grid::Grid) {
 }
 
 fn agree(scene: &Scene, size: u32, random: usize) {
-    let work = Workload::new(scene, size, random, 23);
+    let work = common::workload(scene, size, random, 23);
     let g = scene.view();
     check_tree(scene, &work, "A", &median::build(&g, &median::MedianOptions::default()));
     let b = sah::build(&g, &sah::SahOptions::paper());

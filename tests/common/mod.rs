@@ -3,6 +3,7 @@
 
 pub mod agrees;
 
+use ropebsp::check::Workload;
 use ropebsp::geom::Ray;
 use ropebsp::layout::{Camera, Cone, Light, Material, Sphere};
 use ropebsp::rays::{Rng, random_rays};
@@ -35,6 +36,23 @@ pub fn shared_dir(test: &str) -> Option<PathBuf> {
     // harness captures and shows only for a test that fails.
     let _ = writeln!(std::io::stderr(), "{reason}");
     None
+}
+
+/// The agreement workload of `scene` (`Workload::new`), checked to exercise every
+/// kind of ray: eye rays that hit, random rays, and the shadow rays (when the scene
+/// has lights) and reflection rays of their hits, so that agreeing on it says
+/// something.
+pub fn workload(scene: &Scene, size: u32, random: usize, seed: u64) -> Workload {
+    let work = Workload::new(scene, size, random, seed);
+    let eye_hits = work.eye.iter().filter(|(_, h)| h.is_some()).count();
+    assert!(eye_hits > 0, "{}: no eye ray of {} hits", scene.name, work.eye.len());
+    assert!(
+        !work.random.is_empty() && !work.reflection.is_empty(),
+        "{}: no random or reflection rays",
+        scene.name
+    );
+    assert!(scene.lights.is_empty() || !work.shadow.is_empty(), "{}: no shadow rays", scene.name);
+    work
 }
 
 /// A lattice of unit-spaced triangles and spheres, so that splitting planes and

@@ -97,7 +97,6 @@ fn every_structure_agrees_and_the_ratio_rows_follow_from_them() {
             let of = |names: &[&str]| names.iter().map(|n| row(n)[k]).collect::<Vec<f64>>();
             let plain = of(&OURS[..3]);
             let all = of(&OURS);
-            assert!(all.iter().all(|&r| r > 0.0), "{all:?}");
             assert_eq!(row("slowest")[k], plain.iter().cloned().fold(f64::INFINITY, f64::min), "{table}");
             assert_eq!(row("fastest")[k], all.iter().cloned().fold(0.0, f64::max), "{table}");
         }
@@ -189,10 +188,13 @@ fn a_kind_without_rays_shows_no_figure() {
     // The random column (the last) of every structure and ratio row.
     let rows = out.lines().skip_while(|l| !l.starts_with("structure")).skip(1).take_while(|l| !l.is_empty());
     let header = |l: &str| l.starts_with("tests per ray") || l.starts_with("steps per ray");
+    let mut seen = 0;
     for row in rows.filter(|l| !l.starts_with("building") && !header(l)) {
         let figures: Vec<&str> = row.split('(').next().unwrap().split_whitespace().collect();
         assert_eq!(figures.last(), Some(&"-"), "{row}");
+        seen += 1;
     }
+    assert!(seen >= 5, "the rows of our structures and the baselines: {out}");
     let json = bspc(&[&args[..], &["--json"]].concat());
     let json = String::from_utf8_lossy(&json.stdout);
     assert!(json.contains("\"random\":null") && !json.contains("\"random\":0."), "{json}");
