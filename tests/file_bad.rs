@@ -940,3 +940,79 @@ fn rope_trees_deeper_than_any_tree_are_answered_by_the_stack() {
         assert_eq!(ropebsp::trace::rope::occluded(&v, &ray, None, c).unwrap(), want.is_some(), "{ray:?}");
     }
 }
+
+/// The bytes of section `kind`.
+fn section(bytes: &[u8], kind: SectionKind) -> &[u8] {
+    let e = entry(bytes, kind).0;
+    &bytes[e.offset as usize..(e.offset + e.length) as usize]
+}
+
+#[test]
+fn records_boxes_and_the_table_are_refused_by_name() {
+    let bytes = valid();
+    let tree = SectionKind::TREE;
+    // No tree record, and two.
+    assert!(matches!(
+        open(&relabel(&bytes, tree, 99)),
+        Err(FileError::Missing { section: Section::Data(SectionKind::TREE) })
+    ));
+    let two = section(&bytes, tree).repeat(2);
+    assert!(
+        bad_value(open(&replace_section(&bytes, tree, &two, 2)), tree, 0).contains("2 records, expected 1")
+    );
+    // A scene box that is not finite, and one upside down.
+    let mut b = bytes.clone();
+    set_f32(&mut b, tree, 0, 40, 0, f32::NAN);
+    assert!(bad_value(open(&b), tree, 0).contains("not finite"));
+    let mut b = bytes.clone();
+    set_f32(&mut b, tree, 0, 40, 0, 1e30);
+    assert!(bad_value(open(&b), tree, 0).contains("not finite and ordered"));
+    // Two cameras, two build records.
+    for kind in [SectionKind::CAMERA, SectionKind::BUILD] {
+        let two = section(&bytes, kind).repeat(2);
+        assert!(bad_value(open(&replace_section(&bytes, kind, &two, 2)), kind, 1).contains("at most 1"));
+    }
+    // Fewer material indices than primitives.
+    let m = section(&bytes, SectionKind::MATERIAL_OF);
+    let short = replace_section(&bytes, SectionKind::MATERIAL_OF, &m[4..], (m.len() / 4 - 1) as u64);
+    assert!(bad_value(open(&short), SectionKind::MATERIAL_OF, 0).contains("entries for"));
+    // A leaf box that is not finite.
+    let mut b = bytes.clone();
+    set_f32(&mut b, SectionKind::LEAF_BOXES, 3, 24, 12, f32::INFINITY);
+    assert!(bad_value(open(&b), SectionKind::LEAF_BOXES, 3).contains("cell box"));
+    // A node after the end of the tree.
+    let nodes = section(&bytes, SectionKind::NODES);
+    let n = (nodes.len() / 8) as u64;
+    let longer = [nodes, &nodes[nodes.len() - 8..]].concat();
+    let message = bad_value(
+        open(&replace_section(&bytes, SectionKind::NODES, &longer, n + 1)),
+        SectionKind::NODES,
+        n - 1,
+    );
+    assert!(message.contains("the tree ends here, 1 nodes before the end"), "{message}");
+    // A section that starts inside the one before it.
+    let (e, at) = entry(&bytes, SectionKind::LEAVES);
+    let mut b = bytes.clone();
+    b[at + 16..at + 24].copy_from_slice(&(e.offset - 64).to_le_bytes());
+    match open(&b) {
+        Err(FileError::BadValue { section: Section::Table, message, .. }) => {
+            assert!(message.contains("overlaps"))
+        }
+        other => panic!("expected an overlap, got {:?}", other.err()),
+    }
+}
+
+#[test]
+fn what_is_not_a_file_of_64_bytes_or_more_is_refused() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("file-bad-short");
+    std::fs::create_dir_all(&dir).unwrap();
+    let short = dir.join("short.bsp");
+    std::fs::write(&short, &valid()[..63]).unwrap();
+    assert!(matches!(file::open(&short), Err(FileError::Truncated { needed: 64, available: 63, .. })));
+    assert!(matches!(file::open(&dir), Err(FileError::Io { .. })));
+    #[cfg(unix)]
+    match file::open("/dev/null") {
+        Err(e @ FileError::Io { .. }) => assert!(e.to_string().contains("not a regular file"), "{e}"),
+        other => panic!("/dev/null: {:?}", other.err()),
+    }
+}
