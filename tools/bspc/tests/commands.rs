@@ -1,0 +1,87 @@
+//! The commands' work and their failures on bad scenes, end to end: `render`
+//! writes an image of the scene and a heatmap with its colour bar, `check` of a
+//! `.bsp` file agrees with brute force, and `build` of a malformed scene says
+//! which file and line is wrong and writes nothing.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bspc(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs")
+}
+
+fn tempdir(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("bspc-commands-{name}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The width, height and RGB bytes of a PNG file.
+fn read_png(path: &Path) -> (u32, u32, Vec<u8>) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut rgb = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut rgb).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    rgb.truncate(info.buffer_size());
+    (info.width, info.height, rgb)
+}
+
+/// The number of distinct colours among the pixels.
+fn colours(rgb: &[u8]) -> usize {
+    let mut c: Vec<&[u8]> = rgb.chunks(3).collect();
+    c.sort();
+    c.dedup();
+    c.len()
+}
+
+#[test]
+fn render_writes_the_scene_and_a_heatmap() {
+    let dir = tempdir("render");
+    let image = dir.join("balls.png");
+    let o = bspc(&["render", "spd:balls:2", "-o", image.to_str().unwrap(), "--size", "32", "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (w, h, rgb) = read_png(&image);
+    assert_eq!((w, h), (32, 32));
+    // Floor, spheres, shading and background: many colours, not a blank image.
+    assert!(colours(&rgb) > 50, "{} colours", colours(&rgb));
+    let heat = dir.join("steps.png");
+    let args =
+        ["render", "spd:balls:2", "-o", heat.to_str().unwrap(), "--size", "32", "--quiet", "--heatmap"];
+    let o = bspc(&[&args[..], &["steps"]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (w, h, rgb) = read_png(&heat);
+    // The image, with the labelled colour bar below it.
+    assert!(w == 32 && h > 32, "{w} x {h}");
+    assert!(colours(&rgb[..32 * 32 * 3]) > 5, "a heatmap of one colour");
+}
+
+#[test]
+fn check_traces_a_file_in_place() {
+    let dir = tempdir("check");
+    let file = dir.join("tetra.bsp");
+    let o = bspc(&["build", "spd:tetra:3", "-o", file.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = bspc(&["check", file.to_str().unwrap(), "--size", "24", "--rays", "500", "--quiet"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("tree (file)") && out.contains("all methods agree with brute force"), "{out}");
+}
+
+#[test]
+fn a_malformed_scene_is_named_with_its_line_and_nothing_is_written() {
+    let dir = tempdir("malformed");
+    let out = dir.join("never.bsp");
+    for (name, text, says) in [
+        ("sphere.nff", "v\nfrom 0 0 5\ns 0 0 0\n", "radius of the sphere"),
+        ("face.obj", "v 0 0 0\nv 1 0 0\nf 1 2 9\n", "refers to vertex 9"),
+    ] {
+        let scene = dir.join(name);
+        std::fs::write(&scene, text).unwrap();
+        let o = bspc(&["build", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--quiet"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{name} was accepted");
+        assert!(err.contains(&format!("{}:3:", scene.display())) && err.contains(says), "{name}: {err}");
+        assert!(!out.exists(), "{name}: a file was written");
+    }
+}
