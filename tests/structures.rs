@@ -2,7 +2,7 @@
 //! median tree (A) with the stack, rope and rope-tree traversals, the SAH tree
 //! cleaned up (BC, CC), the uniform grid (G) raw and cleaned, each without and with
 //! both kinds of mailbox. On the built-in generators everywhere, and on the six SPD
-//! scenes of `../shared`.
+//! scenes and three of the meshes of `../shared`.
 
 mod common;
 
@@ -81,5 +81,16 @@ fn spd_scenes() {
     let Some(dir) = common::shared_dir("spd_scenes") else { return };
     for name in ["balls", "gears", "mount", "rings", "tetra", "tree"] {
         agree(&common::spd_scene(&dir, name), 64, 2_000);
+    }
+}
+
+#[test]
+fn model_meshes() {
+    let Some(dir) = common::shared_dir("model_meshes") else { return };
+    // The smaller meshes: the bunny's and sponza's traversals are checked in
+    // `agreement.rs`.
+    for name in ["cornellbox-original", "suzanne", "teapot"] {
+        let path = dir.join("models").join(format!("{name}.obj"));
+        agree(&load(path.to_str().unwrap()).unwrap(), 32, 1_000);
     }
 }
