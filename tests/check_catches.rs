@@ -34,6 +34,16 @@ struct Faulty<'a> {
     fault: Fault,
 }
 
+impl Faulty<'_> {
+    /// The error of [`Fault::Fails`], on a ray going −x.
+    fn refuses(&self, ray: &Ray) -> Result<(), TraceError> {
+        match self.fault {
+            Fault::Fails if ray.dir.x < 0.0 => Err(TraceError::StepLimit { limit: 0 }),
+            _ => Ok(()),
+        }
+    }
+}
+
 impl Traverse for Faulty<'_> {
     fn name(&self) -> &str {
         "faulty"
@@ -45,9 +55,7 @@ impl Traverse for Faulty<'_> {
         start: Option<u32>,
         c: &mut C,
     ) -> Result<Traced, TraceError> {
-        if self.fault == Fault::Fails && ray.dir.x < 0.0 {
-            return Err(TraceError::StepLimit { limit: 0 });
-        }
+        self.refuses(ray)?;
         let mut traced = self.inner.closest_with(ray, start, c)?;
         traced.hit = traced.hit.and_then(|h| match self.fault {
             Fault::LosesOddHits if h.prim % 2 == 1 => None,
@@ -64,9 +72,7 @@ impl Traverse for Faulty<'_> {
         start: Option<u32>,
         c: &mut C,
     ) -> Result<bool, TraceError> {
-        if self.fault == Fault::Fails && ray.dir.x < 0.0 {
-            return Err(TraceError::StepLimit { limit: 0 });
-        }
+        self.refuses(ray)?;
         Ok(self.fault != Fault::NeverBlocked && self.inner.occluded_with(ray, start, c)?)
     }
 
