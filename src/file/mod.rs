@@ -13,7 +13,7 @@ mod open;
 mod write;
 
 pub use open::{BspFile, open};
-pub use write::{Contents, to_bytes, write};
+pub use write::{Contents, to_bytes, write, write_atomically};
 
 use crate::build::{CostModel, Termination, median::MedianOptions, sah::SahOptions};
 use crate::layout::BuildRecord;

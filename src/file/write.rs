@@ -69,23 +69,30 @@ impl<'a> Contents<'a> {
     }
 }
 
-/// Writes `contents` to `path`.
-///
-/// The bytes go to a temporary file in the same folder, which is flushed, synced
-/// and renamed to `path`: a failure at any point (a full disk, a crash) leaves
-/// whatever was at `path` before untouched, and the temporary file is removed on
-/// error. The same input gives the same bytes. The arrays are checked as `open`
-/// checks them first, so a file that `write` writes always opens.
+/// Writes `contents` to `path`, atomically ([`write_atomically`]). The same input
+/// gives the same bytes. The arrays are checked as `open` checks them first, so a
+/// file that `write` writes always opens.
 pub fn write(path: impl AsRef<Path>, contents: &Contents<'_>) -> Result<(), FileError> {
     let path = path.as_ref();
     let tree = contents.tree_record();
     let plan = Plan::new(contents, &tree)?;
-    let io = |source| FileError::Io { path: path.to_path_buf(), source };
+    write_atomically(path, |w| plan.write_to(w))
+        .map_err(|source| FileError::Io { path: path.to_path_buf(), source })
+}
+
+/// Writes to `path` what `fill` writes: to a new temporary file in the same
+/// folder, which is flushed, synced and renamed to `path`, the folder then synced
+/// where the platform can. A failure at any point (a full disk, a crash) leaves
+/// whatever was at `path` before untouched, and the temporary file is removed on
+/// error.
+pub fn write_atomically(
+    path: &Path,
+    fill: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>,
+) -> io::Result<()> {
     if path.is_dir() {
-        return Err(io(io::ErrorKind::IsADirectory.into()));
+        return Err(io::ErrorKind::IsADirectory.into());
     }
-    let name =
-        path.file_name().ok_or_else(|| io(io::Error::new(io::ErrorKind::InvalidInput, "no file name")))?;
+    let name = path.file_name().ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "no file name"))?;
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     static NEXT: AtomicU64 = AtomicU64::new(0);
     let n = NEXT.fetch_add(1, Ordering::Relaxed);
@@ -93,7 +100,7 @@ pub fn write(path: impl AsRef<Path>, contents: &Contents<'_>) -> Result<(), File
     let result = (|| {
         let file = OpenOptions::new().write(true).create_new(true).open(&tmp)?;
         let mut w = BufWriter::with_capacity(1 << 20, file);
-        plan.write_to(&mut w)?;
+        fill(&mut w)?;
         let file = w.into_inner().map_err(|e| e.into_error())?;
         file.sync_all()?;
         drop(file);
@@ -101,7 +108,7 @@ pub fn write(path: impl AsRef<Path>, contents: &Contents<'_>) -> Result<(), File
     })();
     if let Err(e) = result {
         let _ = fs::remove_file(&tmp);
-        return Err(io(e));
+        return Err(e);
     }
     // Make the rename itself durable; not every platform can sync a folder.
     if let Ok(d) = File::open(dir) {

@@ -4,7 +4,7 @@
 use crate::info::{describe_tree, print_sections};
 use crate::methods::{GridArgs, GridChoice};
 use crate::options::{
-    BuildArgs, OneTermination, Outcome, describe, describe_grid, load_scene, open_bsp, refuse_to_overwrite,
+    BuildArgs, OneTermination, Outcome, check_output, describe, describe_grid, load_scene, open_bsp,
     usage_error,
 };
 use clap::{Args as ClapArgs, ValueEnum};
@@ -106,7 +106,7 @@ fn method_flag(m: Method) -> String {
 
 pub fn run(a: Args) -> Outcome {
     refuse_misplaced_flags(&a);
-    refuse_to_overwrite("build", &a.scene, &a.output);
+    check_output("build", &a.scene, &a.output);
     a.build.init_threads()?;
     let (scene, load_s) = stage(a.quiet, "loading the scene", || load_scene(&a.scene));
     let scene = scene?;

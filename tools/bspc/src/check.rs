@@ -47,7 +47,9 @@ pub fn run(a: Args) -> Outcome {
     if let Some(flag) = a.grid.given().filter(|_| a.sah_only) {
         usage_error("check", format!("{flag} sets the grid of Table 2's methods, which --sah-only skips"));
     }
-    refuse_build_flags_for_file("check", &a.scene, a.termination.is_some(), &a.build);
+    // Without --sah-only, the methods of Table 2 are built from the file's
+    // primitives with the SAH flags.
+    refuse_build_flags_for_file("check", &a.scene, a.termination.is_some(), a.sah_only.then_some(&a.build));
     a.build.init_threads()?;
     // A .bsp file is traversed in place; the oracle tests a copy of its primitives.
     let file = if is_bsp(&a.scene) { Some(open_bsp(&a.scene)?) } else { None };

@@ -147,6 +147,7 @@ pub fn run(a: Args) -> Outcome {
             }
         }
         let mut first: Option<(&str, RayCounts)> = None;
+        let scene_rows = rows.len();
         for (m, row) in methods.iter().zip(measures) {
             match first {
                 None => first = Some((m.name, row.counts)),
@@ -179,7 +180,7 @@ pub fn run(a: Args) -> Outcome {
             }
             rows.push(ours);
         }
-        let ratios = ratios(&rows[rows.len() - methods.len()..], &paper);
+        let ratios = ratios(&rows[scene_rows..], &paper);
         if text {
             if let Some((_, counts)) = first {
                 print_counts(&counts);

@@ -287,30 +287,42 @@ pub fn usage_error(name: &str, message: impl Display) -> ! {
 }
 
 /// Stops with a usage error of the subcommand `name` when `scene` is a `.bsp`
-/// file, whose tree is built already, and a flag that sets how a tree is built
-/// is given (`termination`: whether `--termination` was).
-pub fn refuse_build_flags_for_file(name: &str, scene: &str, termination: bool, build: &BuildArgs) {
-    let t = &build.tree;
+/// file, whose tree is built already, and a flag that sets how its tree would be
+/// built is given: `--termination` (`termination`: whether it was), and the SAH
+/// flags of `build` unless the command builds other trees from the file's
+/// primitives with them (`build`: `None`).
+pub fn refuse_build_flags_for_file(name: &str, scene: &str, termination: bool, build: Option<&BuildArgs>) {
+    if !is_bsp(scene) {
+        return;
+    }
+    let sah = build.map(|b| &b.tree);
     let given = [
         ("--termination", termination),
-        ("--splits", t.splits.is_some()),
-        ("a --cost-* flag", t.cost_given()),
+        ("--splits", sah.is_some_and(|t| t.splits.is_some())),
+        ("a --cost-* flag", sah.is_some_and(TreeArgs::cost_given)),
     ];
-    if let Some((flag, _)) = given.iter().find(|g| g.1).filter(|_| is_bsp(scene)) {
+    if let Some((flag, _)) = given.iter().find(|g| g.1) {
         usage_error(name, format!("{flag} sets how a tree is built; {scene} holds one built already"));
     }
 }
 
-/// Stops with a usage error of the subcommand `name` when `output` is the file
-/// `scene` itself, which writing would replace.
-pub fn refuse_to_overwrite(name: &str, scene: &str, output: &Path) {
-    let same =
-        Path::new(scene).canonicalize().ok().zip(output.canonicalize().ok()).is_some_and(|(a, b)| a == b);
-    if same {
-        usage_error(
-            name,
-            format!("-o {}: that is the scene being read; writing would replace it", output.display()),
-        );
+/// Stops with a usage error of the subcommand `name`, before any work, when
+/// `output` cannot be written: a folder, in a folder that does not exist, or the
+/// file `scene` itself (by any name of the same folder entry), which writing
+/// would replace.
+pub fn check_output(name: &str, scene: &str, output: &Path) {
+    let fail = |why: &str| usage_error(name, format!("-o {}: {why}", output.display()));
+    // The folder entry a path names: its folder, canonical, and its file name.
+    let entry = |p: &Path| {
+        let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        Some(dir.canonicalize().ok()?.join(p.file_name()?))
+    };
+    if output.is_dir() {
+        fail("is a folder");
+    }
+    let Some(out) = entry(output) else { fail("its folder does not exist") };
+    if entry(Path::new(scene)).is_some_and(|s| s == out) {
+        fail("that is the scene being read; writing would replace it");
     }
 }
 

@@ -1,15 +1,15 @@
 //! `bspc render`: a Whitted rendering by the SPD rules to a PNG, or a heatmap of its
 //! traversal steps or intersection tests per pixel.
 
-use crate::options::{BuildArgs, OneTermination, Outcome, describe, load_scene, refuse_to_overwrite};
+use crate::options::{BuildArgs, OneTermination, Outcome, check_output, describe, load_scene};
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use ropebsp::build::{ropes::add_ropes, sah};
+use ropebsp::file;
 use ropebsp::render::{RayCounts, RenderOptions, heatmap::heatmap, render};
 use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
 use ropebsp::view::RopeMode;
 use std::error::Error;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -66,7 +66,7 @@ enum Heat {
 }
 
 pub fn run(a: Args) -> Outcome {
-    refuse_to_overwrite("render", &a.scene, &a.output);
+    check_output("render", &a.scene, &a.output);
     a.build.init_threads()?;
     let scene = load_scene(&a.scene)?;
     println!("{}", describe(&scene));
@@ -135,29 +135,16 @@ pub fn print_counts(c: &RayCounts) {
     );
 }
 
-/// Writes an 8-bit RGB PNG: encoded in memory, written to a temporary file in the
-/// same folder and synced, then renamed.
+/// Writes an 8-bit RGB PNG, atomically, as `.bsp` files are written.
 fn write_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), Box<dyn Error>> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().ok_or_else(|| format!("{}: not a file name", path.display()))?;
-    let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
-    let result = (|| -> Result<(), Box<dyn Error>> {
-        let mut bytes = Vec::new();
-        let mut enc = png::Encoder::new(&mut bytes, width, height);
+    let written = file::write_atomically(path, |w| {
+        let mut enc = png::Encoder::new(w, width, height);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         enc.set_compression(png::Compression::Best);
-        let mut w = enc.write_header()?;
-        w.write_image_data(rgb)?;
-        w.finish()?;
-        let mut file = std::fs::File::create(&tmp)?;
-        file.write_all(&bytes)?;
-        file.sync_all()?;
-        std::fs::rename(&tmp, path)?;
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(|e| format!("{}: {e}", path.display()).into())
+        let mut w = enc.write_header().map_err(std::io::Error::other)?;
+        w.write_image_data(rgb).map_err(std::io::Error::other)?;
+        w.finish().map_err(std::io::Error::other)
+    });
+    written.map_err(|e| format!("{}: {e}", path.display()).into())
 }

@@ -36,7 +36,7 @@ pub fn run(a: Args) -> Outcome {
     if let Some(flag) = a.grid.given().filter(|_| !a.all_methods) {
         usage_error("stats", format!("{flag} sets the grid of --all-methods, which was not given"));
     }
-    refuse_build_flags_for_file("stats", &a.scene, a.termination.is_some(), &a.build);
+    refuse_build_flags_for_file("stats", &a.scene, a.termination.is_some(), Some(&a.build));
     if a.termination.is_some() && a.all_methods {
         usage_error(
             "stats",

@@ -1,6 +1,6 @@
 //! Counts, sizes and costs out of range, flags that do not apply, and an output
-//! that is the scene are refused as usage errors, naming the flag, before anything
-//! is built or written.
+//! that is the scene, a folder or in no folder are refused as usage errors, naming
+//! the flag, before anything is built or written.
 
 use std::process::Command;
 
@@ -11,7 +11,7 @@ fn counts_and_sizes_out_of_range_are_refused_before_any_work() {
     let png = dir.join("never.png");
     let png = png.to_str().unwrap();
     let golden = concat!(env!("CARGO_MANIFEST_DIR"), "/../../format/golden.bsp");
-    let cases: [&[&str]; 26] = [
+    let cases: [&[&str]; 27] = [
         &["render", "spd:balls:2", "-o", png, "--size", "0"],
         &["render", "spd:balls:2", "-o", png, "--size", "16385"],
         &["render", "spd:balls:2", "-o", png, "--depth", "0"],
@@ -38,6 +38,7 @@ fn counts_and_sizes_out_of_range_are_refused_before_any_work() {
         &["stats", "spd:balls:2", "--all-methods", "--termination", "auto"],
         &["stats", golden, "--splits", "boxes"],
         &["check", golden, "--termination", "paper"],
+        &["check", golden, "--sah-only", "--splits", "boxes"],
     ];
     for args in cases {
         let o = Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs");
@@ -61,7 +62,7 @@ fn all_methods_of_a_file_is_a_usage_error() {
 }
 
 #[test]
-fn an_output_that_is_the_scene_is_refused_and_the_scene_kept() {
+fn an_output_that_cannot_be_written_is_refused_before_any_work() {
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bspc-arguments-overwrite");
     std::fs::create_dir_all(&dir).unwrap();
     let scene = dir.join("one.obj");
@@ -77,5 +78,17 @@ fn an_output_that_is_the_scene_is_refused_and_the_scene_kept() {
         assert!(err.contains("-o") && err.contains("scene being read"), "{args:?}: {err}");
         assert!(o.stdout.is_empty(), "{args:?} did work");
         assert_eq!(std::fs::read_to_string(&scene).unwrap(), text, "{args:?} replaced the scene");
+    }
+    // A folder, and a file in a folder that does not exist.
+    let missing = dir.join("no-such-folder").join("x.bsp");
+    for (out, says) in [(dir.to_str().unwrap(), "is a folder"), (missing.to_str().unwrap(), "does not exist")]
+    {
+        for command in ["build", "render"] {
+            let o =
+                Command::new(env!("CARGO_BIN_EXE_bspc")).args([command, path, "-o", out]).output().unwrap();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{command} -o {out}: {err}");
+            assert!(err.contains(says) && o.stdout.is_empty(), "{command} -o {out}: {err}");
+        }
     }
 }

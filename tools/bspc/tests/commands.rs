@@ -46,9 +46,9 @@ fn render_writes_the_scene_and_a_heatmap() {
     // Floor, spheres, shading and background: many colours, not a blank image.
     assert!(colours(&rgb) > 50, "{} colours", colours(&rgb));
     let heat = dir.join("steps.png");
-    let args =
-        ["render", "spd:balls:2", "-o", heat.to_str().unwrap(), "--size", "32", "--quiet", "--heatmap"];
-    let o = bspc(&[&args[..], &["steps"]].concat());
+    let heat_path = heat.to_str().unwrap();
+    let o =
+        bspc(&["render", "spd:balls:2", "-o", heat_path, "--size", "32", "--quiet", "--heatmap", "steps"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (w, h, rgb) = read_png(&heat);
     // The image, with the labelled colour bar below it.
