@@ -134,9 +134,14 @@ impl GridHeader {
         GridHeader { min, max, resolution, cell_size }
     }
 
-    /// The number of cells.
+    /// The number of cells of a resolution, `u64::MAX` if more (any three `u32`s).
+    pub fn cell_count(resolution: [u32; 3]) -> u64 {
+        resolution.iter().try_fold(1u64, |cells, &n| cells.checked_mul(n as u64)).unwrap_or(u64::MAX)
+    }
+
+    /// The number of cells (which the builder and `file::open` bound).
     pub fn cells(&self) -> usize {
-        self.resolution.iter().map(|&n| n as usize).product()
+        GridHeader::cell_count(self.resolution) as usize
     }
 
     /// The lower plane of cell `i` on `axis` (the upper plane of cell `i − 1`).

@@ -82,7 +82,7 @@ pub fn build(geometry: &GeometryView<'_>, resolution: Resolution) -> Result<Grid
         Resolution::Cells(r) => r,
         Resolution::Density(k) => density_resolution(&bounds, prims.len(), k)?,
     };
-    if res.contains(&0) || cell_count(res) > MAX_CELLS as u64 {
+    if res.contains(&0) || GridHeader::cell_count(res) > MAX_CELLS as u64 {
         return Err(GridError::Resolution(res));
     }
     let (min, max) =
@@ -121,11 +121,6 @@ pub fn build(geometry: &GeometryView<'_>, resolution: Resolution) -> Result<Grid
         });
     }
     Ok(Grid { header, cell_start: counts.into(), refs: refs.into() })
-}
-
-/// The number of cells of a resolution, `u64::MAX` if more (any three `u32`s).
-pub fn cell_count(resolution: [u32; 3]) -> u64 {
-    resolution.iter().try_fold(1u64, |cells, &n| cells.checked_mul(n as u64)).unwrap_or(u64::MAX)
 }
 
 /// Calls `f` with the index of every cell of the block `r` (per axis, first and
@@ -170,21 +165,32 @@ pub fn density_resolution(bounds: &Aabb, n: usize, k: f32) -> Result<[u32; 3], G
         axes.retain(|&a| e[a] * s >= 1.0);
     }
     // Rounding up on every axis may overshoot the bound; shrink the longest.
-    while cell_count(res) > MAX_CELLS as u64 {
+    while GridHeader::cell_count(res) > MAX_CELLS as u64 {
         let a = (0..3).max_by_key(|&a| res[a]).unwrap_or(0);
         res[a] = (res[a] / 2).max(1);
     }
     Ok(res)
 }
 
+/// The grid [`best`] chose: the grid, its density and the seconds its build took.
+pub struct Best {
+    /// The grid.
+    pub grid: Grid,
+    /// Its density K.
+    pub density: f32,
+    /// The seconds its build took (not the search).
+    pub build_seconds: f64,
+}
+
 /// The grid of the density among `densities` whose closest-hit traversal of
-/// `rays` takes the least time (single-threaded, the best of two runs), and that
-/// density. The choice depends on timing: store the chosen resolution to rebuild
-/// the same grid.
-pub fn best(geometry: &GeometryView<'_>, rays: &[Ray], densities: &[f32]) -> Result<(Grid, f32), GridError> {
-    let mut best: Option<(f64, Grid, f32)> = None;
-    for &k in densities {
-        let grid = build(geometry, Resolution::Density(k))?;
+/// `rays` takes the least time (single-threaded, the best of two runs). The
+/// choice depends on timing: store the chosen resolution to rebuild the same grid.
+pub fn best(geometry: &GeometryView<'_>, rays: &[Ray], densities: &[f32]) -> Result<Best, GridError> {
+    let mut best: Option<(f64, Best)> = None;
+    for &density in densities {
+        let t = Instant::now();
+        let grid = build(geometry, Resolution::Density(density))?;
+        let build_seconds = t.elapsed().as_secs_f64();
         let tracer = GridTracer(grid.view(*geometry));
         let seconds = (0..2)
             .map(|_| {
@@ -196,10 +202,10 @@ pub fn best(geometry: &GeometryView<'_>, rays: &[Ray], densities: &[f32]) -> Res
             })
             .fold(f64::INFINITY, f64::min);
         if best.as_ref().is_none_or(|b| seconds < b.0) {
-            best = Some((seconds, grid, k));
+            best = Some((seconds, Best { grid, density, build_seconds }));
         }
     }
-    best.map(|(_, g, k)| (g, k)).ok_or(GridError::NoDensity)
+    best.map(|(_, b)| b).ok_or(GridError::NoDensity)
 }
 
 /// The densities `best` tries by default: 1 to 32 cells per primitive.
@@ -236,7 +242,7 @@ mod tests {
         assert!(density_resolution(&b, 8, 0.0).is_err());
         assert!(density_resolution(&b, 8, f32::NAN).is_err());
         let huge = density_resolution(&b, 1 << 30, 1e9).unwrap();
-        assert!(cell_count(huge) <= MAX_CELLS as u64);
+        assert!(GridHeader::cell_count(huge) <= MAX_CELLS as u64);
         // Far longer on y than on x: x gets one cell, y the rest (not 2^27).
         let long = Aabb::new(glam::Vec3::ZERO, glam::Vec3::new(4.0, 6.7e30, 0.0));
         assert_eq!(density_resolution(&long, 8, 8.0).unwrap(), [1, 64, 1]);
@@ -261,9 +267,31 @@ mod tests {
         assert!(build(&scene.view(), Resolution::Cells([0, 1, 1])).is_err());
         assert!(build(&scene.view(), Resolution::Cells([1 << 10, 1 << 10, 1 << 10])).is_err());
         assert!(build(&scene.view(), Resolution::Cells([u32::MAX; 3])).is_err());
-        assert_eq!(cell_count([u32::MAX; 3]), u64::MAX);
+        assert_eq!(GridHeader::cell_count([u32::MAX; 3]), u64::MAX);
         let grid = build(&scene.view(), Resolution::Cells([3, 3, 3])).unwrap();
         assert_eq!(grid.header.resolution, [1, 1, 1]);
         assert_eq!((grid.cell_start.len(), grid.refs.len()), (2, 0));
+    }
+
+    #[test]
+    fn the_best_grid_is_the_grid_of_its_density() {
+        let mut b = SceneBuilder::default();
+        for i in 0..20 {
+            b.sphere(Sphere { center: [i as f32, (i * 7 % 5) as f32, 0.0], radius: 0.5 }, 0);
+        }
+        let scene = b.finish("row");
+        let rays: Vec<Ray> =
+            (0..20).map(|i| Ray::new(glam::Vec3::new(i as f32, 2.0, 5.0), -glam::Vec3::Z)).collect();
+        let res = |k| build(&scene.view(), Resolution::Density(k)).unwrap().header.resolution;
+        assert_ne!(res(1.0), res(4.0));
+        let best = best(&scene.view(), &rays, &[1.0, 4.0]).unwrap();
+        assert!([1.0, 4.0].contains(&best.density));
+        let again = build(&scene.view(), Resolution::Density(best.density)).unwrap();
+        assert_eq!(best.grid.header, again.header);
+        assert_eq!(
+            (&best.grid.cell_start[..], &best.grid.refs[..]),
+            (&again.cell_start[..], &again.refs[..])
+        );
+        assert!(matches!(super::best(&scene.view(), &rays, &[]), Err(GridError::NoDensity)));
     }
 }

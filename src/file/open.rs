@@ -7,7 +7,7 @@ use super::{
 };
 use crate::aligned::{ALIGN, AlignedVec};
 use crate::build::MAX_DEPTH;
-use crate::build::grid::{MAX_CELLS, cell_count};
+use crate::build::grid::MAX_CELLS;
 use crate::geom::{Aabb, Geometry, GeometryView};
 use crate::layout::{
     BuildRecord, Camera, FileHeader, GridHeader, Leaf, Light, Material, Node, PackedAabb, ROPE_INDIRECT,
@@ -595,7 +595,7 @@ fn check_grid(
     if res.contains(&0) {
         return bad(format!("resolution {res:?}: every axis needs at least one cell"));
     }
-    let cells = cell_count(res);
+    let cells = GridHeader::cell_count(res);
     if cells > MAX_CELLS as u64 {
         return bad(format!("resolution {res:?}: more than {MAX_CELLS} cells"));
     }

@@ -2,7 +2,7 @@
 //! with ropes or rope trees, or a uniform grid.
 
 use crate::info::{describe_tree, print_sections};
-use crate::methods::{GridArgs, GridChoice};
+use crate::methods::{ChosenGrid, GridArgs, GridChoice};
 use crate::options::{
     BuildArgs, OneTermination, Outcome, check_output, describe, describe_grid, load_scene, open_bsp,
     usage_error,
@@ -10,7 +10,7 @@ use crate::options::{
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use ropebsp::build::clean::{clean_bsp, clean_grid};
-use ropebsp::build::grid::{self, DEFAULT_DENSITY, GridError, Resolution};
+use ropebsp::build::grid::DEFAULT_DENSITY;
 use ropebsp::build::median::{self, MedianOptions};
 use ropebsp::build::{ropes::add_ropes, sah, stats::TreeStats};
 use ropebsp::file::{self, BspFile, Contents, FileError};
@@ -191,15 +191,8 @@ fn build_tree(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Erro
 }
 
 fn build_grid(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Error>> {
-    let (built, build_s) = stage(a.quiet, "building the grid", || {
-        let (resolution, how) = a.grid.choice().resolve(scene)?;
-        Ok::<_, GridError>((grid::build(&scene.view(), resolution)?, resolution, how))
-    });
-    let (mut grid, resolution, how) = built?;
-    let density = match resolution {
-        Resolution::Density(k) => Some(k),
-        Resolution::Cells(_) => None,
-    };
+    let (chosen, build_s) = stage(a.quiet, "building the grid", || a.grid.choice().build(scene));
+    let ChosenGrid { mut grid, density, how, .. } = chosen?;
     let (removed, clean_s) =
         stage(a.quiet, "cleaning", || a.clean.then(|| clean_grid(&mut grid, &scene.view())));
     let r = grid.header.resolution;

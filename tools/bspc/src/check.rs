@@ -1,13 +1,12 @@
 //! `bspc check`: every traversal against brute force, ray for ray.
 
-use crate::methods::{GridArgs, check_all};
+use crate::methods::{GridArgs, GridChoice, Settings, Structure, build_all, check_all, find};
 use crate::options::{
     BuildArgs, Outcome, TerminationArg, describe, describe_grid, is_bsp, load_scene, open_bsp,
     random_ray_count, refuse_build_flags_for_file, usage_error,
 };
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
-use ropebsp::build::{ropes::add_ropes, sah};
 use ropebsp::check::{Workload, check};
 use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
 use ropebsp::view::RopeMode;
@@ -108,28 +107,23 @@ pub fn run(a: Args) -> Outcome {
     }
     let modes =
         if file.is_some() { Vec::new() } else { a.termination.unwrap_or(TerminationArg::Both).modes() };
+    // The stack traversal, plain ropes and rope trees over the SAH tree.
+    let sah_methods = ["B", "R", "C"].map(find).into_iter().collect::<Result<Vec<_>, _>>()?;
     for termination in modes {
-        let t = Instant::now();
-        let base = sah::build(&g, &a.build.sah(termination));
-        let built = t.elapsed();
-        let mut with_ropes = base.clone();
-        add_ropes(&mut with_ropes, RopeMode::Ropes);
-        let mut with_trees = base.clone();
-        add_ropes(&mut with_trees, RopeMode::Trees);
-        println!(
-            "tree ({termination:?}): {} nodes, {} leaves, built in {:.1} ms",
-            base.nodes.len(),
-            base.leaf_count(),
-            built.as_secs_f64() * 1e3
-        );
+        let settings = Settings { build: &a.build, termination, grid: GridChoice::Fastest };
+        let m = build_all(&scene, &sah_methods, &settings)?;
+        if let Structure::Tree(b) = &m.built[0].structure {
+            println!(
+                "tree ({termination:?}): {} nodes, {} leaves, built in {:.1} ms",
+                b.nodes.len(),
+                b.leaf_count(),
+                m.built[0].tcb * 1e3
+            );
+        }
         print_header();
-        let tracers: Vec<Box<dyn Tracer + '_>> = vec![
-            Box::new(StackTracer(base.view(g))),
-            Box::new(RopeTracer(with_ropes.view(g))),
-            Box::new(RopeTracer(with_trees.view(g))),
-        ];
-        for tracer in &tracers {
-            failed |= report(tracer.as_ref(), &format!("{termination:?}").to_lowercase(), &work);
+        for b in &m.built {
+            let label = format!("{termination:?}").to_lowercase();
+            failed |= report(b.structure.tracer(g, None).as_ref(), &label, &work);
         }
     }
     if !a.sah_only {

@@ -61,20 +61,47 @@ pub enum GridChoice {
     Fastest,
 }
 
+/// A grid built as a [`GridChoice`] asks.
+pub struct ChosenGrid {
+    /// The grid.
+    pub grid: Grid,
+    /// The density it was built with, if it was built by density.
+    pub density: Option<f32>,
+    /// How its resolution was chosen, in words.
+    pub how: String,
+    /// The seconds its build took (not the search for the fastest density).
+    pub build_seconds: f64,
+}
+
 impl GridChoice {
-    /// The resolution over `scene`, and how it was chosen, in words. `Fastest`
-    /// builds and times a grid of every density.
-    pub fn resolve(self, scene: &Scene) -> Result<(Resolution, String), GridError> {
-        Ok(match self {
-            GridChoice::Cells(r) => (Resolution::Cells(r), "as given".to_string()),
-            GridChoice::Density(k) => (Resolution::Density(k), format!("density K = {k}")),
+    /// Builds the grid over `scene`. `Fastest` builds and times a grid of every
+    /// density and keeps the fastest.
+    pub fn build(self, scene: &Scene) -> Result<ChosenGrid, GridError> {
+        let g = scene.view();
+        let timed = |resolution, density, how| {
+            let t = Instant::now();
+            let grid = grid::build(&g, resolution)?;
+            Ok(ChosenGrid { grid, density, how, build_seconds: t.elapsed().as_secs_f64() })
+        };
+        match self {
+            GridChoice::Cells(r) => timed(Resolution::Cells(r), None, "as given".to_string()),
+            GridChoice::Density(k) => timed(Resolution::Density(k), Some(k), format!("density K = {k}")),
             GridChoice::Fastest => {
                 let rays = eye_rays(&camera_of(scene), 64);
-                let (_, k) = grid::best(&scene.view(), &rays, &DENSITIES)?;
-                let how = format!("fastest density K = {k} of {DENSITIES:?} on {} eye rays", rays.len());
-                (Resolution::Density(k), how)
+                let best = grid::best(&g, &rays, &DENSITIES)?;
+                let how = format!(
+                    "fastest density K = {} of {DENSITIES:?} on {} eye rays",
+                    best.density,
+                    rays.len()
+                );
+                Ok(ChosenGrid {
+                    grid: best.grid,
+                    density: Some(best.density),
+                    how,
+                    build_seconds: best.build_seconds,
+                })
             }
-        })
+        }
     }
 }
 
@@ -152,6 +179,7 @@ impl Settings<'_> {
 }
 
 /// A method's structure.
+#[derive(Clone)]
 pub enum Structure {
     /// A tree, with the ropes its method uses.
     Tree(Bsp),
@@ -211,57 +239,54 @@ pub struct Methods {
     pub grid: Option<String>,
 }
 
-/// Builds `methods` over `scene`. Each base structure is built once, and each
-/// method cleans and ropes a copy of it.
+/// Builds `methods` over `scene`. Each base structure is built once; each
+/// method cleans and ropes a copy of it, the last to use it the base itself.
 pub fn build_all(
     scene: &Scene,
     methods: &[&'static Method],
     s: &Settings<'_>,
 ) -> Result<Methods, Box<dyn Error>> {
     let g = scene.view();
-    let mut bases: Vec<(Base, Structure, f64)> = Vec::new();
+    let mut bases: Vec<(Base, Option<Structure>, f64)> = Vec::new();
     let mut out = Methods { built: Vec::new(), grid: None };
-    for &method in methods {
+    for (m, &method) in methods.iter().enumerate() {
         let i = bases.iter().position(|b| b.0 == method.base).unwrap_or(bases.len());
         if i == bases.len() {
-            let t;
-            let base = match method.base {
+            let t = Instant::now();
+            let (base, seconds) = match method.base {
                 Base::Median => {
-                    t = Instant::now();
-                    Structure::Tree(median::build(&g, &median::MedianOptions::default()))
+                    let b = median::build(&g, &median::MedianOptions::default());
+                    (Structure::Tree(b), t.elapsed().as_secs_f64())
                 }
                 Base::Sah => {
-                    t = Instant::now();
-                    Structure::Tree(sah::build(&g, &s.build.sah(s.termination)))
+                    (Structure::Tree(sah::build(&g, &s.build.sah(s.termination))), t.elapsed().as_secs_f64())
                 }
                 Base::Grid => {
-                    let (resolution, how) = s.grid.resolve(scene)?;
-                    t = Instant::now();
-                    let grid = grid::build(&g, resolution)?;
-                    let [x, y, z] = grid.header.resolution;
-                    out.grid = Some(format!("{x}x{y}x{z} ({how})"));
-                    Structure::Grid(grid)
+                    let c = s.grid.build(scene)?;
+                    let [x, y, z] = c.grid.header.resolution;
+                    out.grid = Some(format!("{x}x{y}x{z} ({})", c.how));
+                    (Structure::Grid(c.grid), c.build_seconds)
                 }
             };
-            bases.push((method.base, base, t.elapsed().as_secs_f64()));
+            bases.push((method.base, Some(base), seconds));
         }
-        let (_, base, base_s) = &bases[i];
-        let (structure, removed, steps_s) = match base {
-            Structure::Tree(b) => {
-                let mut b = b.clone();
-                let t = Instant::now();
+        let last = !methods[m + 1..].iter().any(|later| later.base == method.base);
+        let (_, base, base_s) = &mut bases[i];
+        let base =
+            if last { base.take() } else { base.clone() }.expect("a base is taken by its last method only");
+        let t = Instant::now();
+        let (structure, removed) = match base {
+            Structure::Tree(mut b) => {
                 let removed = if method.clean { clean_bsp(&mut b, &g) } else { 0 };
                 add_ropes(&mut b, method.ropes);
-                (Structure::Tree(b), removed, t.elapsed().as_secs_f64())
+                (Structure::Tree(b), removed)
             }
-            Structure::Grid(grid) => {
-                let mut grid = grid.clone();
-                let t = Instant::now();
+            Structure::Grid(mut grid) => {
                 let removed = if method.clean { clean_grid(&mut grid, &g) } else { 0 };
-                (Structure::Grid(grid), removed, t.elapsed().as_secs_f64())
+                (Structure::Grid(grid), removed)
             }
         };
-        out.built.push(Built { method, structure, tcb: base_s + steps_s, removed });
+        out.built.push(Built { method, structure, tcb: *base_s + t.elapsed().as_secs_f64(), removed });
     }
     Ok(out)
 }
@@ -329,4 +354,63 @@ pub fn print_stats(scene: &Scene, build: &BuildArgs, grid_args: &GridArgs) -> Ou
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::options::TreeArgs;
+
+    fn same_tree(a: &Bsp, b: &Bsp) -> bool {
+        (a.bounds, a.rope_mode) == (b.bounds, b.rope_mode)
+            && a.nodes[..] == b.nodes[..]
+            && a.leaves[..] == b.leaves[..]
+            && a.refs[..] == b.refs[..]
+            && a.ropes[..] == b.ropes[..]
+            && a.leaf_boxes[..] == b.leaf_boxes[..]
+            && a.rope_nodes[..] == b.rope_nodes[..]
+    }
+
+    /// Whether a method copies its base or takes it (the last to use it), it gets
+    /// the base as built, cleaned and roped as the method says.
+    #[test]
+    fn every_method_gets_its_base_as_built_then_its_own_steps() {
+        let scene = ropebsp::scene::load("spd:balls:2").unwrap();
+        let g = scene.view();
+        let tree =
+            TreeArgs { cost_traversal: None, cost_intersection: None, cost_parent: None, splits: None };
+        let build = BuildArgs { tree, threads: None };
+        let names = ["C", "B", "A", "CC", "G", "BC", "GC", "R"];
+        let methods: Vec<_> = names.iter().map(|n| find(n).unwrap()).collect();
+        let settings =
+            Settings { build: &build, termination: Termination::Paper, grid: GridChoice::Density(4.0) };
+        let m = build_all(&scene, &methods, &settings).unwrap();
+        assert_eq!(m.built.iter().map(|b| b.method.name).collect::<Vec<_>>(), names);
+        let sah = sah::build(&g, &build.sah(Termination::Paper));
+        let median = median::build(&g, &median::MedianOptions::default());
+        let grid = grid::build(&g, Resolution::Density(4.0)).unwrap();
+        let mut cleaned = 0;
+        for b in &m.built {
+            let method = b.method;
+            match &b.structure {
+                Structure::Tree(t) => {
+                    let mut want = if method.base == Base::Median { median.clone() } else { sah.clone() };
+                    let removed = if method.clean { clean_bsp(&mut want, &g) } else { 0 };
+                    add_ropes(&mut want, method.ropes);
+                    assert!(same_tree(t, &want), "method {}", method.name);
+                    assert_eq!(b.removed, removed, "method {}", method.name);
+                    cleaned += removed;
+                }
+                Structure::Grid(got) => {
+                    let mut want = grid.clone();
+                    let removed = if method.clean { clean_grid(&mut want, &g) } else { 0 };
+                    assert_eq!(got.header, want.header);
+                    assert_eq!((&got.cell_start[..], &got.refs[..]), (&want.cell_start[..], &want.refs[..]));
+                    assert_eq!(b.removed, removed, "method {}", method.name);
+                    cleaned += removed;
+                }
+            }
+        }
+        assert!(cleaned > 0, "cleaning removed nothing: the cleaned methods are not told apart");
+    }
 }
