@@ -1,10 +1,10 @@
 //! Baseline accelerators from other libraries, adapted to this crate's geometry and
 //! queries so that benchmarks compare like with like.
 //!
-//! Every baseline intersects primitives with [`GeometryView::intersect`] on the
-//! caller's own [`Ray`], keeps the hit that comes first by `(t, prim)`, and so
-//! answers exactly as [`crate::trace::brute::closest`] and
-//! [`crate::trace::brute::occluded`] do. Only the acceleration structure differs.
+//! Every baseline intersects primitives with [`GeometryView::hit_before`] (closest
+//! hits) and [`GeometryView::intersect`] (occlusion) on the caller's own [`Ray`],
+//! keeps the hit that comes first by `(t, prim)`, and so answers exactly as
+//! [`crate::trace::brute::closest`] and [`crate::trace::brute::occluded`] do. Only the acceleration structure differs.
 //!
 //! The structures are built over primitive boxes padded by a few ulps, which keeps
 //! their box tests conservative for rays grazing a box face or lying in a face plane

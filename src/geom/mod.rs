@@ -1,5 +1,5 @@
 //! Geometry: rays, boxes, and the four primitive kinds with their closest-hit
-//! intersection, geometric normal, bounding box and exact box-overlap test.
+//! intersection, geometric normal, bounding box and exact or conservative box-overlap test.
 //!
 //! The primitives live in flat per-kind arrays ([`Geometry`]) that share one global
 //! index space: triangles first, then polygons, spheres and cones, so the range an

@@ -28,7 +28,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Build a tree for a scene and write it to a .bsp file.
+    /// Build a tree or a grid for a scene and write it to a .bsp file.
     Build(build::Args),
     /// Describe a .bsp file: header, build record, sections, tree; --verify checks it.
     Info(info::Args),
