@@ -162,6 +162,22 @@ fn polygon_without_area_is_skipped_with_a_warning() {
     assert_eq!(s.warnings, ["polygons with no area skipped: 1 (first at line 1)"]);
 }
 
+/// A polygon far larger or smaller than 1 keeps its normal and is hit: Newell's
+/// sum at ±1e10 overflows `f32`, at ±1e-25 it underflows.
+#[test]
+fn huge_and_tiny_polygons_keep_their_normal() {
+    use glam::Vec3;
+    use ropebsp::geom::Ray;
+    for r in ["1e10", "1e30", "1e-25"] {
+        let s = parse(&format!("p 4\n-{r} -{r} 0\n{r} -{r} 0\n{r} {r} 0\n-{r} {r} 0\n")).unwrap();
+        assert!(s.warnings.is_empty(), "{r}: {:?}", s.warnings);
+        let g = s.view();
+        assert_eq!((g.len(), g.polygons[0].normal), (1, [0.0, 0.0, 1.0]), "{r}");
+        let ray = Ray::new(Vec3::new(0.0, 0.0, 1.0), -Vec3::Z);
+        assert_eq!(g.intersect(0, &ray), Some(1.0), "{r}");
+    }
+}
+
 #[test]
 fn polygons_out_of_their_plane_are_read_with_a_warning() {
     let s = parse("p 4\n0 0 0\n1 0 0\n1 1 0\n0 1 0\np 4\n-2 -2 -2\n2 -2 -2\n3 2 -2\n-2 2 27\n").unwrap();

@@ -9,7 +9,7 @@ pub mod spd;
 
 use crate::geom::{Aabb, Geometry, GeometryView};
 use crate::layout::{Camera, Cone, Light, Material, Polygon, Sphere, Triangle};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use std::path::{Path, PathBuf};
 
 /// Reads or generates the scene that `spec` names: `spd:NAME` or `spd:NAME:SIZE`
@@ -147,7 +147,8 @@ pub enum SceneError {
 #[derive(Default)]
 pub struct SceneBuilder {
     triangles: Vec<(Triangle, u32)>,
-    polygons: Vec<(Vec<[f32; 3]>, u32)>,
+    /// Vertices, material and unit normal.
+    polygons: Vec<(Vec<[f32; 3]>, u32, Vec3)>,
     spheres: Vec<(Sphere, u32)>,
     cones: Vec<(Cone, u32)>,
     /// Materials so far.
@@ -171,12 +172,10 @@ impl SceneBuilder {
     /// A planar polygon with material `m`: three vertices make a triangle, more a
     /// polygon. Returns `false` (and adds nothing) when it has no area.
     pub fn polygon(&mut self, v: &[[f32; 3]], m: u32) -> bool {
-        if newell_normal(v) == Vec3::ZERO {
-            return false;
-        }
+        let Some(normal) = polygon_normal(v) else { return false };
         match v {
             [a, b, c] => self.triangle([*a, *b, *c], m),
-            _ => self.polygons.push((v.to_vec(), m)),
+            _ => self.polygons.push((v.to_vec(), m, normal)),
         }
         true
     }
@@ -198,8 +197,7 @@ impl SceneBuilder {
         let mut polygons = Vec::with_capacity(self.polygons.len());
         let mut vertices = Vec::new();
         material_of.extend(self.triangles.iter().map(|t| t.1));
-        for (v, m) in &self.polygons {
-            let n = newell_normal(v).normalize();
+        for (v, m, n) in &self.polygons {
             polygons.push(Polygon {
                 normal: n.to_array(),
                 offset: n.dot(Vec3::from_array(v[0])),
@@ -252,12 +250,15 @@ fn within_range(scene: Scene, path: &Path) -> Result<Scene, SceneError> {
     }
 }
 
-/// Newell's normal of a polygon (not normalised; zero for a polygon of no area).
-pub fn newell_normal(v: &[[f32; 3]]) -> Vec3 {
-    let mut n = Vec3::ZERO;
+/// The unit normal of a polygon by Newell's method, `None` for a polygon of no
+/// area. Summed in `f64`: in `f32` the sum overflows for coordinates near 1e10,
+/// and underflows for tiny ones.
+pub fn polygon_normal(v: &[[f32; 3]]) -> Option<Vec3> {
+    let mut n = DVec3::ZERO;
     for (i, a) in v.iter().enumerate() {
-        let (a, b) = (Vec3::from_array(*a), Vec3::from_array(v[(i + 1) % v.len()]));
-        n += Vec3::new((a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x), (a.x - b.x) * (a.y + b.y));
+        let (a, b) = (Vec3::from_array(*a).as_dvec3(), Vec3::from_array(v[(i + 1) % v.len()]).as_dvec3());
+        n += DVec3::new((a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x), (a.x - b.x) * (a.y + b.y));
     }
-    n
+    let unit = n.try_normalize()?.as_vec3();
+    (unit != Vec3::ZERO).then_some(unit)
 }
