@@ -69,9 +69,26 @@ fn index_out_of_range_names_file_and_line() {
     let file = data("bad_index.obj");
     let (path, line, message) = syntax(obj::load(&file));
     assert_eq!((path, line), (file.clone(), 8));
-    assert_eq!(message, "face vertex 3 refers to vertex 5, but only 4 vertices are defined before this line");
+    assert_eq!(message, "face vertex 3 refers to vertex 5, but the file defines only 4 vertices");
     let shown = obj::load(&file).unwrap_err().to_string();
     assert!(shown.contains("bad_index.obj:8:"), "{shown}");
+}
+
+/// A positive index may name a vertex defined after its face: the fault is the
+/// index past the file's last vertex, or 0, wherever it lies.
+#[test]
+fn forward_references_are_read_and_the_index_at_fault_is_named() {
+    let p = Path::new("fwd.obj");
+    let s = obj::parse("f 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1 0\n", p).unwrap();
+    assert_eq!(s.len(), 1);
+    let (_, line, message) = syntax(obj::parse("f 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", p));
+    assert_eq!(
+        (line, message.as_str()),
+        (5, "face vertex 3 refers to vertex 9, but the file defines only 3 vertices")
+    );
+    let (_, line, message) = syntax(obj::parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 0 2 3\n", p));
+    assert_eq!(line, 5);
+    assert!(message.starts_with("face vertex 1: vertex index 0"), "{message}");
 }
 
 #[test]

@@ -230,9 +230,12 @@ fn valid_face_vertex(v: &str) -> bool {
 }
 
 /// The first face line with an index (part `slot` of `v/vt/vn`) that names no
-/// element of kind `keyword` (`one`, `many` in words) defined before it, and a
-/// message saying so.
+/// element of kind `keyword` (`one`, `many` in words), and a message saying so. A
+/// positive index may name any element of the file, a negative one counts back
+/// from the last defined before its line, and 0 names none.
 fn bad_index(text: &str, slot: usize, keyword: &str, [one, many]: [&str; 2]) -> Option<(usize, String)> {
+    let is_element = |line: &str| line.split_whitespace().next() == Some(keyword);
+    let total = text.lines().filter(|l| is_element(l)).count() as i64;
     let mut defined = 0i64;
     for (i, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
@@ -244,14 +247,22 @@ fn bad_index(text: &str, slot: usize, keyword: &str, [one, many]: [&str; 2]) -> 
                     else {
                         continue;
                     };
-                    let index = if x < 0 { defined + x } else { x - 1 };
-                    if !(0..defined).contains(&index) {
-                        let message = format!(
-                            "face vertex {} refers to {one} {x}, but only {defined} {many} are defined before this line",
-                            n + 1
-                        );
-                        return Some((i + 1, message));
-                    }
+                    let vertex = n + 1;
+                    let message = match x {
+                        0 => format!(
+                            "face vertex {vertex}: {one} index 0 (indices start at 1, or at -1 counting back)"
+                        ),
+                        x if x > total => {
+                            format!(
+                                "face vertex {vertex} refers to {one} {x}, but the file defines only {total} {many}"
+                            )
+                        }
+                        x if -x > defined => format!(
+                            "face vertex {vertex} refers to {one} {x}, but only {defined} {many} are defined before this line"
+                        ),
+                        _ => continue,
+                    };
+                    return Some((i + 1, message));
                 }
             }
             _ => {}
