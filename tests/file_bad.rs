@@ -817,7 +817,7 @@ fn failed_writes_leave_no_trace() {
         Err(FileError::Io { .. })
     ));
     assert!(listing().is_empty());
-    // The final name is a folder: the rename fails after the data were written.
+    // The final name is a folder: refused.
     std::fs::create_dir(dir.join("taken.bsp")).unwrap();
     std::fs::write(dir.join("taken.bsp/keep"), b"x").unwrap();
     assert!(matches!(
@@ -826,6 +826,17 @@ fn failed_writes_leave_no_trace() {
     ));
     assert_eq!(listing(), ["taken.bsp"]);
     assert_eq!(std::fs::read(dir.join("taken.bsp/keep")).unwrap(), b"x");
+    // A pipe (as a device would be): refused, not replaced by a file.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let pipe = dir.join("pipe.bsp");
+        assert!(std::process::Command::new("mkfifo").arg(&pipe).status().expect("mkfifo runs").success());
+        let e = file::write(&pipe, &Contents::of_tree(&scene, &bsp, &rec)).unwrap_err();
+        assert!(e.to_string().contains("not a regular file"), "{e}");
+        assert!(std::fs::metadata(&pipe).unwrap().file_type().is_fifo());
+        std::fs::remove_file(&pipe).unwrap();
+    }
     // An existing file survives a write that fails, and is replaced by one that succeeds.
     let out = dir.join("out.bsp");
     std::fs::write(&out, b"old").unwrap();

@@ -84,13 +84,16 @@ pub fn write(path: impl AsRef<Path>, contents: &Contents<'_>) -> Result<(), File
 /// folder, which is flushed, synced and renamed to `path`, the folder then synced
 /// where the platform can. A failure at any point (a full disk, a crash) leaves
 /// whatever was at `path` before untouched, and the temporary file is removed on
-/// error.
+/// error. A `path` that exists and is not a regular file (a folder, a device, a
+/// pipe, or a link to one), which the rename would replace, is refused.
 pub fn write_atomically(
     path: &Path,
     fill: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>,
 ) -> io::Result<()> {
-    if path.is_dir() {
-        return Err(io::ErrorKind::IsADirectory.into());
+    match fs::metadata(path) {
+        Ok(m) if m.is_dir() => return Err(io::ErrorKind::IsADirectory.into()),
+        Ok(m) if !m.is_file() => return Err(io::Error::new(io::ErrorKind::InvalidInput, NOT_A_FILE)),
+        _ => {}
     }
     let name = path.file_name().ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "no file name"))?;
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
@@ -116,6 +119,9 @@ pub fn write_atomically(
     }
     Ok(())
 }
+
+/// Why [`write_atomically`] refuses a path that is not a regular file.
+const NOT_A_FILE: &str = "exists and is not a regular file (a device or a pipe), which writing would replace";
 
 /// The bytes [`write()`] writes.
 pub fn to_bytes(contents: &Contents<'_>) -> Result<Vec<u8>, FileError> {

@@ -307,18 +307,21 @@ pub fn refuse_build_flags_for_file(name: &str, scene: &str, termination: bool, b
 }
 
 /// Stops with a usage error of the subcommand `name`, before any work, when
-/// `output` cannot be written: a folder, in a folder that does not exist, or the
+/// `output` cannot be written: a folder, a device or a pipe, in a folder that does
+/// not exist, or the
 /// file `scene` itself (by any name of the same folder entry), which writing
 /// would replace.
 pub fn check_output(name: &str, scene: &str, output: &Path) {
-    let fail = |why: &str| usage_error(name, format!("-o {}: {why}", output.display()));
+    let fail = |why: &str| -> ! { usage_error(name, format!("-o {}: {why}", output.display())) };
     // The folder entry a path names: its folder, canonical, and its file name.
     let entry = |p: &Path| {
         let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
         Some(dir.canonicalize().ok()?.join(p.file_name()?))
     };
-    if output.is_dir() {
-        fail("is a folder");
+    match std::fs::metadata(output) {
+        Ok(m) if m.is_dir() => fail("is a folder"),
+        Ok(m) if !m.is_file() => fail("is not a regular file (a device or a pipe); writing would replace it"),
+        _ => {}
     }
     let Some(out) = entry(output) else { fail("its folder does not exist") };
     if entry(Path::new(scene)).is_some_and(|s| s == out) {

@@ -91,4 +91,22 @@ fn an_output_that_cannot_be_written_is_refused_before_any_work() {
             assert!(err.contains(says) && o.stdout.is_empty(), "{command} -o {out}: {err}");
         }
     }
+    // A pipe (as a device would be), which the rename of a new file would replace.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let pipe = dir.join("pipe.bsp");
+        let _ = std::fs::remove_file(&pipe);
+        assert!(Command::new("mkfifo").arg(&pipe).status().expect("mkfifo runs").success());
+        for command in ["build", "render"] {
+            let o = Command::new(env!("CARGO_BIN_EXE_bspc"))
+                .args([command, path, "-o", pipe.to_str().unwrap()])
+                .output()
+                .unwrap();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{command} -o pipe: {err}");
+            assert!(err.contains("not a regular file") && o.stdout.is_empty(), "{command} -o pipe: {err}");
+            assert!(std::fs::metadata(&pipe).unwrap().file_type().is_fifo(), "{command} replaced the pipe");
+        }
+    }
 }
