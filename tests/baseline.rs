@@ -331,6 +331,29 @@ fn obvhs_rejects_non_finite_bounds() {
     }
 }
 
+/// Spheres 1e28 apart: obvhs's CWBVH conversion panics on them, and the adapter
+/// returns an error instead. The BVH2 is built.
+#[test]
+fn obvhs_cwbvh_failure_on_a_vast_scene_is_an_error() {
+    use ropebsp::baseline::BaselineError;
+    use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
+    let mut b = SceneBuilder::default();
+    for (c, r) in [([0.0, 0.0, 0.0], 1.0), ([0.0, 1e28, 0.0], 1.0), ([1.0, 1.0, 1.0], 0.5)] {
+        b.sphere(Sphere { center: c, radius: r }, 0);
+    }
+    let g = b.finish("vast").geometry;
+    for preset in ObvhsPreset::ALL {
+        match ObvhsCwBvh::build(&g.view(), preset) {
+            Err(BaselineError::Library { library: "obvhs", message }) => {
+                assert!(message.contains("CWBVH"), "{message}")
+            }
+            Err(e) => panic!("{preset:?}: {e}"),
+            Ok(_) => panic!("{preset:?}: obvhs converted it; this test's scene no longer shows the failure"),
+        }
+        assert!(ObvhsBvh2::build(&g.view(), preset).is_ok(), "{preset:?}");
+    }
+}
+
 /// Shadow rays as renderers cast them: from points on the surface toward distant
 /// lights, as segments `(ε, 1)` of a long direction, blocked by neighbours at tiny
 /// `t`. obvhs's CWBVH misses some of these when handed their long direction.

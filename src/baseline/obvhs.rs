@@ -25,6 +25,8 @@ use obvhs::ploc::PlocBuilder;
 use obvhs::ray::{Ray as ORay, RayHit};
 use obvhs::splits::split_aabbs_preset;
 use obvhs::triangle::Triangle as OTriangle;
+use std::panic::{self, AssertUnwindSafe};
+use std::sync::Mutex;
 
 /// The four queries of [`Baseline`], by the type's `closest_with` and
 /// `occluded_with`, uncounted and counted.
@@ -194,7 +196,7 @@ impl<'g> ObvhsCwBvh<'g> {
             CwBvh::default()
         } else {
             ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
-            bvh2_to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, 3), true, false)
+            to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, 3))?
         };
         let depth = cwbvh_depth(&bvh.nodes);
         if depth >= CWBVH_STACK_LIMIT {
@@ -333,6 +335,31 @@ const CWBVH_BACK: f32 = 2e-4;
 
 /// obvhs's PLOC BVH2 over the padded boxes (large triangles pre-split when the
 /// parameters ask for it), before reinsertion; empty for empty geometry.
+/// obvhs's conversion of a BVH2 to a CWBVH, which panics (an index out of
+/// bounds) on scenes whose coordinates span 1e26 and more: the panic is caught,
+/// its message kept off standard error, and returned as an error.
+fn to_cwbvh(bvh2: &Bvh2, max_prims_per_leaf: u32) -> Result<CwBvh, BaselineError> {
+    // The panic hook is global: one conversion at a time swaps it.
+    static HOOK: Mutex<()> = Mutex::new(());
+    let _one = HOOK.lock().unwrap_or_else(|e| e.into_inner());
+    let hook = panic::take_hook();
+    panic::set_hook(Box::new(|_| {}));
+    let result =
+        panic::catch_unwind(AssertUnwindSafe(|| bvh2_to_cwbvh(bvh2, max_prims_per_leaf, true, false)));
+    panic::set_hook(hook);
+    result.map_err(|payload| {
+        let what = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("a panic");
+        BaselineError::Library {
+            library: "obvhs",
+            message: format!("its CWBVH conversion failed on this scene ({what}); the span of its coordinates may be too large"),
+        }
+    })
+}
+
 fn ploc_bvh2(geometry: &GeometryView<'_>, params: BvhBuildParams) -> Result<Bvh2, BaselineError> {
     let n = geometry.len() as u32;
     let mut aabbs = Vec::with_capacity(n as usize);
