@@ -7,6 +7,7 @@
 
 use crate::options::{
     Outcome, TreeArgs, at_least_one, describe, json_string, load_scene, open_bsp, random_ray_count,
+    thread_count,
 };
 use clap::Args as ClapArgs;
 use glam::Vec3;
@@ -32,7 +33,7 @@ pub struct Args {
     #[arg(long, value_delimiter = ',', default_value = "obvhs")]
     baseline: Vec<String>,
     /// Thread counts to trace with.
-    #[arg(long, value_delimiter = ',', default_value = "1,2", value_parser = at_least_one)]
+    #[arg(long, value_delimiter = ',', default_value = "1,2", value_parser = thread_count)]
     threads: Vec<usize>,
     /// Repetitions; the median is reported.
     #[arg(long, default_value_t = 3, value_parser = at_least_one)]

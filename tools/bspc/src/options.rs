@@ -74,7 +74,7 @@ pub struct BuildArgs {
     #[command(flatten)]
     pub tree: TreeArgs,
     /// Worker threads (default: all cores).
-    #[arg(long, value_parser = at_least_one)]
+    #[arg(long, value_parser = thread_count)]
     pub threads: Option<usize>,
 }
 
@@ -254,6 +254,17 @@ pub fn at_least_one(s: &str) -> Result<usize, String> {
         Ok(0) => Err("must be at least 1".into()),
         Ok(n) => Ok(n),
         Err(e) => Err(e.to_string()),
+    }
+}
+
+/// The most worker threads a command takes: each is an operating-system thread.
+pub const MAX_THREADS: usize = 1024;
+
+/// A thread count on the command line: 1 to [`MAX_THREADS`].
+pub fn thread_count(s: &str) -> Result<usize, String> {
+    match at_least_one(s)? {
+        n if n > MAX_THREADS => Err(format!("must be at most {MAX_THREADS}")),
+        n => Ok(n),
     }
 }
 

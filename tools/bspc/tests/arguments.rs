@@ -11,7 +11,7 @@ fn counts_and_sizes_out_of_range_are_refused_before_any_work() {
     let png = dir.join("never.png");
     let png = png.to_str().unwrap();
     let golden = concat!(env!("CARGO_MANIFEST_DIR"), "/../../format/golden.bsp");
-    let cases: [&[&str]; 27] = [
+    let cases: [&[&str]; 29] = [
         &["render", "spd:balls:2", "-o", png, "--size", "0"],
         &["render", "spd:balls:2", "-o", png, "--size", "16385"],
         &["render", "spd:balls:2", "-o", png, "--depth", "0"],
@@ -20,6 +20,8 @@ fn counts_and_sizes_out_of_range_are_refused_before_any_work() {
         &["measure", "spd:balls:2", "--depth", "0"],
         &["measure", "spd:balls:2", "--reps", "0"],
         &["build", "spd:balls:2", "-o", png, "--threads", "0"],
+        &["stats", "spd:balls:2", "--threads", "100000"],
+        &["bench", "spd:balls:2", "--threads", "1,5000"],
         &["bench", "spd:balls:2", "--size", "16385"],
         &["bench", "spd:balls:2", "--rays", "100000001"],
         &["check", "spd:balls:2", "--size", "0"],
