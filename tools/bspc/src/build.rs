@@ -5,7 +5,7 @@ use crate::info::{describe_tree, print_sections};
 use crate::methods::{ChosenGrid, GridArgs, GridChoice};
 use crate::options::{
     BuildArgs, OneTermination, Outcome, check_output, describe, describe_grid, load_scene, open_bsp,
-    usage_error,
+    per_primitive, usage_error,
 };
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -120,9 +120,9 @@ pub fn run(a: Args) -> Outcome {
     println!("time: {}", times.join(", "));
     let bytes = built.file.bytes().len();
     println!(
-        "{}: {bytes} bytes, {:.1} bytes per primitive",
+        "{}: {bytes} bytes, {} bytes per primitive",
         a.output.display(),
-        bytes as f64 / scene.len().max(1) as f64
+        per_primitive(bytes, scene.len())
     );
     print_sections(&built.file);
     Ok(ExitCode::SUCCESS)

@@ -1,6 +1,8 @@
 //! `bspc info`: what a `.bsp` file holds and how it was made (`format/SPEC.md`).
 
-use crate::options::{Outcome, built_cost, describe_geometry, describe_grid, json_string, open_bsp};
+use crate::options::{
+    Outcome, built_cost, describe_geometry, describe_grid, json_string, open_bsp, per_primitive,
+};
 use clap::Args as ClapArgs;
 use ropebsp::build::stats::{CellStats, TreeStats};
 use ropebsp::file::{BspFile, SectionKind};
@@ -201,16 +203,16 @@ pub fn run(a: Args) -> Outcome {
 
 /// The section table: kind, name, elements, bytes and bytes per primitive.
 pub fn print_sections(f: &BspFile) {
-    let prims = f.geometry().len().max(1) as f64;
+    let prims = f.geometry().len();
     println!("  {:>4}  {:<22} {:>10} {:>12} {:>10}", "kind", "section", "elements", "bytes", "B/prim");
     for e in f.sections() {
         println!(
-            "  {:>4}  {:<22} {:>10} {:>12} {:>10.2}",
+            "  {:>4}  {:<22} {:>10} {:>12} {:>10}",
             e.kind,
             SectionKind(e.kind).name(),
             e.count,
             e.length,
-            e.length as f64 / prims
+            per_primitive(e.length as usize, prims)
         );
     }
 }

@@ -165,6 +165,9 @@ pub fn load_scene(spec: &str) -> Result<Scene, Box<dyn Error>> {
     for w in &scene.warnings {
         eprintln!("bspc: warning: {spec}: {w}");
     }
+    if scene.is_empty() {
+        eprintln!("bspc: warning: {spec}: the scene holds no primitives");
+    }
     Ok(scene)
 }
 
@@ -223,18 +226,21 @@ pub fn describe_geometry(name: &str, g: &GeometryView<'_>) -> String {
         }
     }
     let b = g.bounds_all();
-    format!(
-        "{}: {} primitives ({}), box ({:.4}, {:.4}, {:.4}) .. ({:.4}, {:.4}, {:.4})",
-        name,
-        g.len(),
-        if kinds.is_empty() { "none".into() } else { kinds.join(", ") },
-        b.min.x,
-        b.min.y,
-        b.min.z,
-        b.max.x,
-        b.max.y,
-        b.max.z
-    )
+    let bounds = if g.is_empty() {
+        "no box".to_string()
+    } else {
+        format!(
+            "box ({:.4}, {:.4}, {:.4}) .. ({:.4}, {:.4}, {:.4})",
+            b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z
+        )
+    };
+    let kinds = if kinds.is_empty() { "none".into() } else { kinds.join(", ") };
+    format!("{name}: {} primitives ({kinds}), {bounds}", g.len())
+}
+
+/// `bytes` per primitive of `prims`, to two places; "-" without primitives.
+pub fn per_primitive(bytes: usize, prims: usize) -> String {
+    if prims == 0 { "-".to_string() } else { format!("{:.2}", bytes as f64 / prims as f64) }
 }
 
 /// A grid resolution on the command line: `X,Y,Z` (or `XxYxZ`, `X*Y*Z`), each at

@@ -85,3 +85,23 @@ fn a_malformed_scene_is_named_with_its_line_and_nothing_is_written() {
         assert!(!out.exists(), "{name}: a file was written");
     }
 }
+
+/// A scene of comments only is built into a file of one empty leaf, with a
+/// warning, and its box and bytes per primitive are shown as absent, not as
+/// infinities or the file's whole size.
+#[test]
+fn an_empty_scene_is_built_with_a_warning() {
+    let dir = tempdir("empty");
+    let scene = dir.join("empty.nff");
+    std::fs::write(&scene, "# nothing here\n").unwrap();
+    let out = dir.join("empty.bsp");
+    let o = bspc(&["build", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--quiet"]);
+    let (stdout, stderr) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{stderr}");
+    assert!(stderr.contains("holds no primitives"), "{stderr}");
+    assert!(stdout.contains("0 primitives (none), no box") && !stdout.contains("inf"), "{stdout}");
+    assert!(stdout.contains("- bytes per primitive"), "{stdout}");
+    let o = bspc(&["check", out.to_str().unwrap(), "--size", "8", "--rays", "100", "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("all methods agree"));
+}
