@@ -175,8 +175,10 @@ pub fn paper_row<'a>(
     rows.iter().find(|r| r.scene == scene && r.objects == objects && r.method == method)
 }
 
-/// The TTR ratios the paper discusses (section 6), as `(numerator, denominator)`.
-pub const RATIOS: [(&str, &str); 4] = [("B", "A"), ("C", "B"), ("CC", "BC"), ("G", "B")];
+/// The TTR ratios the paper discusses (section 6), as `(numerator, denominator)`:
+/// the SAH over the median, cleaning up, rope trees (on the trees as built and as
+/// cleaned), and the grid.
+pub const RATIOS: [(&str, &str); 5] = [("B", "A"), ("BC", "B"), ("C", "B"), ("CC", "BC"), ("G", "B")];
 
 #[cfg(test)]
 mod tests {

@@ -333,6 +333,7 @@ fn obvhs_rejects_non_finite_bounds() {
 
 /// Spheres 1e28 apart: obvhs's CWBVH conversion panics on them, and the adapter
 /// returns an error instead. The BVH2 is built.
+#[cfg(feature = "obvhs")]
 #[test]
 fn obvhs_cwbvh_failure_on_a_vast_scene_is_an_error() {
     use ropebsp::baseline::BaselineError;

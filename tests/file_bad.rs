@@ -934,22 +934,31 @@ fn rope_trees_deeper_than_any_tree_are_answered_by_the_stack() {
     let chain: Vec<Node> =
         (0..=n).map(|i| if i + 1 < n { Node::interior(0, f32::MAX, n) } else { Node::leaf(0) }).collect();
     let mut b = replace_section(&bytes, SectionKind::ROPE_NODES, chain.as_bytes(), chain.len() as u64);
+    let mut redirected = 0;
     for (leaf, ropes) in bsp.ropes.iter().enumerate() {
         for (face, rope) in ropes.iter().enumerate() {
             if rope.0 & ROPE_INDIRECT != 0 {
                 set_u32(&mut b, SectionKind::ROPES, leaf, 24, 4 * face, ROPE_INDIRECT);
+                redirected += 1;
             }
         }
     }
+    assert!(redirected > 0, "the tree has no indirect rope to point at the chain");
     let f = open(&b).unwrap();
     let v = f.tree().unwrap();
     assert_eq!(v.rope_nodes.len(), chain.len());
     let c = &mut ropebsp::trace::NoCounters;
+    // A walk that reaches the chain hands its ray to the stack traversal, which
+    // knows no leaf.
+    let mut by_the_stack = 0;
     for ray in random_rays(&scene.bounds(), 300, 7) {
         let want = ropebsp::trace::brute::closest(&v.geometry, &ray, c);
-        assert_eq!(ropebsp::trace::rope::closest(&v, &ray, None, c).unwrap().hit, want, "{ray:?}");
+        let traced = ropebsp::trace::rope::closest(&v, &ray, None, c).unwrap();
+        assert_eq!(traced.hit, want, "{ray:?}");
+        by_the_stack += traced.leaf.is_none() as usize;
         assert_eq!(ropebsp::trace::rope::occluded(&v, &ray, None, c).unwrap(), want.is_some(), "{ray:?}");
     }
+    assert!(by_the_stack > 0, "no ray reached the chain");
 }
 
 /// The bytes of section `kind`.

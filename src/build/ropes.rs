@@ -273,8 +273,9 @@ impl Layout<'_> {
     }
 }
 
-/// The number of leaves of the subtree of `node` whose cells touch the face `rect`:
-/// the leaves of the face's rope tree. Each node passed takes one from `budget`;
+/// The number of leaves of the subtree of `node` whose cells share some area with
+/// the face `rect` (not those meeting it along an edge or at a corner only): the
+/// leaves of the face's rope tree. Each node passed takes one from `budget`;
 /// `None` once it is spent (a file's ropes can make this count quadratic).
 pub fn neighbour_leaves(nodes: &[Node], node: u32, rect: &Aabb, budget: &mut usize) -> Option<usize> {
     let node = neighbour(nodes, node, rect);

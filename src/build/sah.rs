@@ -1,7 +1,9 @@
 //! The surface-area-heuristic BSP tree (method B): the split that minimises the
 //! cost of formula 3 over candidate planes on all three axes, found in O(N log N)
 //! by sorting the split events once and keeping them sorted as cells divide
-//! (Wald and Havran 2006).
+//! (Wald and Havran 2006). Every primitive-box boundary is a candidate, where
+//! section 2 samples a few planes between the spatial and the object median: the
+//! split found is at least as cheap.
 
 use super::tree::{Layout, Tree};
 use super::{Boxes, Bsp, CostModel, Termination};

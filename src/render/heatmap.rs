@@ -163,11 +163,13 @@ mod tests {
     }
 
     #[test]
-    fn constant_and_empty_values_do_not_divide_by_zero() {
+    fn constant_values_take_the_lowest_colour_and_no_values_make_one_pixel() {
         let h = heatmap(&[5.0; 16], 4);
-        assert_eq!((h.low, h.high), (5.0, 5.0));
+        assert_eq!((h.low, h.high, h.max), (5.0, 5.0, 5.0));
+        assert!(h.rgb[..16 * 3].chunks(3).all(|px| px == color(0.0)));
         let e = heatmap(&[], 0);
-        assert_eq!(e.width, 1);
+        assert_eq!((e.width, e.low, e.high), (1, 0.0, 0.0));
+        assert_eq!(e.rgb.len(), (e.width * e.height * 3) as usize);
     }
 
     #[test]

@@ -1,7 +1,8 @@
 /// What a traversal counts. The zero-sized [`NoCounters`] compiles every call away,
 /// so the timed path pays nothing; [`Stats`] counts for the <Λ,Δ> measure.
 pub trait Counters {
-    /// One traversal step: an interior node, rope-tree node or grid cell passed.
+    /// One traversal step: an interior node, rope-tree node or grid cell passed, or
+    /// a rope followed.
     fn traversal_step(&mut self);
     /// A leaf or grid cell whose primitives are tested (an empty one too).
     fn leaf_visited(&mut self);

@@ -25,7 +25,7 @@ fn rows(mailbox: &str) -> Vec<(String, String, f64, String)> {
 #[test]
 fn the_stamp_mailbox_tests_no_more_than_the_hashed_one() {
     let (hashed, stamps) = (rows("hashed"), rows("stamps"));
-    assert_eq!(hashed.len(), 3);
+    assert_eq!((hashed.len(), stamps.len()), (3, 3));
     let mut fewer = 0;
     for (h, s) in hashed.iter().zip(&stamps) {
         assert_eq!((&h.0, &h.1, &h.3), (&s.0, &s.1, &s.3), "the same method, cells and steps");
