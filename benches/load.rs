@@ -13,19 +13,17 @@ use ropebsp::layout::BuildRecord;
 use ropebsp::scene::{Scene, load};
 use ropebsp::trace::{NoCounters, rope};
 use ropebsp::view::RopeMode;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Duration;
+
+mod common;
 
 fn scenes() -> Vec<Scene> {
     let mut out: Vec<Scene> = [9, 10]
         .iter()
         .map(|n| load(&format!("spd:tetra:{n}")).expect("the generator takes sizes 9 and 10"))
         .collect();
-    let bunny = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models/stanford-bunny.obj");
-    match bunny.to_str().map(load) {
-        Some(Ok(s)) => out.push(s),
-        _ => eprintln!("load: {} not found, measuring the generated scene only", bunny.display()),
-    }
+    out.extend(common::shared_scenes("load", "models", &["stanford-bunny"], "obj").into_iter().flatten());
     out
 }
 

@@ -9,23 +9,16 @@ use ropebsp::build::{ropes::add_ropes, sah};
 use ropebsp::check::camera_of;
 use ropebsp::geom::Ray;
 use ropebsp::rays::eye_rays;
-use ropebsp::scene::{Scene, load};
+use ropebsp::scene::Scene;
 use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
 use ropebsp::view::RopeMode;
-use std::path::Path;
 use std::time::Duration;
 
+mod common;
+
 fn scenes() -> Vec<Scene> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/spd");
-    if dir.is_dir() {
-        ["balls", "gears", "rings", "tree"]
-            .iter()
-            .filter_map(|n| load(dir.join(format!("{n}.nff")).to_str()?).ok())
-            .collect()
-    } else {
-        eprintln!("structures: ../shared/spd not found, using the built-in generators");
-        ["spd:balls:4", "spd:tetra:6"].iter().filter_map(|s| load(s).ok()).collect()
-    }
+    common::shared_scenes("structures", "spd", &["balls", "gears", "rings", "tree"], "nff")
+        .unwrap_or_else(common::generated)
 }
 
 fn hits(tracer: &dyn Tracer, rays: &[Ray]) -> usize {

@@ -12,33 +12,19 @@ use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
 use ropebsp::build::{ropes::add_ropes, sah};
 use ropebsp::check::RaySet;
 use ropebsp::geom::Ray;
-use ropebsp::scene::{Scene, load};
+use ropebsp::scene::Scene;
 use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
 use ropebsp::view::RopeMode;
-use std::path::Path;
 use std::time::Duration;
 
+mod common;
+
+const SPD: [&str; 6] = ["balls", "gears", "mount", "rings", "tetra", "tree"];
 const MODELS: [&str; 5] = ["cornellbox-original", "suzanne", "teapot", "stanford-bunny", "sponza"];
 
 fn scenes() -> Vec<Scene> {
-    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    let spd = shared.join("spd");
-    let mut scenes: Vec<Scene> = if spd.is_dir() {
-        ["balls", "gears", "mount", "rings", "tetra", "tree"]
-            .iter()
-            .filter_map(|n| load(spd.join(format!("{n}.nff")).to_str()?).ok())
-            .collect()
-    } else {
-        eprintln!("traverse: ../shared/spd not found, using the built-in generators");
-        ["spd:balls:4", "spd:tetra:6"].iter().filter_map(|s| load(s).ok()).collect()
-    };
-    for name in MODELS {
-        let path = shared.join("models").join(format!("{name}.obj"));
-        match path.to_str().map(load) {
-            Some(Ok(scene)) => scenes.push(scene),
-            _ => eprintln!("traverse: {} not found or not readable, skipped", path.display()),
-        }
-    }
+    let mut scenes = common::shared_scenes("traverse", "spd", &SPD, "nff").unwrap_or_else(common::generated);
+    scenes.extend(common::shared_scenes("traverse", "models", &MODELS, "obj").into_iter().flatten());
     scenes
 }
 
