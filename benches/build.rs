@@ -12,7 +12,7 @@ fn build(c: &mut Criterion) {
     group.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     for size in 6..=10 {
         let scene = spd::generate("tetra", size).expect("the tetra generator takes sizes 6 to 10");
-        let g = scene.view();
+        let g = scene.geometry.view();
         group.throughput(Throughput::Elements(g.len() as u64));
         group.bench_with_input(BenchmarkId::from_parameter(g.len()), &g, |b, g| {
             b.iter(|| sah::build(g, &sah::SahOptions::default()))

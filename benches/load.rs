@@ -5,10 +5,10 @@
 //! when present.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
-use ropebsp::build::{ropes::add_ropes, sah};
+use ropebsp::build::{ropes::set_ropes, sah};
 use ropebsp::file::{self, Contents};
 use ropebsp::geom::Ray;
+use ropebsp::lab::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
 use ropebsp::layout::BuildRecord;
 use ropebsp::scene::{Scene, load};
 use ropebsp::trace::{NoCounters, rope};
@@ -28,8 +28,8 @@ fn scenes() -> Vec<Scene> {
 }
 
 fn build(scene: &Scene) -> ropebsp::build::Bsp {
-    let mut bsp = sah::build(&scene.view(), &sah::SahOptions::default());
-    add_ropes(&mut bsp, RopeMode::Trees);
+    let mut bsp = sah::build(&scene.geometry.view(), &sah::SahOptions::default());
+    set_ropes(&mut bsp, RopeMode::Trees);
     bsp
 }
 
@@ -39,12 +39,12 @@ fn loading(c: &mut Criterion) {
     for scene in scenes() {
         let path: PathBuf = dir.join(format!("{}.bsp", scene.name));
         let record = BuildRecord::sah(&sah::SahOptions::default(), scene.len(), "bench");
-        file::write(&path, &Contents::of_tree(&scene, &build(&scene), &record))
+        file::write(&path, &Contents::of_tree(scene.view(), &build(&scene), &record))
             .expect("writable temporary folder");
         let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
         let b = scene.bounds();
         let ray = Ray::new(b.center() - b.extent(), b.extent());
-        let g = scene.view();
+        let g = scene.geometry.view();
 
         let mut group = c.benchmark_group(format!("load/{}", scene.name));
         group

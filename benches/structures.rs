@@ -5,13 +5,13 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ropebsp::build::grid::{self, DENSITIES, Resolution};
-use ropebsp::build::{ropes::add_ropes, sah};
-use ropebsp::check::camera_of;
+use ropebsp::build::{ropes::set_ropes, sah};
 use ropebsp::geom::Ray;
 use ropebsp::rays::eye_rays;
 use ropebsp::scene::Scene;
-use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
+use ropebsp::trace::MailboxKind;
 use ropebsp::view::RopeMode;
+use ropebsp::{Accel, Tracer};
 use std::time::Duration;
 
 mod common;
@@ -22,16 +22,16 @@ fn scenes() -> Vec<Scene> {
 }
 
 fn hits(tracer: &dyn Tracer, rays: &[Ray]) -> usize {
-    rays.iter().filter(|r| tracer.closest(r, None).is_ok_and(|t| t.hit.is_some())).count()
+    rays.iter().filter(|r| tracer.closest(r, None, None).is_ok_and(|t| t.hit.is_some())).count()
 }
 
 fn structures(c: &mut Criterion) {
     for scene in scenes() {
-        let g = scene.view();
-        let eye = eye_rays(&camera_of(&scene), 128);
+        let g = scene.geometry.view();
+        let eye = eye_rays(&scene.view().camera_or_default(), 128);
         let base = sah::build(&g, &sah::SahOptions::paper());
         let mut trees = base.clone();
-        add_ropes(&mut trees, RopeMode::Trees);
+        set_ropes(&mut trees, RopeMode::Trees);
         let grid = grid::build(&g, Resolution::Density(8.0)).expect("grid");
 
         let mut group = c.benchmark_group(format!("mailbox/{}", scene.name));
@@ -40,19 +40,16 @@ fn structures(c: &mut Criterion) {
             .warm_up_time(Duration::from_millis(300))
             .measurement_time(Duration::from_secs(2));
         group.throughput(Throughput::Elements(eye.len() as u64));
-        let tracers: Vec<(&str, Box<dyn Tracer + '_>)> = vec![
-            ("stack", Box::new(StackTracer(base.view(g)))),
-            ("stack+hashed", Box::new(Mailboxed::new(StackTracer(base.view(g)), MailboxKind::Hashed))),
-            ("stack+stamps", Box::new(Mailboxed::new(StackTracer(base.view(g)), MailboxKind::Stamps))),
-            ("rope-trees", Box::new(RopeTracer(trees.view(g)))),
-            ("rope-trees+hashed", Box::new(Mailboxed::new(RopeTracer(trees.view(g)), MailboxKind::Hashed))),
-            ("rope-trees+stamps", Box::new(Mailboxed::new(RopeTracer(trees.view(g)), MailboxKind::Stamps))),
-            ("grid", Box::new(GridTracer(grid.view(g)))),
-            ("grid+hashed", Box::new(Mailboxed::new(GridTracer(grid.view(g)), MailboxKind::Hashed))),
-            ("grid+stamps", Box::new(Mailboxed::new(GridTracer(grid.view(g)), MailboxKind::Stamps))),
-        ];
-        for (name, t) in &tracers {
-            group.bench_function(*name, |b| b.iter(|| hits(t.as_ref(), &eye)));
+        let mut tracers = Vec::new();
+        for accel in [Accel::tree(base.view(g)), Accel::tree(trees.view(g)), Accel::grid(grid.view(g))] {
+            tracers.extend([
+                accel,
+                accel.with_mailbox(MailboxKind::Hashed),
+                accel.with_mailbox(MailboxKind::Stamps),
+            ]);
+        }
+        for t in &tracers {
+            group.bench_function(t.name(), |b| b.iter(|| hits(t, &eye)));
         }
         group.finish();
 
@@ -64,7 +61,7 @@ fn structures(c: &mut Criterion) {
         group.throughput(Throughput::Elements(eye.len() as u64));
         for k in DENSITIES {
             let grid = grid::build(&g, Resolution::Density(k)).expect("grid");
-            let t = Mailboxed::new(GridTracer(grid.view(g)), MailboxKind::Hashed);
+            let t = Accel::grid(grid.view(g)).with_mailbox(MailboxKind::Hashed);
             let r = grid.header.resolution;
             group.bench_function(format!("K{k}-{}x{}x{}", r[0], r[1], r[2]), |b| b.iter(|| hits(&t, &eye)));
         }

@@ -7,14 +7,13 @@
 //! `../shared/models`, skipping those absent.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use ropebsp::baseline::Baseline;
-use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
-use ropebsp::build::{ropes::add_ropes, sah};
-use ropebsp::check::RaySet;
+use ropebsp::build::{ropes::set_ropes, sah};
 use ropebsp::geom::Ray;
+use ropebsp::lab::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
+use ropebsp::lab::check::RaySet;
 use ropebsp::scene::Scene;
-use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
 use ropebsp::view::RopeMode;
+use ropebsp::{Accel, Tracer};
 use std::time::Duration;
 
 mod common;
@@ -28,44 +27,26 @@ fn scenes() -> Vec<Scene> {
     scenes
 }
 
-/// A query of a structure (is there a hit? is the ray blocked?), with the start
-/// leaf that only our rope traversals use, and the leaf where the ray entered the
-/// scene, which only they give.
-type Query<'a> = Box<dyn Fn(&Ray, Option<u32>) -> (bool, Option<u32>) + 'a>;
-
-/// The closest-hit and the any-hit query of one of ours.
-fn ours<'a>(t: &'a dyn Tracer) -> (Query<'a>, Query<'a>) {
-    (
-        Box::new(move |r, l| t.closest(r, l).map_or((false, None), |x| (x.hit.is_some(), x.entry))),
-        Box::new(move |r, l| (t.occluded(r, l).unwrap_or(false), None)),
-    )
-}
-
-/// The closest-hit and the any-hit query of a baseline.
-fn theirs<'a>(b: &'a dyn Baseline) -> (Query<'a>, Query<'a>) {
-    (Box::new(move |r, _| (b.closest(r).is_some(), None)), Box::new(move |r, _| (b.occluded(r), None)))
-}
-
 fn traverse(c: &mut Criterion) {
     for scene in scenes() {
-        let g = scene.view();
+        let g = scene.geometry.view();
         let base = sah::build(&g, &sah::SahOptions::default());
         let mut ropes = base.clone();
-        add_ropes(&mut ropes, RopeMode::Ropes);
+        set_ropes(&mut ropes, RopeMode::Ropes);
         let mut trees = base.clone();
-        add_ropes(&mut trees, RopeMode::Trees);
+        set_ropes(&mut trees, RopeMode::Trees);
         let (stack, rope, tree) =
-            (StackTracer(base.view(g)), RopeTracer(ropes.view(g)), RopeTracer(trees.view(g)));
+            (Accel::tree(base.view(g)), Accel::tree(ropes.view(g)), Accel::tree(trees.view(g)));
         // A 128 × 128 image and 20,000 random rays keep a run short.
-        let rays = RaySet::new(&scene, &tree, 128, 20_000);
+        let rays = RaySet::new(&scene.view(), &tree, 128, 20_000);
         let bvh2 = ObvhsBvh2::build(&g, ObvhsPreset::Medium).expect("finite scene");
         let cwbvh = ObvhsCwBvh::build(&g, ObvhsPreset::Medium).expect("finite scene");
-        let structures = [
-            ("stack", ours(&stack), None),
-            ("ropes", ours(&rope), rope.leaf_at(rays.viewpoint)),
-            ("rope-trees", ours(&tree), tree.leaf_at(rays.viewpoint)),
-            ("obvhs-bvh2", theirs(&bvh2), None),
-            ("obvhs-cwbvh", theirs(&cwbvh), None),
+        let structures: [(&str, &dyn Tracer); 5] = [
+            ("stack", &stack),
+            ("ropes", &rope),
+            ("rope-trees", &tree),
+            ("obvhs-bvh2", &bvh2),
+            ("obvhs-cwbvh", &cwbvh),
         ];
         let eye: Vec<(Ray, Option<u32>)> = rays.eye.iter().map(|&r| (r, None)).collect();
         let random: Vec<(Ray, Option<u32>)> = rays.random.iter().map(|&r| (r, None)).collect();
@@ -81,21 +62,23 @@ fn traverse(c: &mut Criterion) {
                 .warm_up_time(Duration::from_millis(300))
                 .measurement_time(Duration::from_secs(1));
             group.throughput(Throughput::Elements(set.len() as u64));
-            for (name, (closest, occluded), viewpoint_leaf) in &structures {
-                let query = if any_hit { occluded } else { closest };
-                group.bench_function(*name, |b| {
+            for (name, t) in structures {
+                let viewpoint_leaf = t.leaf_at(rays.viewpoint);
+                group.bench_function(name, |b| {
                     b.iter(|| {
                         // Eye rays start in the viewpoint's leaf, or where the ray
                         // before entered the scene; the others where given.
-                        let mut from = *viewpoint_leaf;
+                        let mut from = viewpoint_leaf;
                         set.iter()
                             .filter(|(r, l)| {
-                                if kind != "eye" {
-                                    return query(r, *l).0;
+                                if any_hit {
+                                    return t.occluded(r, *l, None).unwrap_or(false);
                                 }
-                                let (hit, entry) = query(r, from);
-                                from = viewpoint_leaf.or(entry);
-                                hit
+                                let traced = t.closest(r, if kind == "eye" { from } else { *l }, None).ok();
+                                if kind == "eye" {
+                                    from = viewpoint_leaf.or(traced.and_then(|x| x.entry));
+                                }
+                                traced.is_some_and(|x| x.hit.is_some())
                             })
                             .count()
                     })

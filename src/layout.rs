@@ -38,6 +38,10 @@ packed! {
     }
 }
 
+/// The deepest tree any builder makes and any reader accepts: a format limit, the
+/// size of the traversal stacks.
+pub const MAX_DEPTH: usize = 60;
+
 /// The largest index a [`Node`] can hold (30 bits).
 pub const MAX_NODE_INDEX: u32 = (1 << 30) - 1;
 

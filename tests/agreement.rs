@@ -5,22 +5,23 @@
 
 mod common;
 
-use ropebsp::build::{Termination, ropes::add_ropes, sah};
+use ropebsp::Accel;
+use ropebsp::build::{Termination, ropes::set_ropes, sah};
 use ropebsp::scene::{Scene, load};
-use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
+use ropebsp::trace::Tracer;
 use ropebsp::view::RopeMode;
 
 fn agree(scene: &Scene, size: u32, random: usize) {
     let work = common::workload(scene, size, random, 17);
-    let g = scene.view();
+    let g = scene.geometry.view();
     for termination in [Termination::Paper, Termination::Auto] {
         let base = sah::build(&g, &sah::SahOptions { termination, ..Default::default() });
         let mut ropes = base.clone();
-        add_ropes(&mut ropes, RopeMode::Ropes);
+        set_ropes(&mut ropes, RopeMode::Ropes);
         let mut trees = base.clone();
-        add_ropes(&mut trees, RopeMode::Trees);
+        set_ropes(&mut trees, RopeMode::Trees);
         let tracers: [&dyn Tracer; 3] =
-            [&StackTracer(base.view(g)), &RopeTracer(ropes.view(g)), &RopeTracer(trees.view(g))];
+            [&Accel::stack(base.view(g)), &Accel::tree(ropes.view(g)), &Accel::tree(trees.view(g))];
         for tracer in tracers {
             common::agrees::assert_agrees(scene, &work, &format!("{termination:?}"), tracer);
         }

@@ -5,7 +5,7 @@
 mod common;
 
 use glam::Vec3;
-use ropebsp::baseline::Baseline;
+use ropebsp::Tracer;
 use ropebsp::geom::{Aabb, Geometry, GeometryView, Hit, Ray};
 use ropebsp::layout::{Cone, Sphere};
 use ropebsp::scene::SceneBuilder;
@@ -199,24 +199,24 @@ fn key(h: Option<Hit>) -> Option<(u32, u32)> {
 }
 
 /// Asserts that `b` answers every ray as the oracle does.
-fn assert_agrees(b: &dyn Baseline, rays: &[Ray], oracle: &Oracle) {
+fn assert_agrees((b, bytes): &(Box<dyn Tracer + '_>, usize), rays: &[Ray], oracle: &Oracle) {
     let mut wrong = Vec::new();
     for (i, ray) in rays.iter().enumerate() {
-        let (got, want) = (b.closest(ray), oracle.closest[i]);
+        let (got, want) = (b.closest(ray, None, None).unwrap().hit, oracle.closest[i]);
         if key(got) != key(want) {
             wrong.push(format!("ray {i} {ray:?}: closest {got:?}, oracle {want:?}"));
         }
-        let (got, want) = (b.occluded(ray), oracle.occluded[i]);
+        let (got, want) = (b.occluded(ray, None, None).unwrap(), oracle.occluded[i]);
         if got != want {
             wrong.push(format!("ray {i} {ray:?}: occluded {got}, oracle {want}"));
         }
         // Counted, the same answers, and a hit was tested at least once.
         let (mut closest, mut occluded) = (Stats::default(), Stats::default());
-        let (got, want) = (b.closest_stats(ray, &mut closest), oracle.closest[i]);
+        let (got, want) = (b.closest(ray, None, Some(&mut closest)).unwrap().hit, oracle.closest[i]);
         if key(got) != key(want) || (want.is_some() && closest.intersection_tests == 0) {
             wrong.push(format!("ray {i} {ray:?}: counted closest {got:?} in {closest:?}, oracle {want:?}"));
         }
-        let (got, want) = (b.occluded_stats(ray, &mut occluded), oracle.occluded[i]);
+        let (got, want) = (b.occluded(ray, None, Some(&mut occluded)).unwrap(), oracle.occluded[i]);
         if got != want || (want && occluded.intersection_tests == 0) {
             wrong.push(format!("ray {i} {ray:?}: counted occluded {got} in {occluded:?}, oracle {want}"));
         }
@@ -226,7 +226,7 @@ fn assert_agrees(b: &dyn Baseline, rays: &[Ray], oracle: &Oracle) {
         "{}: {} rays ({hits} hit), {} structure bytes, {} disagreements",
         b.name(),
         rays.len(),
-        b.bytes(),
+        bytes,
         wrong.len()
     );
     assert!(
@@ -238,19 +238,23 @@ fn assert_agrees(b: &dyn Baseline, rays: &[Ray], oracle: &Oracle) {
     );
 }
 
-/// The baselines under test for `geometry`.
-fn baselines<'g>(geometry: &GeometryView<'g>) -> Vec<Box<dyn Baseline + 'g>> {
-    let mut all: Vec<Box<dyn Baseline + 'g>> = Vec::new();
+/// The baselines under test for `geometry`, each with its bytes.
+fn baselines<'g>(geometry: &GeometryView<'g>) -> Vec<(Box<dyn Tracer + 'g>, usize)> {
+    let mut all: Vec<(Box<dyn Tracer + 'g>, usize)> = Vec::new();
     #[cfg(feature = "obvhs")]
-    for preset in ropebsp::baseline::obvhs::ObvhsPreset::ALL {
-        use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh};
-        all.push(Box::new(ObvhsBvh2::build(geometry, preset).unwrap()));
-        all.push(Box::new(ObvhsCwBvh::build(geometry, preset).unwrap()));
+    for preset in ropebsp::lab::baseline::obvhs::ObvhsPreset::ALL {
+        use ropebsp::lab::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh};
+        let b = ObvhsBvh2::build(geometry, preset).unwrap();
+        all.push((Box::new(b.clone()), b.bytes()));
+        let b = ObvhsCwBvh::build(geometry, preset).unwrap();
+        all.push((Box::new(b.clone()), b.bytes()));
     }
     #[cfg(feature = "embree")]
-    for quality in ropebsp::baseline::embree::EmbreeQuality::ALL {
-        use ropebsp::baseline::embree::Embree;
-        all.push(Box::new(Embree::build(geometry, quality).unwrap()));
+    for quality in ropebsp::lab::baseline::embree::EmbreeQuality::ALL {
+        use ropebsp::lab::baseline::embree::Embree;
+        let b = Embree::build(geometry, quality).unwrap();
+        let bytes = b.bytes();
+        all.push((Box::new(b), bytes));
     }
     all
 }
@@ -263,8 +267,8 @@ fn check_scene(geometry: &GeometryView<'_>, seed: u64) {
     assert!(hits > 2_000 && hits < 18_000, "{hits} hits: rays too easy");
     assert!(blocked > 2_000, "{blocked} occluded");
     for b in baselines(geometry) {
-        assert_agrees(b.as_ref(), &rays, &oracle);
-        assert!(b.bytes() > 0, "{}", b.name());
+        assert_agrees(&b, &rays, &oracle);
+        assert!(b.1 > 0, "{}", b.0.name());
     }
 }
 
@@ -286,27 +290,36 @@ fn mixed_kinds_agree_with_brute_force() {
 fn empty_and_single_primitive_scenes() {
     let empty = Geometry::default();
     let ray = Ray::new(Vec3::ZERO, Vec3::X);
-    for b in baselines(&empty.view()) {
-        assert_eq!(b.closest(&ray), None, "{}", b.name());
-        assert!(!b.occluded(&ray), "{}", b.name());
+    for (b, _) in baselines(&empty.view()) {
+        assert_eq!(b.closest(&ray, None, None).unwrap().hit, None, "{}", b.name());
+        assert!(!b.occluded(&ray, None, None).unwrap(), "{}", b.name());
     }
     let mut sb = SceneBuilder::default();
     sb.sphere(Sphere { center: [3.0, 0.0, 0.0], radius: 1.0 }, 0);
     let one = sb.finish("one").geometry;
-    for b in baselines(&one.view()) {
-        assert_eq!(b.closest(&ray), Some(Hit { t: 2.0, prim: 0 }), "{}", b.name());
-        assert!(b.occluded(&ray), "{}", b.name());
-        assert!(!b.occluded(&Ray::segment(Vec3::ZERO, Vec3::X, 0.0, 1.5)), "{}", b.name());
+    for (b, _) in baselines(&one.view()) {
+        assert_eq!(b.closest(&ray, None, None).unwrap().hit, Some(Hit { t: 2.0, prim: 0 }), "{}", b.name());
+        assert!(b.occluded(&ray, None, None).unwrap(), "{}", b.name());
+        assert!(
+            !b.occluded(&Ray::segment(Vec3::ZERO, Vec3::X, 0.0, 1.5), None, None).unwrap(),
+            "{}",
+            b.name()
+        );
         // One test per query of the ray that meets the sphere, and at most one (Embree
         // tests a lone primitive without a box) for a ray that misses its box.
         let mut stats = Stats::default();
-        assert_eq!(b.closest_stats(&ray, &mut stats), Some(Hit { t: 2.0, prim: 0 }), "{}", b.name());
-        assert!(b.occluded_stats(&ray, &mut stats), "{}", b.name());
+        assert_eq!(
+            b.closest(&ray, None, Some(&mut stats)).unwrap().hit,
+            Some(Hit { t: 2.0, prim: 0 }),
+            "{}",
+            b.name()
+        );
+        assert!(b.occluded(&ray, None, Some(&mut stats)).unwrap(), "{}", b.name());
         assert_eq!(stats.intersection_tests, 2, "{}", b.name());
         assert_eq!(stats.traversal_steps > 0, b.counts_steps(), "{}: {stats:?}", b.name());
         let away = Ray::new(Vec3::ZERO, -Vec3::X);
-        assert_eq!(b.closest_stats(&away, &mut stats), None, "{}", b.name());
-        assert!(!b.occluded_stats(&away, &mut stats), "{}", b.name());
+        assert_eq!(b.closest(&away, None, Some(&mut stats)).unwrap().hit, None, "{}", b.name());
+        assert!(!b.occluded(&away, None, Some(&mut stats)).unwrap(), "{}", b.name());
         assert!(stats.intersection_tests <= 4, "{}: {stats:?}", b.name());
     }
 }
@@ -314,8 +327,8 @@ fn empty_and_single_primitive_scenes() {
 #[cfg(feature = "obvhs")]
 #[test]
 fn obvhs_rejects_non_finite_bounds() {
-    use ropebsp::baseline::BaselineError;
-    use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
+    use ropebsp::lab::baseline::BaselineError;
+    use ropebsp::lab::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
     let mut nan = SceneBuilder::default();
     nan.triangle([[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], 0);
     nan.sphere(Sphere { center: [f32::NAN, 0.0, 0.0], radius: 1.0 }, 0);
@@ -336,8 +349,8 @@ fn obvhs_rejects_non_finite_bounds() {
 #[cfg(feature = "obvhs")]
 #[test]
 fn obvhs_cwbvh_failure_on_a_vast_scene_is_an_error() {
-    use ropebsp::baseline::BaselineError;
-    use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
+    use ropebsp::lab::baseline::BaselineError;
+    use ropebsp::lab::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
     let mut b = SceneBuilder::default();
     for (c, r) in [([0.0, 0.0, 0.0], 1.0), ([0.0, 1e28, 0.0], 1.0), ([1.0, 1.0, 1.0], 0.5)] {
         b.sphere(Sphere { center: c, radius: r }, 0);
@@ -360,16 +373,15 @@ fn obvhs_cwbvh_failure_on_a_vast_scene_is_an_error() {
 /// `t`. obvhs's CWBVH misses some of these when handed their long direction.
 #[test]
 fn shadow_segments_with_long_directions() {
-    use ropebsp::check::{camera_of, lights_of};
     let scene = ropebsp::scene::load("spd:tetra:6").unwrap();
-    let g = scene.view();
-    let eye = ropebsp::rays::eye_rays(&camera_of(&scene), 256);
+    let g = scene.geometry.view();
+    let eye = ropebsp::rays::eye_rays(&scene.view().camera_or_default(), 256);
     let eps = 1e-4 * scene.bounds().extent().length();
     let mut rays = Vec::new();
     for r in &eye {
         let Some(h) = brute::closest(&g, r, &mut NoCounters) else { continue };
         let p = r.at(h.t);
-        for l in lights_of(&scene) {
+        for l in scene.view().light_positions() {
             let d = l - p;
             rays.push(Ray::segment(p, d, eps / d.length().max(eps), 1.0));
         }
@@ -377,7 +389,7 @@ fn shadow_segments_with_long_directions() {
     let oracle = Oracle::new(&g, &rays);
     assert!(oracle.occluded.iter().filter(|&&o| o).count() > 1000);
     for b in baselines(&g) {
-        assert_agrees(b.as_ref(), &rays, &oracle);
+        assert_agrees(&b, &rays, &oracle);
     }
 }
 
@@ -410,7 +422,7 @@ fn rays_that_start_next_to_small_triangles() {
         let near = oracle.closest.iter().filter(|h| h.is_some_and(|h| h.t < 1e-4 * scale)).count();
         assert!(near > 1_000, "scale {scale}: {near} hits near the origin");
         for b in baselines(&g) {
-            assert_agrees(b.as_ref(), &rays, &oracle);
+            assert_agrees(&b, &rays, &oracle);
         }
     }
 }
@@ -436,12 +448,12 @@ fn shared_scenes_agree_with_brute_force() {
         );
     }
     for scene in &scenes {
-        let g = scene.view();
+        let g = scene.geometry.view();
         let rays = workload_rays(scene, 24, 1_000);
         let oracle = Oracle::new(&g, &rays);
         eprintln!("{}:", scene.name);
         for b in baselines(&g) {
-            assert_agrees(b.as_ref(), &rays, &oracle);
+            assert_agrees(&b, &rays, &oracle);
         }
     }
 }

@@ -7,10 +7,10 @@ mod common;
 
 use glam::Vec3;
 use ropebsp::build::sah;
-use ropebsp::check::{RayKind, check};
 use ropebsp::geom::{Hit, Ray};
+use ropebsp::lab::check::{RayKind, check};
 use ropebsp::scene::load;
-use ropebsp::trace::{Counters, StackTracer, TraceError, Traced, Traverse};
+use ropebsp::{Accel, Stats, TraceError, Traced, Tracer};
 
 /// What a faulty traversal gets wrong.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,7 +30,7 @@ enum Fault {
 }
 
 struct Faulty<'a> {
-    inner: StackTracer<'a>,
+    inner: Accel<'a>,
     fault: Fault,
 }
 
@@ -44,19 +44,19 @@ impl Faulty<'_> {
     }
 }
 
-impl Traverse for Faulty<'_> {
+impl Tracer for Faulty<'_> {
     fn name(&self) -> &str {
         "faulty"
     }
 
-    fn closest_with<C: Counters>(
+    fn closest(
         &self,
         ray: &Ray,
         start: Option<u32>,
-        c: &mut C,
+        stats: Option<&mut Stats>,
     ) -> Result<Traced, TraceError> {
         self.refuses(ray)?;
-        let mut traced = self.inner.closest_with(ray, start, c)?;
+        let mut traced = self.inner.closest(ray, start, stats)?;
         traced.hit = traced.hit.and_then(|h| match self.fault {
             Fault::LosesOddHits if h.prim % 2 == 1 => None,
             Fault::WrongPrimitive => Some(Hit { prim: h.prim + 1, ..h }),
@@ -66,14 +66,9 @@ impl Traverse for Faulty<'_> {
         Ok(traced)
     }
 
-    fn occluded_with<C: Counters>(
-        &self,
-        ray: &Ray,
-        start: Option<u32>,
-        c: &mut C,
-    ) -> Result<bool, TraceError> {
+    fn occluded(&self, ray: &Ray, start: Option<u32>, stats: Option<&mut Stats>) -> Result<bool, TraceError> {
         self.refuses(ray)?;
-        Ok(self.fault != Fault::NeverBlocked && self.inner.occluded_with(ray, start, c)?)
+        Ok(self.fault != Fault::NeverBlocked && self.inner.occluded(ray, start, stats)?)
     }
 
     fn leaf_at(&self, p: Vec3) -> Option<u32> {
@@ -85,7 +80,7 @@ impl Traverse for Faulty<'_> {
 fn every_kind_of_wrong_answer_is_found() {
     let scene = load("spd:balls:2").unwrap();
     let work = common::workload(&scene, 32, 2_000, 7);
-    let bsp = sah::build(&scene.view(), &sah::SahOptions::default());
+    let bsp = sah::build(&scene.geometry.view(), &sah::SahOptions::default());
     let closest = [RayKind::Eye, RayKind::Random, RayKind::Reflection];
     let cases: [(Fault, &[RayKind]); 6] = [
         (Fault::None, &[]),
@@ -96,7 +91,7 @@ fn every_kind_of_wrong_answer_is_found() {
         (Fault::Fails, &[RayKind::Eye, RayKind::Random, RayKind::Shadow, RayKind::Reflection]),
     ];
     for (fault, wrong) in cases {
-        let tracer = Faulty { inner: StackTracer(bsp.view(scene.view())), fault };
+        let tracer = Faulty { inner: Accel::stack(bsp.view(scene.geometry.view())), fault };
         for t in check(&tracer, &work) {
             let found = t.disagreements + t.errors;
             if wrong.contains(&t.kind) {

@@ -4,7 +4,7 @@
 
 use ropebsp::build::grid::{self, Grid, Resolution};
 use ropebsp::build::stats::TreeStats;
-use ropebsp::build::{Bsp, CostModel, ropes::add_ropes, sah};
+use ropebsp::build::{Bsp, CostModel, ropes::set_ropes, sah};
 use ropebsp::file::{self, BspFile, Contents, FileError, Section, SectionKind};
 use ropebsp::layout::{BuildRecord, GridHeader, Leaf, Node, PackedAabb, ROPE_INDIRECT, Rope, SectionEntry};
 use ropebsp::rays::{Rng, random_rays};
@@ -18,15 +18,15 @@ mod exercise;
 
 fn tetra() -> (Bsp, Scene) {
     let scene = spd::generate("tetra", 4).unwrap();
-    let mut bsp = sah::build(&scene.view(), &sah::SahOptions::default());
-    add_ropes(&mut bsp, RopeMode::Trees);
+    let mut bsp = sah::build(&scene.geometry.view(), &sah::SahOptions::default());
+    set_ropes(&mut bsp, RopeMode::Trees);
     (bsp, scene)
 }
 
 fn valid() -> Vec<u8> {
     let (bsp, scene) = tetra();
     file::to_bytes(&Contents::of_tree(
-        &scene,
+        scene.view(),
         &bsp,
         &BuildRecord::sah(&Default::default(), scene.len(), "test"),
     ))
@@ -44,13 +44,13 @@ fn golden_grid() -> Vec<u8> {
 /// A 4 × 4 × 4 grid over the tetrahedron.
 fn tetra_grid() -> (Grid, Scene) {
     let scene = spd::generate("tetra", 4).unwrap();
-    (grid::build(&scene.view(), Resolution::Cells([4, 4, 4])).unwrap(), scene)
+    (grid::build(&scene.geometry.view(), Resolution::Cells([4, 4, 4])).unwrap(), scene)
 }
 
 fn valid_grid() -> Vec<u8> {
     let (grid, scene) = tetra_grid();
     let rec = BuildRecord::grid(grid.header.resolution, None, scene.len(), "test");
-    file::to_bytes(&Contents::of_grid(&scene, &grid, &rec)).unwrap()
+    file::to_bytes(&Contents::of_grid(scene.view(), &grid, &rec)).unwrap()
 }
 
 /// A file with the tetrahedron's rope-tree BSP and its grid.
@@ -59,7 +59,7 @@ fn tree_and_grid() -> Vec<u8> {
     let (grid, _) = tetra_grid();
     let rec = BuildRecord::sah(&Default::default(), scene.len(), "test").with_grid([4, 4, 4], None);
     file::to_bytes(&Contents {
-        scene: &scene,
+        scene: scene.view(),
         tree: Some(&bsp),
         grid: Some(&grid),
         build: &rec,
@@ -286,10 +286,10 @@ fn tree_errors() {
 /// for the node checks to run in parallel.
 fn large() -> (Scene, Bsp, Vec<u8>) {
     let scene = spd::generate("tetra", 8).unwrap();
-    let mut bsp = sah::build(&scene.view(), &sah::SahOptions::default());
-    add_ropes(&mut bsp, RopeMode::Trees);
+    let mut bsp = sah::build(&scene.geometry.view(), &sah::SahOptions::default());
+    set_ropes(&mut bsp, RopeMode::Trees);
     let rec = BuildRecord::sah(&Default::default(), scene.len(), "test");
-    let bytes = file::to_bytes(&Contents::of_tree(&scene, &bsp, &rec)).unwrap();
+    let bytes = file::to_bytes(&Contents::of_tree(scene.view(), &bsp, &rec)).unwrap();
     (scene, bsp, bytes)
 }
 
@@ -452,7 +452,7 @@ fn writer_refuses_what_open_would() {
     let (bsp, mut scene) = tetra();
     let rec = BuildRecord::sah(&Default::default(), scene.len(), "test");
     // A chain one deeper than the stack traversal supports.
-    let depth = ropebsp::build::MAX_DEPTH + 1;
+    let depth = ropebsp::layout::MAX_DEPTH + 1;
     let mut nodes = Vec::new();
     for d in 0..depth as u32 {
         nodes.push(Node::interior(0, 0.5, 2 * d + 2));
@@ -462,12 +462,12 @@ fn writer_refuses_what_open_would() {
     let deep =
         Bsp { nodes: nodes.into(), leaves: vec![Default::default(); depth + 1].into(), ..Default::default() };
     assert!(matches!(
-        file::to_bytes(&Contents::of_tree(&scene, &deep, &rec)),
+        file::to_bytes(&Contents::of_tree(scene.view(), &deep, &rec)),
         Err(FileError::BadValue { section: Section::Data(SectionKind::NODES), .. })
     ));
     scene.material_of[0] = scene.materials.len() as u32;
     assert!(matches!(
-        file::to_bytes(&Contents::of_tree(&scene, &bsp, &rec)),
+        file::to_bytes(&Contents::of_tree(scene.view(), &bsp, &rec)),
         Err(FileError::BadIndex { .. })
     ));
 }
@@ -475,9 +475,9 @@ fn writer_refuses_what_open_would() {
 /// The tetrahedron's tree without ropes, as written: format 1.4, its leaves inline.
 fn bare() -> Vec<u8> {
     let (mut bsp, scene) = tetra();
-    add_ropes(&mut bsp, RopeMode::None);
+    set_ropes(&mut bsp, RopeMode::None);
     file::to_bytes(&Contents::of_tree(
-        &scene,
+        scene.view(),
         &bsp,
         &BuildRecord::sah(&Default::default(), scene.len(), "test"),
     ))
@@ -536,10 +536,10 @@ fn random_mutations_never_panic() {
     let rays = random_rays(&scene.bounds(), 300, 3);
     let rec = BuildRecord::sah(&Default::default(), scene.len(), "test");
     let mut plain = bsp.clone();
-    add_ropes(&mut plain, RopeMode::Ropes);
+    set_ropes(&mut plain, RopeMode::Ropes);
     let files = [
         valid(),
-        file::to_bytes(&Contents::of_tree(&scene, &plain, &rec)).unwrap(),
+        file::to_bytes(&Contents::of_tree(scene.view(), &plain, &rec)).unwrap(),
         bare(),
         golden(),
         valid_grid(),
@@ -744,19 +744,19 @@ fn writer_refuses_bad_grids() {
     refs[0] = scene.len() as u32;
     let bad = Grid { refs: refs.into(), ..grid.clone() };
     assert!(matches!(
-        file::to_bytes(&Contents::of_grid(&scene, &bad, &rec)),
+        file::to_bytes(&Contents::of_grid(scene.view(), &bad, &rec)),
         Err(FileError::BadIndex { section: Section::Data(SectionKind::GRID_CELL_REFS), index: 0, .. })
     ));
     let mut bad = grid.clone();
     bad.header.resolution[2] = 0;
     assert!(matches!(
-        file::to_bytes(&Contents::of_grid(&scene, &bad, &rec)),
+        file::to_bytes(&Contents::of_grid(scene.view(), &bad, &rec)),
         Err(FileError::BadValue { section: Section::Data(SectionKind::GRID_HEADER), .. })
     ));
     let mut bad = grid.clone();
     bad.cell_start = grid.cell_start[1..].to_vec().into();
     assert!(matches!(
-        file::to_bytes(&Contents::of_grid(&scene, &bad, &rec)),
+        file::to_bytes(&Contents::of_grid(scene.view(), &bad, &rec)),
         Err(FileError::BadValue { section: Section::Data(SectionKind::GRID_CELL_STARTS), .. })
     ));
 }
@@ -784,7 +784,7 @@ fn odd_but_valid_grids_trace_and_stop() {
             refs: (0..2 * cells as u32).map(|r| r % prims).collect::<Vec<_>>().into(),
         };
         let rec = BuildRecord::grid(header.resolution, None, scene.len(), "test");
-        let f = open(&file::to_bytes(&Contents::of_grid(&scene, &grid, &rec)).unwrap()).unwrap();
+        let f = open(&file::to_bytes(&Contents::of_grid(scene.view(), &grid, &rec)).unwrap()).unwrap();
         let g: GridView<'_> = f.grid().unwrap();
         let bound = header.resolution.iter().map(|&n| n as u64).sum::<u64>();
         let b = ropebsp::geom::Aabb::new(header.min.into(), header.max.into());
@@ -813,7 +813,7 @@ fn failed_writes_leave_no_trace() {
     };
     // No such folder.
     assert!(matches!(
-        file::write(dir.join("missing/out.bsp"), &Contents::of_tree(&scene, &bsp, &rec)),
+        file::write(dir.join("missing/out.bsp"), &Contents::of_tree(scene.view(), &bsp, &rec)),
         Err(FileError::Io { .. })
     ));
     assert!(listing().is_empty());
@@ -821,7 +821,7 @@ fn failed_writes_leave_no_trace() {
     std::fs::create_dir(dir.join("taken.bsp")).unwrap();
     std::fs::write(dir.join("taken.bsp/keep"), b"x").unwrap();
     assert!(matches!(
-        file::write(dir.join("taken.bsp"), &Contents::of_tree(&scene, &bsp, &rec)),
+        file::write(dir.join("taken.bsp"), &Contents::of_tree(scene.view(), &bsp, &rec)),
         Err(FileError::Io { .. })
     ));
     assert_eq!(listing(), ["taken.bsp"]);
@@ -832,7 +832,7 @@ fn failed_writes_leave_no_trace() {
         use std::os::unix::fs::FileTypeExt;
         let pipe = dir.join("pipe.bsp");
         assert!(std::process::Command::new("mkfifo").arg(&pipe).status().expect("mkfifo runs").success());
-        let e = file::write(&pipe, &Contents::of_tree(&scene, &bsp, &rec)).unwrap_err();
+        let e = file::write(&pipe, &Contents::of_tree(scene.view(), &bsp, &rec)).unwrap_err();
         assert!(e.to_string().contains("not a regular file"), "{e}");
         assert!(std::fs::metadata(&pipe).unwrap().file_type().is_fifo());
         std::fs::remove_file(&pipe).unwrap();
@@ -842,10 +842,10 @@ fn failed_writes_leave_no_trace() {
     std::fs::write(&out, b"old").unwrap();
     let good = scene.clone();
     scene.material_of[0] = u32::MAX;
-    assert!(file::write(&out, &Contents::of_tree(&scene, &bsp, &rec)).is_err());
+    assert!(file::write(&out, &Contents::of_tree(scene.view(), &bsp, &rec)).is_err());
     assert_eq!(std::fs::read(&out).unwrap(), b"old");
     assert_eq!(listing(), ["out.bsp", "taken.bsp"]);
-    file::write(&out, &Contents::of_tree(&good, &bsp, &rec)).unwrap();
+    file::write(&out, &Contents::of_tree(good.view(), &bsp, &rec)).unwrap();
     assert!(file::open(&out).is_ok());
     assert_eq!(listing(), ["out.bsp", "taken.bsp"]);
     std::fs::remove_dir_all(&dir).unwrap();
@@ -891,12 +891,12 @@ fn neighbour_count_is_bounded_where_ropes_do_not_describe_the_tree() {
     let scene = spd::generate("tetra", 4).unwrap();
     let record = BuildRecord::sah(&Default::default(), scene.len(), "test");
     let stats = |bsp: &Bsp| {
-        let bytes = file::to_bytes(&Contents::of_tree(&scene, bsp, &record)).unwrap();
+        let bytes = file::to_bytes(&Contents::of_tree(scene.view(), bsp, &record)).unwrap();
         TreeStats::of_view(&open(&bytes).unwrap().tree().unwrap(), scene.len(), &CostModel::AUTO)
     };
     // The honest tree's faces have one neighbour leaf or more each.
-    let mut honest = sah::build(&scene.view(), &sah::SahOptions::default());
-    add_ropes(&mut honest, RopeMode::Ropes);
+    let mut honest = sah::build(&scene.geometry.view(), &sah::SahOptions::default());
+    set_ropes(&mut honest, RopeMode::Ropes);
     let s = stats(&honest);
     assert!(s.rope_faces > 0 && s.neighbours().is_some_and(|x| x >= 1.0), "{s:?}");
     // 4096 leaves: every ±x face would count all of them.
@@ -913,7 +913,7 @@ fn a_directory_is_neither_opened_nor_written() {
     assert!(file::open(&dir).err().is_some_and(is_a_directory));
     let (bsp, scene) = tetra();
     let record = BuildRecord::sah(&Default::default(), scene.len(), "test");
-    assert!(is_a_directory(file::write(&dir, &Contents::of_tree(&scene, &bsp, &record)).unwrap_err()));
+    assert!(is_a_directory(file::write(&dir, &Contents::of_tree(scene.view(), &bsp, &record)).unwrap_err()));
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
     let parent = dir.parent().unwrap();
     let left: Vec<_> = std::fs::read_dir(parent)

@@ -10,7 +10,7 @@ mod common;
 
 use glam::Vec3;
 use ropebsp::build::grid::{self, Resolution};
-use ropebsp::build::{CostModel, ropes::add_ropes, sah};
+use ropebsp::build::{CostModel, ropes::set_ropes, sah};
 use ropebsp::file::{self, Contents};
 use ropebsp::geom::{Hit, Ray};
 use ropebsp::layout::{BuildRecord, ROPE_INDIRECT, Rope};
@@ -34,18 +34,18 @@ fn ropes_bytes() -> Vec<u8> {
 
 fn tree_bytes(opts: sah::SahOptions) -> Vec<u8> {
     let scene = common::every_kind();
-    let mut bsp = sah::build(&scene.view(), &opts);
-    add_ropes(&mut bsp, RopeMode::Trees);
+    let mut bsp = sah::build(&scene.geometry.view(), &opts);
+    set_ropes(&mut bsp, RopeMode::Trees);
     let record = BuildRecord::sah(&opts, scene.len(), "ropebsp golden");
-    file::to_bytes(&Contents::of_tree(&scene, &bsp, &record)).unwrap()
+    file::to_bytes(&Contents::of_tree(scene.view(), &bsp, &record)).unwrap()
 }
 
 /// The grid file: 4 × 3 × 4 cells.
 fn grid_bytes() -> Vec<u8> {
     let scene = common::every_kind();
-    let grid = grid::build(&scene.view(), Resolution::Cells([4, 3, 4])).unwrap();
+    let grid = grid::build(&scene.geometry.view(), Resolution::Cells([4, 3, 4])).unwrap();
     let record = BuildRecord::grid(grid.header.resolution, None, scene.len(), "ropebsp golden");
-    file::to_bytes(&Contents::of_grid(&scene, &grid, &record)).unwrap()
+    file::to_bytes(&Contents::of_grid(scene.view(), &grid, &record)).unwrap()
 }
 
 /// Rays and the hits brute force found for them when the file was made: (t, primitive).

@@ -5,21 +5,22 @@
 
 mod common;
 
+use ropebsp::Accel;
 use ropebsp::build::clean::clean_grid;
 use ropebsp::build::grid::{self, DEFAULT_DENSITY, Grid, Resolution};
-use ropebsp::build::{ropes::add_ropes, sah};
-use ropebsp::check::{Workload, check};
+use ropebsp::build::{ropes::set_ropes, sah};
 use ropebsp::file::{self, BspFile, Contents, FileError};
 use ropebsp::geom::Ray;
+use ropebsp::lab::check::{Workload, check};
 use ropebsp::layout::BuildRecord;
 use ropebsp::scene::{Scene, spd};
 use ropebsp::trace::mailbox::StampMailbox;
-use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, NoCounters, Tracer, grid as dda, rope, stack};
+use ropebsp::trace::{MailboxKind, NoCounters, Tracer, grid as dda, rope, stack};
 use ropebsp::view::{GridView, RopeMode};
 
 /// The grids of a scene: by density, by cells on every axis, and cleaned.
 fn grids(scene: &Scene) -> Vec<(String, Grid, Option<f32>)> {
-    let g = scene.view();
+    let g = scene.geometry.view();
     let by_density = grid::build(&g, Resolution::Density(DEFAULT_DENSITY)).unwrap();
     let by_cells = grid::build(&g, Resolution::Cells([7, 5, 3])).unwrap();
     let mut cleaned = by_density.clone();
@@ -50,9 +51,9 @@ fn same_answers(label: &str, built: &GridView<'_>, mapped: &GridView<'_>, work: 
     assert_eq!(mapped.cell_start, built.cell_start, "{label}");
     assert_eq!(mapped.refs, built.refs, "{label}");
     let tracers: Vec<Box<dyn Tracer + '_>> = vec![
-        Box::new(GridTracer(*mapped)),
-        Box::new(Mailboxed::new(GridTracer(*mapped), MailboxKind::Hashed)),
-        Box::new(Mailboxed::new(GridTracer(*mapped), MailboxKind::Stamps)),
+        Box::new(Accel::grid(*mapped)),
+        Box::new(Accel::grid(*mapped).with_mailbox(MailboxKind::Hashed)),
+        Box::new(Accel::grid(*mapped).with_mailbox(MailboxKind::Stamps)),
     ];
     for tracer in &tracers {
         for t in check(tracer.as_ref(), work) {
@@ -75,7 +76,7 @@ fn round_trip(scene: &Scene, work: &Workload) {
     for (name, grid, density) in grids(scene) {
         let rec = record(scene, &grid, density);
         let path = dir.join(format!("{name}.bsp"));
-        file::write(&path, &Contents::of_grid(scene, &grid, &rec)).unwrap();
+        file::write(&path, &Contents::of_grid(scene.view(), &grid, &rec)).unwrap();
         let f = file::open(&path).unwrap();
         f.verify().unwrap();
         assert!(f.tree().is_none());
@@ -87,7 +88,7 @@ fn round_trip(scene: &Scene, work: &Workload) {
         assert_eq!(f.tree_record().background, scene.background);
         assert_eq!(f.bytes().as_ptr() as usize % 64, 0);
         let label = format!("{} {name}", scene.name);
-        same_answers(&label, &grid.view(scene.view()), &f.grid().unwrap(), work);
+        same_answers(&label, &grid.view(scene.geometry.view()), &f.grid().unwrap(), work);
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -123,10 +124,10 @@ fn grid_files_are_byte_identical_with_any_thread_count() {
     let bytes = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
-            let mut grid = grid::build(&scene.view(), Resolution::Density(DEFAULT_DENSITY)).unwrap();
-            clean_grid(&mut grid, &scene.view());
+            let mut grid = grid::build(&scene.geometry.view(), Resolution::Density(DEFAULT_DENSITY)).unwrap();
+            clean_grid(&mut grid, &scene.geometry.view());
             let rec = record(&scene, &grid, Some(DEFAULT_DENSITY));
-            file::to_bytes(&Contents::of_grid(&scene, &grid, &rec)).unwrap()
+            file::to_bytes(&Contents::of_grid(scene.view(), &grid, &rec)).unwrap()
         })
     };
     let one = bytes(1);
@@ -134,28 +135,28 @@ fn grid_files_are_byte_identical_with_any_thread_count() {
     assert_eq!(one, bytes(2));
     assert_eq!(one, bytes(4));
     let dir = tempdir("identical");
-    let grid = grid::build(&scene.view(), Resolution::Density(DEFAULT_DENSITY)).unwrap();
+    let grid = grid::build(&scene.geometry.view(), Resolution::Density(DEFAULT_DENSITY)).unwrap();
     let rec = record(&scene, &grid, Some(DEFAULT_DENSITY));
     for name in ["a.bsp", "b.bsp"] {
-        file::write(dir.join(name), &Contents::of_grid(&scene, &grid, &rec)).unwrap();
+        file::write(dir.join(name), &Contents::of_grid(scene.view(), &grid, &rec)).unwrap();
     }
     let a = std::fs::read(dir.join("a.bsp")).unwrap();
     assert_eq!(a, std::fs::read(dir.join("b.bsp")).unwrap());
-    assert_eq!(a, file::to_bytes(&Contents::of_grid(&scene, &grid, &rec)).unwrap());
+    assert_eq!(a, file::to_bytes(&Contents::of_grid(scene.view(), &grid, &rec)).unwrap());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn a_file_holds_a_tree_and_a_grid() {
     let scene = spd::generate("balls", 2).unwrap();
-    let g = scene.view();
+    let g = scene.geometry.view();
     let opts = sah::SahOptions::default();
     let mut bsp = sah::build(&g, &opts);
-    add_ropes(&mut bsp, RopeMode::Trees);
+    set_ropes(&mut bsp, RopeMode::Trees);
     let grid = grid::build(&g, Resolution::Cells([9, 9, 2])).unwrap();
     let rec = BuildRecord::sah(&opts, scene.len(), "test").with_grid(grid.header.resolution, None);
     let contents =
-        Contents { scene: &scene, tree: Some(&bsp), grid: Some(&grid), build: &rec, cleaned: false };
+        Contents { scene: scene.view(), tree: Some(&bsp), grid: Some(&grid), build: &rec, cleaned: false };
     let bytes = file::to_bytes(&contents).unwrap();
     assert_eq!(bytes, file::to_bytes(&contents).unwrap());
     let f = BspFile::from_bytes(&bytes).unwrap();
@@ -178,17 +179,19 @@ fn a_file_holds_a_tree_and_a_grid() {
     }
     // The same tree without rope trees, alone, is a 1.0 file; with its grid, 1.1.
     let mut plain = bsp.clone();
-    add_ropes(&mut plain, RopeMode::Ropes);
+    set_ropes(&mut plain, RopeMode::Ropes);
     let tree_rec = BuildRecord::sah(&opts, scene.len(), "test");
-    let alone = BspFile::from_bytes(&file::to_bytes(&Contents::of_tree(&scene, &plain, &tree_rec)).unwrap());
+    let alone =
+        BspFile::from_bytes(&file::to_bytes(&Contents::of_tree(scene.view(), &plain, &tree_rec)).unwrap());
     let header = alone.unwrap().header();
     assert_eq!((header.minor, header.flags), (0, 0));
-    let both = Contents { scene: &scene, tree: Some(&plain), grid: Some(&grid), build: &rec, cleaned: false };
+    let both =
+        Contents { scene: scene.view(), tree: Some(&plain), grid: Some(&grid), build: &rec, cleaned: false };
     let header = BspFile::from_bytes(&file::to_bytes(&both).unwrap()).unwrap().header();
     assert_eq!((header.minor, header.flags), (1, 0));
     // Marked cleaned up, any of them is 1.3 with the optional flag, the arrays the same.
     for (contents, flags) in
-        [(Contents::of_tree(&scene, &plain, &tree_rec), 0), (contents, file::FLAG_SHARED_SUBTREES)]
+        [(Contents::of_tree(scene.view(), &plain, &tree_rec), 0), (contents, file::FLAG_SHARED_SUBTREES)]
     {
         let plain = BspFile::from_bytes(&file::to_bytes(&contents).unwrap()).unwrap();
         let cleaned = BspFile::from_bytes(&file::to_bytes(&contents.cleaned(true)).unwrap()).unwrap();
@@ -204,7 +207,7 @@ fn a_file_holds_a_tree_and_a_grid() {
 fn a_file_with_neither_is_refused() {
     let scene = spd::generate("tetra", 2).unwrap();
     let rec = BuildRecord::sah(&Default::default(), scene.len(), "test");
-    let neither = Contents { scene: &scene, tree: None, grid: None, build: &rec, cleaned: false };
+    let neither = Contents { scene: scene.view(), tree: None, grid: None, build: &rec, cleaned: false };
     let e = file::to_bytes(&neither).unwrap_err();
     assert!(matches!(e, FileError::NoStructure));
     let message = e.to_string();
@@ -217,10 +220,10 @@ fn a_1_0_build_record_has_no_grid_fields() {
     // grid fields of 1.1 and must not read as a grid in a 1.0 file.
     // A tree with plain ropes uses nothing after 1.0 (a bare one's leaves are inline).
     let scene = spd::generate("tetra", 2).unwrap();
-    let mut bsp = sah::build(&scene.view(), &Default::default());
-    add_ropes(&mut bsp, RopeMode::Ropes);
+    let mut bsp = sah::build(&scene.geometry.view(), &Default::default());
+    set_ropes(&mut bsp, RopeMode::Ropes);
     let rec = BuildRecord::sah(&Default::default(), scene.len(), "test");
-    let mut bytes = file::to_bytes(&Contents::of_tree(&scene, &bsp, &rec)).unwrap();
+    let mut bytes = file::to_bytes(&Contents::of_tree(scene.view(), &bsp, &rec)).unwrap();
     let f = BspFile::from_bytes(&bytes).unwrap();
     assert_eq!(f.header().minor, 0);
     let at = f.sections().find(|e| e.kind == 36).unwrap().offset as usize;

@@ -3,7 +3,7 @@
 
 mod common;
 
-use ropebsp::build::{Bsp, ropes::add_ropes, sah};
+use ropebsp::build::{Bsp, ropes::set_ropes, sah};
 use ropebsp::file::{self, BspFile, Contents};
 use ropebsp::layout::BuildRecord;
 use ropebsp::rays::random_rays;
@@ -13,8 +13,8 @@ use ropebsp::view::{BspView, RopeMode};
 
 fn built(scene: &Scene, mode: RopeMode) -> (Bsp, BuildRecord) {
     let opts = sah::SahOptions::default();
-    let mut bsp = sah::build(&scene.view(), &opts);
-    add_ropes(&mut bsp, mode);
+    let mut bsp = sah::build(&scene.geometry.view(), &opts);
+    set_ropes(&mut bsp, mode);
     (bsp, BuildRecord::sah(&opts, scene.len(), "test"))
 }
 
@@ -38,7 +38,7 @@ fn mapped_file_traces_like_memory() {
         for mode in [RopeMode::None, RopeMode::Ropes, RopeMode::Trees] {
             let (bsp, rec) = built(&scene, mode);
             let path = dir.join(format!("{}-{mode:?}.bsp", scene.name.replace(':', "_")));
-            file::write(&path, &Contents::of_tree(&scene, &bsp, &rec)).unwrap();
+            file::write(&path, &Contents::of_tree(scene.view(), &bsp, &rec)).unwrap();
             let f = file::open(&path).unwrap();
             f.verify().unwrap();
             let v = f.tree().unwrap();
@@ -50,7 +50,7 @@ fn mapped_file_traces_like_memory() {
             assert_eq!(f.camera(), scene.camera);
             assert_eq!(f.build_record(), Some(rec));
             assert_eq!(f.bytes().as_ptr() as usize % 64, 0);
-            same_hits(&bsp.view(scene.view()), &v, &scene);
+            same_hits(&bsp.view(scene.geometry.view()), &v, &scene);
         }
     }
     std::fs::remove_dir_all(&dir).unwrap();
@@ -63,10 +63,14 @@ fn writes_are_byte_identical_with_any_thread_count() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let opts = sah::SahOptions { parallel_above: 64, ..Default::default() };
-            let mut bsp = sah::build(&scene.view(), &opts);
-            add_ropes(&mut bsp, RopeMode::Trees);
-            file::to_bytes(&Contents::of_tree(&scene, &bsp, &BuildRecord::sah(&opts, scene.len(), "test")))
-                .unwrap()
+            let mut bsp = sah::build(&scene.geometry.view(), &opts);
+            set_ropes(&mut bsp, RopeMode::Trees);
+            file::to_bytes(&Contents::of_tree(
+                scene.view(),
+                &bsp,
+                &BuildRecord::sah(&opts, scene.len(), "test"),
+            ))
+            .unwrap()
         })
     };
     let one = bytes(1);
@@ -76,11 +80,11 @@ fn writes_are_byte_identical_with_any_thread_count() {
     let dir = tempdir("identical");
     let (bsp, rec) = built(&scene, RopeMode::Trees);
     for name in ["a.bsp", "b.bsp"] {
-        file::write(dir.join(name), &Contents::of_tree(&scene, &bsp, &rec)).unwrap();
+        file::write(dir.join(name), &Contents::of_tree(scene.view(), &bsp, &rec)).unwrap();
     }
     let a = std::fs::read(dir.join("a.bsp")).unwrap();
     assert_eq!(a, std::fs::read(dir.join("b.bsp")).unwrap());
-    assert_eq!(a, file::to_bytes(&Contents::of_tree(&scene, &bsp, &rec)).unwrap());
+    assert_eq!(a, file::to_bytes(&Contents::of_tree(scene.view(), &bsp, &rec)).unwrap());
     assert!(BspFile::from_bytes(&a).is_ok());
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -93,11 +97,11 @@ fn shared_scenes_round_trip() {
         let scene = ropebsp::scene::load(shared.join(name).to_str().unwrap()).unwrap();
         let (bsp, rec) = built(&scene, RopeMode::Trees);
         let path = dir.join("scene.bsp");
-        file::write(&path, &Contents::of_tree(&scene, &bsp, &rec)).unwrap();
+        file::write(&path, &Contents::of_tree(scene.view(), &bsp, &rec)).unwrap();
         let f = file::open(&path).unwrap();
         f.verify().unwrap();
         assert_eq!(f.geometry().polygons, &scene.geometry.polygons[..], "{name}");
-        same_hits(&bsp.view(scene.view()), &f.tree().unwrap(), &scene);
+        same_hits(&bsp.view(scene.geometry.view()), &f.tree().unwrap(), &scene);
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -115,10 +119,11 @@ fn median_trees_round_trip() {
     use ropebsp::build::median::{self, MedianOptions};
     let scene = spd::generate("balls", 2).unwrap();
     let opts = MedianOptions::default();
-    let mut bsp = median::build(&scene.view(), &opts);
-    add_ropes(&mut bsp, RopeMode::Trees);
+    let mut bsp = median::build(&scene.geometry.view(), &opts);
+    set_ropes(&mut bsp, RopeMode::Trees);
     let rec = BuildRecord::median(&opts, scene.len(), "test");
-    let f = BspFile::from_bytes(&file::to_bytes(&Contents::of_tree(&scene, &bsp, &rec)).unwrap()).unwrap();
+    let f =
+        BspFile::from_bytes(&file::to_bytes(&Contents::of_tree(scene.view(), &bsp, &rec)).unwrap()).unwrap();
     assert_eq!(f.build_record().map(|r| r.method_name()), Some("median"));
-    same_hits(&bsp.view(scene.view()), &f.tree().unwrap(), &scene);
+    same_hits(&bsp.view(scene.geometry.view()), &f.tree().unwrap(), &scene);
 }

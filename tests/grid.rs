@@ -16,7 +16,7 @@ use ropebsp::trace::mailbox::{HashedMailbox, StampMailbox};
 use ropebsp::trace::{NoCounters, Stats, brute, grid as dda};
 
 fn agree(scene: &Scene, res: Resolution, rays: &[Ray]) {
-    let g = scene.view();
+    let g = scene.geometry.view();
     let raw = grid::build(&g, res).unwrap();
     let mut cleaned = raw.clone();
     clean_grid(&mut cleaned, &g);
@@ -103,7 +103,7 @@ fn flat_grids() {
         line.triangle([[x, 0.0, 0.0], [x + 0.4, 0.0, 0.0], [x + 0.2, 0.0, 0.0]], 0);
     }
     for scene in [flat.finish("flat"), line.finish("line")] {
-        let g = grid::build(&scene.view(), Resolution::Cells([8, 8, 8])).unwrap();
+        let g = grid::build(&scene.geometry.view(), Resolution::Cells([8, 8, 8])).unwrap();
         assert_eq!(g.header.resolution[2], 1, "a flat axis has one cell");
         let mut rng = Rng::new(4);
         let mut rays =
@@ -135,7 +135,7 @@ fn mailboxes_save_tests_on_straddling_primitives() {
         b.sphere(Sphere { center: [i as f32 * 3.0, 0.0, 0.0], radius: 1.4 }, 0);
     }
     let scene = b.finish("big");
-    let g = scene.view();
+    let g = scene.geometry.view();
     let grid = grid::build(&g, Resolution::Cells([40, 10, 10])).unwrap();
     let v = grid.view(g);
     let ray = Ray::new(Vec3::new(-5.0, 1.3, 0.1), Vec3::new(1.0, 0.0, 0.0));

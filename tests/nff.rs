@@ -171,7 +171,7 @@ fn huge_and_tiny_polygons_keep_their_normal() {
     for r in ["1e10", "1e30", "1e-25"] {
         let s = parse(&format!("p 4\n-{r} -{r} 0\n{r} -{r} 0\n{r} {r} 0\n-{r} {r} 0\n")).unwrap();
         assert!(s.warnings.is_empty(), "{r}: {:?}", s.warnings);
-        let g = s.view();
+        let g = s.geometry.view();
         assert_eq!((g.len(), g.polygons[0].normal), (1, [0.0, 0.0, 1.0]), "{r}");
         let ray = Ray::new(Vec3::new(0.0, 0.0, 1.0), -Vec3::Z);
         assert_eq!(g.intersect(0, &ray), Some(1.0), "{r}");

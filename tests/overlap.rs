@@ -95,7 +95,7 @@ fn samples(g: &GeometryView<'_>, id: u32) -> Vec<Vec3> {
 /// Checks every box against every primitive of `scene`; returns how many pairs
 /// the test rejected.
 fn check(scene: &Scene, boxes: &[Aabb]) -> usize {
-    let g = scene.view();
+    let g = scene.geometry.view();
     let mut rejected = 0;
     for id in 0..g.len() as u32 {
         let pts = samples(&g, id);
@@ -135,7 +135,7 @@ fn boxes(scene: &Scene, rng: &mut Rng, random: usize) -> Vec<Aabb> {
             Aabb::new(c - e, c + e)
         })
         .collect();
-    let g = scene.view();
+    let g = scene.geometry.view();
     for id in 0..g.len() as u32 {
         let pts = samples(&g, id);
         for _ in 0..6 {
@@ -174,7 +174,7 @@ fn corner_miss_is_rejected() {
     let mut b = SceneBuilder::default();
     b.triangle([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0]], 0);
     let scene = b.finish("one");
-    let g = scene.view();
+    let g = scene.geometry.view();
     // Inside the triangle's box, beyond its hypotenuse.
     assert!(!overlaps(&g, 0, &Aabb::new(Vec3::new(1.5, 1.5, -0.1), Vec3::new(2.0, 2.0, 0.1))));
     assert!(overlaps(&g, 0, &Aabb::new(Vec3::new(1.0, 1.0, 0.0), Vec3::new(2.0, 2.0, 0.1))));
@@ -220,7 +220,7 @@ fn polygons_convex_and_concave() {
     bx.push(Aabb::new(Vec3::new(0.45, 0.2, 0.4), Vec3::new(0.55, 0.9, 0.6)));
     let rejected = check(&scene, &bx);
     assert!(rejected > bx.len() * 5, "the test rejects too little: {rejected}");
-    let g = scene.view();
+    let g = scene.geometry.view();
     assert!(!overlaps(&g, g.len() as u32 - 1, &notch), "a box in the notch misses the polygon");
 }
 
@@ -238,9 +238,13 @@ fn spheres_hollow() {
     let mut one = SceneBuilder::default();
     one.sphere(Sphere { center: [0.0; 3], radius: 0.5 }, 0);
     let one = one.finish("one");
-    assert!(!overlaps(&one.view(), 0, &inside));
+    assert!(!overlaps(&one.geometry.view(), 0, &inside));
     // Tangent at the pole.
-    assert!(overlaps(&one.view(), 0, &Aabb::new(Vec3::new(-0.1, -0.1, 0.5), Vec3::new(0.1, 0.1, 0.9))));
+    assert!(overlaps(
+        &one.geometry.view(),
+        0,
+        &Aabb::new(Vec3::new(-0.1, -0.1, 0.5), Vec3::new(0.1, 0.1, 0.9))
+    ));
     bx.push(inside);
     let rejected = check(&scene, &bx);
     assert!(rejected > bx.len() * 10, "the test rejects too little: {rejected}");
@@ -275,9 +279,21 @@ fn cones_and_cylinders_thin_and_through_corners() {
     let mut one = SceneBuilder::default();
     one.cone(Cone { base: [0.0; 3], base_radius: 1.0, apex: [0.0, 0.0, 2.0], apex_radius: 1.0 }, 0);
     let one = one.finish("cylinder");
-    assert!(!overlaps(&one.view(), 0, &Aabb::new(Vec3::new(-0.3, -0.3, 0.5), Vec3::new(0.3, 0.3, 1.5))));
-    assert!(!overlaps(&one.view(), 0, &Aabb::new(Vec3::new(0.8, 0.8, 0.5), Vec3::new(1.0, 1.0, 1.5))));
-    assert!(overlaps(&one.view(), 0, &Aabb::new(Vec3::new(0.0, 0.0, 0.5), Vec3::new(1.0, 1.0, 1.5))));
+    assert!(!overlaps(
+        &one.geometry.view(),
+        0,
+        &Aabb::new(Vec3::new(-0.3, -0.3, 0.5), Vec3::new(0.3, 0.3, 1.5))
+    ));
+    assert!(!overlaps(
+        &one.geometry.view(),
+        0,
+        &Aabb::new(Vec3::new(0.8, 0.8, 0.5), Vec3::new(1.0, 1.0, 1.5))
+    ));
+    assert!(overlaps(
+        &one.geometry.view(),
+        0,
+        &Aabb::new(Vec3::new(0.0, 0.0, 0.5), Vec3::new(1.0, 1.0, 1.5))
+    ));
 }
 
 #[test]
@@ -287,7 +303,7 @@ fn perfect_splits_cut_spheres_and_cones_to_the_box() {
     let d = 0.05;
     b.cone(Cone { base: [0.0; 3], base_radius: d, apex: [1.0, 1.0, 1.0], apex_radius: d }, 0);
     let scene = b.finish("sphere and cylinder");
-    let g = scene.view();
+    let g = scene.geometry.view();
     let near = |a: Vec3, b: Vec3| (a - b).abs().max_element() < 1e-4;
     // The ball's corner in the octant's far corner: x, y, z up to √(1 − 2 · 0.25).
     let corner = Aabb::new(Vec3::splat(0.5), Vec3::splat(2.0));
@@ -323,7 +339,7 @@ fn cones_and_spheres_at_their_edges() {
     b.sphere(Sphere { center: [1.0, 1.0, 1.0], radius: 1e-6 }, 0);
     // Laid out by kind: the spheres are 0–2, the cones 3–7.
     let scene = b.finish("edges");
-    let g = scene.view();
+    let g = scene.geometry.view();
     let bx = |lo: [f32; 3], hi: [f32; 3]| Aabb::new(Vec3::from_array(lo), Vec3::from_array(hi));
     let meet = [
         (3, bx([-2.0, -2.0, -1.0], [2.0, 2.0, 0.0]), [1.0, 0.0, 0.0]),

@@ -3,34 +3,35 @@
 
 mod common;
 
-use ropebsp::build::{Bsp, ropes::add_ropes, sah};
-use ropebsp::measure::{CellStats, count, replay};
+use ropebsp::Accel;
+use ropebsp::build::{Bsp, ropes::set_ropes, sah};
+use ropebsp::lab::measure::{CellStats, count, replay};
 use ropebsp::render::{RayCounts, RenderError, RenderOptions, Rendered, render};
 use ropebsp::scene::{Scene, load};
-use ropebsp::trace::{RopeTracer, StackTracer, TraceError, Tracer};
+use ropebsp::trace::{TraceError, Tracer};
 use ropebsp::view::RopeMode;
 use std::path::Path;
 
 /// The tree of `scene` bare, with ropes and with rope trees (the paper's termination).
 fn trees(scene: &Scene) -> [Bsp; 3] {
-    let g = scene.view();
+    let g = scene.geometry.view();
     let base = sah::build(&g, &sah::SahOptions::paper());
     let mut ropes = base.clone();
-    add_ropes(&mut ropes, RopeMode::Ropes);
+    set_ropes(&mut ropes, RopeMode::Ropes);
     let mut ropes_trees = base.clone();
-    add_ropes(&mut ropes_trees, RopeMode::Trees);
+    set_ropes(&mut ropes_trees, RopeMode::Trees);
     [base, ropes, ropes_trees]
 }
 
 /// Renders `scene` with the stack, rope and rope-tree traversals.
 fn render_all(scene: &Scene, opts: &RenderOptions) -> Vec<(String, Rendered)> {
-    let g = scene.view();
+    let g = scene.geometry.view();
     let [base, ropes, ropes_trees] = trees(scene);
     let tracers: [&dyn Tracer; 3] =
-        [&StackTracer(base.view(g)), &RopeTracer(ropes.view(g)), &RopeTracer(ropes_trees.view(g))];
+        [&Accel::stack(base.view(g)), &Accel::tree(ropes.view(g)), &Accel::tree(ropes_trees.view(g))];
     tracers
         .iter()
-        .map(|t| (t.name().to_string(), render(scene, *t, opts, &|| {}).expect("renders")))
+        .map(|t| (t.name().to_string(), render(&scene.view(), *t, opts, &|| {}).expect("renders")))
         .collect()
 }
 
@@ -101,11 +102,11 @@ fn the_glass_scene_casts_every_kind_of_ray() {
 fn the_image_does_not_depend_on_the_thread_count() {
     let scene = scene_file("glass.nff");
     let [_, _, ropes_trees] = trees(&scene);
-    let tracer = RopeTracer(ropes_trees.view(scene.view()));
+    let tracer = Accel::tree(ropes_trees.view(scene.geometry.view()));
     let opts = RenderOptions { size: 40, count: true, record: true, ..Default::default() };
     let run = |threads| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| render(&scene, &tracer, &opts, &|| {}).unwrap())
+        pool.install(|| render(&scene.view(), &tracer, &opts, &|| {}).unwrap())
     };
     let (one, three) = (run(1), run(3));
     assert!(one.pixels == three.pixels);
@@ -129,12 +130,12 @@ fn a_scene_without_camera_or_lights_gets_defaults() {
 fn bad_options_and_a_tracer_without_ropes_are_errors() {
     let scene = scene_file("glass.nff");
     let [base, ..] = trees(&scene);
-    let stack = StackTracer(base.view(scene.view()));
-    let bad = |opts: RenderOptions| render(&scene, &stack, &opts, &|| {}).err();
+    let stack = Accel::stack(base.view(scene.geometry.view()));
+    let bad = |opts: RenderOptions| render(&scene.view(), &stack, &opts, &|| {}).err();
     assert!(matches!(bad(RenderOptions { size: 0, ..Default::default() }), Some(RenderError::Size(0))));
     assert!(matches!(bad(RenderOptions { depth: 0, ..Default::default() }), Some(RenderError::Depth(0))));
-    let no_ropes = RopeTracer(base.view(scene.view()));
-    let r = render(&scene, &no_ropes, &RenderOptions { size: 8, ..Default::default() }, &|| {});
+    let no_ropes = Accel::tree(base.view(scene.geometry.view()));
+    let r = render(&scene.view(), &no_ropes, &RenderOptions { size: 8, ..Default::default() }, &|| {});
     assert!(matches!(r, Err(RenderError::Trace(TraceError::NoRopes))));
 }
 
@@ -142,15 +143,16 @@ fn bad_options_and_a_tracer_without_ropes_are_errors() {
 fn the_measure_counts_and_replays_the_rays() {
     let scene = scene_file("glass.nff");
     let [base, _, ropes_trees] = trees(&scene);
-    let g = scene.view();
+    let g = scene.geometry.view();
     let opts = RenderOptions { size: 32, ..Default::default() };
     let mut results = Vec::new();
-    for (bsp, tracer) in
-        [(&base, &StackTracer(base.view(g)) as &dyn Tracer), (&ropes_trees, &RopeTracer(ropes_trees.view(g)))]
-    {
+    for (bsp, tracer) in [
+        (&base, &Accel::stack(base.view(g)) as &dyn Tracer),
+        (&ropes_trees, &Accel::tree(ropes_trees.view(g))),
+    ] {
         let stats = ropebsp::build::stats::TreeStats::of(bsp, scene.len(), &ropebsp::build::CostModel::AUTO);
         let (mut m, casts) =
-            count(&scene, tracer, &CellStats::from(&stats), stats.neighbours(), 0.0, &opts).unwrap();
+            count(&scene.view(), tracer, &CellStats::from(&stats), stats.neighbours(), 0.0, &opts).unwrap();
         m.ttr = replay(tracer, &casts, m.counts.hits()).unwrap();
         // A replay that finds other than the rendering's hits says so.
         assert!(replay(tracer, &casts, m.counts.hits() + 1).is_err());

@@ -6,7 +6,7 @@
 mod common;
 
 use glam::Vec3;
-use ropebsp::build::{Bsp, Termination, median, ropes::add_ropes, sah};
+use ropebsp::build::{Bsp, Termination, median, ropes::set_ropes, sah};
 use ropebsp::geom::{Aabb, Ray};
 use ropebsp::layout::{Cone, Rope, Sphere};
 use ropebsp::rays::{Rng, random_rays};
@@ -17,7 +17,7 @@ use ropebsp::view::RopeMode;
 /// Trees of every kind for a scene: SAH and (with the paper's termination)
 /// spatial-median, with ropes and with rope trees.
 fn trees(scene: &Scene, termination: Termination) -> Vec<Bsp> {
-    let g = scene.view();
+    let g = scene.geometry.view();
     let mut bases = vec![sah::build(&g, &sah::SahOptions { termination, ..Default::default() })];
     if termination == Termination::Paper {
         bases.push(median::build(&g, &median::MedianOptions::default()));
@@ -27,7 +27,7 @@ fn trees(scene: &Scene, termination: Termination) -> Vec<Bsp> {
         .flat_map(|base| {
             [RopeMode::Ropes, RopeMode::Trees].map(|m| {
                 let mut b = base.clone();
-                add_ropes(&mut b, m);
+                set_ropes(&mut b, m);
                 b
             })
         })
@@ -37,7 +37,7 @@ fn trees(scene: &Scene, termination: Termination) -> Vec<Bsp> {
 /// Every traversal answers every ray as brute force does, started from the root and
 /// from the leaf that holds the origin.
 fn agree(scene: &Scene, rays: &[Ray]) {
-    let g = scene.view();
+    let g = scene.geometry.view();
     for termination in [Termination::Paper, Termination::Auto] {
         for bsp in trees(scene, termination) {
             let v = bsp.view(g);
@@ -64,9 +64,9 @@ fn agree(scene: &Scene, rays: &[Ray]) {
 /// Rays aimed at the corners and edge midpoints of every leaf cell, and rays
 /// lying in every splitting plane, with zero components of both signs.
 fn cell_rays(scene: &Scene, rng: &mut Rng) -> Vec<Ray> {
-    let g = scene.view();
+    let g = scene.geometry.view();
     let mut bsp = sah::build(&g, &sah::SahOptions::default());
-    add_ropes(&mut bsp, RopeMode::Ropes);
+    set_ropes(&mut bsp, RopeMode::Ropes);
     let bounds = scene.bounds();
     let mut rays = Vec::new();
     for cell in bsp.leaf_boxes.iter().map(|b| Aabb::from(*b)) {
@@ -131,7 +131,7 @@ fn one_primitive_and_empty_scenes() {
     let empty = SceneBuilder::default().finish("empty");
     agree(&empty, &rays);
     for bsp in trees(&empty, Termination::Auto) {
-        let v = bsp.view(empty.view());
+        let v = bsp.view(empty.geometry.view());
         assert_eq!(rope::closest(&v, &rays[0], None, &mut NoCounters).unwrap().hit, None);
     }
 }
@@ -176,7 +176,7 @@ fn nearly_axis_parallel_cones_reach_past_their_ends() {
             rays.push(Ray::new(Vec3::new(-5.0, y, z), Vec3::X));
         }
     }
-    let g = scene.view();
+    let g = scene.geometry.view();
     let hits = rays.iter().filter(|r| brute::closest(&g, r, &mut NoCounters).is_some()).count();
     assert!(hits > rays.len() / 4, "the rays must meet the rims: {hits} of {}", rays.len());
     agree(&scene, &rays);
@@ -205,9 +205,9 @@ fn flat_scene_boxes() {
 #[test]
 fn corrupted_ropes_are_an_error_not_a_loop() {
     let scene = common::lattice();
-    let g = scene.view();
+    let g = scene.geometry.view();
     let mut bsp = sah::build(&g, &sah::SahOptions::default());
-    add_ropes(&mut bsp, RopeMode::Ropes);
+    set_ropes(&mut bsp, RopeMode::Ropes);
     // Every rope of every leaf points back to the leaf itself.
     let ropes: Vec<_> = (0..bsp.leaves.len() as u32).map(|l| [Rope::leaf(l); 6]).collect();
     bsp.ropes = ropes.into();
@@ -234,7 +234,7 @@ fn flat_cones_hit_at_their_rims() {
     rays.extend(cell_rays(&scene, &mut rng));
     // Aimed at points of the rims, where a flat cone's hits lie farthest from
     // its exact surface.
-    for c in scene.view().cones {
+    for c in scene.geometry.view().cones {
         let (base, apex) = (Vec3::from_array(c.base), Vec3::from_array(c.apex));
         let w = (apex - base).normalize();
         let (u, v) = (w.any_orthonormal_vector(), w.cross(w.any_orthonormal_vector()));
@@ -246,7 +246,7 @@ fn flat_cones_hit_at_their_rims() {
             rays.push(Ray::new(from, target - from));
         }
     }
-    let g = scene.view();
+    let g = scene.geometry.view();
     let hits = rays.iter().filter(|r| brute::closest(&g, r, &mut NoCounters).is_some()).count();
     assert!(hits > 100, "{hits}");
     agree(&scene, &rays);
@@ -266,7 +266,7 @@ fn polygons_whose_vertices_leave_their_plane() {
         Vec3::new(-2.3610277, 2.3330255, 7.9859333),
         Vec3::new(0.9781798, 0.18334849, 0.097711444),
     ));
-    let g = scene.view();
+    let g = scene.geometry.view();
     let hits =
         rays.iter().filter(|r| brute::closest(&g, r, &mut NoCounters).is_some_and(|h| h.prim == 1)).count();
     assert!(hits > 100, "the rays must meet the bent polygon: {hits}");

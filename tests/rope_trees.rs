@@ -10,9 +10,8 @@ mod common;
 use std::collections::{HashMap, HashSet};
 
 use glam::Vec3;
-use ropebsp::build::ropes::{add_ropes, face_rect};
+use ropebsp::build::ropes::{face_rect, set_ropes};
 use ropebsp::build::{Bsp, sah};
-use ropebsp::check::camera_of;
 use ropebsp::geom::{Aabb, Ray};
 use ropebsp::layout::{Node, ROPE_INDIRECT, Rope};
 use ropebsp::rays::eye_rays;
@@ -59,10 +58,10 @@ fn tree_len(forest: &[Node], root: u32) -> u32 {
 }
 
 fn check(scene: &Scene) {
-    let base = sah::build(&scene.view(), &sah::SahOptions::default());
+    let base = sah::build(&scene.geometry.view(), &sah::SahOptions::default());
     let roped = |mode| {
         let mut b: Bsp = base.clone();
-        add_ropes(&mut b, mode);
+        set_ropes(&mut b, mode);
         b
     };
     let (ropes, trees) = (roped(RopeMode::Ropes), roped(RopeMode::Trees));
@@ -139,8 +138,8 @@ fn every_face_gets_its_pruned_subtree_and_subtrees_are_stored_once() {
 /// The generated scene `spec` and its SAH tree with rope trees.
 fn with_rope_trees(spec: &str) -> (Scene, Bsp) {
     let scene = load(spec).unwrap();
-    let mut bsp = sah::build(&scene.view(), &sah::SahOptions::default());
-    add_ropes(&mut bsp, RopeMode::Trees);
+    let mut bsp = sah::build(&scene.geometry.view(), &sah::SahOptions::default());
+    set_ropes(&mut bsp, RopeMode::Trees);
     (scene, bsp)
 }
 
@@ -148,7 +147,7 @@ fn with_rope_trees(spec: &str) -> (Scene, Bsp) {
 fn rays_from_a_viewpoint_inside_start_in_its_leaf() {
     for spec in ["spd:balls:2", "spd:tetra:5"] {
         let (scene, bsp) = with_rope_trees(spec);
-        let v = bsp.view(scene.view());
+        let v = bsp.view(scene.geometry.view());
         let b = Aabb::from(bsp.bounds);
         assert_eq!(rope::leaf_at(&v, b.max + Vec3::ONE), None, "{spec}: a point outside the scene");
         let (mut from_root, mut from_leaf) = (Stats::default(), Stats::default());
@@ -184,8 +183,8 @@ fn rays_from_a_viewpoint_inside_start_in_its_leaf() {
 fn eye_rays_start_where_the_ray_beside_them_entered_the_scene() {
     for spec in ["spd:balls:2", "spd:balls:3", "spd:tetra:5"] {
         let (scene, bsp) = with_rope_trees(spec);
-        let v = bsp.view(scene.view());
-        let camera = camera_of(&scene);
+        let v = bsp.view(scene.geometry.view());
+        let camera = scene.view().camera_or_default();
         assert_eq!(rope::leaf_at(&v, Vec3::from_array(camera.from)), None, "{spec}: the camera is outside");
         let leaves = bsp.leaf_boxes.len() as u32;
         let (mut from_root, mut from_beside) = (Stats::default(), Stats::default());
@@ -216,7 +215,7 @@ fn eye_rays_start_where_the_ray_beside_them_entered_the_scene() {
 fn general_rays_walk_the_ropes_to_the_leaf_of_their_hit() {
     for spec in ["spd:balls:2", "spd:tetra:5"] {
         let (scene, bsp) = with_rope_trees(spec);
-        let v = bsp.view(scene.view());
+        let v = bsp.view(scene.geometry.view());
         let slack = Vec3::splat(1e-4 * Aabb::from(bsp.bounds).extent().length());
         let (mut hits, mut in_leaf) = (0, 0);
         for ray in common::mixed_rays(&scene, 5000, 7) {

@@ -115,7 +115,7 @@ impl Naive<'_> {
 /// Compares the builders; returns the (nodes, references) of each tree built,
 /// whole boxes before perfect splits, per termination.
 fn compare(scene: &Scene) -> Vec<(usize, usize)> {
-    let g = scene.view();
+    let g = scene.geometry.view();
     let prims: Vec<(u32, Aabb)> = (0..g.len() as u32).map(|i| (i, g.bounds(i))).collect();
     let mut sizes = Vec::new();
     for termination in [Termination::Paper, Termination::Auto] {
@@ -176,7 +176,7 @@ fn matches_the_naive_builder_on_generated_scenes() {
 #[test]
 fn the_tree_does_not_depend_on_the_thread_count() {
     let scene = load("spd:tetra:7").unwrap();
-    let g = scene.view();
+    let g = scene.geometry.view();
     let opts = sah::SahOptions { parallel_above: 256, ..Default::default() };
     let build = |threads| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();

@@ -28,7 +28,7 @@ fn soup(n: usize, seed: u64) -> Scene {
 /// Random rays about `scene` with the oracle's answers: the closest hit, and
 /// whether the ray is blocked.
 fn oracle(scene: &Scene, n: usize, seed: u64) -> Vec<(Ray, Option<Hit>, bool)> {
-    let g = scene.view();
+    let g = scene.geometry.view();
     let rays = random_rays(&scene.bounds(), n, seed);
     rays.into_par_iter()
         .map(|r| (r, brute::closest(&g, &r, &mut NoCounters), brute::occluded(&g, &r, &mut NoCounters)))
@@ -38,7 +38,7 @@ fn oracle(scene: &Scene, n: usize, seed: u64) -> Vec<(Ray, Option<Hit>, bool)> {
 #[test]
 fn stack_agrees_with_brute_force_on_a_soup() {
     let scene = soup(3000, 1);
-    let g = scene.view();
+    let g = scene.geometry.view();
     let rays = oracle(&scene, 20_000, 7);
     for termination in [Termination::Paper, Termination::Auto] {
         let opts = sah::SahOptions { termination, ..Default::default() };
@@ -57,17 +57,17 @@ fn stack_agrees_with_brute_force_on_a_soup() {
 
 #[test]
 fn rope_traversals_agree_with_brute_force_on_a_soup() {
-    use ropebsp::build::ropes::add_ropes;
+    use ropebsp::build::ropes::set_ropes;
     use ropebsp::trace::rope;
     use ropebsp::view::RopeMode;
     let scene = soup(3000, 2);
-    let g = scene.view();
+    let g = scene.geometry.view();
     let rays = oracle(&scene, 20_000, 9);
     for termination in [Termination::Paper, Termination::Auto] {
         let opts = sah::SahOptions { termination, ..Default::default() };
         for mode in [RopeMode::Ropes, RopeMode::Trees] {
             let mut bsp = sah::build(&g, &opts);
-            add_ropes(&mut bsp, mode);
+            set_ropes(&mut bsp, mode);
             let view = bsp.view(g);
             let mut bad = 0;
             for (ray, want, blocked) in &rays {

@@ -6,45 +6,46 @@
 
 mod common;
 
+use ropebsp::Accel;
 use ropebsp::build::clean::{clean_bsp, clean_grid};
 use ropebsp::build::grid::{self, Resolution};
-use ropebsp::build::{Bsp, median, ropes::add_ropes, sah};
-use ropebsp::check::Workload;
+use ropebsp::build::{Bsp, median, ropes::set_ropes, sah};
+use ropebsp::lab::check::Workload;
 use ropebsp::scene::{Scene, load};
-use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer};
+use ropebsp::trace::MailboxKind;
 use ropebsp::view::RopeMode;
 
 fn roped(base: &Bsp, mode: RopeMode) -> Bsp {
     let mut b = base.clone();
-    add_ropes(&mut b, mode);
+    set_ropes(&mut b, mode);
     b
 }
 
 /// Every tracer of a tree: stack, ropes, rope trees; each plain and mailboxed.
 fn check_tree(scene: &Scene, work: &Workload, label: &str, base: &Bsp) {
-    let g = scene.view();
+    let g = scene.geometry.view();
     let (ropes, trees) = (roped(base, RopeMode::Ropes), roped(base, RopeMode::Trees));
-    common::agrees::assert_agrees(scene, work, label, &StackTracer(base.view(g)));
-    common::agrees::assert_agrees(scene, work, label, &RopeTracer(ropes.view(g)));
-    common::agrees::assert_agrees(scene, work, label, &RopeTracer(trees.view(g)));
+    common::agrees::assert_agrees(scene, work, label, &Accel::stack(base.view(g)));
+    common::agrees::assert_agrees(scene, work, label, &Accel::tree(ropes.view(g)));
+    common::agrees::assert_agrees(scene, work, label, &Accel::tree(trees.view(g)));
     for kind in [MailboxKind::Hashed, MailboxKind::Stamps] {
-        common::agrees::assert_agrees(scene, work, label, &Mailboxed::new(StackTracer(base.view(g)), kind));
-        common::agrees::assert_agrees(scene, work, label, &Mailboxed::new(RopeTracer(ropes.view(g)), kind));
-        common::agrees::assert_agrees(scene, work, label, &Mailboxed::new(RopeTracer(trees.view(g)), kind));
+        common::agrees::assert_agrees(scene, work, label, &Accel::stack(base.view(g)).with_mailbox(kind));
+        common::agrees::assert_agrees(scene, work, label, &Accel::tree(ropes.view(g)).with_mailbox(kind));
+        common::agrees::assert_agrees(scene, work, label, &Accel::tree(trees.view(g)).with_mailbox(kind));
     }
 }
 
 fn check_grid(scene: &Scene, work: &Workload, label: &str, grid: &grid::Grid) {
-    let g = scene.view();
-    common::agrees::assert_agrees(scene, work, label, &GridTracer(grid.view(g)));
+    let g = scene.geometry.view();
+    common::agrees::assert_agrees(scene, work, label, &Accel::grid(grid.view(g)));
     for kind in [MailboxKind::Hashed, MailboxKind::Stamps] {
-        common::agrees::assert_agrees(scene, work, label, &Mailboxed::new(GridTracer(grid.view(g)), kind));
+        common::agrees::assert_agrees(scene, work, label, &Accel::grid(grid.view(g)).with_mailbox(kind));
     }
 }
 
 fn agree(scene: &Scene, size: u32, random: usize) {
     let work = common::workload(scene, size, random, 23);
-    let g = scene.view();
+    let g = scene.geometry.view();
     check_tree(scene, &work, "A", &median::build(&g, &median::MedianOptions::default()));
     let b = sah::build(&g, &sah::SahOptions::paper());
     let mut bc = b.clone();
@@ -60,7 +61,7 @@ fn agree(scene: &Scene, size: u32, random: usize) {
     // Cleaning after the ropes keeps them valid.
     let mut cc = roped(&b, RopeMode::Trees);
     clean_bsp(&mut cc, &g);
-    common::agrees::assert_agrees(scene, &work, "CC", &RopeTracer(cc.view(g)));
+    common::agrees::assert_agrees(scene, &work, "CC", &Accel::tree(cc.view(g)));
     for res in [Resolution::Density(2.0), Resolution::Density(16.0), Resolution::Cells([7, 1, 13])] {
         let mut grid = grid::build(&g, res).unwrap();
         check_grid(scene, &work, &format!("G {res:?}"), &grid);

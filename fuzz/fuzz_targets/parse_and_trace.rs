@@ -4,10 +4,11 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use ropebsp::build::{Termination, clean, grid, median, ropes::add_ropes, sah};
-use ropebsp::check::Workload;
+use ropebsp::build::{Termination, clean, grid, median, ropes::set_ropes, sah};
+use ropebsp::lab::check::Workload;
 use ropebsp::scene::{nff, obj};
-use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
+use ropebsp::trace::{MailboxKind, Tracer};
+use ropebsp::Accel;
 use ropebsp::view::RopeMode;
 use std::path::Path;
 
@@ -28,8 +29,8 @@ fuzz_target!(|data: &[u8]| {
     if scene.is_empty() || scene.len() > MAX_PRIMITIVES {
         return;
     }
-    let g = scene.view();
-    let work = Workload::new(&scene, 8, 200, 1);
+    let g = scene.geometry.view();
+    let work = Workload::new(&scene.view(), 8, 200, 1);
     let mut trees = Vec::new();
     for termination in [Termination::Paper, Termination::Auto] {
         trees.push(sah::build(&g, &sah::SahOptions { termination, ..Default::default() }));
@@ -45,7 +46,7 @@ fuzz_target!(|data: &[u8]| {
         .flat_map(|t| {
             [RopeMode::Ropes, RopeMode::Trees].map(|m| {
                 let mut t = t.clone();
-                add_ropes(&mut t, m);
+                set_ropes(&mut t, m);
                 t
             })
         })
@@ -53,15 +54,15 @@ fuzz_target!(|data: &[u8]| {
     let grid = grid::build(&g, grid::Resolution::Density(8.0)).ok();
     let mut tracers: Vec<Box<dyn Tracer + '_>> = Vec::new();
     for t in &trees {
-        tracers.push(Box::new(StackTracer(t.view(g))));
-        tracers.push(Box::new(Mailboxed::new(StackTracer(t.view(g)), MailboxKind::Hashed)));
+        tracers.push(Box::new(Accel::stack(t.view(g))));
+        tracers.push(Box::new(Accel::stack(t.view(g)).with_mailbox(MailboxKind::Hashed)));
     }
     for t in &roped {
-        tracers.push(Box::new(RopeTracer(t.view(g))));
-        tracers.push(Box::new(Mailboxed::new(RopeTracer(t.view(g)), MailboxKind::Stamps)));
+        tracers.push(Box::new(Accel::tree(t.view(g))));
+        tracers.push(Box::new(Accel::tree(t.view(g)).with_mailbox(MailboxKind::Stamps)));
     }
     if let Some(grid) = &grid {
-        tracers.push(Box::new(GridTracer(grid.view(g))));
+        tracers.push(Box::new(Accel::grid(grid.view(g))));
     }
     for tracer in &tracers {
         agrees::assert_agrees(&scene, &work, "fuzz", tracer.as_ref());

@@ -11,11 +11,9 @@
 
 use super::Boxes;
 use crate::aligned::AlignedVec;
-use crate::geom::{Aabb, GeometryView, Ray};
+use crate::geom::{Aabb, GeometryView};
 use crate::layout::GridHeader;
-use crate::trace::{GridTracer, Tracer};
 use crate::view::GridView;
-use std::time::Instant;
 
 /// The most cells a grid may have.
 pub const MAX_CELLS: usize = 1 << 27;
@@ -56,7 +54,7 @@ pub enum GridError {
     /// A box whose extent `f32` cannot hold on some axis.
     #[error("the primitives' box spans {0:e} .. {1:e} on an axis, wider than f32 can hold")]
     Extent(f32, f32),
-    /// `best` was given no density to try.
+    /// A search for the fastest density was given none to try.
     #[error("no grid density to try")]
     NoDensity,
 }
@@ -172,47 +170,11 @@ pub fn density_resolution(bounds: &Aabb, n: usize, k: f32) -> Result<[u32; 3], G
     Ok(res)
 }
 
-/// The grid [`best`] chose: the grid, its density and the seconds its build took.
-pub struct Best {
-    /// The grid.
-    pub grid: Grid,
-    /// Its density K.
-    pub density: f32,
-    /// The seconds its build took (not the search).
-    pub build_seconds: f64,
-}
-
-/// The grid of the density among `densities` whose closest-hit traversal of
-/// `rays` takes the least time (single-threaded, the best of two runs). The
-/// choice depends on timing: store the chosen resolution to rebuild the same grid.
-pub fn best(geometry: &GeometryView<'_>, rays: &[Ray], densities: &[f32]) -> Result<Best, GridError> {
-    let mut best: Option<(f64, Best)> = None;
-    for &density in densities {
-        let t = Instant::now();
-        let grid = build(geometry, Resolution::Density(density))?;
-        let build_seconds = t.elapsed().as_secs_f64();
-        let tracer = GridTracer(grid.view(*geometry));
-        let seconds = (0..2)
-            .map(|_| {
-                let t = Instant::now();
-                let hits =
-                    rays.iter().filter(|r| tracer.closest(r, None).is_ok_and(|h| h.hit.is_some())).count();
-                std::hint::black_box(hits);
-                t.elapsed().as_secs_f64()
-            })
-            .fold(f64::INFINITY, f64::min);
-        if best.as_ref().is_none_or(|b| seconds < b.0) {
-            best = Some((seconds, Best { grid, density, build_seconds }));
-        }
-    }
-    best.map(|(_, b)| b).ok_or(GridError::NoDensity)
-}
-
-/// The densities `best` tries by default: 1 to 32 cells per primitive.
+/// The densities the fastest grid is chosen among: 1 to 32 cells per primitive.
 pub const DENSITIES: [f32; 6] = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0];
 
 /// A density for a grid built without measuring, in the middle of
-/// [`DENSITIES`]: unlike `best`'s choice, it gives the same grid on every run.
+/// [`DENSITIES`]: unlike a timed choice, it gives the same grid on every run.
 pub const DEFAULT_DENSITY: f32 = 8.0;
 
 #[cfg(test)]
@@ -227,9 +189,9 @@ mod tests {
         b.sphere(Sphere { center: [1.0, 1.0, 1.0], radius: 1.0 }, 0);
         b.sphere(Sphere { center: [3.0, 1.0, 1.0], radius: 1.0 }, 0);
         let scene = b.finish("two");
-        let grid = build(&scene.view(), Resolution::Cells([4, 1, 1])).unwrap();
+        let grid = build(&scene.geometry.view(), Resolution::Cells([4, 1, 1])).unwrap();
         assert_eq!(grid.header.cell_size, [1.0, 2.0, 2.0]);
-        let cells: Vec<&[u32]> = (0..4).map(|c| grid.view(scene.view()).cell_refs(c)).collect();
+        let cells: Vec<&[u32]> = (0..4).map(|c| grid.view(scene.geometry.view()).cell_refs(c)).collect();
         assert_eq!(cells, [&[0][..], &[0, 1], &[0, 1], &[1]]);
     }
 
@@ -258,40 +220,21 @@ mod tests {
         b.sphere(Sphere { center: [-2e38, 0.0, 0.0], radius: 1.0 }, 0);
         b.sphere(Sphere { center: [2e38, 0.0, 0.0], radius: 1.0 }, 0);
         let scene = b.finish("wide");
-        assert!(matches!(build(&scene.view(), Resolution::Cells([2, 1, 1])), Err(GridError::Extent(..))));
+        assert!(matches!(
+            build(&scene.geometry.view(), Resolution::Cells([2, 1, 1])),
+            Err(GridError::Extent(..))
+        ));
     }
 
     #[test]
     fn bad_resolutions_are_errors() {
         let scene = SceneBuilder::default().finish("empty");
-        assert!(build(&scene.view(), Resolution::Cells([0, 1, 1])).is_err());
-        assert!(build(&scene.view(), Resolution::Cells([1 << 10, 1 << 10, 1 << 10])).is_err());
-        assert!(build(&scene.view(), Resolution::Cells([u32::MAX; 3])).is_err());
+        assert!(build(&scene.geometry.view(), Resolution::Cells([0, 1, 1])).is_err());
+        assert!(build(&scene.geometry.view(), Resolution::Cells([1 << 10, 1 << 10, 1 << 10])).is_err());
+        assert!(build(&scene.geometry.view(), Resolution::Cells([u32::MAX; 3])).is_err());
         assert_eq!(GridHeader::cell_count([u32::MAX; 3]), u64::MAX);
-        let grid = build(&scene.view(), Resolution::Cells([3, 3, 3])).unwrap();
+        let grid = build(&scene.geometry.view(), Resolution::Cells([3, 3, 3])).unwrap();
         assert_eq!(grid.header.resolution, [1, 1, 1]);
         assert_eq!((grid.cell_start.len(), grid.refs.len()), (2, 0));
-    }
-
-    #[test]
-    fn the_best_grid_is_the_grid_of_its_density() {
-        let mut b = SceneBuilder::default();
-        for i in 0..20 {
-            b.sphere(Sphere { center: [i as f32, (i * 7 % 5) as f32, 0.0], radius: 0.5 }, 0);
-        }
-        let scene = b.finish("row");
-        let rays: Vec<Ray> =
-            (0..20).map(|i| Ray::new(glam::Vec3::new(i as f32, 2.0, 5.0), -glam::Vec3::Z)).collect();
-        let res = |k| build(&scene.view(), Resolution::Density(k)).unwrap().header.resolution;
-        assert_ne!(res(1.0), res(4.0));
-        let best = best(&scene.view(), &rays, &[1.0, 4.0]).unwrap();
-        assert!([1.0, 4.0].contains(&best.density));
-        let again = build(&scene.view(), Resolution::Density(best.density)).unwrap();
-        assert_eq!(best.grid.header, again.header);
-        assert_eq!(
-            (&best.grid.cell_start[..], &best.grid.refs[..]),
-            (&again.cell_start[..], &again.refs[..])
-        );
-        assert!(matches!(super::best(&scene.view(), &rays, &[]), Err(GridError::NoDensity)));
     }
 }

@@ -5,8 +5,9 @@
 //! rope and rope-tree traversals run on it unchanged.
 
 use super::tree::{Layout, Tree};
-use super::{Boxes, Bsp, MAX_DEPTH, Termination};
+use super::{Boxes, Bsp, Termination};
 use crate::geom::{Aabb, GeometryView};
+use crate::layout::MAX_DEPTH;
 
 /// How to build a spatial-median tree.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -97,7 +98,7 @@ mod tests {
             b.triangle([[x, 0.0, 0.0], [x + 0.5, 1.0, 0.0], [x, 0.0, 1.0]], 0);
         }
         let scene = b.finish("row");
-        let bsp = build(&scene.view(), &MedianOptions::default());
+        let bsp = build(&scene.geometry.view(), &MedianOptions::default());
         let root = bsp.nodes[0];
         assert_eq!((root.axis(), root.split), (0, 3.75));
         // The second level splits y.
@@ -107,7 +108,7 @@ mod tests {
     #[test]
     fn flat_and_empty_scenes() {
         let empty = SceneBuilder::default().finish("empty");
-        let bsp = build(&empty.view(), &MedianOptions::default());
+        let bsp = build(&empty.geometry.view(), &MedianOptions::default());
         assert_eq!((bsp.nodes.len(), bsp.leaf_count(), bsp.refs.len()), (1, 1, 0));
         let mut b = SceneBuilder::default();
         for i in 0..10 {
@@ -115,7 +116,7 @@ mod tests {
             b.triangle([[x, 0.0, 0.0], [x + 1.0, 0.0, 0.0], [x, 2.0, 0.0]], 0);
         }
         let flat = b.finish("flat");
-        let bsp = build(&flat.view(), &MedianOptions::default());
+        let bsp = build(&flat.geometry.view(), &MedianOptions::default());
         // Never split on the flat z axis.
         assert!(bsp.nodes.iter().all(|n| n.is_leaf() || n.axis() != 2));
     }

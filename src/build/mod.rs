@@ -13,7 +13,7 @@ mod tree;
 
 use crate::aligned::AlignedVec;
 use crate::geom::{Aabb, GeometryView};
-use crate::layout::{Leaf, MAX_NODE_INDEX, Node, PackedAabb};
+use crate::layout::{Leaf, MAX_DEPTH, MAX_NODE_INDEX, Node, PackedAabb};
 use crate::view::{BspView, LeafRopes, RopeMode};
 
 /// The constants of the cost model, formula 3 of the paper:
@@ -88,10 +88,6 @@ impl Termination {
         }
     }
 }
-
-/// The deepest tree any builder makes and any traversal accepts: the size of the
-/// traversal stacks.
-pub const MAX_DEPTH: usize = 60;
 
 /// The bounding boxes of a scene's primitives, and those that a structure holds:
 /// primitives whose box is empty or not finite are left out.

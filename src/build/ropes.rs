@@ -24,10 +24,10 @@ use crate::view::{LeafRopes, RopeMode};
 /// "No node": a face on the scene boundary, while building.
 const NO_NODE: u32 = u32::MAX;
 
-/// Adds ropes (`RopeMode::Ropes`) or rope trees (`RopeMode::Trees`) to `bsp`, with
-/// the cell box of every leaf and the leaf records they index; `RopeMode::None`
-/// removes them, and the leaves go inline.
-pub fn add_ropes(bsp: &mut Bsp, mode: RopeMode) {
+/// Gives `bsp` the ropes `mode` says: ropes (`RopeMode::Ropes`) or rope trees
+/// (`RopeMode::Trees`), with the cell box of every leaf and the leaf records they
+/// index, or none (`RopeMode::None`), the leaves inline.
+pub fn set_ropes(bsp: &mut Bsp, mode: RopeMode) {
     if mode == RopeMode::None {
         (bsp.ropes, bsp.leaf_boxes, bsp.rope_nodes) = Default::default();
         bsp.rope_mode = mode;

@@ -5,15 +5,16 @@ use super::{
     ENDIAN_MARK, ENTRY_LEN, FLAG_INLINE_LEAVES, FileError, HEADER_LEN, KNOWN_REQUIRED_FLAGS, MAGIC,
     REQUIRED_FLAGS, Section, SectionKind, VERSION_MAJOR,
 };
+use crate::Accel;
 use crate::aligned::{ALIGN, AlignedVec};
-use crate::build::MAX_DEPTH;
 use crate::build::grid::MAX_CELLS;
-use crate::geom::{Aabb, Geometry, GeometryView};
+use crate::geom::{Aabb, GeometryView};
+use crate::layout::MAX_DEPTH;
 use crate::layout::{
     BuildRecord, Camera, FileHeader, GridHeader, Leaf, Light, Material, Node, PackedAabb, ROPE_INDIRECT,
     Rope, SectionEntry, TreeRecord,
 };
-use crate::scene::Scene;
+use crate::scene::SceneView;
 use crate::view::{BspView, GridView, LeafRopes, RopeMode};
 use memmap2::Mmap;
 use rayon::prelude::*;
@@ -134,6 +135,34 @@ impl BspFile {
         })
     }
 
+    /// The scene, borrowing the file's bytes: primitives, materials, material
+    /// indices, lights, camera and background.
+    pub fn scene(&self) -> SceneView<'_> {
+        SceneView {
+            geometry: self.geometry(),
+            materials: self.materials(),
+            material_of: self.material_of(),
+            lights: self.lights(),
+            camera: self.camera(),
+            background: self.tree.background,
+        }
+    }
+
+    /// The acceleration structure, borrowing the file's bytes: the tree with the
+    /// traversal its ropes call for, or the grid of a file without a tree.
+    pub fn accel(&self) -> Accel<'_> {
+        match (self.tree(), self.grid()) {
+            (Some(t), _) => Accel::tree(t),
+            (None, Some(g)) => Accel::grid(g),
+            (None, None) => unreachable!("open accepts only files with a tree or a grid"),
+        }
+    }
+
+    /// Every structure the file holds: the tree's and the grid's.
+    pub fn accels(&self) -> Vec<Accel<'_>> {
+        self.tree().map(Accel::tree).into_iter().chain(self.grid().map(Accel::grid)).collect()
+    }
+
     /// The primitives, borrowing the file's bytes.
     pub fn geometry(&self) -> GeometryView<'_> {
         GeometryView::new(
@@ -201,29 +230,6 @@ impl BspFile {
     /// The whole file.
     pub fn bytes(&self) -> &[u8] {
         self.bytes.get()
-    }
-
-    /// A scene holding a copy of the file's primitives, materials, lights, camera
-    /// and background (for code that needs an owned [`Scene`], such as an oracle).
-    pub fn to_scene(&self, name: &str) -> Scene {
-        let g = self.geometry();
-        let material_of = self.material_of();
-        Scene {
-            name: name.to_string(),
-            geometry: Geometry {
-                triangles: g.triangles.into(),
-                polygons: g.polygons.into(),
-                polygon_vertices: g.polygon_vertices.into(),
-                spheres: g.spheres.into(),
-                cones: g.cones.into(),
-            },
-            materials: self.materials().to_vec(),
-            material_of: if material_of.is_empty() { vec![0; g.len()] } else { material_of.to_vec() },
-            lights: self.lights().to_vec(),
-            camera: self.camera(),
-            background: self.tree.background,
-            warnings: Vec::new(),
-        }
     }
 
     /// Checks the CRC32C checksums of the header with the section table, and of

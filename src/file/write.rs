@@ -9,7 +9,8 @@ use super::{
 use crate::aligned::ALIGN;
 use crate::build::{Bsp, grid::Grid};
 use crate::layout::{BuildRecord, FileHeader, Leaf, Node, PackedAabb, SectionEntry, TreeRecord};
-use crate::scene::Scene;
+use crate::method::Structure;
+use crate::scene::SceneView;
 use crate::view::{LeafRopes, RopeMode};
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Write};
@@ -23,7 +24,7 @@ use zerocopy::IntoBytes;
 #[derive(Clone, Copy, Debug)]
 pub struct Contents<'a> {
     /// The scene the structures were built over.
-    pub scene: &'a Scene,
+    pub scene: SceneView<'a>,
     /// The BSP tree with its ropes, if any.
     pub tree: Option<&'a Bsp>,
     /// The uniform grid, if any.
@@ -36,13 +37,21 @@ pub struct Contents<'a> {
 
 impl<'a> Contents<'a> {
     /// A file with a tree.
-    pub fn of_tree(scene: &'a Scene, tree: &'a Bsp, build: &'a BuildRecord) -> Contents<'a> {
+    pub fn of_tree(scene: SceneView<'a>, tree: &'a Bsp, build: &'a BuildRecord) -> Contents<'a> {
         Contents { scene, tree: Some(tree), grid: None, build, cleaned: false }
     }
 
     /// A file with a grid.
-    pub fn of_grid(scene: &'a Scene, grid: &'a Grid, build: &'a BuildRecord) -> Contents<'a> {
+    pub fn of_grid(scene: SceneView<'a>, grid: &'a Grid, build: &'a BuildRecord) -> Contents<'a> {
         Contents { scene, tree: None, grid: Some(grid), build, cleaned: false }
+    }
+
+    /// A file with a structure built in memory ([`crate::Accel::build`]).
+    pub fn of_structure(scene: SceneView<'a>, s: &'a Structure, build: &'a BuildRecord) -> Contents<'a> {
+        match s {
+            Structure::Tree(tree) => Contents::of_tree(scene, tree, build),
+            Structure::Grid(grid) => Contents::of_grid(scene, grid, build),
+        }
     }
 
     /// The same contents, marked as cleaned up or not.
@@ -140,11 +149,11 @@ struct Plan<'a> {
 }
 
 impl<'a> Plan<'a> {
-    fn new(c: &Contents<'a>, tree: &'a TreeRecord) -> Result<Self, FileError> {
+    fn new(c: &'a Contents<'_>, tree: &'a TreeRecord) -> Result<Self, FileError> {
         if cfg!(target_endian = "big") {
             return Err(FileError::BigEndian);
         }
-        let (scene, build) = (c.scene, c.build);
+        let (scene, build) = (&c.scene, c.build);
         let nodes: &[Node] = c.tree.map_or(&[], |b| &b.nodes);
         let leaves: &[Leaf] = c.tree.map_or(&[], |b| &b.leaves);
         let refs: &[u32] = c.tree.map_or(&[], |b| &b.refs);
@@ -168,8 +177,8 @@ impl<'a> Plan<'a> {
             grid_headers: grid_header,
             cell_start,
             cell_refs,
-            geometry: g.view(),
-            material_of: &scene.material_of,
+            geometry: *g,
+            material_of: scene.material_of,
             materials: scene.materials.len(),
             cameras: camera.len(),
             builds: 1,

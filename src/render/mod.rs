@@ -26,11 +26,10 @@
 pub mod heatmap;
 pub mod shade;
 
-use crate::check::{camera_of, lights_of, ray_bounds};
 use crate::geom::{GeometryView, Ray};
 use crate::layout::Material;
 use crate::rays::Frame;
-use crate::scene::{DEFAULT_MATERIAL, Scene};
+use crate::scene::SceneView;
 use crate::trace::{Stats, TraceError, Traced, Tracer};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -40,7 +39,7 @@ use shade::{highlight, light_intensity, reflect, refract};
 pub const MAX_SIZE: u32 = 16384;
 
 /// The deepest ray tree accepted.
-pub const MAX_DEPTH: u32 = 16;
+pub const MAX_RAY_DEPTH: u32 = 16;
 
 /// How to render.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -69,7 +68,7 @@ pub enum RenderError {
     #[error("image size {0} is not in 1..={MAX_SIZE}")]
     Size(u32),
     /// The ray depth is zero or too large.
-    #[error("ray depth {0} is not in 1..={MAX_DEPTH}")]
+    #[error("ray depth {0} is not in 1..={MAX_RAY_DEPTH}")]
     Depth(u32),
     /// The tracer could not answer a ray.
     #[error(transparent)]
@@ -176,10 +175,10 @@ impl Rendered {
 }
 
 /// Renders `scene` with `tracer` by the SPD rules. Scenes without a camera or
-/// lights get [`camera_of`] and [`lights_of`]. `row_done` is called once for each of
+/// lights get [`SceneView::camera_or_default`] and [`SceneView::light_positions`]. `row_done` is called once for each of
 /// the `N + 1` rows of pixel corners, from any thread.
 pub fn render(
-    scene: &Scene,
+    scene: &SceneView<'_>,
     tracer: &dyn Tracer,
     opts: &RenderOptions,
     row_done: &(dyn Fn() + Sync),
@@ -187,11 +186,11 @@ pub fn render(
     if opts.size == 0 || opts.size > MAX_SIZE {
         return Err(RenderError::Size(opts.size));
     }
-    if opts.depth == 0 || opts.depth > MAX_DEPTH {
+    if opts.depth == 0 || opts.depth > MAX_RAY_DEPTH {
         return Err(RenderError::Depth(opts.depth));
     }
     let shader = Shader::new(scene, tracer, opts.depth);
-    let frame = Frame::new(&camera_of(scene));
+    let frame = Frame::new(&scene.camera_or_default());
     // Eye rays start in the viewpoint's leaf when it lies in the scene (section 4).
     let eye_leaf = tracer.leaf_at(frame.eye);
     let n = opts.size;
@@ -241,9 +240,9 @@ pub fn cast_all(tracer: &dyn Tracer, casts: &[Cast]) -> Result<u64, TraceError> 
             let mut hits = 0;
             for c in chunk {
                 let hit = if c.shadow {
-                    tracer.occluded(&c.ray, c.start)?
+                    tracer.occluded(&c.ray, c.start, None)?
                 } else {
-                    tracer.closest(&c.ray, c.start)?.hit.is_some()
+                    tracer.closest(&c.ray, c.start, None)?.hit.is_some()
                 };
                 hits += u64::from(hit);
             }
@@ -286,31 +285,22 @@ impl Tally {
         if self.record {
             self.casts.push(Cast { ray: *ray, start, shadow: false });
         }
-        if self.count {
-            tracer.closest_stats(ray, start, &mut self.stats)
-        } else {
-            tracer.closest(ray, start)
-        }
+        tracer.closest(ray, start, self.count.then_some(&mut self.stats))
     }
 
     fn occluded(&mut self, tracer: &dyn Tracer, ray: &Ray, start: Option<u32>) -> Result<bool, TraceError> {
         if self.record {
             self.casts.push(Cast { ray: *ray, start, shadow: true });
         }
-        if self.count {
-            tracer.occluded_stats(ray, start, &mut self.stats)
-        } else {
-            tracer.occluded(ray, start)
-        }
+        tracer.occluded(ray, start, self.count.then_some(&mut self.stats))
     }
 }
 
 /// The scene as the shading sees it.
 struct Shader<'a> {
     tracer: &'a dyn Tracer,
+    scene: SceneView<'a>,
     geometry: GeometryView<'a>,
-    materials: &'a [Material],
-    material_of: &'a [u32],
     /// Light positions and colours times intensity.
     lights: Vec<(Vec3, Vec3)>,
     ambient: f32,
@@ -320,8 +310,8 @@ struct Shader<'a> {
 }
 
 impl<'a> Shader<'a> {
-    fn new(scene: &'a Scene, tracer: &'a dyn Tracer, depth: u32) -> Shader<'a> {
-        let positions = lights_of(scene);
+    fn new(scene: &SceneView<'a>, tracer: &'a dyn Tracer, depth: u32) -> Shader<'a> {
+        let positions = scene.light_positions();
         let intensity = light_intensity(positions.len());
         let lights = positions
             .iter()
@@ -333,23 +323,18 @@ impl<'a> Shader<'a> {
             .collect();
         Shader {
             tracer,
-            geometry: scene.view(),
-            materials: &scene.materials,
-            material_of: &scene.material_of,
+            scene: *scene,
+            geometry: scene.geometry,
             lights,
             ambient: intensity,
             background: Vec3::from_array(scene.background),
-            eps: 1e-5 * ray_bounds(scene).extent().length().max(f32::MIN_POSITIVE),
+            eps: 1e-5 * scene.ray_bounds().extent().length().max(f32::MIN_POSITIVE),
             depth,
         }
     }
 
     fn material(&self, prim: u32) -> Material {
-        self.material_of
-            .get(prim as usize)
-            .and_then(|&m| self.materials.get(m as usize))
-            .copied()
-            .unwrap_or(DEFAULT_MATERIAL)
+        self.scene.material(prim)
     }
 
     /// The colour seen along `ray`, a ray of tree level `level`.

@@ -6,8 +6,11 @@
 pub mod nff;
 pub mod obj;
 pub mod spd;
+mod view;
 
-use crate::geom::{Aabb, Geometry, GeometryView};
+pub use view::SceneView;
+
+use crate::geom::{Aabb, Geometry};
 use crate::layout::{Camera, Cone, Light, Material, Polygon, Sphere, Triangle};
 use glam::{DVec3, Vec3};
 use std::path::{Path, PathBuf};
@@ -79,9 +82,16 @@ pub struct Scene {
 }
 
 impl Scene {
-    /// The borrowed primitive arrays.
-    pub fn view(&self) -> GeometryView<'_> {
-        self.geometry.view()
+    /// The scene, borrowed, as a renderer reads it.
+    pub fn view(&self) -> SceneView<'_> {
+        SceneView {
+            geometry: self.geometry.view(),
+            materials: &self.materials,
+            material_of: &self.material_of,
+            lights: &self.lights,
+            camera: self.camera,
+            background: self.background,
+        }
     }
 
     /// The number of primitives.
@@ -96,7 +106,7 @@ impl Scene {
 
     /// The bounding box of all primitives.
     pub fn bounds(&self) -> Aabb {
-        self.view().bounds_all()
+        self.geometry.view().bounds_all()
     }
 }
 

@@ -15,10 +15,7 @@
 //! `nx + ny + nz` steps, and a step budget of that size stops it in any case: over
 //! a built grid or one that `file::open` accepted, it always ends.
 
-use super::mailbox::TraverseMailbox;
-use super::rope::{TraceError, Traced};
-use super::tracer::traverse_without_mailbox;
-use super::{Counters, Mailbox, NoMailbox, Traverse, near_enough, prims_any, prims_closest};
+use super::{Counters, Mailbox, NoMailbox, near_enough, prims_any, prims_closest};
 use crate::geom::{Aabb, Hit, Ray};
 use crate::layout::GridHeader;
 use crate::view::GridView;
@@ -224,36 +221,3 @@ impl Dda {
         true
     }
 }
-
-/// The 3D-DDA over a uniform grid. The start leaf is ignored and
-/// [`Traced::leaf`] is `None`: a grid has no leaves to start from.
-pub struct GridTracer<'a>(pub GridView<'a>);
-
-impl TraverseMailbox for GridTracer<'_> {
-    fn name(&self) -> &str {
-        "grid"
-    }
-    fn primitives(&self) -> usize {
-        self.0.geometry.len()
-    }
-    fn closest_in<C: Counters, M: Mailbox>(
-        &self,
-        ray: &Ray,
-        _: Option<u32>,
-        mb: &mut M,
-        c: &mut C,
-    ) -> Result<Traced, TraceError> {
-        Ok(Traced::without_leaves(closest_in(&self.0, ray, mb, c)))
-    }
-    fn occluded_in<C: Counters, M: Mailbox>(
-        &self,
-        ray: &Ray,
-        _: Option<u32>,
-        mb: &mut M,
-        c: &mut C,
-    ) -> Result<bool, TraceError> {
-        Ok(occluded_in(&self.0, ray, mb, c))
-    }
-}
-
-traverse_without_mailbox!(GridTracer<'_>);

@@ -10,10 +10,6 @@
 //! ray; [`StampMailbox`] (a ray number per primitive) is owned by one thread.
 //! [`NoMailbox`] is zero-sized and compiles away.
 
-use super::rope::{TraceError, Traced};
-use super::{Counters, Traverse};
-use crate::geom::Ray;
-use glam::Vec3;
 use std::cell::RefCell;
 
 /// Remembers the primitives tested for the current ray.
@@ -113,7 +109,7 @@ impl Mailbox for StampMailbox {
     }
 }
 
-/// Which mailbox a [`Mailboxed`] traversal uses.
+/// Which mailbox an [`Accel`](crate::Accel) uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum MailboxKind {
     /// [`HashedMailbox`] of [`HASHED_ENTRIES`] entries, on the ray's stack.
@@ -132,95 +128,17 @@ impl MailboxKind {
     }
 }
 
-/// A traversal that takes a mailbox.
-pub trait TraverseMailbox: Sync {
-    /// See [`super::Tracer::name`].
-    fn name(&self) -> &str;
-    /// The number of primitives (the size of a [`StampMailbox`]).
-    fn primitives(&self) -> usize;
-    /// The closest hit, testing each primitive at most once.
-    fn closest_in<C: Counters, M: Mailbox>(
-        &self,
-        ray: &Ray,
-        start: Option<u32>,
-        mb: &mut M,
-        c: &mut C,
-    ) -> Result<Traced, TraceError>;
-    /// Is the ray's interval blocked? Each primitive tested at most once.
-    fn occluded_in<C: Counters, M: Mailbox>(
-        &self,
-        ray: &Ray,
-        start: Option<u32>,
-        mb: &mut M,
-        c: &mut C,
-    ) -> Result<bool, TraceError>;
-    /// See [`super::Tracer::leaf_at`].
-    fn leaf_at(&self, _: Vec3) -> Option<u32> {
-        None
-    }
-}
-
 thread_local! {
     /// The stamp mailbox of this thread.
     static STAMPS: RefCell<StampMailbox> = RefCell::default();
 }
 
-/// A traversal with a mailbox: a [`Traverse`] (and so a [`super::Tracer`]).
-pub struct Mailboxed<T> {
-    /// The traversal.
-    pub inner: T,
-    /// Its mailbox.
-    pub kind: MailboxKind,
-    name: String,
-}
-
-impl<T: TraverseMailbox> Mailboxed<T> {
-    /// `inner` with a mailbox of kind `kind`.
-    pub fn new(inner: T, kind: MailboxKind) -> Self {
-        let name = format!("{}+{}", inner.name(), kind.name());
-        Mailboxed { inner, kind, name }
-    }
-}
-
-impl<T: TraverseMailbox> Traverse for Mailboxed<T> {
-    fn name(&self) -> &str {
-        &self.name
-    }
-    fn closest_with<C: Counters>(
-        &self,
-        ray: &Ray,
-        start: Option<u32>,
-        c: &mut C,
-    ) -> Result<Traced, TraceError> {
-        match self.kind {
-            MailboxKind::Hashed => {
-                self.inner.closest_in(ray, start, &mut HashedMailbox::<HASHED_ENTRIES>::default(), c)
-            }
-            MailboxKind::Stamps => STAMPS.with_borrow_mut(|mb| {
-                mb.reserve(self.inner.primitives());
-                self.inner.closest_in(ray, start, mb, c)
-            }),
-        }
-    }
-    fn occluded_with<C: Counters>(
-        &self,
-        ray: &Ray,
-        start: Option<u32>,
-        c: &mut C,
-    ) -> Result<bool, TraceError> {
-        match self.kind {
-            MailboxKind::Hashed => {
-                self.inner.occluded_in(ray, start, &mut HashedMailbox::<HASHED_ENTRIES>::default(), c)
-            }
-            MailboxKind::Stamps => STAMPS.with_borrow_mut(|mb| {
-                mb.reserve(self.inner.primitives());
-                self.inner.occluded_in(ray, start, mb, c)
-            }),
-        }
-    }
-    fn leaf_at(&self, p: Vec3) -> Option<u32> {
-        self.inner.leaf_at(p)
-    }
+/// Runs `f` with this thread's [`StampMailbox`], made room in for primitives `0 .. n`.
+pub(crate) fn with_stamps<R>(n: usize, f: impl FnOnce(&mut StampMailbox) -> R) -> R {
+    STAMPS.with_borrow_mut(|mb| {
+        mb.reserve(n);
+        f(mb)
+    })
 }
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
 //! Ray traversal: every method answers the closest-hit and any-hit queries over a
-//! borrowed view, generic over a [`Counters`] type and a [`Mailbox`].
+//! borrowed view, generic over a [`Counters`] type and a [`Mailbox`]; [`Tracer`]
+//! is the one query every structure answers.
 
 pub mod brute;
 mod counters;
@@ -10,13 +11,45 @@ pub mod stack;
 mod tracer;
 
 pub use counters::{Counters, NoCounters, Stats};
-pub use grid::GridTracer;
-pub use mailbox::{Mailbox, MailboxKind, Mailboxed, NoMailbox, TraverseMailbox};
-pub use rope::{TraceError, Traced};
-pub use tracer::{BruteTracer, RopeTracer, StackTracer, Tracer, Traverse};
+pub use mailbox::{Mailbox, MailboxKind, NoMailbox};
+pub use tracer::{BruteTracer, Tracer};
 
 use crate::geom::{GeometryView, Hit, Ray};
 use crate::view::BspView;
+
+/// Why a traversal could not answer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum TraceError {
+    /// The tree holds no ropes.
+    #[error("the tree has no ropes")]
+    NoRopes,
+    /// The walk took more than `2 × leaves + 2` steps: the ropes are corrupt.
+    #[error("rope traversal exceeded {limit} steps: the ropes do not describe the tree")]
+    StepLimit {
+        /// The bound that was reached.
+        limit: usize,
+    },
+}
+
+/// The closest hit of a rope traversal, the leaf where the ray terminated (the
+/// leaf that holds the hit point), from which rays spawned at the hit can start,
+/// and the leaf where it entered the scene, from which a ray beside it can start.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Traced {
+    /// The closest hit, if any.
+    pub hit: Option<Hit>,
+    /// The terminating leaf, when the walk knows it.
+    pub leaf: Option<u32>,
+    /// The leaf the walk started in, when it walked.
+    pub entry: Option<u32>,
+}
+
+impl Traced {
+    /// The answer of a traversal that knows no leaves.
+    pub fn without_leaves(hit: Option<Hit>) -> Traced {
+        Traced { hit, leaf: None, entry: None }
+    }
+}
 
 /// Tests the primitives of `leaf` and returns the closer of `best` and their
 /// closest hit. A hit beyond the leaf's exit is kept all the same: the primitive

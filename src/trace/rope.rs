@@ -9,9 +9,12 @@
 //! lands exactly on a plane) is answered by the stack traversal instead, which
 //! visits every cell the ray touches.
 
-use super::{Counters, Mailbox, NoMailbox, keep_branch, leaf_closest, near_enough, prims_any, stack};
-use crate::build::MAX_DEPTH;
-use crate::geom::{Aabb, Hit, Ray};
+use super::{
+    Counters, Mailbox, NoMailbox, TraceError, Traced, keep_branch, leaf_closest, near_enough, prims_any,
+    stack,
+};
+use crate::geom::{Aabb, Ray};
+use crate::layout::MAX_DEPTH;
 use crate::layout::{Node, ROPE_INDIRECT, Rope};
 use crate::view::{BspView, RopeMode};
 use glam::{BVec3A, Vec3, Vec3A};
@@ -19,40 +22,6 @@ use glam::{BVec3A, Vec3, Vec3A};
 /// The lanes of each axis.
 const AXES: [BVec3A; 3] =
     [BVec3A::new(true, false, false), BVec3A::new(false, true, false), BVec3A::new(false, false, true)];
-
-/// Why a traversal could not answer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
-pub enum TraceError {
-    /// The tree holds no ropes.
-    #[error("the tree has no ropes")]
-    NoRopes,
-    /// The walk took more than `2 × leaves + 2` steps: the ropes are corrupt.
-    #[error("rope traversal exceeded {limit} steps: the ropes do not describe the tree")]
-    StepLimit {
-        /// The bound that was reached.
-        limit: usize,
-    },
-}
-
-/// The closest hit of a rope traversal, the leaf where the ray terminated (the
-/// leaf that holds the hit point), from which rays spawned at the hit can start,
-/// and the leaf where it entered the scene, from which a ray beside it can start.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Traced {
-    /// The closest hit, if any.
-    pub hit: Option<Hit>,
-    /// The terminating leaf, when the walk knows it.
-    pub leaf: Option<u32>,
-    /// The leaf the walk started in, when it walked.
-    pub entry: Option<u32>,
-}
-
-impl Traced {
-    /// The answer of a traversal that knows no leaves.
-    pub fn without_leaves(hit: Option<Hit>) -> Traced {
-        Traced { hit, leaf: None, entry: None }
-    }
-}
 
 /// The closest hit of `ray`, ties broken by the smaller primitive index. `start`
 /// is a leaf whose cell should hold the ray's origin (the leaf where the parent ray

@@ -2,8 +2,8 @@
 //! iterative form with a stack of `(node, t_min, t_max)`.
 
 use super::{Counters, Mailbox, NoMailbox, near_enough, prims_any, prims_closest};
-use crate::build::MAX_DEPTH;
 use crate::geom::{Hit, Ray};
+use crate::layout::MAX_DEPTH;
 use crate::layout::Node;
 use crate::view::BspView;
 use std::mem::MaybeUninit;

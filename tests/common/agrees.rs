@@ -1,7 +1,7 @@
 //! A tracer against the oracle on every ray of a workload. Shared by the
 //! integration tests and the fuzz target `parse_and_trace`.
 
-use ropebsp::check::{Workload, check};
+use ropebsp::lab::check::{Workload, check};
 use ropebsp::scene::Scene;
 use ropebsp::trace::Tracer;
 

@@ -3,8 +3,8 @@
 
 pub mod agrees;
 
-use ropebsp::check::Workload;
 use ropebsp::geom::Ray;
+use ropebsp::lab::check::Workload;
 use ropebsp::layout::{Camera, Cone, Light, Material, Sphere};
 use ropebsp::rays::{Rng, random_rays};
 use ropebsp::scene::{DEFAULT_MATERIAL, Scene, SceneBuilder, load};
@@ -43,7 +43,7 @@ pub fn shared_dir(test: &str) -> Option<PathBuf> {
 /// has lights) and reflection rays of their hits, so that agreeing on it says
 /// something.
 pub fn workload(scene: &Scene, size: u32, random: usize, seed: u64) -> Workload {
-    let work = Workload::new(scene, size, random, seed);
+    let work = Workload::new(&scene.view(), size, random, seed);
     let eye_hits = work.eye.iter().filter(|(_, h)| h.is_some()).count();
     assert!(eye_hits > 0, "{}: no eye ray of {} hits", scene.name, work.eye.len());
     assert!(

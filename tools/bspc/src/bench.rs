@@ -6,20 +6,20 @@
 //! per ray (NAT), where the structure lets them be counted.
 
 use crate::options::{
-    Outcome, TreeArgs, at_least_one, describe, json_string, load_scene, open_bsp, random_ray_count,
-    thread_count,
+    Outcome, TreeArgs, at_least_one, describe, json_string, open_bsp, random_ray_count, thread_count,
 };
+use crate::source::Source;
 use clap::Args as ClapArgs;
-use glam::Vec3;
 use rayon::prelude::*;
-use ropebsp::build::{Bsp, Termination, ropes::add_ropes, sah, sah::SahOptions};
-use ropebsp::check::RaySet;
+use ropebsp::build::{Bsp, Termination, ropes::set_ropes, sah, sah::SahOptions};
 use ropebsp::file::{self, Contents};
-use ropebsp::geom::{GeometryView, Hit, Ray};
+use ropebsp::geom::{GeometryView, Ray};
+use ropebsp::lab::check::RaySet;
 use ropebsp::layout::BuildRecord;
-use ropebsp::scene::Scene;
-use ropebsp::trace::{MailboxKind, Mailboxed, RopeTracer, StackTracer, Stats, Tracer};
+use ropebsp::trace::{MailboxKind, Stats, TraceError, Traced, Tracer};
 use ropebsp::view::RopeMode;
+use ropebsp::{Accel, BspFile, SceneView};
+use std::error::Error;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -51,10 +51,6 @@ pub struct Args {
     build: TreeArgs,
 }
 
-/// Our plain traversals (stack, ropes, rope trees), the first subjects; the
-/// mailboxed ones follow.
-const PLAIN: usize = 3;
-
 /// The width of the table's first column: the longest label, a ratio of ours
 /// over a baseline library, fits.
 const LABEL_WIDTH: usize = 31;
@@ -70,75 +66,17 @@ fn count(rays: &RaySet, kind: usize) -> usize {
 /// Something measured: one of ours, or a baseline.
 struct Subject<'a> {
     name: String,
-    build_ms: f64,
+    /// Building it, where this run built it.
+    build_ms: Option<f64>,
     /// Opening our file of the structure: mapping and checking, as a renderer loads it.
     load_ms: Option<f64>,
     bytes: usize,
-    query: Box<dyn Query + 'a>,
-}
-
-/// The two queries, with the start leaf that only rope traversals use; the closest
-/// hit comes with the leaf where the ray entered the scene, which only they know.
-/// Given `stats`, a query counts its ray–primitive tests into it, and its
-/// traversal steps where [`Query::counts_steps`].
-trait Query: Sync {
-    fn closest(&self, ray: &Ray, start: Option<u32>, stats: Option<&mut Stats>)
-    -> (Option<Hit>, Option<u32>);
-    fn occluded(&self, ray: &Ray, start: Option<u32>, stats: Option<&mut Stats>) -> bool;
-    /// The start leaf of rays from `p`.
-    fn leaf_at(&self, _: Vec3) -> Option<u32> {
-        None
-    }
-    /// Does `stats` get the traversal steps?
-    fn counts_steps(&self) -> bool {
-        true
-    }
-}
-
-impl<T: Tracer> Query for T {
-    fn closest(
-        &self,
-        ray: &Ray,
-        start: Option<u32>,
-        stats: Option<&mut Stats>,
-    ) -> (Option<Hit>, Option<u32>) {
-        match stats {
-            Some(s) => self.closest_stats(ray, start, s),
-            None => Tracer::closest(self, ray, start),
-        }
-        .map_or((None, None), |t| (t.hit, t.entry))
-    }
-    fn occluded(&self, ray: &Ray, start: Option<u32>, stats: Option<&mut Stats>) -> bool {
-        match stats {
-            Some(s) => self.occluded_stats(ray, start, s),
-            None => Tracer::occluded(self, ray, start),
-        }
-        .unwrap_or(false)
-    }
-    fn leaf_at(&self, p: Vec3) -> Option<u32> {
-        Tracer::leaf_at(self, p)
-    }
-}
-
-#[cfg(any(feature = "obvhs", feature = "embree"))]
-struct Base<B>(B);
-
-#[cfg(any(feature = "obvhs", feature = "embree"))]
-impl<B: ropebsp::baseline::Baseline> Query for Base<B> {
-    fn closest(&self, ray: &Ray, _: Option<u32>, stats: Option<&mut Stats>) -> (Option<Hit>, Option<u32>) {
-        (stats.map_or_else(|| self.0.closest(ray), |s| self.0.closest_stats(ray, s)), None)
-    }
-    fn occluded(&self, ray: &Ray, _: Option<u32>, stats: Option<&mut Stats>) -> bool {
-        stats.map_or_else(|| self.0.occluded(ray), |s| self.0.occluded_stats(ray, s))
-    }
-    fn counts_steps(&self) -> bool {
-        self.0.counts_steps()
-    }
+    query: Box<dyn Tracer + 'a>,
 }
 
 /// The hits of `q` on rays of `kind`, traced with the current thread pool, and,
 /// when `counted`, what the queries counted.
-fn trace(q: &dyn Query, rays: &RaySet, kind: usize, counted: bool) -> (usize, Stats) {
+fn trace(q: &dyn Tracer, rays: &RaySet, kind: usize, counted: bool) -> (usize, Stats) {
     /// The hits of a chunk of rays and what they counted.
     fn chunk<R>(
         rays: &[R],
@@ -162,9 +100,9 @@ fn trace(q: &dyn Query, rays: &RaySet, kind: usize, counted: bool) -> (usize, St
             let row = |c: &[Ray]| {
                 let mut from = start;
                 let query = |r: &Ray, s: Option<&mut Stats>| {
-                    let (hit, entry) = q.closest(r, from, s);
-                    from = start.or(entry);
-                    hit.is_some()
+                    let traced = q.closest(r, from, s).ok();
+                    from = start.or(traced.and_then(|t| t.entry));
+                    traced.is_some_and(|t| t.hit.is_some())
                 };
                 chunk(c, query, counted)
             };
@@ -173,19 +111,24 @@ fn trace(q: &dyn Query, rays: &RaySet, kind: usize, counted: bool) -> (usize, St
         1 => rays
             .shadow
             .par_chunks(256)
-            .map(|c| chunk(c, |(r, l), s| q.occluded(r, *l, s), counted))
+            .map(|c| chunk(c, |(r, l), s| q.occluded(r, *l, s).unwrap_or(false), counted))
             .reduce(none, sum),
         2 => rays
             .reflection
             .par_chunks(256)
-            .map(|c| chunk(c, |(r, l), s| q.closest(r, *l, s).0.is_some(), counted))
+            .map(|c| chunk(c, |(r, l), s| hit(q.closest(r, *l, s)), counted))
             .reduce(none, sum),
         _ => rays
             .random
             .par_chunks(256)
-            .map(|c| chunk(c, |r, s| q.closest(r, None, s).0.is_some(), counted))
+            .map(|c| chunk(c, |r, s| hit(q.closest(r, None, s)), counted))
             .reduce(none, sum),
     }
+}
+
+/// Did the query find a hit?
+fn hit(traced: Result<Traced, TraceError>) -> bool {
+    traced.is_ok_and(|t| t.hit.is_some())
 }
 
 /// What a structure did per ray of each kind, counted in one pass apart from
@@ -198,7 +141,7 @@ struct PerRay {
 }
 
 impl PerRay {
-    fn of(q: &dyn Query, rays: &RaySet) -> PerRay {
+    fn of(q: &dyn Tracer, rays: &RaySet) -> PerRay {
         let stats: [Stats; 4] = std::array::from_fn(|k| trace(q, rays, k, true).1);
         let per = |f: fn(&Stats) -> u64| {
             std::array::from_fn(|k| f(&stats[k]) as f64 / count(rays, k).max(1) as f64)
@@ -213,14 +156,14 @@ impl PerRay {
 /// Writes `bsp` to a temporary file and times opening it (mapping and checking
 /// everything, as a renderer loads it): the median of `reps`, in milliseconds.
 fn load_ms(
-    scene: &Scene,
+    scene: &SceneView<'_>,
     bsp: &Bsp,
     opts: &SahOptions,
     reps: usize,
 ) -> Result<f64, Box<dyn std::error::Error>> {
     let path = std::env::temp_dir().join(format!("bspc-bench-{}.bsp", std::process::id()));
     let record = BuildRecord::sah(opts, scene.len(), concat!("bspc ", env!("CARGO_PKG_VERSION")));
-    file::write(&path, &Contents::of_tree(scene, bsp, &record))?;
+    file::write(&path, &Contents::of_tree(*scene, bsp, &record))?;
     // One open untimed first, as every structure's first trace is.
     let times: Result<Vec<f64>, _> = (0..=reps)
         .map(|_| {
@@ -242,6 +185,78 @@ fn median(mut v: Vec<f64>) -> f64 {
     if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 }
 }
 
+/// Our traversals of the file `f`: the stack traversal of its tree, its rope
+/// walk if it has ropes, its grid, the first two also with the hashed mailbox;
+/// and how many come before the mailboxed ones.
+fn from_file<'f>(
+    f: &'f BspFile,
+    path: &str,
+    reps: usize,
+) -> Result<(Vec<Subject<'f>>, usize), Box<dyn Error>> {
+    let times: Result<Vec<f64>, _> = (0..=reps)
+        .map(|_| {
+            let t = Instant::now();
+            open_bsp(path).map(|f| {
+                std::hint::black_box(f.tree().is_some());
+                t.elapsed().as_secs_f64() * 1e3
+            })
+        })
+        .collect();
+    let load_ms = Some(median(times?[1..].to_vec()));
+    let subject = |query: Accel<'f>| Subject {
+        name: query.name().to_string(),
+        build_ms: None,
+        load_ms,
+        bytes: query.bytes(),
+        query: Box::new(query),
+    };
+    let mut plain = Vec::new();
+    if let Some(t) = f.tree() {
+        plain.push(Accel::stack(t));
+        if t.rope_mode != RopeMode::None {
+            plain.push(Accel::tree(t));
+        }
+    }
+    plain.extend(f.grid().map(Accel::grid));
+    let n = plain.len();
+    let hashed: Vec<_> =
+        plain.iter().filter(|x| x.as_tree().is_some()).map(|x| x.with_mailbox(MailboxKind::Hashed)).collect();
+    Ok((plain.into_iter().chain(hashed).map(subject).collect(), n))
+}
+
+/// Our three traversals of the structures `ours` built (the stack traversal, ropes,
+/// rope trees), and the first and last with the paper's per-ray hashed mailbox;
+/// and how many come before the mailboxed ones.
+fn built_here<'a>(
+    scene: &SceneView<'a>,
+    (built, build_ms): &'a ([Bsp; 3], [f64; 3]),
+    a: &Args,
+) -> Result<(Vec<Subject<'a>>, usize), Box<dyn Error>> {
+    let opts = a.build.sah(Termination::Auto);
+    let mut subjects = Vec::new();
+    for (i, bsp) in built.iter().enumerate() {
+        let query = Accel::tree(bsp.view(scene.geometry));
+        subjects.push(Subject {
+            name: query.name().to_string(),
+            build_ms: Some(build_ms[i]),
+            load_ms: Some(load_ms(scene, bsp, &opts, a.reps)?),
+            bytes: bsp.bytes(),
+            query: Box::new(query),
+        });
+    }
+    for i in [0, 2] {
+        let query = Accel::tree(built[i].view(scene.geometry)).with_mailbox(MailboxKind::Hashed);
+        subjects.push(Subject {
+            name: query.name().to_string(),
+            build_ms: Some(build_ms[i]),
+            load_ms: subjects[i].load_ms,
+            bytes: built[i].bytes(),
+            query: Box::new(query),
+        });
+    }
+    Ok((subjects, 3))
+}
+
 /// Builds our three structures: the tree alone, with ropes, with rope trees; on
 /// one thread, as the baselines build.
 fn ours(g: &GeometryView<'_>, a: &Args) -> ([Bsp; 3], [f64; 3]) {
@@ -255,7 +270,7 @@ fn ours(g: &GeometryView<'_>, a: &Args) -> ([Bsp; 3], [f64; 3]) {
         let mut built = [base.clone(), base.clone(), base];
         for (i, mode) in [(1, RopeMode::Ropes), (2, RopeMode::Trees)] {
             let t = Instant::now();
-            add_ropes(&mut built[i], mode);
+            set_ropes(&mut built[i], mode);
             times[i].push(base_ms + t.elapsed().as_secs_f64() * 1e3);
         }
         times[0].push(base_ms);
@@ -283,34 +298,20 @@ fn baseline<'g>(
     match name {
         #[cfg(feature = "obvhs")]
         "obvhs" => {
-            use ropebsp::baseline::Baseline;
-            use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
-            let info = |b: &dyn Baseline| (b.name(), b.bytes());
+            use ropebsp::lab::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
             let mut out = Vec::new();
             for preset in ObvhsPreset::ALL {
-                out.push(timed_build(
-                    reps,
-                    || ObvhsBvh2::build(g, preset),
-                    |b| info(b),
-                    |b| Box::new(Base(b)),
-                )?);
-                out.push(timed_build(
-                    reps,
-                    || ObvhsCwBvh::build(g, preset),
-                    |b| info(b),
-                    |b| Box::new(Base(b)),
-                )?);
+                out.push(timed_build(reps, || ObvhsBvh2::build(g, preset), ObvhsBvh2::bytes)?);
+                out.push(timed_build(reps, || ObvhsCwBvh::build(g, preset), ObvhsCwBvh::bytes)?);
             }
             Ok(out)
         }
         #[cfg(feature = "embree")]
         "embree" => {
-            use ropebsp::baseline::Baseline;
-            use ropebsp::baseline::embree::{Embree, EmbreeQuality};
-            let info = |b: &dyn Baseline| (b.name(), b.bytes());
+            use ropebsp::lab::baseline::embree::{Embree, EmbreeQuality};
             EmbreeQuality::ALL
                 .into_iter()
-                .map(|q| timed_build(reps, || Embree::build(g, q), |b| info(b), |b| Box::new(Base(b))))
+                .map(|q| timed_build(reps, || Embree::build(g, q), Embree::bytes))
                 .collect()
         }
         other => {
@@ -340,11 +341,10 @@ fn enabled() -> &'static str {
 }
 
 #[cfg(any(feature = "obvhs", feature = "embree"))]
-fn timed_build<'g, B, E: std::error::Error + 'static>(
+fn timed_build<'g, B: Tracer + 'g, E: std::error::Error + 'static>(
     reps: usize,
     build: impl Fn() -> Result<B, E>,
-    info: impl Fn(&B) -> (&'static str, usize),
-    wrap: impl FnOnce(B) -> Box<dyn Query + 'g>,
+    bytes: impl Fn(&B) -> usize,
 ) -> Result<Subject<'g>, Box<dyn std::error::Error>> {
     // One build untimed first: a library's first build pays its own start-up
     // (Embree starts its task scheduler).
@@ -358,8 +358,8 @@ fn timed_build<'g, B, E: std::error::Error + 'static>(
         last = Some(b);
     }
     let b = last.expect("at least one repetition");
-    let (name, bytes) = info(&b);
-    Ok(Subject { name: name.to_string(), build_ms: median(times), load_ms: None, bytes, query: wrap(b) })
+    let (name, bytes) = (b.name().to_string(), bytes(&b));
+    Ok(Subject { name, build_ms: Some(median(times)), load_ms: None, bytes, query: Box::new(b) })
 }
 
 pub fn run(mut a: Args) -> Outcome {
@@ -376,54 +376,21 @@ pub fn run(mut a: Args) -> Outcome {
     });
     let mut failed = false;
     for spec in &a.scenes {
-        let scene = load_scene(spec)?;
-        let g = scene.view();
-        let ([base, ropes, trees], build_ms) =
-            rayon::ThreadPoolBuilder::new().num_threads(1).build()?.install(|| ours(&g, &a));
-        let rays = &RaySet::new(&scene, &RopeTracer(trees.view(g)), a.size, a.rays);
+        let source = Source::open(spec)?;
+        let scene = source.view();
+        let g = scene.geometry;
+        let built;
+        let (mut subjects, plain) = match source.file() {
+            Some(f) => from_file(f, spec, a.reps)?,
+            None => {
+                built = rayon::ThreadPoolBuilder::new().num_threads(1).build()?.install(|| ours(&g, &a));
+                built_here(&scene, &built, &a)?
+            }
+        };
+        // Eye rays' hits and terminating leaves from the last of our plain traversals
+        // (a rope walk, where there is one).
+        let rays = &RaySet::new(&scene, subjects[plain - 1].query.as_ref(), a.size, a.rays);
         let geo = g.bytes();
-        let opts = a.build.sah(Termination::Auto);
-        let load = |bsp: &Bsp| load_ms(&scene, bsp, &opts, a.reps);
-        let mut subjects = vec![
-            Subject {
-                name: "stack".into(),
-                build_ms: build_ms[0],
-                load_ms: Some(load(&base)?),
-                bytes: base.bytes(),
-                query: Box::new(StackTracer(base.view(g))),
-            },
-            Subject {
-                name: "ropes".into(),
-                build_ms: build_ms[1],
-                load_ms: Some(load(&ropes)?),
-                bytes: ropes.bytes(),
-                query: Box::new(RopeTracer(ropes.view(g))),
-            },
-            Subject {
-                name: "rope-trees".into(),
-                build_ms: build_ms[2],
-                load_ms: Some(load(&trees)?),
-                bytes: trees.bytes(),
-                query: Box::new(RopeTracer(trees.view(g))),
-            },
-        ];
-        // The same two traversals with the paper's per-ray hashed mailbox.
-        for (i, bsp, query) in [
-            (
-                0,
-                &base,
-                Box::new(Mailboxed::new(StackTracer(base.view(g)), MailboxKind::Hashed)) as Box<dyn Query>,
-            ),
-            (2, &trees, Box::new(Mailboxed::new(RopeTracer(trees.view(g)), MailboxKind::Hashed))),
-        ] {
-            subjects.push(Subject {
-                name: format!("{}+hashed", subjects[i].name),
-                build_ms: build_ms[i],
-                load_ms: subjects[i].load_ms,
-                bytes: bsp.bytes(),
-                query,
-            });
-        }
         let ours_count = subjects.len();
         subjects.extend(baselines(&g, &a)?);
         // samples[subject][threads][kind]: seconds per repetition; hits likewise.
@@ -452,10 +419,10 @@ pub fn run(mut a: Args) -> Outcome {
         failed |= !agree;
         let n = scene.len().max(1) as f64;
         if a.json {
-            print_json(&scene, &a, &subjects, rays, &hits, &per_ray, &mrays);
+            print_json(&source, &a, &subjects, rays, &hits, &per_ray, &mrays);
             continue;
         }
-        println!("{}", describe(&scene));
+        println!("{}", describe(source.name(), &scene));
         println!(
             "rays: {} eye, {} shadow, {} reflection, {} random; hits {} across all structures",
             count(rays, 0),
@@ -476,9 +443,9 @@ pub fn run(mut a: Args) -> Outcome {
         println!("   (Mrays/s)");
         for (si, s) in subjects.iter().enumerate() {
             print!(
-                "{:<LABEL_WIDTH$} {:>9.1} {:>8} {:>8.1} {:>8.1}",
+                "{:<LABEL_WIDTH$} {:>9} {:>8} {:>8.1} {:>8.1}",
                 s.name,
-                s.build_ms,
+                s.build_ms.map_or("-".into(), |ms| format!("{ms:.1}")),
                 s.load_ms.map_or("-".into(), |ms| format!("{ms:.2}")),
                 s.bytes as f64 / n,
                 (s.bytes + geo) as f64 / n
@@ -511,7 +478,7 @@ pub fn run(mut a: Args) -> Outcome {
             for (si, s) in subjects[..ours_count].iter().enumerate() {
                 ratio_row(format!("{} / best {lib}", s.name), &|ti, k| mrays(si, ti, k), "");
             }
-            let slowest = |ti, k| (0..PLAIN).map(|si| mrays(si, ti, k)).fold(f64::INFINITY, f64::min);
+            let slowest = |ti, k| (0..plain).map(|si| mrays(si, ti, k)).fold(f64::INFINITY, f64::min);
             let fastest = |ti, k| (0..ours_count).map(|si| mrays(si, ti, k)).fold(0.0, f64::max);
             let note = format!("   (slowest of our plain traversals / the fastest {lib})");
             ratio_row(format!("slowest / best {lib}"), &slowest, &note);
@@ -534,17 +501,14 @@ pub fn run(mut a: Args) -> Outcome {
         };
         per_ray_table("tests per ray", "ray–primitive intersection tests", &|p| Some(p.tests));
         per_ray_table("steps per ray", "traversal steps: interior nodes, ropes, 8-wide nodes", &|p| p.steps);
-        if let Some((fastest, open_ms)) = (ours_count..subjects.len())
-            .map(|si| &subjects[si])
-            .min_by(|x, y| x.build_ms.total_cmp(&y.build_ms))
-            .zip(subjects[PLAIN - 1].load_ms)
-        {
+        let fastest_build = (ours_count..subjects.len())
+            .filter_map(|si| Some((&subjects[si].name, subjects[si].build_ms?)))
+            .min_by(|x, y| x.1.total_cmp(&y.1));
+        if let Some(((name, build_ms), open_ms)) = fastest_build.zip(subjects[plain - 1].load_ms) {
             println!(
-                "building {} takes {:.1}x as long as opening the rope-tree file ({:.1} ms vs {:.2} ms)",
-                fastest.name,
-                fastest.build_ms / open_ms,
-                fastest.build_ms,
-                open_ms
+                "building {name} takes {:.1}x as long as opening the {} file ({build_ms:.1} ms vs {open_ms:.2} ms)",
+                build_ms / open_ms,
+                subjects[plain - 1].name,
             );
         }
         for (si, s) in subjects.iter().enumerate() {
@@ -566,7 +530,7 @@ fn figure(rays: usize, value: f64, decimals: usize) -> String {
 }
 
 fn print_json(
-    scene: &Scene,
+    source: &Source,
     a: &Args,
     subjects: &[Subject<'_>],
     rays: &RaySet,
@@ -574,10 +538,11 @@ fn print_json(
     per_ray: &[PerRay],
     mrays: &dyn Fn(usize, usize, usize) -> f64,
 ) {
-    let geo = scene.view().bytes();
+    let scene = source.view();
+    let geo = scene.geometry.bytes();
     let mut out = format!(
         "{{\"scene\":{},\"primitives\":{},\"geometry_bytes\":{geo},\"rays\":{{\"eye\":{},\"shadow\":{},\"reflection\":{},\"random\":{}}},\"structures\":[",
-        json_string(&scene.name),
+        json_string(source.name()),
         scene.len(),
         count(rays, 0),
         count(rays, 1),
@@ -589,9 +554,9 @@ fn print_json(
             out.push(',');
         }
         out += &format!(
-            "{{\"name\":{},\"build_ms\":{:.3},\"load_ms\":{},\"bytes\":{},\"hits\":{:?},\"mrays_per_s\":{{",
+            "{{\"name\":{},\"build_ms\":{},\"load_ms\":{},\"bytes\":{},\"hits\":{:?},\"mrays_per_s\":{{",
             json_string(&s.name),
-            s.build_ms,
+            s.build_ms.map_or("null".into(), |ms| format!("{ms:.3}")),
             s.load_ms.map_or("null".into(), |ms| format!("{ms:.3}")),
             s.bytes,
             hits[si]

@@ -2,19 +2,19 @@
 //! with ropes or rope trees, or a uniform grid.
 
 use crate::info::{describe_tree, print_sections};
-use crate::methods::{ChosenGrid, GridArgs, GridChoice};
 use crate::options::{
-    BuildArgs, OneTermination, Outcome, check_output, describe, describe_grid, load_scene, open_bsp,
-    per_primitive, usage_error,
+    BuildArgs, GridArgs, OneTermination, Outcome, check_output, describe, describe_grid, load_scene,
+    open_bsp, per_primitive, usage_error,
 };
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use ropebsp::build::clean::{clean_bsp, clean_grid};
 use ropebsp::build::grid::DEFAULT_DENSITY;
 use ropebsp::build::median::{self, MedianOptions};
-use ropebsp::build::{ropes::add_ropes, sah, stats::TreeStats};
+use ropebsp::build::{ropes::set_ropes, sah, stats::TreeStats};
 use ropebsp::file::{self, BspFile, Contents, FileError};
 use ropebsp::layout::BuildRecord;
+use ropebsp::method::{ChosenGrid, GridChoice};
 use ropebsp::scene::Scene;
 use ropebsp::view::RopeMode;
 use std::io::IsTerminal;
@@ -110,7 +110,7 @@ pub fn run(a: Args) -> Outcome {
     a.build.init_threads()?;
     let (scene, load_s) = stage(a.quiet, "loading the scene", || load_scene(&a.scene));
     let scene = scene?;
-    println!("{}", describe(&scene));
+    println!("{}", describe(&scene.name, &scene.view()));
     let built = if a.method == Method::Grid { build_grid(&a, &scene)? } else { build_tree(&a, &scene)? };
     let times: Vec<String> = [("load", load_s)]
         .into_iter()
@@ -159,9 +159,9 @@ fn build_tree(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Erro
     let (built, build_s) = stage(a.quiet, "building the tree", || {
         if a.method == Method::Median {
             let m = MedianOptions::default();
-            (median::build(&scene.view(), &m), BuildRecord::median(&m, scene.len(), TOOL))
+            (median::build(&scene.geometry.view(), &m), BuildRecord::median(&m, scene.len(), TOOL))
         } else {
-            (sah::build(&scene.view(), &opts), BuildRecord::sah(&opts, scene.len(), TOOL))
+            (sah::build(&scene.geometry.view(), &opts), BuildRecord::sah(&opts, scene.len(), TOOL))
         }
     });
     let (mut bsp, record) = built;
@@ -172,12 +172,12 @@ fn build_tree(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Erro
     };
     let ropes = if a.clean { "clean and ropes" } else { "ropes" };
     let (removed, ropes_s) = stage(a.quiet, "adding ropes", || {
-        let removed = a.clean.then(|| clean_bsp(&mut bsp, &scene.view()));
-        add_ropes(&mut bsp, mode);
+        let removed = a.clean.then(|| clean_bsp(&mut bsp, &scene.geometry.view()));
+        set_ropes(&mut bsp, mode);
         removed
     });
     let (written, write_s) = stage(a.quiet, "writing", || {
-        file::write(&a.output, &Contents::of_tree(scene, &bsp, &record).cleaned(a.clean))
+        file::write(&a.output, &Contents::of_tree(scene.view(), &bsp, &record).cleaned(a.clean))
     });
     named(&a.output, written)?;
     let f = open_bsp(&a.output)?;
@@ -191,14 +191,14 @@ fn build_tree(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Erro
 }
 
 fn build_grid(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Error>> {
-    let (chosen, build_s) = stage(a.quiet, "building the grid", || a.grid.choice().build(scene));
+    let (chosen, build_s) = stage(a.quiet, "building the grid", || a.grid.choice().build(&scene.view()));
     let ChosenGrid { mut grid, density, how, .. } = chosen?;
     let (removed, clean_s) =
-        stage(a.quiet, "cleaning", || a.clean.then(|| clean_grid(&mut grid, &scene.view())));
+        stage(a.quiet, "cleaning", || a.clean.then(|| clean_grid(&mut grid, &scene.geometry.view())));
     let r = grid.header.resolution;
     let record = BuildRecord::grid(r, density, scene.len(), TOOL);
     let (written, write_s) = stage(a.quiet, "writing", || {
-        file::write(&a.output, &Contents::of_grid(scene, &grid, &record).cleaned(a.clean))
+        file::write(&a.output, &Contents::of_grid(scene.view(), &grid, &record).cleaned(a.clean))
     });
     named(&a.output, written)?;
     let f = open_bsp(&a.output)?;

@@ -1,15 +1,19 @@
 //! `bspc check`: every traversal against brute force, ray for ray.
 
-use crate::methods::{GridArgs, GridChoice, Settings, Structure, build_all, check_all, find};
 use crate::options::{
-    BuildArgs, Outcome, TerminationArg, describe, describe_grid, is_bsp, load_scene, open_bsp,
-    random_ray_count, refuse_build_flags_for_file, usage_error,
+    BuildArgs, GridArgs, Outcome, TerminationArg, describe, describe_grid, random_ray_count,
+    refuse_build_flags_for_file, usage_error,
 };
+use crate::source::Source;
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
-use ropebsp::check::{Workload, check};
-use ropebsp::trace::{GridTracer, MailboxKind, Mailboxed, RopeTracer, StackTracer, Tracer};
+use ropebsp::build::Termination;
+use ropebsp::lab::check::{Workload, check};
+use ropebsp::method::{self, GridChoice, METHODS, Method, Structure, build_all};
+use ropebsp::trace::{MailboxKind, Tracer};
 use ropebsp::view::RopeMode;
+use ropebsp::{Accel, SceneView};
+use std::error::Error;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
@@ -50,13 +54,10 @@ pub fn run(a: Args) -> Outcome {
     // primitives with the SAH flags.
     refuse_build_flags_for_file("check", &a.scene, a.termination.is_some(), a.sah_only.then_some(&a.build));
     a.build.init_threads()?;
-    // A .bsp file is traversed in place; the oracle tests a copy of its primitives.
-    let file = if is_bsp(&a.scene) { Some(open_bsp(&a.scene)?) } else { None };
-    let scene = match &file {
-        Some(f) => f.to_scene(&a.scene),
-        None => load_scene(&a.scene)?,
-    };
-    println!("{}", describe(&scene));
+    // A .bsp file is traversed in place, and the oracle tests its primitives there.
+    let source = Source::open(&a.scene)?;
+    let scene = source.view();
+    println!("{}", describe(source.name(), &scene));
     let spinner = |msg: &str| {
         let pb = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
         pb.set_style(
@@ -79,39 +80,40 @@ pub fn run(a: Args) -> Outcome {
         work.reflection.len(),
         t.elapsed().as_secs_f64()
     );
-    let g = scene.view();
+    let g = scene.geometry;
     let mut failed = false;
-    if let Some(v) = file.as_ref().and_then(|f| f.tree()) {
-        println!("tree (file): {} nodes, {} leaves, {:?} ropes", v.nodes.len(), v.leaf_count(), v.rope_mode);
-        print_header();
-        let mut tracers: Vec<Box<dyn Tracer + '_>> = vec![Box::new(StackTracer(v))];
-        if v.rope_mode != RopeMode::None {
-            tracers.push(Box::new(RopeTracer(v)));
+    if let Some(f) = source.file() {
+        if let Some(v) = f.tree() {
+            println!(
+                "tree (file): {} nodes, {} leaves, {:?} ropes",
+                v.nodes.len(),
+                v.leaf_count(),
+                v.rope_mode
+            );
+            print_header();
+            failed |= report(&Accel::stack(v), "file", &work);
+            if v.rope_mode != RopeMode::None {
+                failed |= report(&Accel::tree(v), "file", &work);
+            }
         }
-        for tracer in &tracers {
-            failed |= report(tracer.as_ref(), "file", &work);
+        if let Some(v) = f.grid() {
+            // Method G, without and with each kind of mailbox.
+            println!("{} (file)", describe_grid(&v));
+            print_header();
+            for accel in with_mailboxes(Accel::grid(v)) {
+                failed |= report(&accel, "file", &work);
+            }
         }
     }
-    if let Some(v) = file.as_ref().and_then(|f| f.grid()) {
-        // Method G, without and with each kind of mailbox.
-        println!("{} (file)", describe_grid(&v));
-        print_header();
-        let tracers: Vec<Box<dyn Tracer + '_>> = vec![
-            Box::new(GridTracer(v)),
-            Box::new(Mailboxed::new(GridTracer(v), MailboxKind::Hashed)),
-            Box::new(Mailboxed::new(GridTracer(v), MailboxKind::Stamps)),
-        ];
-        for tracer in &tracers {
-            failed |= report(tracer.as_ref(), "file", &work);
-        }
-    }
-    let modes =
-        if file.is_some() { Vec::new() } else { a.termination.unwrap_or(TerminationArg::Both).modes() };
+    let modes = if source.file().is_some() {
+        Vec::new()
+    } else {
+        a.termination.unwrap_or(TerminationArg::Both).modes()
+    };
     // The stack traversal, plain ropes and rope trees over the SAH tree.
-    let sah_methods = ["B", "R", "C"].map(find).into_iter().collect::<Result<Vec<_>, _>>()?;
+    let sah_methods = ["B", "R", "C"].map(method::find).into_iter().collect::<Result<Vec<_>, _>>()?;
     for termination in modes {
-        let settings = Settings { build: &a.build, termination, grid: GridChoice::Fastest };
-        let m = build_all(&scene, &sah_methods, &settings)?;
+        let m = build_all(&scene, &sah_methods, &a.build.settings(termination, GridChoice::Fastest))?;
         if let Structure::Tree(b) = &m.built[0].structure {
             println!(
                 "tree ({termination:?}): {} nodes, {} leaves, built in {:.1} ms",
@@ -123,7 +125,7 @@ pub fn run(a: Args) -> Outcome {
         print_header();
         for b in &m.built {
             let label = format!("{termination:?}").to_lowercase();
-            failed |= report(b.structure.tracer(g, None).as_ref(), &label, &work);
+            failed |= report(&b.structure.accel(g), &label, &work);
         }
     }
     if !a.sah_only {
@@ -138,6 +140,39 @@ pub fn run(a: Args) -> Outcome {
         }
     );
     Ok(if failed { ExitCode::FAILURE } else { ExitCode::SUCCESS })
+}
+
+/// `accel` without and with each kind of mailbox.
+fn with_mailboxes(accel: Accel<'_>) -> [Accel<'_>; 3] {
+    [accel, accel.with_mailbox(MailboxKind::Hashed), accel.with_mailbox(MailboxKind::Stamps)]
+}
+
+/// Every method of Table 2 with the paper's termination: casts every ray of
+/// `work` with every method, without and with each kind of mailbox, and prints a
+/// table; `true` when some method disagrees with brute force.
+fn check_all(
+    scene: &SceneView<'_>,
+    work: &Workload,
+    build: &BuildArgs,
+    grid: &GridArgs,
+) -> Result<bool, Box<dyn Error>> {
+    let all: Vec<&'static Method> = METHODS.iter().collect();
+    let m = build_all(scene, &all, &build.settings(Termination::Paper, grid.choice(GridChoice::Fastest)))?;
+    let removed = |name| m.built.iter().find(|b| b.method.name == name).map_or(0, |b| b.removed);
+    println!(
+        "methods of Table 2 (paper termination): grid {}; cleaning removed {} BSP and {} grid references",
+        m.grid.as_deref().unwrap_or("-"),
+        removed("BC"),
+        removed("GC")
+    );
+    print_header();
+    let mut failed = false;
+    for b in &m.built {
+        for accel in with_mailboxes(b.structure.accel(scene.geometry)) {
+            failed |= report(&accel, b.method.name, work);
+        }
+    }
+    Ok(failed)
 }
 
 /// The column heads of [`report`].

@@ -7,9 +7,9 @@ mod check;
 mod info;
 mod measure;
 mod mem;
-mod methods;
 mod options;
 mod render;
+mod source;
 mod stats;
 
 use clap::{Parser, Subcommand};

@@ -2,14 +2,15 @@
 //! paper's row beside each one, the TTR ratios the paper discusses, and the check
 //! that every method casts the same rays.
 
-use crate::methods::{Built, GridChoice, METHODS, Settings, build_all, find};
-use crate::options::{BuildArgs, OneTermination, Outcome, at_least_one, json_string, load_scene};
+use crate::options::{BuildArgs, OneTermination, Outcome, at_least_one, json_string};
 use crate::render::print_counts;
+use crate::source::Source;
 use clap::{Args as ClapArgs, ValueEnum};
-use ropebsp::measure::{Measure, PaperRow, RATIOS, count, paper_row, paper_rows, replay};
+use ropebsp::lab::measure::{Measure, PaperRow, RATIOS, count, paper_row, paper_rows, replay};
+use ropebsp::method::{GridChoice, METHODS, build_all, find};
 use ropebsp::render::{Cast, RayCounts, RenderOptions};
-use ropebsp::scene::Scene;
-use ropebsp::trace::MailboxKind;
+use ropebsp::trace::{MailboxKind, Tracer};
+use ropebsp::{Accel, SceneView};
 use std::error::Error;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -39,7 +40,7 @@ pub struct Args {
     #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=ropebsp::render::MAX_SIZE as i64))]
     size: u32,
     /// Levels of the ray tree, the eye ray being level 1.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=ropebsp::render::MAX_DEPTH as i64))]
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=ropebsp::render::MAX_RAY_DEPTH as i64))]
     depth: u32,
     /// Rounds of casting every method's rays again in alternation; TTR is the
     /// fastest of each method's.
@@ -77,7 +78,7 @@ struct Row {
     scene: String,
     /// Its objects.
     objects: usize,
-    method: &'static str,
+    method: String,
     measure: Measure,
 }
 
@@ -109,7 +110,7 @@ pub fn run(a: Args) -> Outcome {
     };
     // Method G takes the density that traces the scene's eye rays fastest, as
     // the paper chose each scene's grid by measurement before timing it.
-    let settings = Settings { build: &a.build, termination, grid: GridChoice::Fastest };
+    let settings = a.build.settings(termination, GridChoice::Fastest);
     let opts = RenderOptions { size: a.size, depth: a.depth, ..RenderOptions::default() };
     let text = !a.tsv && !a.json;
     let mut rows = Vec::new();
@@ -119,42 +120,56 @@ pub fn run(a: Args) -> Outcome {
         println!("source\tscene\tmethod\tx\tNC\tRETNC\tREVWV\tNADC\tNAOIFC\tNRPRT\tNAT\tTCB\tTTR");
     }
     for spec in &scenes {
-        let scene = load_scene(spec)?;
-        let name = scene.name.clone();
+        let source = Source::open(spec)?;
+        let scene = source.view();
+        let name = source.name().to_string();
         if text {
             println!("{name}: {} objects, {} × {} eye rays", scene.len(), a.size + 1, a.size + 1);
         }
-        // Every method built and counted; then the rays of each cast again in
-        // alternation, round after round, the fastest of each kept, so that the
-        // machine's drift falls on all methods alike.
-        let built = build_all(&scene, &methods, &settings)?;
+        // Every method built (or the file's structures mapped) and counted; then
+        // the rays of each cast again in alternation, round after round, the
+        // fastest of each kept, so that the machine's drift falls on all methods
+        // alike.
+        let built = match source.file() {
+            Some(_) => None,
+            None => Some(build_all(&scene, &methods, &settings)?),
+        };
+        // Each method's name, structure and TCB; a file's structures by their names.
+        let subjects: Vec<(String, Accel<'_>, f64)> = match (&built, source.file()) {
+            (Some(m), _) => m
+                .built
+                .iter()
+                .map(|b| (b.method.name.to_string(), b.structure.accel(scene.geometry), b.tcb))
+                .collect(),
+            (None, Some(f)) => f.accels().into_iter().map(|x| (x.name().to_string(), x, 0.0)).collect(),
+            (None, None) => unreachable!("a scene is built, a file is mapped"),
+        };
+        let cost = source.file().map_or(settings.cost(), crate::options::built_cost);
         if text {
-            if let Some(grid) = &built.grid {
+            if let Some(grid) = built.as_ref().and_then(|b| b.grid.as_ref()) {
                 println!("grid {grid}");
             }
             println!("{}", header());
         }
-        let counted = built
-            .built
+        let counted = subjects
             .iter()
-            .map(|b| count_one(&scene, b, &settings, mailbox, &opts))
+            .map(|&(_, accel, tcb)| count_one(&scene, accel.with_mailbox(mailbox), tcb, &cost, &opts))
             .collect::<Result<Vec<_>, _>>()?;
         let mut measures: Vec<Measure> = counted.iter().map(|c| c.0.clone()).collect();
         for _ in 0..a.reps {
-            for ((b, (_, casts)), m) in built.built.iter().zip(&counted).zip(&mut measures) {
-                let tracer = b.structure.tracer(scene.view(), Some(mailbox));
-                m.ttr = m.ttr.min(replay(tracer.as_ref(), casts, m.counts.hits())?);
+            for (((_, accel, _), (_, casts)), m) in subjects.iter().zip(&counted).zip(&mut measures) {
+                m.ttr = m.ttr.min(replay(&accel.with_mailbox(mailbox), casts, m.counts.hits())?);
             }
         }
         let mut first: Option<(&str, RayCounts)> = None;
         let scene_rows = rows.len();
-        for (m, row) in methods.iter().zip(measures) {
+        for ((label, _, _), row) in subjects.iter().zip(measures) {
             match first {
-                None => first = Some((m.name, row.counts)),
+                None => first = Some((label, row.counts)),
                 Some((other, counts)) if counts != row.counts => {
                     mismatches.push(format!(
-                        "{name}: methods {other} and {} cast different rays:\n  {other}: {counts:?}\n  {}: {:?}",
-                        m.name, m.name, row.counts
+                        "{name}: methods {other} and {label} cast different rays:\n  {other}: {counts:?}\n  {label}: {:?}",
+                        row.counts
                     ));
                 }
                 Some(_) => {}
@@ -163,17 +178,17 @@ pub fn run(a: Args) -> Outcome {
                 source: spec.clone(),
                 scene: name.clone(),
                 objects: scene.len(),
-                method: m.name,
+                method: label.clone(),
                 measure: row,
             };
-            let theirs = paper_row(&paper, &name, scene.len(), m.name);
+            let theirs = paper_row(&paper, &name, scene.len(), label);
             if a.tsv {
-                println!("{}", tsv("ours", &ours.scene, ours.method, &ours.measure));
+                println!("{}", tsv("ours", &ours.scene, &ours.method, &ours.measure));
                 if let Some(p) = theirs {
                     println!("{}", tsv("paper", &p.scene, &p.method, &p.measure));
                 }
             } else if text {
-                println!("{}", line(m.name, &ours.measure));
+                println!("{}", line(label, &ours.measure));
                 if let Some(p) = theirs {
                     println!("{}", line("paper", &p.measure));
                 }
@@ -221,14 +236,14 @@ pub fn run(a: Args) -> Outcome {
 /// Makes a built method's counted rendering: its measure but TTR, and the rays
 /// it cast.
 fn count_one(
-    scene: &Scene,
-    b: &Built,
-    s: &Settings<'_>,
-    mailbox: MailboxKind,
+    scene: &SceneView<'_>,
+    accel: Accel<'_>,
+    tcb: f64,
+    cost: &ropebsp::build::CostModel,
     opts: &RenderOptions,
 ) -> Result<(Measure, Vec<Cast>), Box<dyn Error>> {
-    let (cells, x) = b.structure.cells(scene.view(), &s.cost());
-    Ok(count(scene, b.structure.tracer(scene.view(), Some(mailbox)).as_ref(), &cells, x, b.tcb, opts)?)
+    let (cells, x) = accel.cells(cost);
+    Ok(count(scene, &accel, &cells, x, tcb, opts)?)
 }
 
 /// The six SPD files, from `$ROPEBSP_SHARED/spd` or `../shared/spd`.
@@ -338,9 +353,9 @@ fn json(rows: &[Row], paper: &[PaperRow], ratios: &[(String, String, String, f64
                 "  {{\"source\": {}, \"scene\": {}, \"method\": {}, \"ours\": {}, \"paper\": {}, \"rays\": {{\"eye\": {}, \"eye_hits\": {}, \"shadow\": {}, \"shadow_blocked\": {}, \"reflected\": {}, \"refracted\": {}, \"secondary_hits\": {}}}}}",
                 json_string(&r.source),
                 json_string(&r.scene),
-                json_string(r.method),
+                json_string(&r.method),
                 tuple(&r.measure),
-                paper_row(paper, &r.scene, r.objects, r.method).map_or("null".into(), |p| tuple(&p.measure)),
+                paper_row(paper, &r.scene, r.objects, &r.method).map_or("null".into(), |p| tuple(&p.measure)),
                 c.eye,
                 c.eye_hits,
                 c.shadow,

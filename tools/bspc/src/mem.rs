@@ -6,7 +6,7 @@ use crate::alloc::peak_of;
 use crate::options::{BuildArgs, Outcome, describe_geometry, is_bsp, json_string, load_scene, open_bsp};
 use clap::Args as ClapArgs;
 use ropebsp::build::grid::{self, Resolution};
-use ropebsp::build::{Termination, median, ropes::add_ropes, sah};
+use ropebsp::build::{Termination, median, ropes::set_ropes, sah};
 use ropebsp::geom::GeometryView;
 use ropebsp::view::RopeMode;
 use std::process::ExitCode;
@@ -75,13 +75,13 @@ pub fn run(a: Args) -> Outcome {
         return Ok(ExitCode::SUCCESS);
     }
     let scene = load_scene(&a.scene)?;
-    let g = scene.view();
+    let g = scene.geometry.view();
     let opts = a.build.sah(Termination::Auto);
     let mut rows = vec![Row::new("geometry", g.arrays(), None)];
     for mode in [RopeMode::None, RopeMode::Ropes, RopeMode::Trees] {
         let (bsp, peak) = peak_of(|| {
             let mut b = sah::build(&g, &opts);
-            add_ropes(&mut b, mode);
+            set_ropes(&mut b, mode);
             b
         });
         rows.push(Row::new(tree_name(mode), bsp.arrays(), Some(peak)));
@@ -149,8 +149,8 @@ fn baselines(g: &GeometryView<'_>, rows: &mut Vec<Row>) {
     let _ = (g, &rows);
     #[cfg(feature = "obvhs")]
     {
-        use ropebsp::baseline::Baseline;
-        use ropebsp::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
+        use ropebsp::Tracer;
+        use ropebsp::lab::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh, ObvhsPreset};
         for p in ObvhsPreset::ALL {
             match peak_of(|| ObvhsBvh2::build(g, p)) {
                 (Ok(b), peak) => rows.push(Row::new(b.name(), [("structure", b.bytes())], Some(peak))),
@@ -164,8 +164,8 @@ fn baselines(g: &GeometryView<'_>, rows: &mut Vec<Row>) {
     }
     #[cfg(feature = "embree")]
     {
-        use ropebsp::baseline::Baseline;
-        use ropebsp::baseline::embree::{Embree, EmbreeQuality};
+        use ropebsp::Tracer;
+        use ropebsp::lab::baseline::embree::{Embree, EmbreeQuality};
         for q in EmbreeQuality::ALL {
             // Embree allocates through its own allocator: its device's peak is added
             // (the two peaks need not coincide, so the sum is an upper bound).

@@ -6,7 +6,8 @@ use ropebsp::build::{CostModel, Termination, sah::SahOptions};
 use ropebsp::file::{BspFile, FileError};
 use ropebsp::geom::GeometryView;
 use ropebsp::layout::BuildRecord;
-use ropebsp::scene::Scene;
+use ropebsp::method::{GridChoice, Settings};
+use ropebsp::scene::{Scene, SceneView};
 use ropebsp::view::GridView;
 use std::error::Error;
 use std::fmt::Display;
@@ -144,12 +145,46 @@ impl BuildArgs {
         self.tree.sah(termination)
     }
 
+    /// The settings of the methods of Table 2 with the SAH tree's `termination`
+    /// and the grid `grid`.
+    pub fn settings(&self, termination: Termination, grid: GridChoice) -> Settings {
+        Settings { sah: self.sah(termination), grid, ..Settings::default() }
+    }
+
     /// Sets up the thread pool.
     pub fn init_threads(&self) -> Result<(), Box<dyn Error>> {
         if let Some(n) = self.threads {
             rayon::ThreadPoolBuilder::new().num_threads(n).build_global()?;
         }
         Ok(())
+    }
+}
+
+/// The resolution of a grid: at most one of these.
+#[derive(Args, Clone, Debug)]
+pub struct GridArgs {
+    /// Grid: about K · N cells for N primitives [default: the fastest of K = 1,
+    /// 2, 4 … 32 on 65 × 65 eye rays; for `build`, K = 8 unless --grid-best].
+    #[arg(long, value_name = "K", value_parser = positive)]
+    pub grid_density: Option<f32>,
+    /// Grid: X × Y × Z cells, written X,Y,Z.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_resolution, conflicts_with = "grid_density", alias = "grid-resolution")]
+    pub grid_res: Option<[u32; 3]>,
+}
+
+impl GridArgs {
+    /// The first grid flag given, by name.
+    pub fn given(&self) -> Option<&'static str> {
+        if self.grid_density.is_some() { Some("--grid-density") } else { self.grid_res.map(|_| "--grid-res") }
+    }
+
+    /// The grid the flags ask for, `otherwise` when none is given.
+    pub fn choice(&self, otherwise: GridChoice) -> GridChoice {
+        match (self.grid_res, self.grid_density) {
+            (Some(r), _) => GridChoice::Cells(r),
+            (None, Some(k)) => GridChoice::Density(k),
+            (None, None) => otherwise,
+        }
     }
 }
 
@@ -208,8 +243,8 @@ pub fn is_bsp(spec: &str) -> bool {
 }
 
 /// One line about a scene: primitives by kind and the box.
-pub fn describe(scene: &Scene) -> String {
-    describe_geometry(&scene.name, &scene.view())
+pub fn describe(name: &str, scene: &SceneView<'_>) -> String {
+    describe_geometry(name, &scene.geometry)
 }
 
 /// One line about primitives: their number by kind and their box.

@@ -1,14 +1,19 @@
 //! `bspc render`: a Whitted rendering by the SPD rules to a PNG, or a heatmap of its
 //! traversal steps or intersection tests per pixel.
 
-use crate::options::{BuildArgs, OneTermination, Outcome, check_output, describe, load_scene};
+use crate::alloc::peak_of;
+use crate::options::{
+    BuildArgs, OneTermination, Outcome, check_output, describe, refuse_build_flags_for_file,
+};
+use crate::source::Source;
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use ropebsp::build::{ropes::add_ropes, sah};
+use ropebsp::build::{ropes::set_ropes, sah};
 use ropebsp::file;
 use ropebsp::render::{RayCounts, RenderOptions, heatmap::heatmap, render};
-use ropebsp::trace::{RopeTracer, StackTracer, Tracer};
+use ropebsp::trace::Tracer;
 use ropebsp::view::RopeMode;
+use ropebsp::{Accel, BspFile};
 use std::error::Error;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -17,27 +22,31 @@ use std::time::Instant;
 /// Arguments of `bspc render`.
 #[derive(ClapArgs)]
 pub struct Args {
-    /// The scene: a .nff or .obj file, or a built-in generator such as spd:balls:4.
+    /// The scene: a .nff or .obj file, a built-in generator such as spd:balls:4,
+    /// or a .bsp file, which is rendered in place from its mapping (a mapped file
+    /// must not be truncated while it is read: replace it by renaming a new one
+    /// over it, as `bspc build` does).
     scene: String,
     /// The PNG to write.
     #[arg(short, long)]
     output: PathBuf,
-    /// The traversal.
-    #[arg(long, value_enum, default_value = "rope-trees")]
-    method: Method,
+    /// The traversal [default: rope-trees; for a .bsp file, the one its ropes
+    /// call for].
+    #[arg(long, value_enum)]
+    traversal: Option<Traversal>,
     /// An N × N image from (N + 1)² eye rays through the pixel corners.
     #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=ropebsp::render::MAX_SIZE as i64))]
     size: u32,
     /// Levels of the ray tree, the eye ray being level 1.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=ropebsp::render::MAX_DEPTH as i64))]
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=ropebsp::render::MAX_RAY_DEPTH as i64))]
     depth: u32,
     /// Write a false-colour picture of traversal steps or intersection tests per
     /// pixel (the mean over its four corner rays' whole ray trees) instead.
     #[arg(long, value_enum)]
     heatmap: Option<Heat>,
-    /// When a node becomes a leaf.
-    #[arg(long, value_enum, default_value = "paper")]
-    termination: OneTermination,
+    /// When a node becomes a leaf (a scene's tree; a file's is built already).
+    #[arg(long, value_enum)]
+    termination: Option<OneTermination>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -47,13 +56,23 @@ pub struct Args {
 
 /// The traversals `bspc render` offers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-enum Method {
+enum Traversal {
     /// The recursive stack traversal.
     Stack,
     /// Ropes to neighbour nodes.
     Ropes,
     /// Rope trees.
     RopeTrees,
+}
+
+impl Traversal {
+    fn ropes(self) -> RopeMode {
+        match self {
+            Traversal::Stack => RopeMode::None,
+            Traversal::Ropes => RopeMode::Ropes,
+            Traversal::RopeTrees => RopeMode::Trees,
+        }
+    }
 }
 
 /// What a heatmap shows.
@@ -67,24 +86,25 @@ enum Heat {
 
 pub fn run(a: Args) -> Outcome {
     check_output("render", &a.scene, &a.output);
+    refuse_build_flags_for_file("render", &a.scene, a.termination.is_some(), Some(&a.build));
     a.build.init_threads()?;
-    let scene = load_scene(&a.scene)?;
-    println!("{}", describe(&scene));
-    let termination = a.termination.mode();
-    let g = scene.view();
-    let t = Instant::now();
-    let mut bsp = sah::build(&g, &a.build.sah(termination));
-    match a.method {
-        Method::Stack => {}
-        Method::Ropes => add_ropes(&mut bsp, RopeMode::Ropes),
-        Method::RopeTrees => add_ropes(&mut bsp, RopeMode::Trees),
-    }
-    let built = t.elapsed().as_secs_f64();
-    let tracer: Box<dyn Tracer + '_> = match a.method {
-        Method::Stack => Box::new(StackTracer(bsp.view(g))),
-        _ => Box::new(RopeTracer(bsp.view(g))),
+    let source = Source::open(&a.scene)?;
+    let scene = source.view();
+    println!("{}", describe(source.name(), &scene));
+    let built;
+    let accel = match source.file() {
+        Some(f) => file_accel(f, a.traversal)?,
+        None => {
+            let termination = a.termination.unwrap_or(OneTermination::Paper).mode();
+            let t = Instant::now();
+            let mut bsp = sah::build(&scene.geometry, &a.build.sah(termination));
+            set_ropes(&mut bsp, a.traversal.unwrap_or(Traversal::RopeTrees).ropes());
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            println!("tree: {} nodes, {} leaves, built in {ms:.1} ms", bsp.nodes.len(), bsp.leaf_count());
+            built = bsp;
+            Accel::tree(built.view(scene.geometry))
+        }
     };
-    println!("tree: {} nodes, {} leaves, built in {:.1} ms", bsp.nodes.len(), bsp.leaf_count(), built * 1e3);
     let opts = RenderOptions { size: a.size, depth: a.depth, count: a.heatmap.is_some(), record: false };
     let pb = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new(u64::from(a.size) + 1) };
     pb.set_style(
@@ -92,11 +112,12 @@ pub fn run(a: Args) -> Outcome {
             .unwrap_or(ProgressStyle::default_bar()),
     );
     let t = Instant::now();
-    let out = render(&scene, tracer.as_ref(), &opts, &|| pb.inc(1))?;
+    let (out, heap) = peak_of(|| render(&scene, &accel, &opts, &|| pb.inc(1)));
+    let out = out?;
     let seconds = t.elapsed().as_secs_f64();
     pb.finish_and_clear();
     print_counts(&out.counts);
-    println!("rendered with {} in {seconds:.2} s", tracer.name());
+    println!("rendered with {} in {seconds:.2} s; heap at most {} while rendering", accel.name(), mib(heap));
     match a.heatmap {
         None => write_png(&a.output, out.size, out.size, &out.rgb8())?,
         Some(heat) => {
@@ -118,6 +139,23 @@ pub fn run(a: Args) -> Outcome {
     }
     println!("wrote {}", a.output.display());
     Ok(ExitCode::SUCCESS)
+}
+
+/// The structure of file `f` with the traversal asked for: the stack traversal
+/// fits any tree, ropes and rope trees only a tree that has them.
+fn file_accel(f: &BspFile, traversal: Option<Traversal>) -> Result<Accel<'_>, Box<dyn Error>> {
+    let Some(traversal) = traversal else { return Ok(f.accel()) };
+    let tree = f.tree().ok_or("--traversal: the file holds a grid, not a tree")?;
+    match traversal {
+        Traversal::Stack => Ok(Accel::stack(tree)),
+        t if t.ropes() == tree.rope_mode => Ok(Accel::tree(tree)),
+        t => Err(format!("--traversal {t:?}: the file's tree has {:?} ropes", tree.rope_mode).into()),
+    }
+}
+
+/// Bytes in MiB, to one place.
+fn mib(bytes: usize) -> String {
+    format!("{:.1} MiB", bytes as f64 / (1 << 20) as f64)
 }
 
 /// Prints the ray counts by kind.

@@ -1,14 +1,16 @@
 //! `bspc stats`: the numbers of a tree.
 
 use crate::info::print_sections;
-use crate::methods::{GridArgs, print_stats as print_method_stats};
 use crate::options::{
-    BuildArgs, Outcome, TerminationArg, built_cost, describe, describe_geometry, is_bsp, load_scene,
-    open_bsp, refuse_build_flags_for_file, usage_error,
+    BuildArgs, GridArgs, Outcome, TerminationArg, built_cost, describe, describe_geometry, is_bsp,
+    load_scene, open_bsp, refuse_build_flags_for_file, usage_error,
 };
 use clap::Args as ClapArgs;
+use ropebsp::SceneView;
+use ropebsp::build::Termination;
 use ropebsp::build::stats::{CellStats, TreeStats};
-use ropebsp::build::{ropes::add_ropes, sah};
+use ropebsp::build::{ropes::set_ropes, sah};
+use ropebsp::method::{GridChoice, METHODS, Method, build_all};
 use ropebsp::view::{GridView, RopeMode};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -62,18 +64,18 @@ pub fn run(a: Args) -> Outcome {
         return Ok(ExitCode::SUCCESS);
     }
     let scene = load_scene(&a.scene)?;
-    println!("{}", describe(&scene));
+    println!("{}", describe(&scene.name, &scene.view()));
     if a.all_methods {
-        return print_method_stats(&scene, &a.build, &a.grid);
+        return print_all_methods(&scene.view(), &a.build, &a.grid);
     }
-    let g = scene.view();
+    let g = scene.geometry.view();
     for termination in a.termination.unwrap_or(TerminationArg::Paper).modes() {
         let t = Instant::now();
         let mut bsp = sah::build(&g, &a.build.sah(termination));
         let built = t.elapsed().as_secs_f64();
         let bare = bsp.bytes();
         let t = Instant::now();
-        add_ropes(&mut bsp, RopeMode::Trees);
+        set_ropes(&mut bsp, RopeMode::Trees);
         let roped = t.elapsed().as_secs_f64();
         let s = TreeStats::of(&bsp, scene.len(), &a.build.cost(termination));
         println!("termination {termination:?}:");
@@ -133,4 +135,34 @@ fn print_grid_stats(g: &GridView<'_>) {
         s.refs as f64 / s.primitives.max(1) as f64
     );
     println!("  per full cell    {:.2} primitives (NAOIFC)", s.naoifc());
+}
+
+/// `bspc stats --all-methods`: the structure part of Table 2 for every method.
+fn print_all_methods(scene: &SceneView<'_>, build: &BuildArgs, grid: &GridArgs) -> Outcome {
+    let all: Vec<&'static Method> = METHODS.iter().collect();
+    let settings = build.settings(Termination::Paper, grid.choice(GridChoice::Fastest));
+    let m = build_all(scene, &all, &settings)?;
+    let cost = settings.cost();
+    let times: Vec<String> =
+        m.built.iter().map(|b| format!("{} {:.1} ms", b.method.name, b.tcb * 1e3)).collect();
+    println!("build: {}; grid {}", times.join(", "), m.grid.as_deref().unwrap_or("-"));
+    println!(
+        "{:<6} {:>9} {:>7} {:>7} {:>8} {:>8} {:>9} {:>8}",
+        "method", "NC", "RETNC", "REVWV", "NADC", "NAOIFC", "removed", "x_neigh"
+    );
+    for b in &m.built {
+        let (s, x) = b.structure.accel(scene.geometry).cells(&cost);
+        println!(
+            "{:<6} {:>9} {:>7.1} {:>7.1} {:>8.3} {:>8.2} {:>9} {:>8}",
+            b.method.name,
+            s.cells,
+            s.retnc(),
+            s.revwv(),
+            s.nadc(),
+            s.naoifc(),
+            b.removed,
+            x.map_or("-".to_string(), |x| format!("{x:.2}"))
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }

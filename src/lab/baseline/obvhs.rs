@@ -8,9 +8,9 @@
 //! The CWBVH's node test starts every box at a fixed `t`; its rays are handed
 //! over so that this cuts off nothing in front of their origin (`cwbvh_ray`).
 
-use super::{Baseline, BaselineError, keep_first, pad, padded_bounds};
+use super::{BaselineError, keep_first, pad, padded_bounds};
 use crate::geom::{GeometryView, Hit, Ray, next_up};
-use crate::trace::{Counters, NoCounters, Stats};
+use crate::trace::{Counters, NoCounters, Stats, TraceError, Traced, Tracer};
 use glam::{UVec2, Vec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::aabb::Aabb as OAabb;
@@ -28,24 +28,27 @@ use obvhs::triangle::Triangle as OTriangle;
 use std::panic::{self, AssertUnwindSafe};
 use std::sync::Mutex;
 
-/// The four queries of [`Baseline`], by the type's `closest_with` and
+/// The two queries of [`Tracer`], by the type's `closest_with` and
 /// `occluded_with`, uncounted and counted.
 macro_rules! queries {
     () => {
-        fn closest(&self, ray: &Ray) -> Option<Hit> {
-            self.closest_with(ray, &mut NoCounters)
+        fn closest(
+            &self,
+            ray: &Ray,
+            _: Option<u32>,
+            stats: Option<&mut Stats>,
+        ) -> Result<Traced, TraceError> {
+            Ok(Traced::without_leaves(match stats {
+                Some(s) => self.closest_with(ray, s),
+                None => self.closest_with(ray, &mut NoCounters),
+            }))
         }
 
-        fn occluded(&self, ray: &Ray) -> bool {
-            self.occluded_with(ray, &mut NoCounters)
-        }
-
-        fn closest_stats(&self, ray: &Ray, stats: &mut Stats) -> Option<Hit> {
-            self.closest_with(ray, stats)
-        }
-
-        fn occluded_stats(&self, ray: &Ray, stats: &mut Stats) -> bool {
-            self.occluded_with(ray, stats)
+        fn occluded(&self, ray: &Ray, _: Option<u32>, stats: Option<&mut Stats>) -> Result<bool, TraceError> {
+            Ok(match stats {
+                Some(s) => self.occluded_with(ray, s),
+                None => self.occluded_with(ray, &mut NoCounters),
+            })
         }
     };
 }
@@ -129,7 +132,7 @@ impl<'g> ObvhsBvh2<'g> {
         &self.bvh.primitive_indices[first..first + node.prim_count as usize]
     }
 
-    /// [`Baseline::closest`], counted into `c`.
+    /// [`Tracer::closest`], counted into `c`.
     #[inline(always)]
     fn closest_with<C: Counters>(&self, ray: &Ray, c: &mut C) -> Option<Hit> {
         let mut best = None;
@@ -148,7 +151,7 @@ impl<'g> ObvhsBvh2<'g> {
         best
     }
 
-    /// [`Baseline::occluded`], counted into `c`.
+    /// [`Tracer::occluded`], counted into `c`.
     #[inline(always)]
     fn occluded_with<C: Counters>(&self, ray: &Ray, c: &mut C) -> bool {
         let mut blocked = false;
@@ -164,8 +167,8 @@ impl<'g> ObvhsBvh2<'g> {
     }
 }
 
-impl Baseline for ObvhsBvh2<'_> {
-    fn name(&self) -> &'static str {
+impl Tracer for ObvhsBvh2<'_> {
+    fn name(&self) -> &str {
         match self.preset {
             ObvhsPreset::Medium => "obvhs-bvh2-medium",
             ObvhsPreset::VerySlow => "obvhs-bvh2-very-slow",
@@ -174,7 +177,15 @@ impl Baseline for ObvhsBvh2<'_> {
 
     queries!();
 
-    fn bytes(&self) -> usize {
+    /// Its node visits happen inside obvhs's traversal.
+    fn counts_steps(&self) -> bool {
+        false
+    }
+}
+
+impl ObvhsBvh2<'_> {
+    /// Bytes of the structure alone (its leaves test our primitives).
+    pub fn bytes(&self) -> usize {
         vec_bytes(&self.bvh.nodes) + vec_bytes(&self.bvh.primitive_indices)
     }
 }
@@ -210,7 +221,7 @@ impl<'g> ObvhsCwBvh<'g> {
         &self.bvh
     }
 
-    /// [`Baseline::closest`], counted into `c`.
+    /// [`Tracer::closest`], counted into `c`.
     #[inline(always)]
     fn closest_with<C: Counters>(&self, ray: &Ray, c: &mut C) -> Option<Hit> {
         let bvh = &self.bvh;
@@ -230,7 +241,7 @@ impl<'g> ObvhsCwBvh<'g> {
         best
     }
 
-    /// [`Baseline::occluded`], counted into `c`.
+    /// [`Tracer::occluded`], counted into `c`.
     #[inline(always)]
     fn occluded_with<C: Counters>(&self, ray: &Ray, c: &mut C) -> bool {
         let bvh = &self.bvh;
@@ -250,8 +261,8 @@ impl<'g> ObvhsCwBvh<'g> {
     }
 }
 
-impl Baseline for ObvhsCwBvh<'_> {
-    fn name(&self) -> &'static str {
+impl Tracer for ObvhsCwBvh<'_> {
+    fn name(&self) -> &str {
         match self.preset {
             ObvhsPreset::Medium => "obvhs-cwbvh-medium",
             ObvhsPreset::VerySlow => "obvhs-cwbvh-very-slow",
@@ -259,12 +270,11 @@ impl Baseline for ObvhsCwBvh<'_> {
     }
 
     queries!();
+}
 
-    fn counts_steps(&self) -> bool {
-        true
-    }
-
-    fn bytes(&self) -> usize {
+impl ObvhsCwBvh<'_> {
+    /// Bytes of the structure alone (its leaves test our primitives).
+    pub fn bytes(&self) -> usize {
         let b = &self.bvh;
         vec_bytes(&b.nodes)
             + vec_bytes(&b.primitive_indices)

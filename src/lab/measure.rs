@@ -17,7 +17,7 @@
 //!   no shading in between; the fastest of several such replays.
 
 use crate::render::{Cast, RayCounts, RenderError, RenderOptions, cast_all, render};
-use crate::scene::Scene;
+use crate::scene::SceneView;
 use crate::trace::{Stats, TraceError, Tracer};
 use std::time::Instant;
 
@@ -78,7 +78,7 @@ pub enum MeasureError {
 /// eye rays, size 512, and "maximal ray-recursion depth 4", read as 5 levels: the
 /// eye ray and 4 bounces).
 pub fn count(
-    scene: &Scene,
+    scene: &SceneView<'_>,
     tracer: &dyn Tracer,
     cells: &CellStats,
     x: Option<f64>,
@@ -131,7 +131,7 @@ pub struct PaperRow {
 }
 
 /// The paper's Table 2, transcribed.
-const TABLE2: &str = include_str!("../data/table2.tsv");
+const TABLE2: &str = include_str!("../../data/table2.tsv");
 
 /// The rows of the paper's Table 2.
 pub fn paper_rows() -> Vec<PaperRow> {

@@ -1,5 +1,7 @@
-//! Baseline accelerators from other libraries, adapted to this crate's geometry and
-//! queries so that benchmarks compare like with like.
+//! Baseline accelerators from other libraries over this crate's geometry, each
+//! answering the same [`Tracer`](crate::Tracer) queries, so that benchmarks compare
+//! like with like. Each also counts its ray–primitive tests (through the leaf
+//! callbacks) and, where its traversal is ours to see into, its node visits.
 //!
 //! Every baseline intersects primitives with [`GeometryView::hit_before`] (closest
 //! hits) and [`GeometryView::intersect`] (occlusion) on the caller's own [`Ray`],
@@ -16,34 +18,8 @@ pub mod embree;
 #[cfg(feature = "obvhs")]
 pub mod obvhs;
 
-use crate::geom::{Aabb, GeometryView, Hit, Ray};
-use crate::trace::Stats;
+use crate::geom::{Aabb, GeometryView, Hit};
 use glam::Vec3;
-
-/// An acceleration structure from another library, over a borrowed geometry; safe
-/// to query from many threads at once.
-pub trait Baseline: Sync {
-    /// A short name for reports, like `obvhs-cwbvh-medium`.
-    fn name(&self) -> &'static str;
-    /// The closest hit of `ray`, ties broken by the smaller primitive index.
-    fn closest(&self, ray: &Ray) -> Option<Hit>;
-    /// Does anything block `ray` in its interval?
-    fn occluded(&self, ray: &Ray) -> bool;
-    /// [`Baseline::closest`], its ray–primitive tests counted into `stats` (the
-    /// numerator of the paper's NRPRT), and its node visits as traversal steps
-    /// where the library's traversal lets them be seen ([`Baseline::counts_steps`]).
-    fn closest_stats(&self, ray: &Ray, stats: &mut Stats) -> Option<Hit>;
-    /// [`Baseline::occluded`], counted as [`Baseline::closest_stats`] is.
-    fn occluded_stats(&self, ray: &Ray, stats: &mut Stats) -> bool;
-    /// Do the counted queries count node visits? Only where the traversal is
-    /// this crate's to see into (obvhs's CWBVH macro), not inside a library call.
-    fn counts_steps(&self) -> bool {
-        false
-    }
-    /// Bytes of the acceleration structure alone (it keeps no copy of the
-    /// geometry: its leaves test our primitives).
-    fn bytes(&self) -> usize;
-}
 
 /// Why a baseline could not be built.
 #[derive(Debug, thiserror::Error)]

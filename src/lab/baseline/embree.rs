@@ -11,9 +11,9 @@
 //! flags set, as Embree asks, and restores the caller's flags afterwards; the
 //! intersection routines therefore see denormal intermediates as zero inside Embree.
 
-use super::{Baseline, BaselineError, keep_first, pad, padded_bounds};
+use super::{BaselineError, keep_first, pad, padded_bounds};
 use crate::geom::{GeometryView, Hit, Ray, next_up};
-use crate::trace::Stats;
+use crate::trace::{Stats, TraceError, Traced, Tracer};
 use embree::sys::{
     RTCBounds, RTCBoundsFunctionArguments, RTCBuildQuality, RTCDevice, RTCError, RTCGeometryType, RTCHit,
     RTCIntersectContext, RTCIntersectContextFlags, RTCIntersectFunctionNArguments,
@@ -144,7 +144,7 @@ impl Drop for Embree<'_> {
 }
 
 impl Embree<'_> {
-    /// [`Baseline::closest`], with the ray–primitive tests it made.
+    /// [`Tracer::closest`], with the ray–primitive tests it made.
     fn closest_counted(&self, ray: &Ray) -> (Option<Hit>, u64) {
         let _flags = FlushDenormals::set();
         let mut query = Query::new(&self.geometry, ray);
@@ -167,7 +167,7 @@ impl Embree<'_> {
         (query.best, query.tests)
     }
 
-    /// [`Baseline::occluded`], with the ray–primitive tests it made.
+    /// [`Tracer::occluded`], with the ray–primitive tests it made.
     fn occluded_counted(&self, ray: &Ray) -> (bool, u64) {
         let _flags = FlushDenormals::set();
         let mut query = Query::new(&self.geometry, ray);
@@ -178,35 +178,39 @@ impl Embree<'_> {
     }
 }
 
-impl Baseline for Embree<'_> {
-    fn name(&self) -> &'static str {
+impl Tracer for Embree<'_> {
+    fn name(&self) -> &str {
         match self.quality {
             EmbreeQuality::Medium => "embree-medium",
             EmbreeQuality::High => "embree-high",
         }
     }
 
-    fn closest(&self, ray: &Ray) -> Option<Hit> {
-        self.closest_counted(ray).0
-    }
-
-    fn occluded(&self, ray: &Ray) -> bool {
-        self.occluded_counted(ray).0
-    }
-
-    fn closest_stats(&self, ray: &Ray, stats: &mut Stats) -> Option<Hit> {
+    fn closest(&self, ray: &Ray, _: Option<u32>, stats: Option<&mut Stats>) -> Result<Traced, TraceError> {
         let (hit, tests) = self.closest_counted(ray);
-        stats.intersection_tests += tests;
-        hit
+        if let Some(s) = stats {
+            s.intersection_tests += tests;
+        }
+        Ok(Traced::without_leaves(hit))
     }
 
-    fn occluded_stats(&self, ray: &Ray, stats: &mut Stats) -> bool {
+    fn occluded(&self, ray: &Ray, _: Option<u32>, stats: Option<&mut Stats>) -> Result<bool, TraceError> {
         let (blocked, tests) = self.occluded_counted(ray);
-        stats.intersection_tests += tests;
-        blocked
+        if let Some(s) = stats {
+            s.intersection_tests += tests;
+        }
+        Ok(blocked)
     }
 
-    fn bytes(&self) -> usize {
+    /// Its node visits happen inside Embree.
+    fn counts_steps(&self) -> bool {
+        false
+    }
+}
+
+impl Embree<'_> {
+    /// Bytes of the structure, by Embree's memory monitor.
+    pub fn bytes(&self) -> usize {
         self.memory.now.load(Ordering::Relaxed).max(0) as usize
     }
 }
@@ -409,8 +413,8 @@ mod tests {
         let g = one_sphere([3.0, 0.0, 0.0]);
         let embree = Embree::build(&g.view(), EmbreeQuality::High).unwrap();
         let ray = Ray::new(Vec3::ZERO, Vec3::X);
-        assert_eq!(embree.closest(&ray), Some(Hit { t: 2.0, prim: 0 }));
-        assert!(embree.occluded(&ray));
+        assert_eq!(embree.closest(&ray, None, None).unwrap().hit, Some(Hit { t: 2.0, prim: 0 }));
+        assert!(embree.occluded(&ray, None, None).unwrap());
         assert_eq!(mxcsr::get(), before);
         assert!(embree.bytes() > 0);
     }

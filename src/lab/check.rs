@@ -2,10 +2,9 @@
 //! ray, on eye rays, random rays, and the shadow and reflection rays spawned at
 //! the eye rays' hits (started from the leaf where the eye ray terminated).
 
-use crate::geom::{Aabb, Hit, Ray};
-use crate::layout::Camera;
-use crate::rays::{default_camera, eye_rays, random_rays, reflection_ray, shadow_rays, surface_offset};
-use crate::scene::Scene;
+use crate::geom::{Hit, Ray};
+use crate::rays::{eye_rays, random_rays, reflection_ray, shadow_rays, surface_offset};
+use crate::scene::SceneView;
 use crate::trace::{BruteTracer, TraceError, Traced, Tracer};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -51,33 +50,19 @@ pub struct Workload {
     pub reflection: Vec<(Ray, u32, Option<Hit>)>,
 }
 
-/// The camera a check uses: the scene's, or one that looks at its box from outside.
-pub fn camera_of(scene: &Scene) -> Camera {
-    scene.camera.unwrap_or_else(|| default_camera(&scene.bounds()))
-}
-
-/// The lights a check uses: the scene's, or one at the camera when it has none.
-pub fn lights_of(scene: &Scene) -> Vec<Vec3> {
-    if scene.lights.is_empty() {
-        vec![Vec3::from_array(camera_of(scene).from)]
-    } else {
-        scene.lights.iter().map(|l| Vec3::from_array(l.position)).collect()
-    }
-}
-
 impl Workload {
     /// The rays for `scene`: `(size + 1)²` eye rays, `random` random rays from
     /// `seed`, and the secondary rays of every eye-ray hit; with the oracle's answers.
-    pub fn new(scene: &Scene, size: u32, random: usize, seed: u64) -> Workload {
-        let g = scene.view();
+    pub fn new(scene: &SceneView<'_>, size: u32, random: usize, seed: u64) -> Workload {
+        let g = scene.geometry;
         let oracle = BruteTracer(g);
-        let closest = |r: &Ray| oracle.closest(r, None).ok().and_then(|t| t.hit);
-        let bounds = ray_bounds(scene);
+        let closest = |r: &Ray| oracle.closest(r, None, None).ok().and_then(|t| t.hit);
+        let bounds = scene.ray_bounds();
         let answer = |rays: Vec<Ray>| rays.into_par_iter().map(|r| (r, closest(&r))).collect::<Vec<_>>();
-        let camera = camera_of(scene);
+        let camera = scene.camera_or_default();
         let eye = answer(eye_rays(&camera, size));
         let random = answer(random_rays(&bounds, random, seed));
-        let lights = lights_of(scene);
+        let lights = scene.light_positions();
         let eps = surface_offset(&bounds);
         let mut shadow = Vec::new();
         let mut reflection = Vec::new();
@@ -86,8 +71,10 @@ impl Workload {
             shadow.extend(shadow_rays(ray.at(h.t), &lights, eps).map(|r| (r, i as u32)));
             reflection.push((reflection_ray(&g, ray, h, eps), i as u32));
         }
-        let shadow =
-            shadow.into_par_iter().map(|(r, i)| (r, i, oracle.occluded(&r, None).unwrap_or(false))).collect();
+        let shadow = shadow
+            .into_par_iter()
+            .map(|(r, i)| (r, i, oracle.occluded(&r, None, None).unwrap_or(false)))
+            .collect();
         let reflection = reflection.into_par_iter().map(|(r, i)| (r, i, closest(&r))).collect();
         Workload { viewpoint: Vec3::from_array(camera.from), eye, random, shadow, reflection }
     }
@@ -113,18 +100,18 @@ pub struct RaySet {
 impl RaySet {
     /// The rays for `scene`, the eye rays' hits and terminating leaves found by
     /// `tracer` (a rope traversal: another gives no leaves).
-    pub fn new(scene: &Scene, tracer: &dyn Tracer, size: u32, random: usize) -> RaySet {
-        let g = scene.view();
-        let camera = camera_of(scene);
+    pub fn new(scene: &SceneView<'_>, tracer: &dyn Tracer, size: u32, random: usize) -> RaySet {
+        let g = scene.geometry;
+        let camera = scene.camera_or_default();
         let viewpoint = Vec3::from_array(camera.from);
         let eye = eye_rays(&camera, size);
-        let bounds = ray_bounds(scene);
+        let bounds = scene.ray_bounds();
         let eps = surface_offset(&bounds);
-        let lights = lights_of(scene);
+        let lights = scene.light_positions();
         let start = tracer.leaf_at(viewpoint);
         let (mut shadow, mut reflection) = (Vec::new(), Vec::new());
         for ray in &eye {
-            let Ok(Traced { hit: Some(h), leaf, .. }) = tracer.closest(ray, start) else { continue };
+            let Ok(Traced { hit: Some(h), leaf, .. }) = tracer.closest(ray, start, None) else { continue };
             shadow.extend(shadow_rays(ray.at(h.t), &lights, eps).map(|r| (r, leaf)));
             reflection.push((reflection_ray(&g, ray, &h, eps), leaf));
         }
@@ -161,7 +148,7 @@ pub fn check(tracer: &dyn Tracer, work: &Workload) -> Vec<Tally> {
         let mut from = start;
         c.iter()
             .map(|(r, _)| {
-                let traced = tracer.closest(r, from);
+                let traced = tracer.closest(r, from, None);
                 from = start.or(traced.as_ref().ok().and_then(|t| t.entry));
                 traced
             })
@@ -170,12 +157,14 @@ pub fn check(tracer: &dyn Tracer, work: &Workload) -> Vec<Tally> {
     let (eye_s, eye) = timed(|| work.eye.par_chunks(256).flat_map_iter(row).collect::<Vec<_>>());
     let leaf = |i: &u32| eye[*i as usize].as_ref().ok().and_then(|t| t.leaf);
     let hits = |r: Result<Traced, TraceError>| r.map(|t| t.hit);
-    let (random_s, random) =
-        timed(|| work.random.par_iter().map(|(r, _)| hits(tracer.closest(r, None))).collect::<Vec<_>>());
-    let (shadow_s, shadow) =
-        timed(|| work.shadow.par_iter().map(|(r, i, _)| tracer.occluded(r, leaf(i))).collect::<Vec<_>>());
+    let (random_s, random) = timed(|| {
+        work.random.par_iter().map(|(r, _)| hits(tracer.closest(r, None, None))).collect::<Vec<_>>()
+    });
+    let (shadow_s, shadow) = timed(|| {
+        work.shadow.par_iter().map(|(r, i, _)| tracer.occluded(r, leaf(i), None)).collect::<Vec<_>>()
+    });
     let (reflection_s, reflection) = timed(|| {
-        work.reflection.par_iter().map(|(r, i, _)| hits(tracer.closest(r, leaf(i)))).collect::<Vec<_>>()
+        work.reflection.par_iter().map(|(r, i, _)| hits(tracer.closest(r, leaf(i), None))).collect::<Vec<_>>()
     });
     let eye = eye.into_iter().map(hits);
     vec![
@@ -241,11 +230,4 @@ fn tally<'a, A: Answer>(
         }
     }
     t
-}
-
-/// The box that random rays are drawn about (the scene box, or a unit box for an
-/// empty scene).
-pub fn ray_bounds(scene: &Scene) -> Aabb {
-    let b = scene.bounds();
-    if b.is_empty() { Aabb::new(Vec3::splat(-1.0), Vec3::ONE) } else { b }
 }

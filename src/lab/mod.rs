@@ -1,0 +1,8 @@
+//! The experiment harness, apart from the engine: the agreement check against
+//! brute force ([`check`]), the <Λ,Δ> measure of Table 2 ([`measure`]), and the
+//! baseline accelerators of other libraries ([`baseline`]).
+
+#[cfg(any(feature = "obvhs", feature = "embree"))]
+pub mod baseline;
+pub mod check;
+pub mod measure;
