@@ -1,7 +1,11 @@
-//! The built-in SPD generators and `scene::load` specs (no reference data needed).
+//! The built-in SPD generators and `scene::load` specs; at the paper's sizes, against
+//! the NFF files of the SPD programs in `../shared/spd` (skipped without them).
+
+mod common;
 
 use glam::Vec3;
-use ropebsp::scene::{self, SceneError, spd};
+use ropebsp::scene::{self, Scene, SceneError, spd};
+use std::collections::HashSet;
 
 fn spec_error(r: Result<scene::Scene, SceneError>) -> String {
     match r {
@@ -94,4 +98,70 @@ fn load_by_extension_in_any_case() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/");
     assert_eq!(scene::load(&format!("{dir}upper_case.NFF")).unwrap().len(), 1);
     assert_eq!(scene::load(&format!("{dir}colored.obj")).unwrap().len(), 3);
+}
+
+/// The number of triangles, polygons, spheres and cones.
+fn kinds(s: &Scene) -> [usize; 4] {
+    let g = &s.geometry;
+    [g.triangles.len(), g.polygons.len(), g.spheres.len(), g.cones.len()]
+}
+
+/// The largest difference of a coordinate or radius between two scenes of the same
+/// primitives, kind by kind in order, and the largest over `max(1, |b's value|)`;
+/// the vertex counts of their polygons agree.
+fn largest_difference(a: &Scene, b: &Scene) -> (f32, f32) {
+    let (a, b) = (&a.geometry, &b.geometry);
+    let counts = |g: &ropebsp::geom::Geometry| g.polygons.iter().map(|p| p.count).collect::<Vec<_>>();
+    assert_eq!(counts(a), counts(b), "polygon vertex counts");
+    let mut numbers = Vec::new();
+    for (s, t) in a.triangles.iter().zip(&b.triangles[..]) {
+        numbers.extend(s.v.iter().flatten().zip(t.v.iter().flatten()));
+    }
+    numbers.extend(a.polygon_vertices.iter().flatten().zip(b.polygon_vertices.iter().flatten()));
+    for (s, t) in a.spheres.iter().zip(&b.spheres[..]) {
+        numbers.extend(s.center.iter().zip(&t.center));
+        numbers.push((&s.radius, &t.radius));
+    }
+    for (s, t) in a.cones.iter().zip(&b.cones[..]) {
+        numbers.extend(s.base.iter().chain(&s.apex).zip(t.base.iter().chain(&t.apex)));
+        numbers.push((&s.base_radius, &t.base_radius));
+        numbers.push((&s.apex_radius, &t.apex_radius));
+    }
+    numbers.into_iter().fold((0.0, 0.0), |(absolute, scaled), (x, y)| {
+        let d = (x - y).abs();
+        (d.max(absolute), (d / y.abs().max(1.0)).max(scaled))
+    })
+}
+
+/// Generator `name` at its default size makes the objects of its NFF file, kind by
+/// kind in the file's order within 1e-4 and within the rounding of the file's six
+/// significant digits, in the same setting: camera, lights, background, surfaces
+/// and the surface of every primitive.
+fn generator_matches_its_file(name: &str) {
+    let Some(dir) = common::shared_dir(&format!("{name}_generator_matches_its_file")) else {
+        return;
+    };
+    let file = common::spd_scene(&dir, name);
+    let generated = spd::generate(name, spd::default_size(name).unwrap()).unwrap();
+    assert_eq!(kinds(&generated), kinds(&file), "{name}: triangles, polygons, spheres, cones");
+    let (difference, scaled) = largest_difference(&generated, &file);
+    println!("{name}: {} objects, largest difference {difference:e} ({scaled:e} scaled)", generated.len());
+    assert!(difference < 1e-4, "{name}: a coordinate differs by {difference}");
+    assert!(scaled < 1e-5, "{name}: a coordinate differs by {scaled} of its size");
+    assert_eq!(generated.camera, file.camera, "{name}");
+    assert_eq!(generated.lights, file.lights, "{name}");
+    assert_eq!(generated.background, file.background, "{name}");
+    assert_eq!(generated.materials, file.materials, "{name}");
+    assert_eq!(generated.material_of, file.material_of, "{name}");
+    assert!(generated.warnings.is_empty(), "{name}: {:?}", generated.warnings);
+}
+
+#[test]
+fn balls_generator_matches_its_file() {
+    generator_matches_its_file("balls");
+}
+
+#[test]
+fn tetra_generator_matches_its_file() {
+    generator_matches_its_file("tetra");
 }
