@@ -165,3 +165,35 @@ fn balls_generator_matches_its_file() {
 fn tetra_generator_matches_its_file() {
     generator_matches_its_file("tetra");
 }
+
+#[test]
+fn tree_generator_matches_its_file() {
+    generator_matches_its_file("tree");
+}
+
+#[test]
+fn tree_counts() {
+    for size in 0..=12 {
+        let s = spd::generate("tree", size).unwrap();
+        let branches = (1usize << (size + 1)) - 1;
+        assert_eq!(kinds(&s), [0, 1, branches, branches], "size {size}");
+    }
+    let len = |size| spd::generate("tree", size).unwrap().len();
+    assert_eq!([len(10), len(11), len(12)], [4095, 8191, 16383]);
+}
+
+#[test]
+fn tree_branches_carry_spheres_and_narrow() {
+    let s = spd::generate("tree", 5).unwrap();
+    let g = &s.geometry;
+    // The trunk stands on the field; every branch tip carries a sphere of its radius.
+    assert_eq!((g.cones[0].base, g.cones[0].base_radius), ([0.0; 3], 0.15));
+    for (c, s) in g.cones.iter().zip(&g.spheres[..]) {
+        assert_eq!((c.apex, c.apex_radius), (s.center, s.radius));
+        assert!((c.apex_radius / c.base_radius - 0.67).abs() < 1e-6);
+    }
+    // Every branch but the trunk starts where an earlier one ends.
+    for c in &g.cones[1..] {
+        assert!(g.spheres.iter().any(|s| s.center == c.base), "{c:?}");
+    }
+}

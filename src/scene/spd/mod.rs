@@ -4,6 +4,7 @@
 
 mod balls;
 mod tetra;
+mod tree;
 
 use super::{Scene, SceneBuilder, SceneError};
 use crate::layout::{Camera, Light, Material};
@@ -41,6 +42,14 @@ pub const GENERATORS: &[Generator] = &[
         min_size: 0,
         max_size: 6,
         make: balls::balls,
+    },
+    Generator {
+        name: "tree",
+        about: "tree of 2^(size+1) - 1 truncated cones and as many spheres, on a field quad",
+        default_size: 11,
+        min_size: 0,
+        max_size: 18,
+        make: tree::tree,
     },
 ];
 
