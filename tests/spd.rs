@@ -162,6 +162,11 @@ fn balls_generator_matches_its_file() {
 }
 
 #[test]
+fn rings_generator_matches_its_file() {
+    generator_matches_its_file("rings");
+}
+
+#[test]
 fn tetra_generator_matches_its_file() {
     generator_matches_its_file("tetra");
 }
@@ -169,6 +174,34 @@ fn tetra_generator_matches_its_file() {
 #[test]
 fn tree_generator_matches_its_file() {
     generator_matches_its_file("tree");
+}
+
+#[test]
+fn rings_counts() {
+    for size in 1..=8usize {
+        let s = spd::generate("rings", size as u32).unwrap();
+        let rings = size * (size + 1) * (2 * size + 1) / 6;
+        assert_eq!(kinds(&s), [0, 1, 30 * rings, 30 * rings], "size {size}");
+        assert_eq!(s.materials.len(), 1 + 6 * rings);
+    }
+    let len = |size| spd::generate("rings", size).unwrap().len();
+    assert_eq!([len(6), len(7), len(8)], [5461, 8401, 12241]);
+}
+
+#[test]
+fn rings_are_closed_pentagons() {
+    // Every pentagon is 5 cylinders, each from a corner back to the one before it,
+    // and a sphere on each corner, all of one radius.
+    let s = spd::generate("rings", 2).unwrap();
+    let g = &s.geometry;
+    for (cones, spheres) in g.cones.chunks(5).zip(g.spheres.chunks(5)) {
+        for k in 0..5 {
+            let (c, s) = (&cones[k], &spheres[k]);
+            assert_eq!(c.base, s.center);
+            assert_eq!(c.apex, spheres[(k + 4) % 5].center);
+            assert!(c.base_radius == 0.07412 && c.apex_radius == 0.07412 && s.radius == 0.07412);
+        }
+    }
 }
 
 #[test]

@@ -3,6 +3,7 @@
 //! the SPD programs write at the same size.
 
 mod balls;
+mod rings;
 mod tetra;
 mod tree;
 
@@ -42,6 +43,14 @@ pub const GENERATORS: &[Generator] = &[
         min_size: 0,
         max_size: 6,
         make: balls::balls,
+    },
+    Generator {
+        name: "rings",
+        about: "size (size+1) (2 size+1) / 6 rings of 30 cylinders and 30 spheres each, before a wall quad",
+        default_size: 7,
+        min_size: 1,
+        max_size: 37,
+        make: rings::rings,
     },
     Generator {
         name: "tree",
@@ -107,4 +116,10 @@ fn builder(from: [f32; 3], at: [f32; 3], up: [f32; 3], lights: &[[f32; 3]]) -> S
 /// A matte surface (SPD's `Ks 0`, `Shine 100000`).
 fn matte(color: [f32; 3], kd: f32, ior: f32) -> Material {
     Material { color, kd, ks: 0.0, shine: 100000.0, transmittance: 0.0, ior }
+}
+
+/// `x` as the SPD programs write it: C's `%g`, six significant digits.
+fn printed(x: f64) -> f32 {
+    let text = format!("{x:.5e}");
+    text.parse::<f64>().expect("Rust parses the floats it formats") as f32
 }
