@@ -87,7 +87,9 @@ fn load_specs() {
     assert_eq!(scene::load("spd:balls:2").unwrap().len(), 92);
     let m = spec_error(scene::load("spd:tetra:big"));
     assert!(m.contains("'big' is not a whole number"), "{m}");
-    spec_error(scene::load("spd:gears"));
+    assert_eq!(scene::load("spd:gears").unwrap().len(), 9345);
+    assert_eq!(scene::load("spd:tree:3").unwrap().name, "tree-3");
+    spec_error(scene::load("spd:teapot"));
     let m = spec_error(scene::load("scene.ply"));
     assert!(m.contains(".nff or .obj") && m.contains("spd:NAME[:SIZE]"), "{m}");
     spec_error(scene::load(""));
@@ -162,6 +164,11 @@ fn balls_generator_matches_its_file() {
 }
 
 #[test]
+fn gears_generator_matches_its_file() {
+    generator_matches_its_file("gears");
+}
+
+#[test]
 fn rings_generator_matches_its_file() {
     generator_matches_its_file("rings");
 }
@@ -174,6 +181,48 @@ fn tetra_generator_matches_its_file() {
 #[test]
 fn tree_generator_matches_its_file() {
     generator_matches_its_file("tree");
+}
+
+#[test]
+fn gears_counts() {
+    for size in 1..=5 {
+        let s = spd::generate("gears", size).unwrap();
+        let gears = size.pow(3) as usize;
+        assert_eq!(kinds(&s), [0, 1 + 146 * gears, 0, 0], "size {size}");
+        let faces = s.geometry.polygons.iter().filter(|p| p.count == 144).count();
+        assert_eq!(faces, 2 * gears);
+        assert_eq!(s.materials.len(), 1 + gears);
+    }
+    // The counts of the SPD program at the paper's size and either side of it.
+    let len = |size| spd::generate("gears", size).unwrap().len();
+    assert_eq!([len(3), len(4), len(5)], [3943, 9345, 18251]);
+}
+
+#[test]
+fn gear_faces_and_sides() {
+    let s = spd::generate("gears", 2).unwrap();
+    let g = &s.geometry;
+    let vertices = |k: usize| {
+        let p = &g.polygons[k];
+        &g.polygon_vertices[p.first as usize..][..p.count as usize]
+    };
+    // Each gear: its top (facing up), 144 side quads, its bottom (facing down), at
+    // the same centre and 0.1 apart.
+    for gear in 0..8 {
+        let first = 1 + 146 * gear;
+        let (top, bottom) = (&g.polygons[first], &g.polygons[first + 145]);
+        assert!(top.normal[2] > 0.999 && bottom.normal[2] < -0.999);
+        let z = |k| vertices(k)[0][2];
+        assert!((z(first) - z(first + 145) - 0.1).abs() < 1e-6);
+        assert!(vertices(first).iter().all(|v| v[2] == z(first)));
+        let centre = |k| vertices(k).iter().map(|&v| Vec3::from_array(v)).sum::<Vec3>().truncate() / 144.0;
+        assert!((centre(first) - centre(first + 145)).length() < 1e-6);
+        for side in first + 1..first + 145 {
+            let v = vertices(side);
+            assert_eq!(v.len(), 4);
+            assert!(g.polygons[side].normal[2].abs() < 1e-6, "a side quad is vertical");
+        }
+    }
 }
 
 #[test]

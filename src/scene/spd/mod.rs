@@ -3,6 +3,7 @@
 //! the SPD programs write at the same size.
 
 mod balls;
+mod gears;
 mod rings;
 mod tetra;
 mod tree;
@@ -43,6 +44,14 @@ pub const GENERATORS: &[Generator] = &[
         min_size: 0,
         max_size: 6,
         make: balls::balls,
+    },
+    Generator {
+        name: "gears",
+        about: "size^3 gears of two 144-gon faces and 144 side quads each, on a floor quad",
+        default_size: 4,
+        min_size: 1,
+        max_size: 19,
+        make: gears::gears,
     },
     Generator {
         name: "rings",
