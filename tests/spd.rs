@@ -169,6 +169,11 @@ fn gears_generator_matches_its_file() {
 }
 
 #[test]
+fn mount_generator_matches_its_file() {
+    generator_matches_its_file("mount");
+}
+
+#[test]
 fn rings_generator_matches_its_file() {
     generator_matches_its_file("rings");
 }
@@ -221,6 +226,39 @@ fn gear_faces_and_sides() {
             let v = vertices(side);
             assert_eq!(v.len(), 4);
             assert!(g.polygons[side].normal[2].abs() < 1e-6, "a side quad is vertical");
+        }
+    }
+}
+
+#[test]
+fn mount_counts_and_shared_vertices() {
+    for size in 0..=7 {
+        let s = spd::generate("mount", size).unwrap();
+        let cells = 1usize << size;
+        assert_eq!(kinds(&s), [2 * cells * cells, 0, 4, 0], "size {size}");
+        // A watertight height field: the cells share their (2^size + 1)² corners.
+        let corners: HashSet<[u32; 3]> =
+            s.geometry.triangles.iter().flat_map(|t| t.v).map(|v| v.map(f32::to_bits)).collect();
+        assert_eq!(corners.len(), (cells + 1) * (cells + 1), "size {size}");
+        // Over [-1, 1]², its corners at height 0.
+        assert!(corners.iter().all(|v| v[..2].iter().all(|&c| f32::from_bits(c).abs() <= 1.0)));
+        for corner in [[-1.0, -1.0, 0.0f32], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]] {
+            assert!(corners.contains(&corner.map(f32::to_bits)), "size {size}: {corner:?}");
+        }
+    }
+    let len = |size| spd::generate("mount", size).unwrap().len();
+    assert_eq!([len(5), len(6), len(7)], [2052, 8196, 32772]);
+}
+
+#[test]
+fn mount_spheres_touch_in_a_pyramid() {
+    let s = spd::generate("mount", 2).unwrap();
+    let sp = &s.geometry.spheres;
+    for (i, a) in sp.iter().enumerate() {
+        assert_eq!(a.radius, 0.17);
+        for b in &sp[i + 1..] {
+            let d = Vec3::from_array(a.center).distance(Vec3::from_array(b.center));
+            assert!((d - 0.34).abs() < 1e-5, "{a:?} {b:?}");
         }
     }
 }

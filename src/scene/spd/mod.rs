@@ -4,6 +4,7 @@
 
 mod balls;
 mod gears;
+mod mount;
 mod rings;
 mod tetra;
 mod tree;
@@ -52,6 +53,14 @@ pub const GENERATORS: &[Generator] = &[
         min_size: 1,
         max_size: 19,
         make: gears::gears,
+    },
+    Generator {
+        name: "mount",
+        about: "fractal mountain of 2 * 4^size triangles with 4 glass spheres",
+        default_size: 6,
+        min_size: 0,
+        max_size: 9,
+        make: mount::mount,
     },
     Generator {
         name: "rings",
