@@ -317,3 +317,13 @@ fn tree_branches_carry_spheres_and_narrow() {
         assert!(g.spheres.iter().any(|s| s.center == c.base), "{c:?}");
     }
 }
+
+#[test]
+fn largest_sizes_are_about_a_million_primitives() {
+    for g in spd::GENERATORS {
+        let len = spd::generate(g.name, g.max_size).unwrap().len();
+        assert!((500_000..1_100_000).contains(&len), "{} {}: {len}", g.name, g.max_size);
+        spec_error(spd::generate(g.name, g.max_size + 1));
+        spec_error(spd::generate(g.name, g.min_size.wrapping_sub(1)));
+    }
+}
