@@ -64,3 +64,8 @@ pub use geom::{Hit, Ray};
 pub use glam;
 pub use scene::{Scene, SceneView};
 pub use trace::{Stats, TraceError, Traced, Tracer};
+
+/// The README's code, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctest;

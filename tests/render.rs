@@ -127,16 +127,18 @@ fn a_scene_without_camera_or_lights_gets_defaults() {
 }
 
 #[test]
-fn bad_options_and_a_tracer_without_ropes_are_errors() {
+fn bad_options_are_errors_and_a_tree_without_ropes_takes_the_stack_traversal() {
     let scene = scene_file("glass.nff");
     let [base, ..] = trees(&scene);
     let stack = Accel::stack(base.view(scene.geometry.view()));
     let bad = |opts: RenderOptions| render(&scene.view(), &stack, &opts, &|| {}).err();
     assert!(matches!(bad(RenderOptions { size: 0, ..Default::default() }), Some(RenderError::Size(0))));
     assert!(matches!(bad(RenderOptions { depth: 0, ..Default::default() }), Some(RenderError::Depth(0))));
-    let no_ropes = Accel::tree(base.view(scene.geometry.view()));
-    let r = render(&scene.view(), &no_ropes, &RenderOptions { size: 8, ..Default::default() }, &|| {});
-    assert!(matches!(r, Err(RenderError::Trace(TraceError::NoRopes))));
+    let view = base.view(scene.geometry.view());
+    assert_eq!(Accel::tree(view).name(), "stack");
+    let ray = ropebsp::Ray::new(glam::Vec3::ZERO, glam::Vec3::X);
+    let r = ropebsp::trace::rope::closest(&view, &ray, None, &mut ropebsp::trace::NoCounters);
+    assert_eq!(r, Err(TraceError::NoRopes), "the rope walk itself refuses a tree without ropes");
 }
 
 #[test]
