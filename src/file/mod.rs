@@ -10,6 +10,8 @@
 //! the mapping with no copy; [`BspFile::verify`] also checks the CRC32C checksums.
 
 mod open;
+mod table;
+mod validate;
 mod write;
 
 pub use open::{BspFile, open};

@@ -1,7 +1,8 @@
 //! Writing a `.bsp` file: the arrays as they are in memory, each on a 64-byte
 //! boundary with zero padding between (`format/SPEC.md`), atomically.
 
-use super::open::{Parts, check, header_crc};
+use super::table::header_crc;
+use super::validate::{Parts, check};
 use super::{
     ENDIAN_MARK, ENTRY_LEN, FLAG_CLEANED, FLAG_INLINE_LEAVES, FLAG_SHARED_SUBTREES, FileError, HEADER_LEN,
     MAGIC, SectionKind, VERSION_MAJOR, VERSION_MINOR,
