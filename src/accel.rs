@@ -5,8 +5,6 @@
 use crate::build::CostModel;
 use crate::build::stats::{CellStats, TreeStats};
 use crate::geom::{GeometryView, Ray};
-use crate::method::{Method, MethodError, Settings, Structure};
-use crate::scene::SceneView;
 use crate::trace::mailbox::{HASHED_ENTRIES, HashedMailbox, with_stamps};
 use crate::trace::{
     Counters, Mailbox, MailboxKind, NoCounters, NoMailbox, Stats, TraceError, Traced, Tracer, grid, rope,
@@ -21,7 +19,7 @@ use glam::Vec3;
 /// 3D-DDA for a grid; optionally with a mailbox (section 6).
 ///
 /// It is `Copy`: every array is borrowed, from a [`crate::BspFile`]'s mapping or
-/// from a [`Structure`] built in memory.
+/// from a structure built in memory (`Accel::build`, [`crate::method`]).
 #[derive(Clone, Copy, Debug)]
 pub struct Accel<'a> {
     walk: Walk<'a>,
@@ -51,12 +49,6 @@ impl<'a> Accel<'a> {
     /// A uniform grid, traversed by the 3D-DDA (Amanatides and Woo).
     pub fn grid(grid: GridView<'a>) -> Accel<'a> {
         Accel { walk: Walk::Grid(grid), mailbox: None }
-    }
-
-    /// Builds `method` over `scene` in memory, with the default [`Settings`];
-    /// [`Structure::accel`] then borrows it.
-    pub fn build(scene: &SceneView<'_>, method: &'static Method) -> Result<Structure, MethodError> {
-        Ok(method.build(scene, &Settings::default())?.structure)
     }
 
     /// The same structure, each primitive tested at most once per ray.

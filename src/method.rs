@@ -61,6 +61,14 @@ impl Method {
     }
 }
 
+impl Accel<'_> {
+    /// Builds `method` over `scene` in memory, with the default [`Settings`];
+    /// [`Structure::accel`] then borrows it.
+    pub fn build(scene: &SceneView<'_>, method: &'static Method) -> Result<Structure, MethodError> {
+        Ok(method.build(scene, &Settings::default())?.structure)
+    }
+}
+
 /// Every method. A new method is one more entry here.
 pub const METHODS: &[Method] = &[
     Method::new("A", Base::Median, false, RopeMode::None, "Kaplan's spatial-median BSP, stack traversal"),

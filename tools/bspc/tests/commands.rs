@@ -56,6 +56,40 @@ fn render_writes_the_scene_and_a_heatmap() {
     assert!(colours(&rgb[..32 * 32 * 3]) > 5, "a heatmap of one colour");
 }
 
+/// A `.bsp` file renders in place, to the same bytes as its scene: the image
+/// depends on the hits alone, and every traversal finds brute force's.
+#[test]
+fn render_of_a_file_is_the_render_of_its_scene() {
+    let dir = tempdir("render-file");
+    let (file, a, b, c) = (dir.join("balls.bsp"), dir.join("a.png"), dir.join("b.png"), dir.join("c.png"));
+    let path = |p: &Path| p.to_str().unwrap().to_string();
+    let o = bspc(&["build", "spd:balls:2", "-o", &path(&file), "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for (scene, out, extra) in
+        [(path(&file), &a, None), ("spd:balls:2".to_string(), &b, None), (path(&file), &c, Some("stack"))]
+    {
+        let mut args = vec!["render", &scene, "-o", out.to_str().unwrap(), "--size", "48", "--quiet"];
+        if let Some(t) = extra {
+            args.extend(["--traversal", t]);
+        }
+        let o = bspc(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(stdout.contains("heap at most"), "{stdout}");
+    }
+    let bytes = |p: &Path| std::fs::read(p).unwrap();
+    assert!(colours(&read_png(&a).2) > 50);
+    assert_eq!(bytes(&a), bytes(&b), "the file's image and the scene's differ");
+    assert_eq!(bytes(&a), bytes(&c), "the file's stack traversal draws another image");
+    // Rope traversals need the ropes the file lacks.
+    let bare = dir.join("bare.bsp");
+    let o = bspc(&["build", "spd:balls:2", "--ropes", "none", "-o", &path(&bare), "--quiet"]);
+    assert!(o.status.success());
+    let o = bspc(&["render", &path(&bare), "-o", &path(&dir.join("d.png")), "--traversal", "rope-trees"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("ropes"), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 #[test]
 fn check_traces_a_file_in_place() {
     let dir = tempdir("check");
