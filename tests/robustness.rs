@@ -272,3 +272,26 @@ fn polygons_whose_vertices_leave_their_plane() {
     assert!(hits > 100, "the rays must meet the bent polygon: {hits}");
     agree(&scene, &rays);
 }
+
+#[test]
+fn grid_best_chooses_by_counted_cost_the_same_grid_every_run() {
+    use ropebsp::build::grid::{self, DENSITIES, Resolution};
+    let scene = ropebsp::scene::spd::generate("balls", 2).unwrap();
+    let g = scene.view();
+    let rays = ropebsp::rays::eye_rays(&ropebsp::rays::default_camera(&scene.bounds()), 32);
+    let cost = |k: f32| {
+        let grid = grid::build(&g, Resolution::Density(k)).unwrap();
+        let mut s = ropebsp::trace::Stats::default();
+        for r in &rays {
+            ropebsp::trace::grid::closest(&grid.view(g), r, &mut s);
+        }
+        s.traversal_steps as f64 + 0.75 * s.intersection_tests as f64
+    };
+    let least = DENSITIES.into_iter().min_by(|a, b| cost(*a).total_cmp(&cost(*b))).unwrap();
+    let runs: Vec<_> = (0..3).map(|_| grid::best(&g, &rays, &DENSITIES).unwrap()).collect();
+    for b in &runs {
+        assert_eq!(b.density, least);
+        assert_eq!(b.grid.header, runs[0].grid.header);
+        assert_eq!(&b.grid.refs[..], &runs[0].grid.refs[..]);
+    }
+}

@@ -6,14 +6,15 @@
 //! so a traversal that reaches a point of the ray through either cell finds every
 //! primitive there. The resolution is given, or follows from a density K (about
 //! K·N cells, as cubic as the box allows: "const · n^(1/3) per side"), or is the
-//! fastest of several densities on sample rays, which is how the paper chose its
-//! grids (section 6).
+//! density of least counted cost on sample rays ([`best`]; the paper chose its
+//! grids by measured time, section 6).
 
 use super::Boxes;
+use super::CostModel;
 use crate::aligned::AlignedVec;
 use crate::geom::{Aabb, GeometryView, Ray};
 use crate::layout::GridHeader;
-use crate::trace::{GridTracer, Tracer};
+use crate::trace::{self, Stats};
 use crate::view::GridView;
 use std::time::Instant;
 
@@ -183,26 +184,27 @@ pub struct Best {
 }
 
 /// The grid of the density among `densities` whose closest-hit traversal of
-/// `rays` takes the least time (single-threaded, the best of two runs). The
-/// choice depends on timing: store the chosen resolution to rebuild the same grid.
+/// `rays` has the least estimated cost: the cells it steps through and the
+/// intersection tests it makes, counted, weighed by the traversal and
+/// intersection costs of [`CostModel::AUTO`] (measured on this engine); on a tie,
+/// the smaller density. Counted, not timed, so the same input gives the same grid
+/// on every run.
 pub fn best(geometry: &GeometryView<'_>, rays: &[Ray], densities: &[f32]) -> Result<Best, GridError> {
+    let cost = CostModel::AUTO;
     let mut best: Option<(f64, Best)> = None;
     for &density in densities {
         let t = Instant::now();
         let grid = build(geometry, Resolution::Density(density))?;
         let build_seconds = t.elapsed().as_secs_f64();
-        let tracer = GridTracer(grid.view(*geometry));
-        let seconds = (0..2)
-            .map(|_| {
-                let t = Instant::now();
-                let hits =
-                    rays.iter().filter(|r| tracer.closest(r, None).is_ok_and(|h| h.hit.is_some())).count();
-                std::hint::black_box(hits);
-                t.elapsed().as_secs_f64()
-            })
-            .fold(f64::INFINITY, f64::min);
-        if best.as_ref().is_none_or(|b| seconds < b.0) {
-            best = Some((seconds, Best { grid, density, build_seconds }));
+        let view = grid.view(*geometry);
+        let mut stats = Stats::default();
+        for ray in rays {
+            trace::grid::closest(&view, ray, &mut stats);
+        }
+        let estimate = stats.traversal_steps as f64 * f64::from(cost.traversal)
+            + stats.intersection_tests as f64 * f64::from(cost.intersection);
+        if best.as_ref().is_none_or(|b| estimate < b.0) {
+            best = Some((estimate, Best { grid, density, build_seconds }));
         }
     }
     best.map(|(_, b)| b).ok_or(GridError::NoDensity)
@@ -212,7 +214,7 @@ pub fn best(geometry: &GeometryView<'_>, rays: &[Ray], densities: &[f32]) -> Res
 pub const DENSITIES: [f32; 6] = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0];
 
 /// A density for a grid built without measuring, in the middle of
-/// [`DENSITIES`]: unlike `best`'s choice, it gives the same grid on every run.
+/// [`DENSITIES`].
 pub const DEFAULT_DENSITY: f32 = 8.0;
 
 #[cfg(test)]

@@ -58,8 +58,9 @@ pub struct Args {
 struct GridFlags {
     #[command(flatten)]
     grid: GridArgs,
-    /// Grid: the fastest density of K = 1, 2, 4 … 32 on the scene's 65 × 65 eye
-    /// rays.
+    /// Grid: the density of K = 1, 2, 4 … 32 whose traversal of the scene's 65 × 65
+    /// eye rays takes the fewest counted cell steps and intersection tests, weighed
+    /// by the automatic termination's costs (the same grid on every run).
     #[arg(long, conflicts_with_all = ["grid_density", "grid_res"])]
     grid_best: bool,
 }

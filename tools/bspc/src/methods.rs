@@ -24,8 +24,9 @@ use std::time::Instant;
 /// The resolution of a grid: at most one of these.
 #[derive(ClapArgs, Clone, Debug)]
 pub struct GridArgs {
-    /// Grid: about K · N cells for N primitives [default: the fastest of K = 1,
-    /// 2, 4 … 32 on 65 × 65 eye rays; for `build`, K = 8 unless --grid-best].
+    /// Grid: about K · N cells for N primitives [default: the one of K = 1, 2, 4 …
+    /// 32 of least counted cost on 65 × 65 eye rays; for `build`, K = 8 unless
+    /// --grid-best].
     #[arg(long, value_name = "K", value_parser = positive)]
     pub grid_density: Option<f32>,
     /// Grid: X × Y × Z cells, written X,Y,Z.
@@ -56,8 +57,9 @@ pub enum GridChoice {
     Cells([u32; 3]),
     /// About K · N cells.
     Density(f32),
-    /// The fastest of [`DENSITIES`] on the scene's 65 × 65 eye rays (section 6:
-    /// the paper chose each grid by measurement).
+    /// The one of [`DENSITIES`] of least counted traversal cost on the scene's
+    /// 65 × 65 eye rays ([`grid::best`]; the paper chose each grid by measured time,
+    /// section 6).
     Fastest,
 }
 
@@ -69,7 +71,7 @@ pub struct ChosenGrid {
     pub density: Option<f32>,
     /// How its resolution was chosen, in words.
     pub how: String,
-    /// The seconds its build took (not the search for the fastest density).
+    /// The seconds its build took (not the search for a density).
     pub build_seconds: f64,
 }
 
@@ -90,7 +92,7 @@ impl GridChoice {
                 let rays = eye_rays(&camera_of(scene), 64);
                 let best = grid::best(&g, &rays, &DENSITIES)?;
                 let how = format!(
-                    "fastest density K = {} of {DENSITIES:?} on {} eye rays",
+                    "density K = {} of {DENSITIES:?}, the least counted cost on {} eye rays",
                     best.density,
                     rays.len()
                 );

@@ -1,8 +1,11 @@
 //! Counts, sizes and costs out of range, flags that do not apply, and an output
 //! that is the scene, a folder or in no folder are refused as usage errors, naming
-//! the flag, before anything is built or written.
+//! the flag, before anything is built or written. Outputs through links, special
+//! files as inputs, and what the messages show of hostile input.
 
-use std::process::Command;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
 
 #[test]
 fn counts_and_sizes_out_of_range_are_refused_before_any_work() {
@@ -111,4 +114,63 @@ fn an_output_that_cannot_be_written_is_refused_before_any_work() {
             assert!(std::fs::metadata(&pipe).unwrap().file_type().is_fifo(), "{command} replaced the pipe");
         }
     }
+}
+
+/// A fresh folder for the files of test `name`.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("bspc-hostile").join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// `bspc args` run in `dir`, killed and failing the test after `limit`.
+fn bspc_within(dir: &Path, args: &[&str], limit: Duration) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_bspc"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("bspc runs");
+    // Drained as it runs, so that a full pipe never stops it.
+    let drain = |mut pipe: Box<dyn std::io::Read + Send>| {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            let _ = pipe.read_to_end(&mut bytes);
+            bytes
+        })
+    };
+    let stdout = drain(Box::new(child.stdout.take().unwrap()));
+    let stderr = drain(Box::new(child.stderr.take().unwrap()));
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if start.elapsed() > limit {
+            child.kill().unwrap();
+            panic!("bspc {args:?} ran longer than {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    Output { status, stdout: stdout.join().unwrap(), stderr: stderr.join().unwrap() }
+}
+
+fn bspc(dir: &Path, args: &[&str]) -> Output {
+    bspc_within(dir, args, Duration::from_secs(60))
+}
+
+#[test]
+fn grid_best_writes_the_same_file_every_run() {
+    let dir = scratch("grid-best");
+    let runs: Vec<Vec<u8>> = (0..6)
+        .map(|i| {
+            let out = format!("g{i}.bsp");
+            let o = bspc(&dir, &["build", "spd:balls:2", "--method", "grid", "--grid-best", "-o", &out]);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            std::fs::read(dir.join(out)).unwrap()
+        })
+        .collect();
+    assert!(runs.iter().all(|r| r == &runs[0]), "the runs wrote different files");
 }
