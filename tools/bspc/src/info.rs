@@ -147,7 +147,7 @@ pub fn run(a: Args) -> Outcome {
         );
         match build {
             Some(b) => {
-                let mut line = format!("built by {}: method {}", b.tool_name(), b.method_name());
+                let mut line = format!("built by {}: method {}", printable(&b.tool_name()), b.method_name());
                 if b.method != BuildRecord::GRID {
                     line += &format!(
                         ", termination {} (depth bound {}, leaf size {})",
@@ -259,4 +259,10 @@ pub fn describe_tree(s: &TreeStats, mode: RopeMode) -> String {
         s.neighbours().map_or("-".into(), |x| format!("{x:.3}")),
         s.rope_tree_interior
     )
+}
+
+/// `s` with its control characters escaped (`\u{1b}`), so that a name read from a
+/// file cannot drive the terminal.
+fn printable(s: &str) -> String {
+    s.chars().map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() }).collect()
 }

@@ -174,3 +174,17 @@ fn grid_best_writes_the_same_file_every_run() {
         .collect();
     assert!(runs.iter().all(|r| r == &runs[0]), "the runs wrote different files");
 }
+
+#[test]
+fn info_escapes_control_bytes_of_the_tool_name() {
+    let dir = scratch("tool-name");
+    let scene = ropebsp::scene::spd::generate("tetra", 1).unwrap();
+    let bsp = ropebsp::build::sah::build(&scene.view(), &Default::default());
+    let record = ropebsp::layout::BuildRecord::sah(&Default::default(), scene.len(), "evil\x1b]0;owned\x07");
+    ropebsp::file::write(dir.join("evil.bsp"), &ropebsp::file::Contents::of_tree(&scene, &bsp, &record))
+        .unwrap();
+    let o = bspc(&dir, &["info", "evil.bsp"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && out.contains("built by evil\\u{1b}]0;owned\\u{7}"), "{out}");
+    assert!(!out.contains('\x1b') && !out.contains('\x07'), "{out}");
+}
