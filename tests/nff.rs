@@ -244,3 +244,17 @@ fn what_f32_cannot_hold_is_refused_or_skipped() {
         other => panic!("expected a range error, got {other:?}"),
     }
 }
+
+#[test]
+fn an_up_vector_that_underflows_when_normalised_is_refused() {
+    let view = "v\nfrom 0 0 5\nat 0 0 0\nup 0 1e-30 0\nangle 30\nhither 1\nresolution 10 10\ns 0 0 0 1\n";
+    let (line, message) = syntax(parse(view));
+    assert_eq!(line, 4);
+    assert!(message.contains("up vector") && message.contains("too short"), "{message}");
+    // The same direction at a length f32 normalises is accepted.
+    assert!(parse(&view.replace("1e-30", "1e-10")).unwrap().camera.is_some());
+    let (line, message) =
+        syntax(parse(&view.replace("from 0 0 5", "from 0 0 1e-30").replace("1e-30 0", "1 0")));
+    assert_eq!(line, 3, "{message}");
+    assert!(message.contains("too close to the eye position"), "{message}");
+}

@@ -18,6 +18,7 @@
 use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, polygon_normal, read_text, within_range};
 use crate::geom::{cone_bounds, sphere_bounds};
 use crate::layout::{Camera, Cone, Light, Material, Sphere};
+use crate::rays::Frame;
 use glam::Vec3;
 use std::ops::RangeInclusive;
 use std::path::Path;
@@ -483,7 +484,27 @@ impl Parser<'_> {
         if Vec3::from_array(up).cross(dir) == Vec3::ZERO {
             return Err(self.error(up_line, "the up vector is zero or parallel to the view direction".into()));
         }
-        Ok(Some(Camera { from, at, up, angle, resolution }))
+        let camera = Camera { from, at, up, angle, resolution };
+        // The eye rays' frame normalises the view direction and the up vector: a
+        // vector too short or too nearly parallel underflows there.
+        let frame = Frame::new(&camera);
+        if !frame.forward.is_finite() {
+            return Err(self.error(
+                at_line,
+                "the look-at point ('at') is too close to the eye position ('from') to give a view direction"
+                    .into(),
+            ));
+        }
+        if !(frame.up.is_finite() && frame.right.is_finite()) {
+            return Err(self.error(
+                up_line,
+                format!(
+                    "the up vector {up:?} is too short, or too nearly parallel to the view direction, to \
+                     normalise in f32"
+                ),
+            ));
+        }
+        Ok(Some(camera))
     }
 
     fn finish(mut self) -> Result<Scene, SceneError> {
