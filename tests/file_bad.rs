@@ -1036,3 +1036,69 @@ fn what_is_not_a_file_of_64_bytes_or_more_is_refused() {
         other => panic!("/dev/null: {:?}", other.err()),
     }
 }
+
+/// A fresh folder for the files of test `name`.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("file_bad").join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[cfg(unix)]
+#[test]
+fn opening_a_fifo_is_refused_at_once_not_blocked() {
+    let fifo = scratch("fifo").join("pipe.bsp");
+    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let (done, answer) = std::sync::mpsc::channel();
+    let path = fifo.clone();
+    std::thread::spawn(move || done.send(file::open(&path).err().map(|e| e.to_string())));
+    let e = answer.recv_timeout(std::time::Duration::from_secs(10)).expect("open blocked on a FIFO");
+    let e = e.expect("a FIFO opened");
+    assert!(e.contains("pipe.bsp") && e.contains("not a regular file (a FIFO)"), "{e}");
+}
+
+#[cfg(unix)]
+#[test]
+fn writing_through_a_symlink_replaces_its_target_and_keeps_the_link() {
+    let dir = scratch("through_link");
+    let (target, link) = (dir.join("target.bsp"), dir.join("link.bsp"));
+    std::fs::write(&target, b"stale").unwrap();
+    std::os::unix::fs::symlink("target.bsp", &link).unwrap();
+    let (bsp, scene) = tetra();
+    let record = BuildRecord::sah(&Default::default(), scene.len(), "test");
+    file::write(&link, &Contents::of_tree(&scene, &bsp, &record)).unwrap();
+    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink(), "the link was replaced");
+    assert_eq!(std::fs::read(&target).unwrap(), valid());
+    // A link to a pipe is refused, and the pipe stays.
+    let pipe = dir.join("pipe");
+    assert!(std::process::Command::new("mkfifo").arg(&pipe).status().unwrap().success());
+    std::os::unix::fs::symlink(&pipe, dir.join("to-pipe.bsp")).unwrap();
+    assert!(file::write(dir.join("to-pipe.bsp"), &Contents::of_tree(&scene, &bsp, &record)).is_err());
+    use std::os::unix::fs::FileTypeExt;
+    assert!(std::fs::metadata(&pipe).unwrap().file_type().is_fifo());
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left.len(), 4, "a temporary file was left: {left:?}");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_killed_writers_temporary_file_is_removed_by_the_next_write() {
+    let dir = scratch("stale");
+    // A process that has ended: its PID names no running process.
+    let mut child = std::process::Command::new("true").spawn().unwrap();
+    let dead = child.id();
+    child.wait().unwrap();
+    let stale = dir.join(format!(".old.bsp.bspc-tmp.{dead}-0"));
+    // PID 1 always runs; the others are not our temporary files.
+    let kept = [".old.bsp.bspc-tmp.1-0", ".x.bspc-tmp.", "notes.bspc-tmp.7-0", ".y.bspc-tmp.12x-0"];
+    for name in kept.iter().map(|n| dir.join(n)).chain([stale.clone()]) {
+        std::fs::write(name, b"partial").unwrap();
+    }
+    file::write_atomically(&dir.join("new.png"), |w| std::io::Write::write_all(w, b"png")).unwrap();
+    assert!(!stale.exists(), "the dead writer's temporary file is still there");
+    for name in kept {
+        assert!(dir.join(name).exists(), "{name} was removed");
+    }
+    assert_eq!(std::fs::read(dir.join("new.png")).unwrap(), b"png");
+}

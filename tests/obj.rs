@@ -37,6 +37,58 @@ fn negative_indices_crlf_ngons_short_and_flat_faces() {
     assert!(s.material_of.iter().all(|&m| m == 0));
 }
 
+/// A fresh folder for the files of test `name`.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("obj").join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+const TRIANGLE: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+
+/// `load(path)` on another thread, failing the test (instead of hanging it) when
+/// it takes more than 10 s.
+#[cfg(unix)]
+fn within_10_s(path: PathBuf) -> Result<Scene, SceneError> {
+    let (done, answer) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = done.send(ropebsp::scene::load(path.to_str().unwrap()));
+    });
+    answer.recv_timeout(std::time::Duration::from_secs(10)).expect("the reader blocked or read without end")
+}
+
+#[cfg(unix)]
+#[test]
+fn an_mtllib_naming_dev_zero_or_a_fifo_is_refused_at_once() {
+    let dir = scratch("special_mtl");
+    assert!(std::process::Command::new("mkfifo").arg(dir.join("fifo.mtl")).status().unwrap().success());
+    for (library, kind) in [("/dev/zero", "a device"), ("fifo.mtl", "a FIFO")] {
+        let path = dir.join("m.obj");
+        std::fs::write(&path, format!("mtllib {library}\n{TRIANGLE}")).unwrap();
+        let s = within_10_s(path).unwrap();
+        assert_eq!(s.len(), 1);
+        assert!(has_warning(&s, &format!("not a regular file ({kind})")), "{library}: {:?}", s.warnings);
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn a_scene_linked_to_dev_zero_or_a_fifo_is_refused_at_once() {
+    let dir = scratch("special_scene");
+    std::os::unix::fs::symlink("/dev/zero", dir.join("zero.obj")).unwrap();
+    assert!(std::process::Command::new("mkfifo").arg(dir.join("fifo.obj")).status().unwrap().success());
+    for (name, kind) in [("zero.obj", "a device"), ("fifo.obj", "a FIFO")] {
+        match within_10_s(dir.join(name)) {
+            Err(e @ SceneError::Io { .. }) => {
+                let e = e.to_string();
+                assert!(e.contains(name) && e.contains(&format!("not a regular file ({kind})")), "{e}");
+            }
+            other => panic!("{name}: expected an I/O error, got {other:?}"),
+        }
+    }
+}
+
 #[test]
 fn mtl_diffuse_colours_become_materials() {
     let s = obj::load(&data("colored.obj")).unwrap();

@@ -12,8 +12,8 @@
 mod open;
 mod write;
 
-pub use open::{BspFile, open};
-pub use write::{Contents, to_bytes, write, write_atomically};
+pub use open::{BspFile, open, open_regular};
+pub use write::{Contents, resolve_links, to_bytes, write, write_atomically};
 
 use crate::build::{CostModel, Termination, median::MedianOptions, sah::SahOptions};
 use crate::layout::BuildRecord;

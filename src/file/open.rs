@@ -17,6 +17,8 @@ use crate::scene::Scene;
 use crate::view::{BspView, GridView, LeafRopes, RopeMode};
 use memmap2::Mmap;
 use rayon::prelude::*;
+use std::fs::{File, OpenOptions};
+use std::io;
 use std::ops::Range;
 use std::path::Path;
 use zerocopy::{FromBytes, Immutable, KnownLayout};
@@ -50,22 +52,59 @@ pub struct BspFile {
     checked: Checked,
 }
 
+/// Opens `path` for reading without waiting (`O_NONBLOCK`, so that a FIFO with
+/// no writer does not block) and checks through the open descriptor that it is a
+/// regular file, refusing a folder, a FIFO, a device or a socket at once; returns
+/// the file and its length.
+pub fn open_regular(path: &Path) -> io::Result<(File, u64)> {
+    let mut options = OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = options.open(path)?;
+    let meta = file.metadata()?;
+    if meta.is_dir() {
+        return Err(io::ErrorKind::IsADirectory.into());
+    }
+    if !meta.is_file() {
+        let kind = special_kind(&meta.file_type());
+        return Err(io::Error::new(io::ErrorKind::InvalidInput, format!("not a regular file ({kind})")));
+    }
+    Ok((file, meta.len()))
+}
+
+/// What kind of special file `t` is, in words.
+fn special_kind(t: &std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO";
+        } else if t.is_char_device() || t.is_block_device() {
+            return "a device";
+        } else if t.is_socket() {
+            return "a socket";
+        }
+    }
+    let _ = t;
+    "a special file"
+}
+
 /// Maps the file at `path` and checks its structure (not its checksums: see
 /// [`BspFile::verify`]). Takes O(n) time and no memory proportional to the file.
+/// A FIFO, a device or a folder is refused at once ([`open_regular`]).
 ///
 /// The file must not be changed by anyone while it is mapped: the checks hold for
-/// the bytes as they were when it was opened.
+/// the bytes as they were when it was opened, and a file truncated in place while
+/// mapped kills the process with `SIGBUS` on its next read. Replace a file by
+/// writing a new one and renaming it over the old, as [`super::write`] does.
 pub fn open(path: impl AsRef<Path>) -> Result<BspFile, FileError> {
     let path = path.as_ref();
     let io = |source| FileError::Io { path: path.to_path_buf(), source };
-    let file = std::fs::File::open(path).map_err(io)?;
-    let meta = file.metadata().map_err(io)?;
-    if meta.is_dir() {
-        return Err(io(std::io::ErrorKind::IsADirectory.into()));
-    } else if !meta.is_file() {
-        return Err(io(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file")));
-    }
-    let len = meta.len();
+    let (file, len) = open_regular(path).map_err(io)?;
     if len < HEADER_LEN as u64 {
         return Err(FileError::Truncated {
             section: Section::Header,
@@ -223,6 +262,7 @@ impl BspFile {
             camera: self.camera(),
             background: self.tree.background,
             warnings: Vec::new(),
+            sources: Vec::new(),
         }
     }
 

@@ -13,7 +13,7 @@ use crate::scene::Scene;
 use crate::view::{LeafRopes, RopeMode};
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use zerocopy::IntoBytes;
 
@@ -82,14 +82,21 @@ pub fn write(path: impl AsRef<Path>, contents: &Contents<'_>) -> Result<(), File
 
 /// Writes to `path` what `fill` writes: to a new temporary file in the same
 /// folder, which is flushed, synced and renamed to `path`, the folder then synced
-/// where the platform can. A failure at any point (a full disk, a crash) leaves
-/// whatever was at `path` before untouched, and the temporary file is removed on
-/// error. A `path` that exists and is not a regular file (a folder, a device, a
-/// pipe, or a link to one), which the rename would replace, is refused.
+/// where the platform can. A `path` that is a symbolic link is followed
+/// ([`resolve_links`]): the file it points to is replaced, in its own folder, and
+/// the link stays. A failure at any point (a full disk, a crash) leaves whatever
+/// was at `path` before untouched, and the temporary file is removed on error. A
+/// target that exists and is not a regular file (a folder, a device, a pipe),
+/// which the rename would replace, is refused.
+///
+/// The temporary file is named `.NAME.bspc-tmp.PID-N` after the target, the
+/// process and a count; such files of processes that no longer run (left by a
+/// killed writer) are removed from the folder first.
 pub fn write_atomically(
     path: &Path,
     fill: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>,
 ) -> io::Result<()> {
+    let path = &resolve_links(path)?;
     match fs::metadata(path) {
         Ok(m) if m.is_dir() => return Err(io::ErrorKind::IsADirectory.into()),
         Ok(m) if !m.is_file() => return Err(io::Error::new(io::ErrorKind::InvalidInput, NOT_A_FILE)),
@@ -97,9 +104,10 @@ pub fn write_atomically(
     }
     let name = path.file_name().ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "no file name"))?;
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    remove_stale_temporaries(dir);
     static NEXT: AtomicU64 = AtomicU64::new(0);
     let n = NEXT.fetch_add(1, Ordering::Relaxed);
-    let tmp = dir.join(format!(".{}.{}-{n}.tmp", name.to_string_lossy(), std::process::id()));
+    let tmp = dir.join(format!(".{}{TEMPORARY}{}-{n}", name.to_string_lossy(), std::process::id()));
     let result = (|| {
         let file = OpenOptions::new().write(true).create_new(true).open(&tmp)?;
         let mut w = BufWriter::with_capacity(1 << 20, file);
@@ -107,6 +115,11 @@ pub fn write_atomically(
         let file = w.into_inner().map_err(|e| e.into_error())?;
         file.sync_all()?;
         drop(file);
+        // The target may have become something else while we wrote.
+        match fs::symlink_metadata(path) {
+            Ok(m) if !m.is_file() => return Err(io::Error::new(io::ErrorKind::InvalidInput, NOT_A_FILE)),
+            _ => {}
+        }
         fs::rename(&tmp, path)
     })();
     if let Err(e) = result {
@@ -122,6 +135,73 @@ pub fn write_atomically(
 
 /// Why [`write_atomically`] refuses a path that is not a regular file.
 const NOT_A_FILE: &str = "exists and is not a regular file (a device or a pipe), which writing would replace";
+
+/// What marks the name of a temporary file of [`write_atomically`], before the PID.
+const TEMPORARY: &str = ".bspc-tmp.";
+
+/// The most symbolic links [`resolve_links`] follows, as the kernel does.
+const MAX_LINKS: usize = 40;
+
+/// The path that `path` names once every symbolic link it ends in is followed (a
+/// relative link read from the link's folder), whether or not the last target
+/// exists; `path` itself when it is no link.
+pub fn resolve_links(path: &Path) -> io::Result<PathBuf> {
+    let mut p = path.to_path_buf();
+    for _ in 0..MAX_LINKS {
+        match fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let target = fs::read_link(&p)?;
+                p = match p.parent() {
+                    Some(dir) if target.is_relative() => dir.join(target),
+                    _ => target,
+                };
+            }
+            _ => return Ok(p),
+        }
+    }
+    Err(io::Error::new(io::ErrorKind::InvalidInput, format!("more than {MAX_LINKS} symbolic links")))
+}
+
+/// Removes from `dir` the temporary files of [`write_atomically`] whose process
+/// no longer runs. Errors are ignored: this is tidying, not part of the write.
+fn remove_stale_temporaries(dir: &Path) {
+    let Ok(entries) = fs::read_dir(dir) else { return };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(pid) = name.to_str().and_then(temporary_pid) else { continue };
+        if pid != std::process::id() && !process_runs(pid) && entry.file_type().is_ok_and(|t| t.is_file()) {
+            let _ = fs::remove_file(entry.path());
+        }
+    }
+}
+
+/// The PID in the name of a temporary file of [`write_atomically`]
+/// (`.NAME.bspc-tmp.PID-N`), `None` for any other name.
+fn temporary_pid(name: &str) -> Option<u32> {
+    let (head, tail) = name.rsplit_once(TEMPORARY)?;
+    let (pid, n) = tail.split_once('-')?;
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    if head.len() > 1 && head.starts_with('.') && digits(pid) && digits(n) { pid.parse().ok() } else { None }
+}
+
+/// Does process `pid` run (or might it: any answer but "no such process")?
+fn process_runs(pid: u32) -> bool {
+    #[cfg(unix)]
+    {
+        let Ok(pid) = libc::pid_t::try_from(pid) else { return true };
+        if pid <= 0 {
+            return true;
+        }
+        // SAFETY: signal 0 checks that the process exists and sends nothing.
+        let r = unsafe { libc::kill(pid, 0) };
+        r == 0 || io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = pid;
+        true
+    }
+}
 
 /// The bytes [`write()`] writes.
 pub fn to_bytes(contents: &Contents<'_>) -> Result<Vec<u8>, FileError> {

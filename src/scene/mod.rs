@@ -10,6 +10,7 @@ pub mod spd;
 use crate::geom::{Aabb, Geometry, GeometryView};
 use crate::layout::{Camera, Cone, Light, Material, Polygon, Sphere, Triangle};
 use glam::{DVec3, Vec3};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// Reads or generates the scene that `spec` names: `spd:NAME` or `spd:NAME:SIZE`
@@ -44,10 +45,21 @@ pub fn load(spec: &str) -> Result<Scene, SceneError> {
 pub const DEFAULT_MATERIAL: Material =
     Material { color: [1.0; 3], kd: 1.0, ks: 0.0, shine: 0.0, transmittance: 0.0, ior: 1.0 };
 
+/// The bytes of the regular file at `path`, read up to the length its open
+/// descriptor reports ([`crate::file::open_regular`]: a FIFO or a device is
+/// refused at once, not read without end).
+pub(crate) fn read_regular(path: &Path) -> std::io::Result<Vec<u8>> {
+    let (file, len) = crate::file::open_regular(path)?;
+    let mut bytes = Vec::new();
+    bytes.try_reserve_exact(len as usize).map_err(|_| std::io::ErrorKind::OutOfMemory)?;
+    file.take(len).read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
+
 /// The text of the file at `path`, and a warning if it was not valid UTF-8 (the
 /// invalid bytes are replaced, so that they show in any error about them).
 fn read_text(path: &Path) -> Result<(String, Option<String>), SceneError> {
-    let bytes = std::fs::read(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+    let bytes = read_regular(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
     match String::from_utf8(bytes) {
         Ok(text) => Ok((text, None)),
         Err(e) => {
@@ -76,6 +88,8 @@ pub struct Scene {
     pub background: [f32; 3],
     /// What the reader skipped or assumed, one line each.
     pub warnings: Vec<String>,
+    /// The files read: the scene file, then the material libraries it names.
+    pub sources: Vec<PathBuf>,
 }
 
 impl Scene {
@@ -161,6 +175,8 @@ pub struct SceneBuilder {
     pub background: [f32; 3],
     /// Warnings so far.
     pub warnings: Vec<String>,
+    /// The files read so far.
+    pub sources: Vec<PathBuf>,
 }
 
 impl SceneBuilder {
@@ -225,6 +241,7 @@ impl SceneBuilder {
             camera: self.camera,
             background: self.background,
             warnings: self.warnings,
+            sources: self.sources,
         }
     }
 }

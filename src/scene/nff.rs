@@ -28,6 +28,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     let (text, warning) = read_text(path)?;
     let mut scene = parse(&text, path)?;
     scene.warnings.splice(0..0, warning);
+    scene.sources.insert(0, path.to_path_buf());
     Ok(scene)
 }
 
@@ -414,7 +415,10 @@ impl Parser<'_> {
             _ if parse_number(t.text).is_ok() => {
                 return Err(self.error(
                     line,
-                    format!("expected a keyword, found the number '{}' (too many numbers for the entity before it?)", t.text),
+                    format!(
+                        "expected a keyword, found the number '{}' (too many numbers for the entity before it?)",
+                        t.text
+                    ),
                 ));
             }
             _ => return Err(self.error(line, format!("unknown keyword '{}'", t.text))),

@@ -8,7 +8,7 @@
 //! (no ray hits them), each counted in a warning. An OBJ file has no camera and no
 //! lights.
 
-use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, read_text, within_range};
+use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, read_regular, read_text, within_range};
 use crate::layout::Material;
 use glam::Vec3;
 use std::cell::RefCell;
@@ -22,6 +22,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     let (text, utf8_warning) = read_text(path)?;
     let mut scene = parse(&text, path)?;
     scene.warnings.splice(0..0, utf8_warning);
+    scene.sources.insert(0, path.to_path_buf());
     Ok(scene)
 }
 
@@ -58,10 +59,13 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
 
     let dir = path.parent().unwrap_or(Path::new(""));
     let library_warnings = RefCell::new(Vec::new());
+    let sources = RefCell::new(Vec::new());
+    // The libraries are read as the scene is: regular files only, up to their length.
     let read_library = |name: &Path| {
         let file = dir.join(name);
-        let result = match std::fs::read(&file) {
+        let result = match read_regular(&file) {
             Ok(bytes) => {
+                sources.borrow_mut().push(file.clone());
                 tobj::load_mtl_buf(&mut String::from_utf8_lossy(&bytes).as_bytes()).map_err(|e| e.to_string())
             }
             Err(e) => Err(e.to_string()),
@@ -80,6 +84,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
     let (models, materials) = tobj::load_obj_buf(&mut filtered.as_bytes(), &options, read_library)
         .map_err(|e| obj_error(path, text, e))?;
     b.warnings.extend(library_warnings.into_inner());
+    b.sources = sources.into_inner();
     // An error here was already reported by `read_library`.
     let materials = materials.unwrap_or_default();
 

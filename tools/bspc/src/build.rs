@@ -4,8 +4,8 @@
 use crate::info::{describe_tree, print_sections};
 use crate::methods::{ChosenGrid, GridArgs, GridChoice};
 use crate::options::{
-    BuildArgs, OneTermination, Outcome, check_output, describe, describe_grid, load_scene, open_bsp,
-    per_primitive, usage_error,
+    BuildArgs, OneTermination, Outcome, check_output, check_sources, describe, describe_grid, load_scene,
+    open_bsp, per_primitive, usage_error,
 };
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -28,7 +28,10 @@ use std::time::{Duration, Instant};
 pub struct Args {
     /// The scene: a .nff or .obj file, or a built-in generator such as spd:balls:4.
     scene: String,
-    /// The file to write.
+    /// The file to write, replaced atomically: written beside it under a temporary
+    /// name, then renamed over it. A symbolic link is followed: the file it points
+    /// to is replaced and the link kept. A folder, a device or a pipe is refused,
+    /// and so is any file the scene is read from.
     #[arg(short, long)]
     output: PathBuf,
     /// What to build: a tree by the SAH or the spatial median, or a uniform grid.
@@ -111,6 +114,7 @@ pub fn run(a: Args) -> Outcome {
     a.build.init_threads()?;
     let (scene, load_s) = stage(a.quiet, "loading the scene", || load_scene(&a.scene));
     let scene = scene?;
+    check_sources("build", &scene, &a.output);
     println!("{}", describe(&scene));
     let built = if a.method == Method::Grid { build_grid(&a, &scene)? } else { build_tree(&a, &scene)? };
     let times: Vec<String> = [("load", load_s)]

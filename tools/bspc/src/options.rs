@@ -203,7 +203,10 @@ pub fn is_bsp(spec: &str) -> bool {
         return true;
     }
     let mut magic = [0u8; 8];
-    std::fs::File::open(path).and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic)).is_ok()
+    // Regular files only: a FIFO would block the read (and is refused by the reader).
+    ropebsp::file::open_regular(path)
+        .and_then(|(mut f, _)| std::io::Read::read_exact(&mut f, &mut magic))
+        .is_ok()
         && magic == ropebsp::file::MAGIC
 }
 
@@ -324,25 +327,47 @@ pub fn refuse_build_flags_for_file(name: &str, scene: &str, termination: bool, b
 }
 
 /// Stops with a usage error of the subcommand `name`, before any work, when
-/// `output` cannot be written: a folder, a device or a pipe, in a folder that does
-/// not exist, or the
-/// file `scene` itself (by any name of the same folder entry), which writing
-/// would replace.
+/// `output` cannot be written: a folder, a device or a pipe (itself or where its
+/// links lead), in a folder that does not exist, or the file `scene` itself (by
+/// any name, link or hard link: the same device and inode), which writing would
+/// replace.
 pub fn check_output(name: &str, scene: &str, output: &Path) {
     let fail = |why: &str| -> ! { usage_error(name, format!("-o {}: {why}", output.display())) };
-    // The folder entry a path names: its folder, canonical, and its file name.
-    let entry = |p: &Path| {
-        let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        Some(dir.canonicalize().ok()?.join(p.file_name()?))
-    };
-    match std::fs::metadata(output) {
+    let target = ropebsp::file::resolve_links(output).unwrap_or_else(|e| fail(&e.to_string()));
+    match std::fs::metadata(&target) {
         Ok(m) if m.is_dir() => fail("is a folder"),
         Ok(m) if !m.is_file() => fail("is not a regular file (a device or a pipe); writing would replace it"),
         _ => {}
     }
-    let Some(out) = entry(output) else { fail("its folder does not exist") };
-    if entry(Path::new(scene)).is_some_and(|s| s == out) {
-        fail("that is the scene being read; writing would replace it");
+    let dir = target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        fail("its folder does not exist");
+    }
+    refuse_input(name, output, Path::new(scene), "the scene being read");
+}
+
+/// Stops with a usage error of the subcommand `name` when `output` is one of the
+/// files `scene` was read from (a material library, say), as [`check_output`]
+/// does for the scene file.
+pub fn check_sources(name: &str, scene: &Scene, output: &Path) {
+    for source in &scene.sources {
+        refuse_input(name, output, source, &format!("{}, which the scene reads", source.display()));
+    }
+}
+
+/// Stops with a usage error of the subcommand `name` when `output` and `input`
+/// are the same file (device and inode, links followed); `what` names the input.
+fn refuse_input(name: &str, output: &Path, input: &Path, what: &str) {
+    let (Ok(out), Ok(inp)) = (std::fs::metadata(output), std::fs::metadata(input)) else { return };
+    #[cfg(unix)]
+    let same = {
+        use std::os::unix::fs::MetadataExt;
+        (out.dev(), out.ino()) == (inp.dev(), inp.ino())
+    };
+    #[cfg(not(unix))]
+    let same = output.canonicalize().ok().is_some_and(|o| input.canonicalize().ok() == Some(o));
+    if same {
+        usage_error(name, format!("-o {}: that is {what}; writing would replace it", output.display()));
     }
 }
 

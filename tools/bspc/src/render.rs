@@ -1,7 +1,7 @@
 //! `bspc render`: a Whitted rendering by the SPD rules to a PNG, or a heatmap of its
 //! traversal steps or intersection tests per pixel.
 
-use crate::options::{BuildArgs, OneTermination, Outcome, check_output, describe, load_scene};
+use crate::options::{BuildArgs, OneTermination, Outcome, check_output, check_sources, describe, load_scene};
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use ropebsp::build::{ropes::add_ropes, sah};
@@ -19,7 +19,8 @@ use std::time::Instant;
 pub struct Args {
     /// The scene: a .nff or .obj file, or a built-in generator such as spd:balls:4.
     scene: String,
-    /// The PNG to write.
+    /// The PNG to write, replaced atomically (written beside it, then renamed); a
+    /// symbolic link is followed and the file it points to replaced.
     #[arg(short, long)]
     output: PathBuf,
     /// The traversal.
@@ -69,6 +70,7 @@ pub fn run(a: Args) -> Outcome {
     check_output("render", &a.scene, &a.output);
     a.build.init_threads()?;
     let scene = load_scene(&a.scene)?;
+    check_sources("render", &scene, &a.output);
     println!("{}", describe(&scene));
     let termination = a.termination.mode();
     let g = scene.view();

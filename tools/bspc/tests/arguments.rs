@@ -161,6 +161,78 @@ fn bspc(dir: &Path, args: &[&str]) -> Output {
     bspc_within(dir, args, Duration::from_secs(60))
 }
 
+const NFF: &str = "v\nfrom 0 0 5\nat 0 0 0\nup 0 1 0\nangle 30\nhither 1\nresolution 8 8\nl 0 0 5\nf 1 0 0 1 0 0 0 1\ns 0 0 0 1\n";
+
+#[cfg(unix)]
+#[test]
+fn an_output_naming_an_input_through_a_symlink_is_refused() {
+    let dir = scratch("input-by-link");
+    std::fs::write(dir.join("scene.nff"), NFF).unwrap();
+    std::os::unix::fs::symlink("scene.nff", dir.join("link.nff")).unwrap();
+    std::fs::hard_link(dir.join("scene.nff"), dir.join("hard.nff")).unwrap();
+    std::fs::write(dir.join("m.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+    let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n";
+    std::fs::write(dir.join("m.obj"), obj).unwrap();
+    std::os::unix::fs::symlink("m.mtl", dir.join("out.png")).unwrap();
+    for (command, scene, out, says) in [
+        ("build", "link.nff", "scene.nff", "the scene being read"),
+        ("render", "link.nff", "scene.nff", "the scene being read"),
+        ("build", "scene.nff", "link.nff", "the scene being read"),
+        ("render", "hard.nff", "scene.nff", "the scene being read"),
+        ("build", "m.obj", "m.mtl", "m.mtl, which the scene reads"),
+        ("render", "m.obj", "out.png", "m.mtl, which the scene reads"),
+    ] {
+        let mut args = vec![command, scene, "-o", out];
+        if command == "render" {
+            args.extend(["--size", "8"]);
+        }
+        let o = bspc(&dir, &args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{command} {scene} -o {out}: {err}");
+        assert!(err.contains(says), "{command} {scene} -o {out}: {err}");
+        assert_eq!(std::fs::read_to_string(dir.join("scene.nff")).unwrap(), NFF);
+        assert!(std::fs::read_to_string(dir.join("m.mtl")).unwrap().starts_with("newmtl red"));
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn an_output_through_a_symlink_replaces_the_file_it_points_to() {
+    let dir = scratch("output-by-link");
+    std::fs::write(dir.join("target.bsp"), b"stale").unwrap();
+    std::os::unix::fs::symlink("target.bsp", dir.join("link.bsp")).unwrap();
+    let o = bspc(&dir, &["build", "spd:tetra:1", "-o", "link.bsp"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::symlink_metadata(dir.join("link.bsp")).unwrap().file_type().is_symlink());
+    assert!(std::fs::read(dir.join("target.bsp")).unwrap().starts_with(&ropebsp::file::MAGIC));
+    let help = String::from_utf8_lossy(&bspc(&dir, &["build", "--help"]).stdout).into_owned();
+    assert!(help.contains("symbolic link is followed"), "{help}");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_fifo_as_input_is_refused_at_once() {
+    let dir = scratch("fifo-input");
+    for name in ["pipe.bsp", "pipe.nff", "pipe.obj"] {
+        assert!(Command::new("mkfifo").arg(dir.join(name)).status().unwrap().success());
+    }
+    let cases: [&[&str]; 7] = [
+        &["info", "pipe.bsp"],
+        &["info", "pipe.bsp", "--verify"],
+        &["check", "pipe.bsp"],
+        &["stats", "pipe.bsp"],
+        &["mem", "pipe.bsp"],
+        &["stats", "pipe.nff"],
+        &["build", "pipe.obj", "-o", "x.bsp"],
+    ];
+    for args in cases {
+        let o = bspc_within(&dir, args, Duration::from_secs(10));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?}");
+        assert!(err.contains("pipe.") && err.contains("not a regular file (a FIFO)"), "{args:?}: {err}");
+    }
+}
+
 #[test]
 fn grid_best_writes_the_same_file_every_run() {
     let dir = scratch("grid-best");
