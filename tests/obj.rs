@@ -17,15 +17,16 @@ fn has_warning(s: &Scene, part: &str) -> bool {
 fn negative_indices_crlf_ngons_short_and_flat_faces() {
     let s = obj::load(&data("quirks.obj")).unwrap();
     assert_eq!(s.name, "quirks");
-    // A pentagon (3), a zero-area triangle (kept), a triangle; `f 1 2`, a bare `f` and
-    // `l` skipped; one vertex with a colour among vertices without.
-    assert_eq!(s.geometry.triangles.len(), 5);
-    assert_eq!(s.len(), 5);
-    let fan: Vec<_> = s.geometry.triangles[..3].iter().map(|t| t.v).collect();
+    // A planar pentagon (one polygon), a zero-area triangle (kept), a triangle; `f 1 2`,
+    // a bare `f` and `l` skipped; one vertex with a colour among vertices without.
+    assert_eq!(s.geometry.triangles.len(), 2);
+    assert_eq!(s.geometry.polygons.len(), 1);
+    assert_eq!(s.len(), 3);
     let (a, b, c, d, e) =
         ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.5, 1.5, 0.0], [0.0, 1.0, 0.0]);
-    assert_eq!(fan, [[a, b, c], [a, c, d], [a, d, e]]);
-    assert_eq!(s.geometry.triangles[3].v, [[2.0, 0.0, 0.0], [3.0, 0.0, 0.0], [4.0, 0.0, 0.0]]);
+    assert_eq!(&s.geometry.polygon_vertices[..], [a, b, c, d, e]);
+    assert_eq!(s.geometry.polygons[0].normal, [0.0, 0.0, 1.0]);
+    assert_eq!(s.geometry.triangles[0].v, [[2.0, 0.0, 0.0], [3.0, 0.0, 0.0], [4.0, 0.0, 0.0]]);
     assert!(has_warning(&s, "missing.mtl not read"), "{:?}", s.warnings);
     assert!(has_warning(&s, "line 9: material 'nowhere' not found"), "{:?}", s.warnings);
     assert!(has_warning(&s, "faces with fewer than 3 vertices skipped: 2"), "{:?}", s.warnings);
@@ -87,6 +88,29 @@ fn a_scene_linked_to_dev_zero_or_a_fifo_is_refused_at_once() {
             other => panic!("{name}: expected an I/O error, got {other:?}"),
         }
     }
+}
+
+#[test]
+fn a_large_planar_face_is_one_polygon_not_a_fan_of_slivers() {
+    let n = 30_000;
+    let mut text = String::new();
+    for i in 0..n {
+        let a = i as f32 / n as f32 * std::f32::consts::TAU;
+        text += &format!("v {} {} 0\n", a.cos(), a.sin());
+    }
+    text += "f";
+    for i in 1..=n {
+        text += &format!(" {i}");
+    }
+    let s = obj::parse(&text, Path::new("face.obj")).unwrap();
+    assert_eq!((s.geometry.polygons.len(), s.geometry.triangles.len()), (1, 0), "{:?}", s.warnings);
+    assert_eq!(s.geometry.polygons[0].count, n);
+    // A bent face stays a fan, a convex planar quad two triangles, a concave one a polygon.
+    let quads = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 1\nv 0 1 0\nv 0.2 0.2 0\n\
+                 f 1 2 3 4\nf 1 2 3 5\nf 1 2 3 6\n";
+    let s = obj::parse(quads, Path::new("quads.obj")).unwrap();
+    assert_eq!((s.geometry.polygons.len(), s.geometry.triangles.len()), (1, 4));
+    assert_eq!(s.geometry.polygons[0].count, 4);
 }
 
 #[test]

@@ -274,6 +274,47 @@ fn polygons_whose_vertices_leave_their_plane() {
 }
 
 #[test]
+fn large_and_concave_obj_faces_kept_whole_agree_with_brute_force() {
+    // A star of 2,000 points (concave, one polygon, whose fan would cover the
+    // notches) above a concave quad, an L-shaped hexagon and a bent face (a fan).
+    let mut text = String::new();
+    let n = 2000;
+    for i in 0..n {
+        let a = i as f32 / n as f32 * std::f32::consts::TAU;
+        let r = if i % 2 == 0 { 1.0 } else { 0.4 };
+        text += &format!("v {} {} 1\n", r * a.cos(), r * a.sin());
+    }
+    text += &format!("f {}\n", (1..=n).map(|i| i.to_string()).collect::<Vec<_>>().join(" "));
+    text += "v -1 -1 0\nv 1 -1 0\nv 0 -0.5 0\nv 0 1 0\nf -4 -3 -2 -1\n";
+    text += "v -1 -1 -1\nv 1 -1 -1\nv 1 0 -1\nv 0 0 -1\nv 0 1 -1\nv -1 1 -1\nf -6 -5 -4 -3 -2 -1\n";
+    text += "v -1 -1 -2\nv 1 -1 -2\nv 1 1 -1.5\nv -1 1 -2\nf -4 -3 -2 -1\n";
+    let scene = ropebsp::scene::obj::parse(&text, std::path::Path::new("faces.obj")).unwrap();
+    assert_eq!(
+        (scene.geometry.polygons.len(), scene.geometry.triangles.len()),
+        (3, 2),
+        "{:?}",
+        scene.warnings
+    );
+    let mut rng = Rng::new(29);
+    let mut rays = random_rays(&scene.bounds(), 4000, 5);
+    rays.extend(cell_rays(&scene, &mut rng));
+    // Straight down through the star's notches: they must be misses.
+    let notch = |i: usize| {
+        let a = i as f32 / n as f32 * std::f32::consts::TAU;
+        Vec3::new(0.7 * a.cos(), 0.7 * a.sin(), 5.0)
+    };
+    let g = scene.view();
+    let star = g.triangles.len() + g.polygons.iter().position(|q| q.count == n as u32).unwrap();
+    for i in (1..n).step_by(2).take(50) {
+        let ray = Ray::new(notch(i), -Vec3::Z);
+        let hit = brute::closest(&g, &ray, &mut NoCounters).map(|h| h.prim);
+        assert_ne!(hit, Some(star as u32), "the ray through notch {i} hit the star");
+        rays.push(ray);
+    }
+    agree(&scene, &rays);
+}
+
+#[test]
 fn grid_best_chooses_by_counted_cost_the_same_grid_every_run() {
     use ropebsp::build::grid::{self, DENSITIES, Resolution};
     let scene = ropebsp::scene::spd::generate("balls", 2).unwrap();

@@ -267,6 +267,16 @@ fn within_range(scene: Scene, path: &Path) -> Result<Scene, SceneError> {
     }
 }
 
+/// Do the vertices lie in the plane through the first one, with the Newell
+/// normal, within 1e-4 of the polygon's size?
+fn planar(v: &[[f32; 3]]) -> bool {
+    let Some(n) = polygon_normal(v) else { return false };
+    let p = v.iter().map(|&p| Vec3::from_array(p));
+    let (lo, hi) = p.clone().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| (lo.min(p), hi.max(p)));
+    let d0 = n.dot(Vec3::from_array(v[0]));
+    p.map(|p| (n.dot(p) - d0).abs()).fold(0.0, f32::max) <= 1e-4 * (hi - lo).max_element()
+}
+
 /// The unit normal of a polygon by Newell's method, `None` for a polygon of no
 /// area. Summed in `f64`: in `f32` the sum overflows for coordinates near 1e10,
 /// and underflows for tiny ones.

@@ -15,7 +15,7 @@
 //! skipped, and negative radii and polygons whose vertices leave their plane
 //! read as they are, each counted in a warning.
 
-use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, polygon_normal, read_text, within_range};
+use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, planar, read_text, within_range};
 use crate::geom::{cone_bounds, sphere_bounds};
 use crate::layout::{Camera, Cone, Light, Material, Sphere};
 use crate::rays::Frame;
@@ -147,16 +147,6 @@ struct View {
     up: Option<([f32; 3], usize)>,
     angle: Option<f32>,
     resolution: Option<[u32; 2]>,
-}
-
-/// Do the vertices lie in the plane through the first one, with the Newell
-/// normal, within 1e-4 of the polygon's size?
-fn planar(v: &[[f32; 3]]) -> bool {
-    let Some(n) = polygon_normal(v) else { return false };
-    let p = v.iter().map(|&p| Vec3::from_array(p));
-    let (lo, hi) = p.clone().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| (lo.min(p), hi.max(p)));
-    let d0 = n.dot(Vec3::from_array(v[0]));
-    p.map(|p| (n.dot(p) - d0).abs()).fold(0.0, f32::max) <= 1e-4 * (hi - lo).max_element()
 }
 
 /// How often something was skipped or assumed, and the first line it happened on.

@@ -1,14 +1,21 @@
 //! Wavefront OBJ meshes, read with `tobj`.
 //!
-//! Faces are fan-triangulated (a quad gives two triangles, an n-gon n − 2);
-//! negative (relative) indices and CRLF line ends are accepted. The `.mtl` diffuse
+//! A face of three vertices is a triangle. A larger face that is planar (within
+//! 1e-4 of its size) is one polygon primitive, which a concave face needs and
+//! which keeps a face of thousands of vertices one primitive, not thousands of
+//! slivers; a planar convex quad is two triangles, the same surface at less cost
+//! per test; a face that is not planar is fan-triangulated (n − 2 triangles).
+//! Negative (relative) indices and CRLF line ends are accepted. The `.mtl` diffuse
 //! colours become materials, one per material in the libraries plus a default
 //! (index 0) for faces without one; a missing or broken library is a warning.
 //! Faces with fewer than three vertices are skipped and zero-area triangles kept
 //! (no ray hits them), each counted in a warning. An OBJ file has no camera and no
 //! lights.
 
-use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, read_regular, read_text, within_range};
+use super::{
+    DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, planar, polygon_normal, read_regular, read_text,
+    within_range,
+};
 use crate::layout::Material;
 use glam::Vec3;
 use std::cell::RefCell;
@@ -78,9 +85,10 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
             LoadError::MaterialParseError
         })
     };
-    // Not `triangulate`: tobj would turn faces of 1 or 2 vertices into triangles
-    // with repeated corners, and fail on an `f` with none.
-    let options = tobj::LoadOptions { single_index: true, ..Default::default() };
+    // Not `triangulate`: faces are kept whole (see the module documentation), and
+    // tobj would turn faces of 1 or 2 vertices into triangles with repeated
+    // corners, and fail on an `f` with none.
+    let options = tobj::LoadOptions { single_index: true, triangulate: false, ..Default::default() };
     let (models, materials) = tobj::load_obj_buf(&mut filtered.as_bytes(), &options, read_library)
         .map_err(|e| obj_error(path, text, e))?;
     b.warnings.extend(library_warnings.into_inner());
@@ -104,6 +112,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
     }
 
     let (mut short, mut degenerate) = (0usize, 0usize);
+    let mut corners = Vec::new();
     for model in &models {
         let mesh = &model.mesh;
         if mesh.positions.iter().any(|x| !x.is_finite()) {
@@ -129,8 +138,13 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
                 short += 1;
                 continue;
             }
+            corners.clear();
+            corners.extend(face.iter().map(|&i| pos(i)));
+            if n > 3 && !convex_quad(&corners) && planar(&corners) && b.polygon(&corners, m) {
+                continue;
+            }
             for k in 1..n - 1 {
-                let v = [pos(face[0]), pos(face[k]), pos(face[k + 1])];
+                let v = [corners[0], corners[k], corners[k + 1]];
                 let [a, p, q] = v.map(Vec3::from_array);
                 if (p - a).cross(q - a) == Vec3::ZERO {
                     degenerate += 1;
@@ -147,6 +161,15 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
     }
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     within_range(b.finish(name), path)
+}
+
+/// Is `v` a planar, strictly convex quad (whose fan of two triangles covers it
+/// exactly)?
+fn convex_quad(v: &[[f32; 3]]) -> bool {
+    let [a, b, c, d] = v else { return false };
+    let Some(n) = polygon_normal(v) else { return false };
+    let p = [a, b, c, d].map(|p| Vec3::from_array(*p));
+    planar(v) && (0..4).all(|i| (p[(i + 1) % 4] - p[i]).cross(p[(i + 2) % 4] - p[(i + 1) % 4]).dot(n) > 0.0)
 }
 
 /// An `.mtl` material: the diffuse colour with Kd 1; Ks the mean specular

@@ -234,6 +234,26 @@ fn a_fifo_as_input_is_refused_at_once() {
 }
 
 #[test]
+fn a_30000_vertex_obj_face_builds_in_under_2_s() {
+    let dir = scratch("large-face");
+    let n = 30_000;
+    let mut text = String::new();
+    for i in 0..n {
+        let a = i as f32 / n as f32 * std::f32::consts::TAU;
+        text += &format!("v {} {} 0\n", a.cos(), a.sin());
+    }
+    text += &format!("f {}\n", (1..=n).map(|i| i.to_string()).collect::<Vec<_>>().join(" "));
+    std::fs::write(dir.join("face.obj"), text).unwrap();
+    let start = Instant::now();
+    let o = bspc_within(&dir, &["build", "face.obj", "-o", "f.bsp"], Duration::from_secs(30));
+    let took = start.elapsed();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("1 primitives (1 polygons)"), "{out}");
+    assert!(took < Duration::from_secs(2), "took {took:?}");
+}
+
+#[test]
 fn grid_best_writes_the_same_file_every_run() {
     let dir = scratch("grid-best");
     let runs: Vec<Vec<u8>> = (0..6)
