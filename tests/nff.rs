@@ -258,3 +258,27 @@ fn an_up_vector_that_underflows_when_normalised_is_refused() {
     assert_eq!(line, 3, "{message}");
     assert!(message.contains("too close to the eye position"), "{message}");
 }
+
+#[test]
+fn a_byte_order_mark_is_skipped_with_a_note() {
+    let s = parse("\u{feff}s 0 0 0 1\n").unwrap();
+    assert_eq!(s.geometry.spheres.len(), 1);
+    assert!(s.warnings.iter().any(|w| w.contains("byte-order mark")), "{:?}", s.warnings);
+}
+
+#[test]
+fn a_huge_bad_token_is_cut_short_in_the_message() {
+    let token = "x".repeat(1 << 20);
+    for text in
+        [format!("s 0 0 {token} 1\n"), format!("{token}\n"), format!("p 3\n0 0 0\n1 0 \x1b[2J{token}\n")]
+    {
+        let (_, message) = syntax(parse(&text));
+        assert!(
+            message.len() < 300 && message.contains("xxx…"),
+            "{} bytes: {}",
+            message.len(),
+            &message[..300]
+        );
+        assert!(!message.contains('\x1b'), "{message}");
+    }
+}

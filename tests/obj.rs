@@ -28,7 +28,7 @@ fn negative_indices_crlf_ngons_short_and_flat_faces() {
     assert_eq!(s.geometry.polygons[0].normal, [0.0, 0.0, 1.0]);
     assert_eq!(s.geometry.triangles[0].v, [[2.0, 0.0, 0.0], [3.0, 0.0, 0.0], [4.0, 0.0, 0.0]]);
     assert!(has_warning(&s, "missing.mtl not read"), "{:?}", s.warnings);
-    assert!(has_warning(&s, "line 9: material 'nowhere' not found"), "{:?}", s.warnings);
+    assert!(has_warning(&s, "1 material(s) not found, the default used (the first, 'nowhere', at line 9)"));
     assert!(has_warning(&s, "faces with fewer than 3 vertices skipped: 2"), "{:?}", s.warnings);
     assert!(has_warning(&s, "triangles with no area kept (no ray hits them): 1"), "{:?}", s.warnings);
     assert!(has_warning(&s, "polylines ('l') ignored: 1"), "{:?}", s.warnings);
@@ -47,6 +47,40 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 const TRIANGLE: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+
+#[test]
+fn a_byte_order_mark_no_longer_drops_the_first_line() {
+    let s = obj::parse(&format!("\u{feff}{TRIANGLE}"), Path::new("bom.obj")).unwrap();
+    assert_eq!(s.geometry.triangles.len(), 1, "{:?}", s.warnings);
+    assert_eq!(s.geometry.triangles[0].v, [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+    assert!(has_warning(&s, "byte-order mark at the start was skipped"), "{:?}", s.warnings);
+}
+
+#[test]
+fn a_missing_mtl_is_one_warning_with_the_count_of_materials_that_fell_back() {
+    let text =
+        format!("mtllib gone.mtl\n{TRIANGLE}usemtl a\nf 1 2 3\nusemtl b\nf 1 2 3\nusemtl a\nf 1 2 3\n");
+    let s = obj::parse(&text, &scratch("missing_mtl").join("m.obj")).unwrap();
+    assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
+    let w = &s.warnings[0];
+    assert!(w.contains("gone.mtl not read") && w.contains("2 material(s) not found"), "{w}");
+    assert!(w.contains("'a', at line 6"), "{w}");
+}
+
+#[test]
+fn a_gzipped_or_binary_obj_is_an_error_not_an_empty_scene() {
+    let dir = scratch("binary");
+    let gz = dir.join("mesh.obj");
+    std::fs::write(&gz, [0x1f, 0x8b, 0x08, 0x00, b'v', b' ', b'1', 0x00, 0x03]).unwrap();
+    let (path, line, message) = syntax(obj::load(&gz));
+    assert_eq!((path, line), (gz, 1));
+    assert!(message.contains("gzip"), "{message}");
+    let bin = dir.join("binary.obj");
+    std::fs::write(&bin, b"# a header\nv 0 0 0\n\x00\x01\x02").unwrap();
+    let (_, line, message) = syntax(obj::load(&bin));
+    assert_eq!(line, 3);
+    assert!(message.contains("NUL byte at byte offset 19"), "{message}");
+}
 
 /// `load(path)` on another thread, failing the test (instead of hanging it) when
 /// it takes more than 10 s.

@@ -95,3 +95,13 @@ fn load_by_extension_in_any_case() {
     assert_eq!(scene::load(&format!("{dir}upper_case.NFF")).unwrap().len(), 1);
     assert_eq!(scene::load(&format!("{dir}colored.obj")).unwrap().len(), 3);
 }
+
+#[test]
+fn a_size_out_of_range_says_which_sizes_there_are() {
+    for spec in ["spd:tetra:-1", "spd:tetra:99999999999"] {
+        let m = spec_error(scene::load(spec));
+        assert!(m.contains("its sizes are 1 to 10") && !m.contains("whole number"), "{spec}: {m}");
+    }
+    let m = spec_error(scene::load("spd:nothing:-1"));
+    assert!(m.contains("unknown SPD generator 'nothing'"), "{m}");
+}

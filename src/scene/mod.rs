@@ -19,12 +19,7 @@ use std::path::{Path, PathBuf};
 pub fn load(spec: &str) -> Result<Scene, SceneError> {
     if let Some(rest) = spec.strip_prefix("spd:") {
         let (name, size) = match rest.split_once(':') {
-            Some((name, size)) => {
-                let size = size.parse().map_err(|_| {
-                    SceneError::Spec(format!("scene '{spec}': the size '{size}' is not a whole number"))
-                })?;
-                (name, size)
-            }
+            Some((name, size)) => (name, size.parse().map_err(|_| bad_size(spec, name, size))?),
             None => (rest, spd::default_size(rest)?),
         };
         return spd::generate(name, size);
@@ -35,15 +30,52 @@ pub fn load(spec: &str) -> Result<Scene, SceneError> {
         Some("nff") => nff::load(path),
         Some("obj") => obj::load(path),
         _ => Err(SceneError::Spec(format!(
-            "scene '{spec}': expected a file ending in .nff or .obj, or a generator spd:NAME[:SIZE] ({})",
+            "scene '{}': expected a file ending in .nff or .obj, or a generator spd:NAME[:SIZE] ({})",
+            shown(spec),
             spd::known()
         ))),
+    }
+}
+
+/// The error for a generator spec whose size is no size the generator takes.
+fn bad_size(spec: &str, name: &str, size: &str) -> SceneError {
+    match spd::find(name) {
+        Ok(g) => SceneError::Spec(format!(
+            "scene '{}': '{}' is {} of {name}: its sizes are {} to {}",
+            shown(spec),
+            shown(size),
+            if size.parse::<i128>().is_ok() { "no size" } else { "not a whole number, so no size" },
+            g.min_size,
+            g.max_size
+        )),
+        Err(e) => e,
     }
 }
 
 /// The surface of primitives that a file gives none for: white, purely diffuse.
 pub const DEFAULT_MATERIAL: Material =
     Material { color: [1.0; 3], kd: 1.0, ks: 0.0, shine: 0.0, transmittance: 0.0, ior: 1.0 };
+
+/// The most characters of a token that a message shows.
+const SHOWN_CHARS: usize = 60;
+
+/// `token` as a message shows it: control characters escaped, and cut after
+/// [`SHOWN_CHARS`] characters with "…" (a bad token may be megabytes long).
+pub(crate) fn shown(token: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in token.chars().enumerate() {
+        if i == SHOWN_CHARS {
+            out.push('…');
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
 
 /// The bytes of the regular file at `path`, read up to the length its open
 /// descriptor reports ([`crate::file::open_regular`]: a FIFO or a device is
@@ -57,15 +89,35 @@ pub(crate) fn read_regular(path: &Path) -> std::io::Result<Vec<u8>> {
 }
 
 /// The text of the file at `path`, and a warning if it was not valid UTF-8 (the
-/// invalid bytes are replaced, so that they show in any error about them).
+/// invalid bytes are replaced, so that they show in any error about them). A
+/// compressed or binary file (the gzip magic, a NUL byte) is refused.
 fn read_text(path: &Path) -> Result<(String, Option<String>), SceneError> {
     let bytes = read_regular(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+    let binary = |line, message: String| SceneError::Syntax { path: path.to_path_buf(), line, message };
+    if bytes.starts_with(&[0x1f, 0x8b]) {
+        return Err(binary(
+            1,
+            "a gzip-compressed file (it starts with 1f 8b), not text: decompress it first".into(),
+        ));
+    }
+    if let Some(at) = bytes.iter().position(|&b| b == 0) {
+        let line = 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count();
+        return Err(binary(line, format!("a NUL byte at byte offset {at}: a binary file, not text")));
+    }
     match String::from_utf8(bytes) {
         Ok(text) => Ok((text, None)),
         Err(e) => {
             let text = String::from_utf8_lossy(e.as_bytes()).into_owned();
-            Ok((text, Some(format!("{}: not valid UTF-8; the invalid bytes were replaced", path.display()))))
+            Ok((text, Some("not valid UTF-8; the invalid bytes were replaced".to_string())))
         }
+    }
+}
+
+/// `text` without a leading UTF-8 byte-order mark, and a note if it had one.
+fn skip_bom(text: &str) -> (&str, Option<String>) {
+    match text.strip_prefix('\u{feff}') {
+        Some(rest) => (rest, Some("a UTF-8 byte-order mark at the start was skipped".to_string())),
+        None => (text, None),
     }
 }
 

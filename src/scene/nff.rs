@@ -15,7 +15,9 @@
 //! skipped, and negative radii and polygons whose vertices leave their plane
 //! read as they are, each counted in a warning.
 
-use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, planar, read_text, within_range};
+use super::{
+    DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, planar, read_text, shown, skip_bom, within_range,
+};
 use crate::geom::{cone_bounds, sphere_bounds};
 use crate::layout::{Camera, Cone, Light, Material, Sphere};
 use crate::rays::Frame;
@@ -33,7 +35,9 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 }
 
 /// Parses NFF `text`; `path` names the file in errors and gives the scene name.
+/// A leading byte-order mark is skipped with a warning.
 pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
+    let (text, bom) = skip_bom(text);
     let mut p = Parser {
         lex: Lexer { rest: text, line: 1, last_line: 1, peeked: None },
         path,
@@ -42,6 +46,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
         view: View::default(),
         tallies: Tallies::default(),
     };
+    p.b.warnings.extend(bom);
     while let Some(t) = p.lex.next() {
         p.entity(t)?;
     }
@@ -219,13 +224,13 @@ impl Parser<'_> {
             let what = what(t.line);
             let message = match why {
                 BadNumber::NotANumber => {
-                    format!("expected a number for {what}, found '{}'", t.text)
+                    format!("expected a number for {what}, found '{}'", shown(t.text))
                 }
                 BadNumber::NotFinite => {
-                    format!("expected a finite number for {what}, found '{}'", t.text)
+                    format!("expected a finite number for {what}, found '{}'", shown(t.text))
                 }
                 BadNumber::OutOfRange => {
-                    format!("the number '{}' for {what} is out of range", t.text)
+                    format!("the number '{}' for {what} is out of range", shown(t.text))
                 }
             };
             self.error(t.line, message)
@@ -270,7 +275,7 @@ impl Parser<'_> {
         };
         match t.text.parse::<u64>() {
             Ok(n) if range.contains(&n) => Ok(n),
-            _ => Err(self.error(t.line, format!("expected {what}, found '{}'", t.text))),
+            _ => Err(self.error(t.line, format!("expected {what}, found '{}'", shown(t.text)))),
         }
     }
 
@@ -407,11 +412,11 @@ impl Parser<'_> {
                     line,
                     format!(
                         "expected a keyword, found the number '{}' (too many numbers for the entity before it?)",
-                        t.text
+                        shown(t.text)
                     ),
                 ));
             }
-            _ => return Err(self.error(line, format!("unknown keyword '{}'", t.text))),
+            _ => return Err(self.error(line, format!("unknown keyword '{}'", shown(t.text)))),
         }
         Ok(())
     }

@@ -5,16 +5,17 @@
 //! which keeps a face of thousands of vertices one primitive, not thousands of
 //! slivers; a planar convex quad is two triangles, the same surface at less cost
 //! per test; a face that is not planar is fan-triangulated (n − 2 triangles).
-//! Negative (relative) indices and CRLF line ends are accepted. The `.mtl` diffuse
-//! colours become materials, one per material in the libraries plus a default
-//! (index 0) for faces without one; a missing or broken library is a warning.
-//! Faces with fewer than three vertices are skipped and zero-area triangles kept
-//! (no ray hits them), each counted in a warning. An OBJ file has no camera and no
-//! lights.
+//! Negative (relative) indices, CRLF line ends and a leading byte-order mark (with
+//! a warning) are accepted. The `.mtl` diffuse colours become materials, one per
+//! material in the libraries plus a default (index 0) for faces without one; a
+//! missing or broken library, and the materials that fall back to the default, are
+//! one warning. Faces with fewer than three vertices are skipped and zero-area
+//! triangles kept (no ray hits them), each counted in a warning. An OBJ file has
+//! no camera and no lights.
 
 use super::{
     DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, planar, polygon_normal, read_regular, read_text,
-    within_range,
+    shown, skip_bom, within_range,
 };
 use crate::layout::Material;
 use glam::Vec3;
@@ -37,6 +38,8 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 /// its folder holds the material libraries the text names.
 pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
     let mut b = SceneBuilder::default();
+    let (text, bom) = skip_bom(text);
+    b.warnings.extend(bom);
 
     // tobj reads polylines (`l`) as faces: blank those lines, keeping the numbering.
     // It also refuses a file where only some vertices carry a colour: drop colours.
@@ -65,7 +68,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
     }
 
     let dir = path.parent().unwrap_or(Path::new(""));
-    let library_warnings = RefCell::new(Vec::new());
+    let unread = RefCell::new(Vec::new());
     let sources = RefCell::new(Vec::new());
     // The libraries are read as the scene is: regular files only, up to their length.
     let read_library = |name: &Path| {
@@ -78,10 +81,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
             Err(e) => Err(e.to_string()),
         };
         result.map_err(|why| {
-            library_warnings.borrow_mut().push(format!(
-                "material library {} not read ({why}); its materials are replaced by the default",
-                file.display()
-            ));
+            unread.borrow_mut().push(format!("material library {} not read ({why})", file.display()));
             LoadError::MaterialParseError
         })
     };
@@ -91,25 +91,13 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
     let options = tobj::LoadOptions { single_index: true, triangulate: false, ..Default::default() };
     let (models, materials) = tobj::load_obj_buf(&mut filtered.as_bytes(), &options, read_library)
         .map_err(|e| obj_error(path, text, e))?;
-    b.warnings.extend(library_warnings.into_inner());
     b.sources = sources.into_inner();
     // An error here was already reported by `read_library`.
     let materials = materials.unwrap_or_default();
 
     b.materials.push(DEFAULT_MATERIAL);
     b.materials.extend(materials.iter().map(material));
-    let known: HashSet<&str> = materials.iter().map(|m| m.name.as_str()).collect();
-    for (i, line) in text.lines().enumerate() {
-        if let Some(("usemtl", name)) = line.trim().split_once(char::is_whitespace)
-            && !known.contains(name.trim())
-        {
-            b.warnings.push(format!(
-                "line {}: material '{}' not found; the default is used",
-                i + 1,
-                name.trim()
-            ));
-        }
-    }
+    b.warnings.extend(missing_materials(text, &materials, unread.into_inner()));
 
     let (mut short, mut degenerate) = (0usize, 0usize);
     let mut corners = Vec::new();
@@ -170,6 +158,36 @@ fn convex_quad(v: &[[f32; 3]]) -> bool {
     let Some(n) = polygon_normal(v) else { return false };
     let p = [a, b, c, d].map(|p| Vec3::from_array(*p));
     planar(v) && (0..4).all(|i| (p[(i + 1) % 4] - p[i]).cross(p[(i + 2) % 4] - p[(i + 1) % 4]).dot(n) > 0.0)
+}
+
+/// One warning for the material libraries not read (`unread`) and the `usemtl`
+/// names that none of `materials` has, which fall back to the default; none when
+/// all were found.
+fn missing_materials(text: &str, materials: &[tobj::Material], unread: Vec<String>) -> Option<String> {
+    let known: HashSet<&str> = materials.iter().map(|m| m.name.as_str()).collect();
+    let mut missing = HashSet::new();
+    let mut first = None;
+    for (i, line) in text.lines().enumerate() {
+        if let Some(("usemtl", name)) = line.trim().split_once(char::is_whitespace) {
+            let name = name.trim();
+            if !known.contains(name) && missing.insert(name) && first.is_none() {
+                first = Some((name, i + 1));
+            }
+        }
+    }
+    let fallback = match first {
+        Some((name, line)) => format!(
+            "{} material(s) not found, the default used (the first, '{}', at line {line})",
+            missing.len(),
+            shown(name)
+        ),
+        None => "no material falls back to the default".to_string(),
+    };
+    match (unread.is_empty(), first.is_some()) {
+        (true, false) => None,
+        (true, true) => Some(fallback),
+        (false, _) => Some(format!("{}; {fallback}", unread.join("; "))),
+    }
 }
 
 /// An `.mtl` material: the diffuse colour with Kd 1; Ks the mean specular

@@ -59,7 +59,7 @@ pub fn default_size(name: &str) -> Result<u32, SceneError> {
     find(name).map(|g| g.default_size)
 }
 
-fn find(name: &str) -> Result<&'static Generator, SceneError> {
+pub(super) fn find(name: &str) -> Result<&'static Generator, SceneError> {
     GENERATORS
         .iter()
         .find(|g| g.name == name)

@@ -268,6 +268,43 @@ fn grid_best_writes_the_same_file_every_run() {
 }
 
 #[test]
+fn a_megabyte_bad_token_is_cut_short_on_stderr() {
+    let dir = scratch("long-token");
+    std::fs::write(dir.join("long.nff"), format!("s 0 0 0 {}\n", "9".repeat(1 << 20) + "x")).unwrap();
+    let o = bspc(&dir, &["stats", "long.nff"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.len() < 400 && err.contains('…'), "{} bytes", err.len());
+}
+
+#[test]
+fn the_utf8_warning_names_the_file_once() {
+    let dir = scratch("utf8");
+    std::fs::write(dir.join("latin1.nff"), b"# caf\xe9\ns 0 0 0 1\n").unwrap();
+    let o = bspc(&dir, &["stats", "latin1.nff"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && err.contains("not valid UTF-8"), "{err}");
+    assert_eq!(err.matches("latin1.nff").count(), 1, "{err}");
+}
+
+#[test]
+fn a_gzipped_obj_is_an_error_not_an_empty_scene() {
+    let dir = scratch("gzip");
+    std::fs::write(dir.join("mesh.obj"), [0x1f, 0x8b, 8, 0, 0, 0, 0, 0, 0, 3]).unwrap();
+    let o = bspc(&dir, &["build", "mesh.obj", "-o", "m.bsp"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("mesh.obj:1:") && err.contains("gzip"), "{err}");
+    assert!(!dir.join("m.bsp").exists());
+}
+
+#[test]
+fn a_negative_generator_size_says_which_sizes_there_are() {
+    let o = bspc(Path::new("."), &["stats", "spd:tetra:-1"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("sizes are 1 to 10"), "{err}");
+    assert!(!err.contains("whole number"), "{err}");
+}
+
+#[test]
 fn info_escapes_control_bytes_of_the_tool_name() {
     let dir = scratch("tool-name");
     let scene = ropebsp::scene::spd::generate("tetra", 1).unwrap();
