@@ -15,12 +15,17 @@ mod stats;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// What the help of the commands that read `.bsp` files says about their mapping.
+const MAPPED: &str = "A .bsp file is memory-mapped, not copied: replace one by writing a new file \
+    and renaming it over the old, as `bspc build` does. A file truncated or rewritten in place while a \
+    command reads it kills that command with SIGBUS.";
+
 #[global_allocator]
 static ALLOCATOR: alloc::Counting = alloc::Counting;
 
 /// Build, check, inspect and benchmark BSP trees with rope trees.
 #[derive(Parser)]
-#[command(version, about)]
+#[command(version, about, after_help = MAPPED)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -31,14 +36,18 @@ enum Command {
     /// Build a tree or a grid for a scene and write it to a .bsp file.
     Build(build::Args),
     /// Describe a .bsp file: header, build record, sections, tree; --verify checks it.
+    #[command(after_help = MAPPED)]
     Info(info::Args),
     /// Build the tree in memory and compare every traversal with brute force.
+    #[command(after_help = MAPPED)]
     Check(check::Args),
     /// Print the tree's numbers: nodes, leaves, depth, references, ropes, bytes.
+    #[command(after_help = MAPPED)]
     Stats(stats::Args),
     /// Measure our traversals against the baselines on the same rays.
     Bench(bench::Args),
     /// The memory footprint of every structure, array by array, beside the baselines.
+    #[command(after_help = MAPPED)]
     Mem(mem::Args),
     /// Render by the SPD rules to a PNG, or a heatmap of the traversal's work.
     Render(render::Args),

@@ -317,3 +317,14 @@ fn info_escapes_control_bytes_of_the_tool_name() {
     assert!(o.status.success() && out.contains("built by evil\\u{1b}]0;owned\\u{7}"), "{out}");
     assert!(!out.contains('\x1b') && !out.contains('\x07'), "{out}");
 }
+
+#[test]
+fn the_help_says_mapped_files_are_replaced_by_rename() {
+    for args in [&["--help"][..], &["info", "--help"]] {
+        let help = String::from_utf8_lossy(
+            &Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().unwrap().stdout,
+        )
+        .into_owned();
+        assert!(help.contains("SIGBUS") && help.contains("renaming it over the old"), "{args:?}: {help}");
+    }
+}
