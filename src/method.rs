@@ -8,11 +8,11 @@ use crate::Accel;
 use crate::build::clean::{clean_bsp, clean_grid};
 use crate::build::grid::{self, Grid, GridError, Resolution};
 use crate::build::{Bsp, CostModel, median, ropes::set_ropes, sah};
-use crate::geom::GeometryView;
+use crate::geom::{GeometryView, Ray};
 use crate::layout::BuildRecord;
 use crate::rays::eye_rays;
 use crate::scene::SceneView;
-use crate::trace::Tracer;
+use crate::trace::{Stats, Tracer};
 use crate::view::RopeMode;
 use std::time::Instant;
 
@@ -107,8 +107,13 @@ pub enum GridChoice {
     Cells([u32; 3]),
     /// About K · N cells.
     Density(f32),
-    /// The fastest of [`grid::DENSITIES`] on the scene's 65 × 65 eye rays
-    /// (section 6: the paper chose each grid by measurement).
+    /// The one of [`grid::DENSITIES`] of least counted cost on the scene's 65 × 65
+    /// eye rays: the cells stepped through and the intersection tests made,
+    /// weighed by [`CostModel::AUTO`]; the same grid on every run.
+    LeastCost,
+    /// The fastest of [`grid::DENSITIES`] on the scene's 65 × 65 eye rays, timed
+    /// (section 6: the paper chose each grid by measurement); it may differ from
+    /// run to run.
     Fastest,
 }
 
@@ -137,37 +142,56 @@ impl GridChoice {
         match self {
             GridChoice::Cells(r) => timed(Resolution::Cells(r), None, "as given".to_string()),
             GridChoice::Density(k) => timed(Resolution::Density(k), Some(k), format!("density K = {k}")),
-            GridChoice::Fastest => fastest(scene, &grid::DENSITIES),
+            GridChoice::LeastCost => chosen(scene, &grid::DENSITIES, "the least counted cost", counted_cost),
+            GridChoice::Fastest => chosen(scene, &grid::DENSITIES, "the fastest", timed_cost),
         }
     }
 }
 
-/// The grid of the density among `densities` whose closest-hit traversal of the
-/// scene's 65 × 65 eye rays takes the least time (single-threaded, the best of two
-/// runs). The choice depends on timing: store the chosen resolution to rebuild the
-/// same grid.
-fn fastest(scene: &SceneView<'_>, densities: &[f32]) -> Result<ChosenGrid, GridError> {
+/// The counted cost of `rays` through `accel`: cell steps and intersection tests,
+/// weighed by [`CostModel::AUTO`].
+fn counted_cost(accel: &Accel<'_>, rays: &[Ray]) -> f64 {
+    let mut stats = Stats::default();
+    for r in rays {
+        let _ = accel.closest(r, None, Some(&mut stats));
+    }
+    let cost = CostModel::AUTO;
+    stats.traversal_steps as f64 * f64::from(cost.traversal)
+        + stats.intersection_tests as f64 * f64::from(cost.intersection)
+}
+
+/// The seconds `rays` take through `accel`, single-threaded, the best of two runs.
+fn timed_cost(accel: &Accel<'_>, rays: &[Ray]) -> f64 {
+    (0..2)
+        .map(|_| {
+            let t = Instant::now();
+            let hits =
+                rays.iter().filter(|r| accel.closest(r, None, None).is_ok_and(|h| h.hit.is_some())).count();
+            std::hint::black_box(hits);
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The grid of the density among `densities` whose traversal of the scene's
+/// 65 × 65 eye rays has the least `cost` (`what`, in words); on a tie the smaller
+/// density.
+fn chosen(
+    scene: &SceneView<'_>,
+    densities: &[f32],
+    what: &str,
+    cost: fn(&Accel<'_>, &[Ray]) -> f64,
+) -> Result<ChosenGrid, GridError> {
     let rays = eye_rays(&scene.camera_or_default(), 64);
     let mut best: Option<(f64, ChosenGrid)> = None;
     for &density in densities {
         let t = Instant::now();
         let grid = grid::build(&scene.geometry, Resolution::Density(density))?;
         let build_seconds = t.elapsed().as_secs_f64();
-        let accel = Accel::grid(grid.view(scene.geometry));
-        let seconds = (0..2)
-            .map(|_| {
-                let t = Instant::now();
-                let hits = rays
-                    .iter()
-                    .filter(|r| accel.closest(r, None, None).is_ok_and(|h| h.hit.is_some()))
-                    .count();
-                std::hint::black_box(hits);
-                t.elapsed().as_secs_f64()
-            })
-            .fold(f64::INFINITY, f64::min);
-        if best.as_ref().is_none_or(|b| seconds < b.0) {
-            let how = format!("fastest density K = {density} of {densities:?} on {} eye rays", rays.len());
-            best = Some((seconds, ChosenGrid { grid, density: Some(density), how, build_seconds }));
+        let c = cost(&Accel::grid(grid.view(scene.geometry)), &rays);
+        if best.as_ref().is_none_or(|b| c < b.0) {
+            let how = format!("density K = {density} of {densities:?}, {what} on {} eye rays", rays.len());
+            best = Some((c, ChosenGrid { grid, density: Some(density), how, build_seconds }));
         }
     }
     best.map(|(_, b)| b).ok_or(GridError::NoDensity)
@@ -186,12 +210,12 @@ pub struct Settings {
 
 impl Default for Settings {
     /// The paper's configuration: its termination and whole boxes for B, its
-    /// termination for A, and the fastest grid density.
+    /// termination for A, and the grid density of least counted cost.
     fn default() -> Self {
         Settings {
             sah: sah::SahOptions::paper(),
             median: median::MedianOptions::default(),
-            grid: GridChoice::Fastest,
+            grid: GridChoice::LeastCost,
         }
     }
 }
@@ -376,7 +400,7 @@ mod tests {
         let view = scene.view();
         let res = |k| grid::build(&view.geometry, Resolution::Density(k)).unwrap().header.resolution;
         assert_ne!(res(1.0), res(4.0));
-        let best = fastest(&view, &[1.0, 4.0]).unwrap();
+        let best = chosen(&view, &[1.0, 4.0], "fastest", timed_cost).unwrap();
         let k = best.density.unwrap();
         assert!([1.0, 4.0].contains(&k));
         let again = grid::build(&view.geometry, Resolution::Density(k)).unwrap();
@@ -385,7 +409,7 @@ mod tests {
             (&best.grid.cell_start[..], &best.grid.refs[..]),
             (&again.cell_start[..], &again.refs[..])
         );
-        assert!(matches!(fastest(&view, &[]), Err(GridError::NoDensity)));
+        assert!(matches!(chosen(&view, &[], "fastest", timed_cost), Err(GridError::NoDensity)));
     }
 
     #[test]

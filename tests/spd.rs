@@ -327,3 +327,13 @@ fn largest_sizes_are_about_a_million_primitives() {
         spec_error(spd::generate(g.name, g.min_size.wrapping_sub(1)));
     }
 }
+
+#[test]
+fn a_size_out_of_range_says_which_sizes_there_are() {
+    for spec in ["spd:tetra:-1", "spd:tetra:99999999999"] {
+        let m = spec_error(scene::load(spec));
+        assert!(m.contains("its sizes are 1 to 10") && !m.contains("whole number"), "{spec}: {m}");
+    }
+    let m = spec_error(scene::load("spd:nothing:-1"));
+    assert!(m.contains("unknown SPD generator 'nothing'"), "{m}");
+}

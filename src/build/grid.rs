@@ -6,8 +6,8 @@
 //! so a traversal that reaches a point of the ray through either cell finds every
 //! primitive there. The resolution is given, or follows from a density K (about
 //! K·N cells, as cubic as the box allows: "const · n^(1/3) per side"), or is the
-//! fastest of several densities on sample rays, which is how the paper chose its
-//! grids (section 6).
+//! density of least counted cost on sample rays ([`best`]; the paper chose its
+//! grids by measured time, section 6).
 
 use super::Boxes;
 use crate::aligned::AlignedVec;

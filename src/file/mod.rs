@@ -14,8 +14,8 @@ mod table;
 mod validate;
 mod write;
 
-pub use open::{BspFile, open};
-pub use write::{Contents, to_bytes, write, write_atomically};
+pub use open::{BspFile, open, open_regular};
+pub use write::{Contents, resolve_links, to_bytes, write, write_atomically};
 
 use crate::build::{CostModel, Termination, median::MedianOptions, sah::SahOptions};
 use crate::layout::BuildRecord;

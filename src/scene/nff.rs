@@ -15,9 +15,12 @@
 //! skipped, and negative radii and polygons whose vertices leave their plane
 //! read as they are, each counted in a warning.
 
-use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, polygon_normal, read_text, within_range};
+use super::{
+    DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, planar, read_text, shown, skip_bom, within_range,
+};
 use crate::geom::{cone_bounds, sphere_bounds};
 use crate::layout::{Camera, Cone, Light, Material, Sphere};
+use crate::rays::Frame;
 use glam::Vec3;
 use std::ops::RangeInclusive;
 use std::path::Path;
@@ -27,11 +30,14 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     let (text, warning) = read_text(path)?;
     let mut scene = parse(&text, path)?;
     scene.warnings.splice(0..0, warning);
+    scene.sources.insert(0, path.to_path_buf());
     Ok(scene)
 }
 
 /// Parses NFF `text`; `path` names the file in errors and gives the scene name.
+/// A leading byte-order mark is skipped with a warning.
 pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
+    let (text, bom) = skip_bom(text);
     let mut p = Parser {
         lex: Lexer { rest: text, line: 1, last_line: 1, peeked: None },
         path,
@@ -40,6 +46,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
         view: View::default(),
         tallies: Tallies::default(),
     };
+    p.b.warnings.extend(bom);
     while let Some(t) = p.lex.next() {
         p.entity(t)?;
     }
@@ -147,16 +154,6 @@ struct View {
     resolution: Option<[u32; 2]>,
 }
 
-/// Do the vertices lie in the plane through the first one, with the Newell
-/// normal, within 1e-4 of the polygon's size?
-fn planar(v: &[[f32; 3]]) -> bool {
-    let Some(n) = polygon_normal(v) else { return false };
-    let p = v.iter().map(|&p| Vec3::from_array(p));
-    let (lo, hi) = p.clone().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| (lo.min(p), hi.max(p)));
-    let d0 = n.dot(Vec3::from_array(v[0]));
-    p.map(|p| (n.dot(p) - d0).abs()).fold(0.0, f32::max) <= 1e-4 * (hi - lo).max_element()
-}
-
 /// How often something was skipped or assumed, and the first line it happened on.
 #[derive(Default)]
 struct Tally {
@@ -227,13 +224,13 @@ impl Parser<'_> {
             let what = what(t.line);
             let message = match why {
                 BadNumber::NotANumber => {
-                    format!("expected a number for {what}, found '{}'", t.text)
+                    format!("expected a number for {what}, found '{}'", shown(t.text))
                 }
                 BadNumber::NotFinite => {
-                    format!("expected a finite number for {what}, found '{}'", t.text)
+                    format!("expected a finite number for {what}, found '{}'", shown(t.text))
                 }
                 BadNumber::OutOfRange => {
-                    format!("the number '{}' for {what} is out of range", t.text)
+                    format!("the number '{}' for {what} is out of range", shown(t.text))
                 }
             };
             self.error(t.line, message)
@@ -278,7 +275,7 @@ impl Parser<'_> {
         };
         match t.text.parse::<u64>() {
             Ok(n) if range.contains(&n) => Ok(n),
-            _ => Err(self.error(t.line, format!("expected {what}, found '{}'", t.text))),
+            _ => Err(self.error(t.line, format!("expected {what}, found '{}'", shown(t.text)))),
         }
     }
 
@@ -413,10 +410,13 @@ impl Parser<'_> {
             _ if parse_number(t.text).is_ok() => {
                 return Err(self.error(
                     line,
-                    format!("expected a keyword, found the number '{}' (too many numbers for the entity before it?)", t.text),
+                    format!(
+                        "expected a keyword, found the number '{}' (too many numbers for the entity before it?)",
+                        shown(t.text)
+                    ),
                 ));
             }
-            _ => return Err(self.error(line, format!("unknown keyword '{}'", t.text))),
+            _ => return Err(self.error(line, format!("unknown keyword '{}'", shown(t.text)))),
         }
         Ok(())
     }
@@ -483,7 +483,27 @@ impl Parser<'_> {
         if Vec3::from_array(up).cross(dir) == Vec3::ZERO {
             return Err(self.error(up_line, "the up vector is zero or parallel to the view direction".into()));
         }
-        Ok(Some(Camera { from, at, up, angle, resolution }))
+        let camera = Camera { from, at, up, angle, resolution };
+        // The eye rays' frame normalises the view direction and the up vector: a
+        // vector too short or too nearly parallel underflows there.
+        let frame = Frame::new(&camera);
+        if !frame.forward.is_finite() {
+            return Err(self.error(
+                at_line,
+                "the look-at point ('at') is too close to the eye position ('from') to give a view direction"
+                    .into(),
+            ));
+        }
+        if !(frame.up.is_finite() && frame.right.is_finite()) {
+            return Err(self.error(
+                up_line,
+                format!(
+                    "the up vector {up:?} is too short, or too nearly parallel to the view direction, to \
+                     normalise in f32"
+                ),
+            ));
+        }
+        Ok(Some(camera))
     }
 
     fn finish(mut self) -> Result<Scene, SceneError> {

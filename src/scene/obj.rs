@@ -1,14 +1,22 @@
 //! Wavefront OBJ meshes, read with `tobj`.
 //!
-//! Faces are fan-triangulated (a quad gives two triangles, an n-gon n − 2);
-//! negative (relative) indices and CRLF line ends are accepted. The `.mtl` diffuse
-//! colours become materials, one per material in the libraries plus a default
-//! (index 0) for faces without one; a missing or broken library is a warning.
-//! Faces with fewer than three vertices are skipped and zero-area triangles kept
-//! (no ray hits them), each counted in a warning. An OBJ file has no camera and no
-//! lights.
+//! A face of three vertices is a triangle. A larger face that is planar (within
+//! 1e-4 of its size) is one polygon primitive, which a concave face needs and
+//! which keeps a face of thousands of vertices one primitive, not thousands of
+//! slivers; a planar convex quad is two triangles, the same surface at less cost
+//! per test; a face that is not planar is fan-triangulated (n − 2 triangles).
+//! Negative (relative) indices, CRLF line ends and a leading byte-order mark (with
+//! a warning) are accepted. The `.mtl` diffuse colours become materials, one per
+//! material in the libraries plus a default (index 0) for faces without one; a
+//! missing or broken library, and the materials that fall back to the default, are
+//! one warning. Faces with fewer than three vertices are skipped and zero-area
+//! triangles kept (no ray hits them), each counted in a warning. An OBJ file has
+//! no camera and no lights.
 
-use super::{DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, read_text, within_range};
+use super::{
+    DEFAULT_MATERIAL, Scene, SceneBuilder, SceneError, planar, polygon_normal, read_regular, read_text,
+    shown, skip_bom, within_range,
+};
 use crate::layout::Material;
 use glam::Vec3;
 use std::cell::RefCell;
@@ -22,6 +30,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     let (text, utf8_warning) = read_text(path)?;
     let mut scene = parse(&text, path)?;
     scene.warnings.splice(0..0, utf8_warning);
+    scene.sources.insert(0, path.to_path_buf());
     Ok(scene)
 }
 
@@ -29,6 +38,8 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 /// its folder holds the material libraries the text names.
 pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
     let mut b = SceneBuilder::default();
+    let (text, bom) = skip_bom(text);
+    b.warnings.extend(bom);
 
     // tobj reads polylines (`l`) as faces: blank those lines, keeping the numbering.
     // It also refuses a file where only some vertices carry a colour: drop colours.
@@ -57,48 +68,39 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
     }
 
     let dir = path.parent().unwrap_or(Path::new(""));
-    let library_warnings = RefCell::new(Vec::new());
+    let unread = RefCell::new(Vec::new());
+    let sources = RefCell::new(Vec::new());
+    // The libraries are read as the scene is: regular files only, up to their length.
     let read_library = |name: &Path| {
         let file = dir.join(name);
-        let result = match std::fs::read(&file) {
+        let result = match read_regular(&file) {
             Ok(bytes) => {
+                sources.borrow_mut().push(file.clone());
                 tobj::load_mtl_buf(&mut String::from_utf8_lossy(&bytes).as_bytes()).map_err(|e| e.to_string())
             }
             Err(e) => Err(e.to_string()),
         };
         result.map_err(|why| {
-            library_warnings.borrow_mut().push(format!(
-                "material library {} not read ({why}); its materials are replaced by the default",
-                file.display()
-            ));
+            unread.borrow_mut().push(format!("material library {} not read ({why})", file.display()));
             LoadError::MaterialParseError
         })
     };
-    // Not `triangulate`: tobj would turn faces of 1 or 2 vertices into triangles
-    // with repeated corners, and fail on an `f` with none.
-    let options = tobj::LoadOptions { single_index: true, ..Default::default() };
+    // Not `triangulate`: faces are kept whole (see the module documentation), and
+    // tobj would turn faces of 1 or 2 vertices into triangles with repeated
+    // corners, and fail on an `f` with none.
+    let options = tobj::LoadOptions { single_index: true, triangulate: false, ..Default::default() };
     let (models, materials) = tobj::load_obj_buf(&mut filtered.as_bytes(), &options, read_library)
         .map_err(|e| obj_error(path, text, e))?;
-    b.warnings.extend(library_warnings.into_inner());
+    b.sources = sources.into_inner();
     // An error here was already reported by `read_library`.
     let materials = materials.unwrap_or_default();
 
     b.materials.push(DEFAULT_MATERIAL);
     b.materials.extend(materials.iter().map(material));
-    let known: HashSet<&str> = materials.iter().map(|m| m.name.as_str()).collect();
-    for (i, line) in text.lines().enumerate() {
-        if let Some(("usemtl", name)) = line.trim().split_once(char::is_whitespace)
-            && !known.contains(name.trim())
-        {
-            b.warnings.push(format!(
-                "line {}: material '{}' not found; the default is used",
-                i + 1,
-                name.trim()
-            ));
-        }
-    }
+    b.warnings.extend(missing_materials(text, &materials, unread.into_inner()));
 
     let (mut short, mut degenerate) = (0usize, 0usize);
+    let mut corners = Vec::new();
     for model in &models {
         let mesh = &model.mesh;
         if mesh.positions.iter().any(|x| !x.is_finite()) {
@@ -124,8 +126,13 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
                 short += 1;
                 continue;
             }
+            corners.clear();
+            corners.extend(face.iter().map(|&i| pos(i)));
+            if n > 3 && !convex_quad(&corners) && planar(&corners) && b.polygon(&corners, m) {
+                continue;
+            }
             for k in 1..n - 1 {
-                let v = [pos(face[0]), pos(face[k]), pos(face[k + 1])];
+                let v = [corners[0], corners[k], corners[k + 1]];
                 let [a, p, q] = v.map(Vec3::from_array);
                 if (p - a).cross(q - a) == Vec3::ZERO {
                     degenerate += 1;
@@ -142,6 +149,45 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
     }
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     within_range(b.finish(name), path)
+}
+
+/// Is `v` a planar, strictly convex quad (whose fan of two triangles covers it
+/// exactly)?
+fn convex_quad(v: &[[f32; 3]]) -> bool {
+    let [a, b, c, d] = v else { return false };
+    let Some(n) = polygon_normal(v) else { return false };
+    let p = [a, b, c, d].map(|p| Vec3::from_array(*p));
+    planar(v) && (0..4).all(|i| (p[(i + 1) % 4] - p[i]).cross(p[(i + 2) % 4] - p[(i + 1) % 4]).dot(n) > 0.0)
+}
+
+/// One warning for the material libraries not read (`unread`) and the `usemtl`
+/// names that none of `materials` has, which fall back to the default; none when
+/// all were found.
+fn missing_materials(text: &str, materials: &[tobj::Material], unread: Vec<String>) -> Option<String> {
+    let known: HashSet<&str> = materials.iter().map(|m| m.name.as_str()).collect();
+    let mut missing = HashSet::new();
+    let mut first = None;
+    for (i, line) in text.lines().enumerate() {
+        if let Some(("usemtl", name)) = line.trim().split_once(char::is_whitespace) {
+            let name = name.trim();
+            if !known.contains(name) && missing.insert(name) && first.is_none() {
+                first = Some((name, i + 1));
+            }
+        }
+    }
+    let fallback = match first {
+        Some((name, line)) => format!(
+            "{} material(s) not found, the default used (the first, '{}', at line {line})",
+            missing.len(),
+            shown(name)
+        ),
+        None => "no material falls back to the default".to_string(),
+    };
+    match (unread.is_empty(), first.is_some()) {
+        (true, false) => None,
+        (true, true) => Some(fallback),
+        (false, _) => Some(format!("{}; {fallback}", unread.join("; "))),
+    }
 }
 
 /// An `.mtl` material: the diffuse colour with Kd 1; Ks the mean specular

@@ -3,8 +3,8 @@
 
 use crate::info::{describe_tree, print_sections};
 use crate::options::{
-    BuildArgs, GridArgs, OneTermination, Outcome, check_output, describe, describe_grid, load_scene,
-    open_bsp, per_primitive, usage_error,
+    BuildArgs, GridArgs, OneTermination, Outcome, check_output, check_sources, describe, describe_grid,
+    load_scene, open_bsp, per_primitive, usage_error,
 };
 use clap::{Args as ClapArgs, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -28,7 +28,10 @@ use std::time::{Duration, Instant};
 pub struct Args {
     /// The scene: a .nff or .obj file, or a built-in generator such as spd:balls:4.
     scene: String,
-    /// The file to write.
+    /// The file to write, replaced atomically: written beside it under a temporary
+    /// name, then renamed over it. A symbolic link is followed: the file it points
+    /// to is replaced and the link kept. A folder, a device or a pipe is refused,
+    /// and so is any file the scene is read from.
     #[arg(short, long)]
     output: PathBuf,
     /// What to build: a tree by the SAH or the spatial median, or a uniform grid.
@@ -58,8 +61,9 @@ pub struct Args {
 struct GridFlags {
     #[command(flatten)]
     grid: GridArgs,
-    /// Grid: the fastest density of K = 1, 2, 4 … 32 on the scene's 65 × 65 eye
-    /// rays.
+    /// Grid: the density of K = 1, 2, 4 … 32 whose traversal of the scene's 65 × 65
+    /// eye rays takes the fewest counted cell steps and intersection tests, weighed
+    /// by the automatic termination's costs (the same grid on every run).
     #[arg(long, conflicts_with_all = ["grid_density", "grid_res"])]
     grid_best: bool,
 }
@@ -72,7 +76,7 @@ impl GridFlags {
 
     fn choice(&self) -> GridChoice {
         let otherwise =
-            if self.grid_best { GridChoice::Fastest } else { GridChoice::Density(DEFAULT_DENSITY) };
+            if self.grid_best { GridChoice::LeastCost } else { GridChoice::Density(DEFAULT_DENSITY) };
         self.grid.choice(otherwise)
     }
 }
@@ -110,6 +114,7 @@ pub fn run(a: Args) -> Outcome {
     a.build.init_threads()?;
     let (scene, load_s) = stage(a.quiet, "loading the scene", || load_scene(&a.scene));
     let scene = scene?;
+    check_sources("build", &scene, &a.output);
     println!("{}", describe(&scene.name, &scene.view()));
     let built = if a.method == Method::Grid { build_grid(&a, &scene)? } else { build_tree(&a, &scene)? };
     let times: Vec<String> = [("load", load_s)]

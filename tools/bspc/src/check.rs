@@ -113,7 +113,7 @@ pub fn run(a: Args) -> Outcome {
     // The stack traversal, plain ropes and rope trees over the SAH tree.
     let sah_methods = ["B", "R", "C"].map(method::find).into_iter().collect::<Result<Vec<_>, _>>()?;
     for termination in modes {
-        let m = build_all(&scene, &sah_methods, &a.build.settings(termination, GridChoice::Fastest))?;
+        let m = build_all(&scene, &sah_methods, &a.build.settings(termination, GridChoice::LeastCost))?;
         if let Structure::Tree(b) = &m.built[0].structure {
             println!(
                 "tree ({termination:?}): {} nodes, {} leaves, built in {:.1} ms",
@@ -157,7 +157,7 @@ fn check_all(
     grid: &GridArgs,
 ) -> Result<bool, Box<dyn Error>> {
     let all: Vec<&'static Method> = METHODS.iter().collect();
-    let m = build_all(scene, &all, &build.settings(Termination::Paper, grid.choice(GridChoice::Fastest)))?;
+    let m = build_all(scene, &all, &build.settings(Termination::Paper, grid.choice(GridChoice::LeastCost)))?;
     let removed = |name| m.built.iter().find(|b| b.method.name == name).map_or(0, |b| b.removed);
     println!(
         "methods of Table 2 (paper termination): grid {}; cleaning removed {} BSP and {} grid references",

@@ -3,7 +3,7 @@
 
 use crate::alloc::peak_of;
 use crate::options::{
-    BuildArgs, OneTermination, Outcome, check_output, describe, refuse_build_flags_for_file,
+    BuildArgs, OneTermination, Outcome, check_output, check_sources, describe, refuse_build_flags_for_file,
 };
 use crate::source::Source;
 use clap::{Args as ClapArgs, ValueEnum};
@@ -27,7 +27,8 @@ pub struct Args {
     /// must not be truncated while it is read: replace it by renaming a new one
     /// over it, as `bspc build` does).
     scene: String,
-    /// The PNG to write.
+    /// The PNG to write, replaced atomically (written beside it, then renamed); a
+    /// symbolic link is followed and the file it points to replaced.
     #[arg(short, long)]
     output: PathBuf,
     /// The traversal [default: rope-trees; for a .bsp file, the one its ropes
@@ -89,6 +90,9 @@ pub fn run(a: Args) -> Outcome {
     refuse_build_flags_for_file("render", &a.scene, a.termination.is_some(), Some(&a.build));
     a.build.init_threads()?;
     let source = Source::open(&a.scene)?;
+    if let Source::Scene(s) = &source {
+        check_sources("render", s, &a.output);
+    }
     let scene = source.view();
     println!("{}", describe(source.name(), &scene));
     let built;

@@ -140,7 +140,7 @@ fn print_grid_stats(g: &GridView<'_>) {
 /// `bspc stats --all-methods`: the structure part of Table 2 for every method.
 fn print_all_methods(scene: &SceneView<'_>, build: &BuildArgs, grid: &GridArgs) -> Outcome {
     let all: Vec<&'static Method> = METHODS.iter().collect();
-    let settings = build.settings(Termination::Paper, grid.choice(GridChoice::Fastest));
+    let settings = build.settings(Termination::Paper, grid.choice(GridChoice::LeastCost));
     let m = build_all(scene, &all, &settings)?;
     let cost = settings.cost();
     let times: Vec<String> =
