@@ -33,7 +33,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         std::io::stdin().read_to_string(&mut numbers)?;
     }
     let values: Vec<f32> = numbers.split_whitespace().map(str::parse).collect::<Result<_, _>>()?;
-    if values.len() % 6 != 0 {
+    if !values.len().is_multiple_of(6) {
         return Err(format!("{} numbers: rays take six each", values.len()).into());
     }
 
