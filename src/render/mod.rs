@@ -197,7 +197,7 @@ pub fn render(
     let rows = (0..=n)
         .into_par_iter()
         .map(|j| {
-            let mut tally = Tally::new(opts);
+            let mut tally = ThreadCasts::new(opts);
             let mut colors = Vec::with_capacity(n as usize + 1);
             let mut stats = Vec::new();
             for i in 0..=n {
@@ -261,8 +261,9 @@ fn difference(a: Stats, b: Stats) -> Stats {
     }
 }
 
-/// What one thread has cast so far.
-struct Tally {
+/// The rays one thread has cast so far: their counts, their traversal counts, and
+/// the rays themselves when recorded.
+struct ThreadCasts {
     count: bool,
     record: bool,
     counts: RayCounts,
@@ -270,9 +271,9 @@ struct Tally {
     casts: Vec<Cast>,
 }
 
-impl Tally {
-    fn new(opts: &RenderOptions) -> Tally {
-        Tally {
+impl ThreadCasts {
+    fn new(opts: &RenderOptions) -> ThreadCasts {
+        ThreadCasts {
             count: opts.count,
             record: opts.record,
             counts: RayCounts::default(),
@@ -343,7 +344,7 @@ impl<'a> Shader<'a> {
         ray: &Ray,
         start: Option<u32>,
         level: u32,
-        tally: &mut Tally,
+        tally: &mut ThreadCasts,
     ) -> Result<Vec3, TraceError> {
         let traced = tally.closest(self.tracer, ray, start)?;
         let Some(hit) = traced.hit else { return Ok(self.background) };

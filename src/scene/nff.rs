@@ -156,12 +156,12 @@ struct View {
 
 /// How often something was skipped or assumed, and the first line it happened on.
 #[derive(Default)]
-struct Tally {
+struct Skipped {
     count: usize,
     first_line: usize,
 }
 
-impl Tally {
+impl Skipped {
     fn add(&mut self, line: usize) {
         if self.count == 0 {
             self.first_line = line;
@@ -178,12 +178,12 @@ impl Tally {
 
 #[derive(Default)]
 struct Tallies {
-    flat_polygons: Tally,
-    bent_polygons: Tally,
-    empty_spheres: Tally,
-    inside_spheres: Tally,
-    empty_cones: Tally,
-    inside_cones: Tally,
+    flat_polygons: Skipped,
+    bent_polygons: Skipped,
+    empty_spheres: Skipped,
+    inside_spheres: Skipped,
+    empty_cones: Skipped,
+    inside_cones: Skipped,
 }
 
 struct Parser<'a> {

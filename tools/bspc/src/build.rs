@@ -36,7 +36,7 @@ pub struct Args {
     output: PathBuf,
     /// What to build: a tree by the SAH or the spatial median, or a uniform grid.
     #[arg(long, value_enum, default_value = "sah")]
-    method: Method,
+    structure: StructureArg,
     /// Trees: what to link the leaves with [default: trees].
     #[arg(long, value_enum)]
     ropes: Option<RopeArg>,
@@ -56,7 +56,7 @@ pub struct Args {
     build: BuildArgs,
 }
 
-/// The resolution of `--method grid`.
+/// The resolution of `--structure grid`.
 #[derive(ClapArgs)]
 struct GridFlags {
     #[command(flatten)]
@@ -81,9 +81,9 @@ impl GridFlags {
     }
 }
 
-/// The construction methods.
+/// The structures `build` makes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-enum Method {
+enum StructureArg {
     /// The surface-area heuristic (method B of the paper).
     Sah,
     /// Kaplan's spatial median (method A).
@@ -103,9 +103,9 @@ enum RopeArg {
     Trees,
 }
 
-/// The name of a method on the command line.
-fn method_flag(m: Method) -> String {
-    format!("--method {}", m.to_possible_value().map_or("?".into(), |v| v.get_name().to_string()))
+/// The name of a structure on the command line.
+fn structure_flag(m: StructureArg) -> String {
+    format!("--structure {}", m.to_possible_value().map_or("?".into(), |v| v.get_name().to_string()))
 }
 
 pub fn run(a: Args) -> Outcome {
@@ -116,7 +116,7 @@ pub fn run(a: Args) -> Outcome {
     let scene = scene?;
     check_sources("build", &scene, &a.output);
     println!("{}", describe(&scene.name, &scene.view()));
-    let built = if a.method == Method::Grid { build_grid(&a, &scene)? } else { build_tree(&a, &scene)? };
+    let built = if a.structure == StructureArg::Grid { build_grid(&a, &scene)? } else { build_tree(&a, &scene)? };
     let times: Vec<String> = [("load", load_s)]
         .into_iter()
         .chain(built.times)
@@ -133,19 +133,19 @@ pub fn run(a: Args) -> Outcome {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Exits with a usage error when a flag is given to a method it does not apply to.
+/// Exits with a usage error when a flag is given to a structure it does not apply to.
 fn refuse_misplaced_flags(a: &Args) {
-    use Method::{Grid, Median, Sah};
+    use StructureArg::{Grid, Median, Sah};
     let (t, grid) = (&a.build.tree, a.grid.given());
     let flags: [(&str, bool, &[Method], &str); 5] = [
         ("--ropes", a.ropes.is_some(), &[Sah, Median], "trees"),
-        ("--termination", a.termination.is_some(), &[Sah], "--method sah"),
-        ("--splits", t.splits.is_some(), &[Sah], "--method sah"),
-        ("a --cost-* flag", t.cost_given(), &[Sah], "--method sah"),
-        (grid.unwrap_or_default(), grid.is_some(), &[Grid], "--method grid"),
+        ("--termination", a.termination.is_some(), &[Sah], "--structure sah"),
+        ("--splits", t.splits.is_some(), &[Sah], "--structure sah"),
+        ("a --cost-* flag", t.cost_given(), &[Sah], "--structure sah"),
+        (grid.unwrap_or_default(), grid.is_some(), &[Grid], "--structure grid"),
     ];
-    if let Some((flag, _, _, to)) = flags.iter().find(|(_, given, to, _)| *given && !to.contains(&a.method)) {
-        usage_error("build", format!("{flag} applies to {to}, not to {}", method_flag(a.method)));
+    if let Some((flag, _, _, to)) = flags.iter().find(|(_, given, to, _)| *given && !to.contains(&a.structure)) {
+        usage_error("build", format!("{flag} applies to {to}, not to {}", structure_flag(a.structure)));
     }
 }
 
@@ -162,7 +162,7 @@ fn build_tree(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Erro
     let termination = a.termination.unwrap_or(OneTermination::Auto).mode();
     let opts = a.build.sah(termination);
     let (built, build_s) = stage(a.quiet, "building the tree", || {
-        if a.method == Method::Median {
+        if a.structure == StructureArg::Median {
             let m = MedianOptions::default();
             (median::build(&scene.geometry.view(), &m), BuildRecord::median(&m, scene.len(), TOOL))
         } else {

@@ -33,13 +33,13 @@ fn counts_and_sizes_out_of_range_are_refused_before_any_work() {
         &["build", "spd:balls:2", "-o", png, "--cost-intersection", "nan"],
         &["build", "spd:balls:2", "-o", png, "--cost-traversal", "0"],
         &["build", "spd:balls:2", "-o", png, "--cost-parent", "inf"],
-        &["build", "spd:balls:2", "-o", png, "--method", "median", "--termination", "auto"],
+        &["build", "spd:balls:2", "-o", png, "--structure", "median", "--termination", "auto"],
         &["render", "spd:balls:2", "-o", png, "--termination", "both"],
         &["check", "spd:balls:2", "--sah-only", "--grid-res", "2,2,2"],
         &["stats", "spd:balls:2", "--grid-density", "4"],
         &["check", "spd:balls:2", "--grid-density", "0"],
         &["check", "spd:balls:2", "--grid-res", "4,0,4"],
-        &["build", "spd:balls:2", "-o", png, "--method", "grid", "--grid-density", "inf"],
+        &["build", "spd:balls:2", "-o", png, "--structure", "grid", "--grid-density", "inf"],
         &["stats", "spd:balls:2", "--all-methods", "--termination", "auto"],
         &["stats", golden, "--splits", "boxes"],
         &["check", golden, "--termination", "paper"],
@@ -259,7 +259,7 @@ fn grid_best_writes_the_same_file_every_run() {
     let runs: Vec<Vec<u8>> = (0..6)
         .map(|i| {
             let out = format!("g{i}.bsp");
-            let o = bspc(&dir, &["build", "spd:balls:2", "--method", "grid", "--grid-best", "-o", &out]);
+            let o = bspc(&dir, &["build", "spd:balls:2", "--structure", "grid", "--grid-best", "-o", &out]);
             assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
             std::fs::read(dir.join(out)).unwrap()
         })

@@ -1,4 +1,4 @@
-//! `bspc build --method grid` and the commands that read its files: `info`, `check`,
+//! `bspc build --structure grid` and the commands that read its files: `info`, `check`,
 //! `stats` and `mem`; flags that do not go together are usage errors; a corrupt grid
 //! file is refused with the file, section and element at fault.
 
@@ -27,7 +27,7 @@ fn grid_files_are_built_described_and_checked() {
     let out = dir.join("balls.bsp");
     let path = out.to_str().unwrap();
     let built =
-        bspc(&["build", "spd:balls:2", "-o", path, "--method", "grid", "--grid-res", "9,9,2", "--clean"]);
+        bspc(&["build", "spd:balls:2", "-o", path, "--structure", "grid", "--grid-res", "9,9,2", "--clean"]);
     assert!(built.status.success(), "{}", text(&built));
     let t = text(&built);
     assert!(t.contains("grid chosen: as given, resolution 9,9,2"), "{t}");
@@ -68,7 +68,7 @@ fn grid_files_are_built_described_and_checked() {
 
     // The default density, and the fastest one, with the density in the build record.
     for (flags, density) in [(&[][..], "\"grid_density\": 8"), (&["--grid-best"][..], "\"grid_density\": ")] {
-        let mut args = vec!["build", "spd:tetra:3", "-o", path, "--method", "grid", "--quiet"];
+        let mut args = vec!["build", "spd:tetra:3", "-o", path, "--structure", "grid", "--quiet"];
         args.extend_from_slice(flags);
         let built = bspc(&args);
         assert!(built.status.success(), "{}", text(&built));
@@ -85,24 +85,24 @@ fn flags_that_do_not_go_together_are_usage_errors() {
     let path = out.to_str().unwrap();
     for (args, says) in [
         (
-            &["--method", "sah", "--grid-res", "4,4,4"][..],
-            "--grid-res applies to --method grid, not to --method sah",
+            &["--structure", "sah", "--grid-res", "4,4,4"][..],
+            "--grid-res applies to --structure grid, not to --structure sah",
         ),
-        (&["--grid-best"][..], "--grid-best applies to --method grid"),
-        (&["--method", "median", "--grid-density", "2"][..], "--grid-density applies to --method grid"),
-        (&["--method", "grid", "--ropes", "none"][..], "--ropes applies to trees, not to --method grid"),
+        (&["--grid-best"][..], "--grid-best applies to --structure grid"),
+        (&["--structure", "median", "--grid-density", "2"][..], "--grid-density applies to --structure grid"),
+        (&["--structure", "grid", "--ropes", "none"][..], "--ropes applies to trees, not to --structure grid"),
         (
-            &["--method", "grid", "--termination", "paper"][..],
-            "--termination applies to --method sah, not to --method grid",
+            &["--structure", "grid", "--termination", "paper"][..],
+            "--termination applies to --structure sah, not to --structure grid",
         ),
-        (&["--method", "grid", "--splits", "boxes"][..], "--splits applies to --method sah"),
-        (&["--method", "grid", "--cost-intersection", "3"][..], "a --cost-* flag applies to --method sah"),
+        (&["--structure", "grid", "--splits", "boxes"][..], "--splits applies to --structure sah"),
+        (&["--structure", "grid", "--cost-intersection", "3"][..], "a --cost-* flag applies to --structure sah"),
         (
-            &["--method", "median", "--splits", "boxes"][..],
-            "--splits applies to --method sah, not to --method median",
+            &["--structure", "median", "--splits", "boxes"][..],
+            "--splits applies to --structure sah, not to --structure median",
         ),
-        (&["--method", "grid", "--grid-res", "4,4,4", "--grid-best"][..], "cannot be used with"),
-        (&["--method", "grid", "--grid-res", "4,4"][..], "is not a resolution such as 64,64,32"),
+        (&["--structure", "grid", "--grid-res", "4,4,4", "--grid-best"][..], "cannot be used with"),
+        (&["--structure", "grid", "--grid-res", "4,4"][..], "is not a resolution such as 64,64,32"),
     ] {
         let mut all = vec!["build", "spd:tetra:2", "-o", path];
         all.extend_from_slice(args);
@@ -122,7 +122,7 @@ fn a_corrupt_grid_file_is_refused_by_name() {
     let out = dir.join("g.bsp");
     let path = out.to_str().unwrap();
     let built =
-        bspc(&["build", "spd:tetra:2", "-o", path, "--method", "grid", "--grid-res", "3,3,3", "--quiet"]);
+        bspc(&["build", "spd:tetra:2", "-o", path, "--structure", "grid", "--grid-res", "3,3,3", "--quiet"]);
     assert!(built.status.success(), "{}", text(&built));
     // The first cell start, from the section table's entry of kind 65.
     let mut bytes = std::fs::read(&out).unwrap();
