@@ -116,7 +116,8 @@ pub fn run(a: Args) -> Outcome {
     let scene = scene?;
     check_sources("build", &scene, &a.output);
     println!("{}", describe(&scene.name, &scene.view()));
-    let built = if a.structure == StructureArg::Grid { build_grid(&a, &scene)? } else { build_tree(&a, &scene)? };
+    let built =
+        if a.structure == StructureArg::Grid { build_grid(&a, &scene)? } else { build_tree(&a, &scene)? };
     let times: Vec<String> = [("load", load_s)]
         .into_iter()
         .chain(built.times)
@@ -137,14 +138,16 @@ pub fn run(a: Args) -> Outcome {
 fn refuse_misplaced_flags(a: &Args) {
     use StructureArg::{Grid, Median, Sah};
     let (t, grid) = (&a.build.tree, a.grid.given());
-    let flags: [(&str, bool, &[Method], &str); 5] = [
+    let flags: [(&str, bool, &[StructureArg], &str); 5] = [
         ("--ropes", a.ropes.is_some(), &[Sah, Median], "trees"),
         ("--termination", a.termination.is_some(), &[Sah], "--structure sah"),
         ("--splits", t.splits.is_some(), &[Sah], "--structure sah"),
         ("a --cost-* flag", t.cost_given(), &[Sah], "--structure sah"),
         (grid.unwrap_or_default(), grid.is_some(), &[Grid], "--structure grid"),
     ];
-    if let Some((flag, _, _, to)) = flags.iter().find(|(_, given, to, _)| *given && !to.contains(&a.structure)) {
+    if let Some((flag, _, _, to)) =
+        flags.iter().find(|(_, given, to, _)| *given && !to.contains(&a.structure))
+    {
         usage_error("build", format!("{flag} applies to {to}, not to {}", structure_flag(a.structure)));
     }
 }

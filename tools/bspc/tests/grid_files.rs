@@ -90,13 +90,19 @@ fn flags_that_do_not_go_together_are_usage_errors() {
         ),
         (&["--grid-best"][..], "--grid-best applies to --structure grid"),
         (&["--structure", "median", "--grid-density", "2"][..], "--grid-density applies to --structure grid"),
-        (&["--structure", "grid", "--ropes", "none"][..], "--ropes applies to trees, not to --structure grid"),
+        (
+            &["--structure", "grid", "--ropes", "none"][..],
+            "--ropes applies to trees, not to --structure grid",
+        ),
         (
             &["--structure", "grid", "--termination", "paper"][..],
             "--termination applies to --structure sah, not to --structure grid",
         ),
         (&["--structure", "grid", "--splits", "boxes"][..], "--splits applies to --structure sah"),
-        (&["--structure", "grid", "--cost-intersection", "3"][..], "a --cost-* flag applies to --structure sah"),
+        (
+            &["--structure", "grid", "--cost-intersection", "3"][..],
+            "a --cost-* flag applies to --structure sah",
+        ),
         (
             &["--structure", "median", "--splits", "boxes"][..],
             "--splits applies to --structure sah, not to --structure median",
