@@ -5,9 +5,8 @@
 //! per ray (the numerator of the paper's NRPRT, Table 1) and its traversal steps
 //! per ray (NAT), where the structure lets them be counted.
 
-use crate::options::{
-    Outcome, TreeArgs, at_least_one, describe, json_string, open_bsp, random_ray_count, thread_count,
-};
+use crate::json::{self, Num};
+use crate::options::{Outcome, TreeArgs, at_least_one, describe, open_bsp, random_ray_count, thread_count};
 use crate::source::Source;
 use clap::Args as ClapArgs;
 use rayon::prelude::*;
@@ -19,6 +18,7 @@ use ropebsp::layout::BuildRecord;
 use ropebsp::trace::{MailboxKind, Stats, TraceError, Traced, Tracer};
 use ropebsp::view::RopeMode;
 use ropebsp::{Accel, BspFile, SceneView};
+use serde::Serialize;
 use std::error::Error;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -44,7 +44,7 @@ pub struct Args {
     /// Random rays.
     #[arg(long, default_value_t = 100_000, value_parser = random_ray_count)]
     rays: usize,
-    /// Print one JSON object per scene instead of tables.
+    /// Print one JSON object per scene, one per line, instead of tables (docs/json.md).
     #[arg(long)]
     json: bool,
     #[command(flatten)]
@@ -419,7 +419,7 @@ pub fn run(mut a: Args) -> Outcome {
         failed |= !agree;
         let n = scene.len().max(1) as f64;
         if a.json {
-            print_json(&source, &a, &subjects, rays, &hits, &per_ray, &mrays);
+            print_json(&source, &a, &subjects, rays, &hits, &per_ray, &mrays)?;
             continue;
         }
         println!("{}", describe(source.name(), &scene));
@@ -529,6 +529,48 @@ fn figure(rays: usize, value: f64, decimals: usize) -> String {
     if rays == 0 { "-".into() } else { format!("{value:.decimals$}") }
 }
 
+/// `bspc bench --json`: one scene.
+#[derive(Serialize)]
+struct Bench<'a> {
+    scene: &'a str,
+    primitives: usize,
+    geometry_bytes: usize,
+    rays: PerKind<usize>,
+    structures: Vec<Measured<'a>>,
+    hits_agree: bool,
+}
+
+/// One structure's row.
+#[derive(Serialize)]
+struct Measured<'a> {
+    name: &'a str,
+    build_ms: Option<Num<f64>>,
+    load_ms: Option<Num<f64>>,
+    bytes: usize,
+    hits: PerKind<usize>,
+    /// By thread count.
+    #[serde(serialize_with = "json::pairs")]
+    mrays_per_s: Vec<(String, PerKind<Option<Num<f64>>>)>,
+    tests_per_ray: PerKind<Option<Num<f64>>>,
+    steps_per_ray: Option<PerKind<Option<Num<f64>>>>,
+}
+
+/// One value per ray kind.
+#[derive(Serialize)]
+struct PerKind<T> {
+    eye: T,
+    shadow: T,
+    reflection: T,
+    random: T,
+}
+
+impl<T> PerKind<T> {
+    /// The values of `f` for the kinds in the order of [`KINDS`].
+    fn of(f: impl Fn(usize) -> T) -> PerKind<T> {
+        PerKind { eye: f(0), shadow: f(1), reflection: f(2), random: f(3) }
+    }
+}
+
 fn print_json(
     source: &Source,
     a: &Args,
@@ -537,61 +579,32 @@ fn print_json(
     hits: &[[usize; 4]],
     per_ray: &[PerRay],
     mrays: &dyn Fn(usize, usize, usize) -> f64,
-) {
+) -> Result<(), serde_json::Error> {
     let scene = source.view();
-    let geo = scene.geometry.bytes();
-    let mut out = format!(
-        "{{\"scene\":{},\"primitives\":{},\"geometry_bytes\":{geo},\"rays\":{{\"eye\":{},\"shadow\":{},\"reflection\":{},\"random\":{}}},\"structures\":[",
-        json_string(source.name()),
-        scene.len(),
-        count(rays, 0),
-        count(rays, 1),
-        count(rays, 2),
-        count(rays, 3)
-    );
-    for (si, s) in subjects.iter().enumerate() {
-        if si > 0 {
-            out.push(',');
-        }
-        out += &format!(
-            "{{\"name\":{},\"build_ms\":{},\"load_ms\":{},\"bytes\":{},\"hits\":{:?},\"mrays_per_s\":{{",
-            json_string(&s.name),
-            s.build_ms.map_or("null".into(), |ms| format!("{ms:.3}")),
-            s.load_ms.map_or("null".into(), |ms| format!("{ms:.3}")),
-            s.bytes,
-            hits[si]
-        );
-        for (ti, t) in a.threads.iter().enumerate() {
-            if ti > 0 {
-                out.push(',');
-            }
-            let per_kind: Vec<String> = (0..KINDS.len())
-                .map(|k| {
-                    let v =
-                        if count(rays, k) == 0 { "null".into() } else { format!("{:.4}", mrays(si, ti, k)) };
-                    format!("\"{}\":{v}", KINDS[k])
-                })
-                .collect();
-            out += &format!("\"{t}\":{{{}}}", per_kind.join(","));
-        }
-        let per_kind = |v: Option<[f64; 4]>| match v {
-            None => "null".to_string(),
-            Some(v) => {
-                let kinds: Vec<String> = (0..KINDS.len())
-                    .map(|k| {
-                        let x = if count(rays, k) == 0 { "null".into() } else { format!("{:.4}", v[k]) };
-                        format!("\"{}\":{x}", KINDS[k])
-                    })
-                    .collect();
-                format!("{{{}}}", kinds.join(","))
-            }
-        };
-        out += &format!(
-            "}},\"tests_per_ray\":{},\"steps_per_ray\":{}}}",
-            per_kind(Some(per_ray[si].tests)),
-            per_kind(per_ray[si].steps)
-        );
-    }
-    out += "]}";
-    println!("{out}");
+    // A figure of a kind with rays; `None` for one without.
+    let figure = |k: usize, x: f64| (count(rays, k) > 0).then_some(Num(x));
+    let structures = subjects
+        .iter()
+        .enumerate()
+        .map(|(si, s)| Measured {
+            name: &s.name,
+            build_ms: s.build_ms.map(Num),
+            load_ms: s.load_ms.map(Num),
+            bytes: s.bytes,
+            hits: PerKind::of(|k| hits[si][k]),
+            mrays_per_s: (a.threads.iter().enumerate())
+                .map(|(ti, t)| (t.to_string(), PerKind::of(|k| figure(k, mrays(si, ti, k)))))
+                .collect(),
+            tests_per_ray: PerKind::of(|k| figure(k, per_ray[si].tests[k])),
+            steps_per_ray: per_ray[si].steps.map(|v| PerKind::of(|k| figure(k, v[k]))),
+        })
+        .collect();
+    json::print(&Bench {
+        scene: source.name(),
+        primitives: scene.len(),
+        geometry_bytes: scene.geometry.bytes(),
+        rays: PerKind::of(|k| count(rays, k)),
+        structures,
+        hits_agree: hits.iter().all(|h| *h == hits[0]),
+    })
 }

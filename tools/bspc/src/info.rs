@@ -1,14 +1,13 @@
 //! `bspc info`: what a `.bsp` file holds and how it was made (`format/SPEC.md`).
 
-use crate::options::{
-    Outcome, built_cost, describe_geometry, describe_grid, json_string, open_bsp, per_primitive,
-};
+use crate::json::{self, Num, Section, num3};
+use crate::options::{Outcome, built_cost, describe_geometry, describe_grid, open_bsp, per_primitive};
 use clap::Args as ClapArgs;
-use ropebsp::build::stats::{CellStats, TreeStats};
+use ropebsp::build::stats::TreeStats;
 use ropebsp::file::{BspFile, SectionKind};
 use ropebsp::layout::BuildRecord;
 use ropebsp::view::RopeMode;
-use std::fmt::Write;
+use serde::Serialize;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -21,9 +20,54 @@ pub struct Args {
     /// Also check the checksums of the header and of every section.
     #[arg(long)]
     verify: bool,
-    /// Print one JSON object instead of text.
+    /// Print one JSON object instead of text (docs/json.md).
     #[arg(long)]
     json: bool,
+}
+
+/// `bspc info --json`.
+#[derive(Serialize)]
+struct Info {
+    file: String,
+    version: String,
+    bytes: usize,
+    flags: u32,
+    cleaned: bool,
+    primitives: usize,
+    triangles: usize,
+    polygons: usize,
+    spheres: usize,
+    cones: usize,
+    lights: usize,
+    materials: usize,
+    camera: bool,
+    /// The scene box, min and max; `None` without primitives.
+    bounds: Option<[[Num<f32>; 3]; 2]>,
+    rope_mode: String,
+    build: Option<Build>,
+    sections: Vec<Section>,
+    tree: Option<json::Tree>,
+    grid: Option<json::Grid>,
+    open_seconds: Num<f64>,
+    checksums_ok: Option<bool>,
+    checksum_error: Option<String>,
+    verify_gb_per_s: Option<Num<f64>>,
+}
+
+/// The build record.
+#[derive(Serialize)]
+struct Build {
+    method: &'static str,
+    termination: &'static str,
+    cost_traversal: Num<f32>,
+    cost_intersection: Num<f32>,
+    cost_parent: Num<f32>,
+    max_depth: u32,
+    leaf_size: u32,
+    primitives: u32,
+    grid_resolution: Option<[u32; 3]>,
+    grid_density: Option<Num<f32>>,
+    tool: String,
 }
 
 pub fn run(a: Args) -> Outcome {
@@ -42,89 +86,43 @@ pub fn run(a: Args) -> Outcome {
     let grid = f.grid();
     let gbps = |secs: f64| f.bytes().len() as f64 / secs.max(1e-9) / 1e9;
     if a.json {
-        let mut o = Json::default();
-        o.str("file", &a.file.display().to_string());
-        o.raw("version", format!("\"{}.{}\"", h.major, h.minor));
-        o.raw("bytes", f.bytes().len().to_string());
-        o.raw("flags", h.flags.to_string());
-        o.raw("cleaned", f.cleaned().to_string());
-        o.raw("primitives", g.len().to_string());
-        o.raw("triangles", g.triangles.len().to_string());
-        o.raw("polygons", g.polygons.len().to_string());
-        o.raw("spheres", g.spheres.len().to_string());
-        o.raw("cones", g.cones.len().to_string());
-        o.raw("lights", f.lights().len().to_string());
-        o.raw("materials", f.materials().len().to_string());
-        o.raw("camera", f.camera().is_some().to_string());
-        o.raw("bounds", format!("[{:?}, {:?}]", tree.bounds.min, tree.bounds.max));
-        let rope_mode = f.tree().map_or(RopeMode::None, |v| v.rope_mode);
-        o.str("rope_mode", &format!("{rope_mode:?}").to_lowercase());
-        if let Some(b) = build {
-            let mut r = Json::default();
-            r.str("method", b.method_name());
-            r.str("termination", b.termination_name());
-            r.raw("cost_traversal", number(b.cost_traversal));
-            r.raw("cost_intersection", number(b.cost_intersection));
-            r.raw("cost_parent", number(b.cost_parent));
-            r.raw("max_depth", b.max_depth.to_string());
-            r.raw("leaf_size", b.leaf_size.to_string());
-            r.raw("primitives", b.primitives.to_string());
-            if let Some((res, density)) = b.grid_parameters() {
-                r.raw("grid_resolution", format!("{res:?}"));
-                r.raw("grid_density", density.map_or("null".into(), number));
-            }
-            r.str("tool", &b.tool_name());
-            o.raw("build", r.finish());
-        }
-        let sections: Vec<String> = f
-            .sections()
-            .map(|e| {
-                let mut j = Json::default();
-                j.raw("kind", e.kind.to_string());
-                j.str("name", SectionKind(e.kind).name());
-                j.raw("count", e.count.to_string());
-                j.raw("offset", e.offset.to_string());
-                j.raw("bytes", e.length.to_string());
-                j.finish()
-            })
-            .collect();
-        o.raw("sections", format!("[{}]", sections.join(", ")));
-        let tree_json = tree_stats.as_ref().map_or("null".into(), |s| {
-            let mut t = Json::default();
-            t.raw("nodes", s.nodes.to_string());
-            t.raw("leaves", s.leaves.to_string());
-            t.raw("empty_leaves", s.empty_leaves.to_string());
-            t.raw("depth", s.depth.to_string());
-            t.raw("references", s.refs.to_string());
-            t.raw("sah_cost", format!("{:.6}", s.sah_cost));
-            t.raw("neighbours_per_face", s.neighbours().map_or("null".into(), |x| format!("{x:.6}")));
-            t.raw("rope_tree_interior", s.rope_tree_interior.to_string());
-            t.finish()
-        });
-        o.raw("tree", tree_json);
-        let grid_json = grid.as_ref().map_or("null".into(), |v| {
-            let h = v.header;
-            let s = CellStats::of_grid(v);
-            let mut j = Json::default();
-            j.raw("resolution", format!("{:?}", h.resolution));
-            j.raw("min", format!("{:?}", h.min));
-            j.raw("max", format!("{:?}", h.max));
-            j.raw("cell_size", format!("{:?}", h.cell_size));
-            j.raw("cells", s.cells.to_string());
-            j.raw("empty_cells", s.empty_cells.to_string());
-            j.raw("references", s.refs.to_string());
-            j.finish()
-        });
-        o.raw("grid", grid_json);
-        o.raw("open_seconds", format!("{open_s:.6}"));
-        if let Some(r) = &verified {
-            o.raw("checksums_ok", r.is_ok().to_string());
-            if let Err(e) = r {
-                o.str("checksum_error", &e.to_string());
-            }
-            o.raw("verify_gb_per_s", format!("{:.3}", gbps(verify_s)));
-        }
-        println!("{}", o.finish());
+        json::print(&Info {
+            file: a.file.display().to_string(),
+            version: format!("{}.{}", h.major, h.minor),
+            bytes: f.bytes().len(),
+            flags: h.flags,
+            cleaned: f.cleaned(),
+            primitives: g.len(),
+            triangles: g.triangles.len(),
+            polygons: g.polygons.len(),
+            spheres: g.spheres.len(),
+            cones: g.cones.len(),
+            lights: f.lights().len(),
+            materials: f.materials().len(),
+            camera: f.camera().is_some(),
+            bounds: (!g.is_empty()).then(|| [num3(tree.bounds.min), num3(tree.bounds.max)]),
+            rope_mode: json::rope_mode(f.tree().map_or(RopeMode::None, |v| v.rope_mode)),
+            build: build.map(|b| Build {
+                method: b.method_name(),
+                termination: b.termination_name(),
+                cost_traversal: Num(b.cost_traversal),
+                cost_intersection: Num(b.cost_intersection),
+                cost_parent: Num(b.cost_parent),
+                max_depth: b.max_depth,
+                leaf_size: b.leaf_size,
+                primitives: b.primitives,
+                grid_resolution: b.grid_parameters().map(|g| g.0),
+                grid_density: b.grid_parameters().and_then(|g| g.1).map(Num),
+                tool: b.tool_name(),
+            }),
+            sections: Section::all(&f),
+            tree: tree_stats.as_ref().map(json::Tree::from),
+            grid: grid.as_ref().map(json::Grid::of),
+            open_seconds: Num(open_s),
+            checksums_ok: verified.as_ref().map(Result::is_ok),
+            checksum_error: verified.as_ref().and_then(|r| r.as_ref().err()).map(ToString::to_string),
+            verify_gb_per_s: verified.is_some().then(|| Num(gbps(verify_s))),
+        })?;
     } else {
         println!(
             "{}: format {}.{}, {} bytes, {} sections, flags {:#x}; opened and checked in {:.2} ms ({:.2} GB/s)",
@@ -214,32 +212,6 @@ pub fn print_sections(f: &BspFile) {
             e.length,
             per_primitive(e.length as usize, prims)
         );
-    }
-}
-
-/// A JSON number, or `null` for a value JSON cannot hold.
-fn number(x: f32) -> String {
-    if x.is_finite() { x.to_string() } else { "null".into() }
-}
-
-/// A JSON object written by hand, one member at a time.
-#[derive(Default)]
-struct Json(String);
-
-impl Json {
-    /// A member whose value is already JSON.
-    fn raw(&mut self, key: &str, value: String) {
-        let sep = if self.0.is_empty() { "" } else { ", " };
-        let _ = write!(self.0, "{sep}\"{key}\": {value}");
-    }
-
-    /// A string member.
-    fn str(&mut self, key: &str, value: &str) {
-        self.raw(key, json_string(value));
-    }
-
-    fn finish(self) -> String {
-        format!("{{{}}}", self.0)
     }
 }
 

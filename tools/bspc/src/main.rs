@@ -5,6 +5,7 @@ mod bench;
 mod build;
 mod check;
 mod info;
+mod json;
 mod measure;
 mod mem;
 mod options;

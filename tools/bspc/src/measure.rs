@@ -2,7 +2,8 @@
 //! paper's row beside each one, the TTR ratios the paper discusses, and the check
 //! that every method casts the same rays.
 
-use crate::options::{BuildArgs, OneTermination, Outcome, at_least_one, json_string};
+use crate::json::{self, Num};
+use crate::options::{BuildArgs, OneTermination, Outcome, at_least_one};
 use crate::render::print_counts;
 use crate::source::Source;
 use clap::{Args as ClapArgs, ValueEnum};
@@ -11,6 +12,7 @@ use ropebsp::method::{GridChoice, METHODS, build_all, find};
 use ropebsp::render::{Cast, RayCounts, RenderOptions};
 use ropebsp::trace::{MailboxKind, Tracer};
 use ropebsp::{Accel, SceneView};
+use serde::Serialize;
 use std::error::Error;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -33,7 +35,7 @@ pub struct Args {
     /// Tab-separated output.
     #[arg(long, conflicts_with = "json")]
     tsv: bool,
-    /// JSON output.
+    /// JSON output: one object per scene, one per line (docs/json.md).
     #[arg(long)]
     json: bool,
     /// Render N × N pixels from (N + 1)² eye rays (the paper: 512).
@@ -72,8 +74,6 @@ const SPD: [&str; 6] = ["balls", "gears", "mount", "rings", "tetra", "tree"];
 
 /// One measured row.
 struct Row {
-    /// The scene as named on the command line.
-    source: String,
     /// The scene's name.
     scene: String,
     /// Its objects.
@@ -115,7 +115,6 @@ pub fn run(a: Args) -> Outcome {
     let text = !a.tsv && !a.json;
     let mut rows = Vec::new();
     let mut mismatches = Vec::new();
-    let mut all_ratios = Vec::new();
     if a.tsv {
         println!("source\tscene\tmethod\tx\tNC\tRETNC\tREVWV\tNADC\tNAOIFC\tNRPRT\tNAT\tTCB\tTTR");
     }
@@ -174,13 +173,7 @@ pub fn run(a: Args) -> Outcome {
                 }
                 Some(_) => {}
             }
-            let ours = Row {
-                source: spec.clone(),
-                scene: name.clone(),
-                objects: scene.len(),
-                method: label.clone(),
-                measure: row,
-            };
+            let ours = Row { scene: name.clone(), objects: scene.len(), method: label.clone(), measure: row };
             let theirs = paper_row(&paper, &name, scene.len(), label);
             if a.tsv {
                 println!("{}", tsv("ours", &ours.scene, &ours.method, &ours.measure));
@@ -213,12 +206,9 @@ pub fn run(a: Args) -> Outcome {
                 }
             }
         }
-        all_ratios.extend(
-            ratios.into_iter().map(|(label, ours, theirs)| (spec.clone(), name.clone(), label, ours, theirs)),
-        );
-    }
-    if a.json {
-        println!("{}", json(&rows, &paper, &all_ratios));
+        if a.json {
+            print_json((spec, &name, scene.len()), &rows[scene_rows..], &paper, &ratios)?;
+        }
     }
     if mismatches.is_empty() {
         if text && methods.len() > 1 {
@@ -326,63 +316,110 @@ fn tsv(source: &str, scene: &str, method: &str, m: &Measure) -> String {
     )
 }
 
-/// The measure as JSON: one object per measured row, with the paper's beside it,
-/// and the TTR ratios (each with the scene as named on the command line, its
-/// `source`).
-fn json(rows: &[Row], paper: &[PaperRow], ratios: &[(String, String, String, f64, Option<f64>)]) -> String {
-    let tuple = |m: &Measure| {
-        format!(
-            "{{\"x\": {}, \"NC\": {}, \"RETNC\": {}, \"REVWV\": {}, \"NADC\": {}, \"NAOIFC\": {}, \"NRPRT\": {}, \"NAT\": {}, \"TCB\": {}, \"TTR\": {}}}",
-            m.x.map_or("null".into(), num),
-            m.nc,
-            num(m.retnc),
-            num(m.revwv),
-            num(m.nadc),
-            num(m.naoifc),
-            num(m.nrprt),
-            num(m.nat),
-            num(m.tcb),
-            num(m.ttr)
-        )
-    };
-    let items: Vec<String> = rows
+/// `bspc measure --json`: one scene.
+#[derive(Serialize)]
+struct SceneJson<'a> {
+    source: &'a str,
+    scene: &'a str,
+    objects: usize,
+    methods: Vec<MethodJson<'a>>,
+    ratios: Vec<RatioJson<'a>>,
+}
+
+/// One method's row, with the paper's.
+#[derive(Serialize)]
+struct MethodJson<'a> {
+    method: &'a str,
+    ours: MeasureJson,
+    paper: Option<MeasureJson>,
+    rays: RaysJson,
+}
+
+/// The <Λ,Δ> measure.
+#[derive(Serialize)]
+#[serde(rename_all = "UPPERCASE")]
+struct MeasureJson {
+    #[serde(rename = "x")]
+    x: Option<Num<f64>>,
+    nc: usize,
+    retnc: Num<f64>,
+    revwv: Num<f64>,
+    nadc: Num<f64>,
+    naoifc: Num<f64>,
+    nrprt: Num<f64>,
+    nat: Num<f64>,
+    tcb: Num<f64>,
+    ttr: Num<f64>,
+}
+
+impl From<&Measure> for MeasureJson {
+    fn from(m: &Measure) -> MeasureJson {
+        MeasureJson {
+            x: m.x.map(Num),
+            nc: m.nc,
+            retnc: Num(m.retnc),
+            revwv: Num(m.revwv),
+            nadc: Num(m.nadc),
+            naoifc: Num(m.naoifc),
+            nrprt: Num(m.nrprt),
+            nat: Num(m.nat),
+            tcb: Num(m.tcb),
+            ttr: Num(m.ttr),
+        }
+    }
+}
+
+/// The rays of the rendering by kind.
+#[derive(Serialize)]
+struct RaysJson {
+    eye: u64,
+    eye_hits: u64,
+    shadow: u64,
+    shadow_blocked: u64,
+    reflected: u64,
+    refracted: u64,
+    secondary_hits: u64,
+}
+
+/// One TTR ratio, ours and the paper's.
+#[derive(Serialize)]
+struct RatioJson<'a> {
+    ratio: &'a str,
+    ours: Num<f64>,
+    paper: Option<Num<f64>>,
+}
+
+/// Prints one scene's rows and TTR ratios as one line of JSON; `source` is the
+/// scene as named on the command line.
+fn print_json(
+    (source, scene, objects): (&str, &str, usize),
+    rows: &[Row],
+    paper: &[PaperRow],
+    ratios: &[(String, f64, Option<f64>)],
+) -> Result<(), serde_json::Error> {
+    let methods = rows
         .iter()
         .map(|r| {
             let c = &r.measure.counts;
-            format!(
-                "  {{\"source\": {}, \"scene\": {}, \"method\": {}, \"ours\": {}, \"paper\": {}, \"rays\": {{\"eye\": {}, \"eye_hits\": {}, \"shadow\": {}, \"shadow_blocked\": {}, \"reflected\": {}, \"refracted\": {}, \"secondary_hits\": {}}}}}",
-                json_string(&r.source),
-                json_string(&r.scene),
-                json_string(&r.method),
-                tuple(&r.measure),
-                paper_row(paper, &r.scene, r.objects, &r.method).map_or("null".into(), |p| tuple(&p.measure)),
-                c.eye,
-                c.eye_hits,
-                c.shadow,
-                c.shadow_blocked,
-                c.reflected,
-                c.refracted,
-                c.secondary_hits
-            )
+            MethodJson {
+                method: &r.method,
+                ours: (&r.measure).into(),
+                paper: paper_row(paper, &r.scene, r.objects, &r.method).map(|p| (&p.measure).into()),
+                rays: RaysJson {
+                    eye: c.eye,
+                    eye_hits: c.eye_hits,
+                    shadow: c.shadow,
+                    shadow_blocked: c.shadow_blocked,
+                    reflected: c.reflected,
+                    refracted: c.refracted,
+                    secondary_hits: c.secondary_hits,
+                },
+            }
         })
         .collect();
-    let ratios: Vec<String> = ratios
+    let ratios = ratios
         .iter()
-        .map(|(source, scene, label, ours, theirs)| {
-            format!(
-                "  {{\"source\": {}, \"scene\": {}, \"ratio\": {}, \"ours\": {}, \"paper\": {}}}",
-                json_string(source),
-                json_string(scene),
-                json_string(label),
-                num(*ours),
-                theirs.map_or("null".into(), num)
-            )
-        })
+        .map(|(label, ours, theirs)| RatioJson { ratio: label, ours: Num(*ours), paper: theirs.map(Num) })
         .collect();
-    format!("{{\"rows\": [\n{}\n], \"ratios\": [\n{}\n]}}", items.join(",\n"), ratios.join(",\n"))
-}
-
-/// A JSON number (`null` for NaN and infinities).
-fn num(x: f64) -> String {
-    if x.is_finite() { format!("{x}") } else { "null".into() }
+    json::print(&SceneJson { source, scene, objects, methods, ratios })
 }

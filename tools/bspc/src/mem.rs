@@ -3,12 +3,14 @@
 //! baselines, with the most heap memory each build had in use.
 
 use crate::alloc::peak_of;
-use crate::options::{BuildArgs, Outcome, describe_geometry, is_bsp, json_string, load_scene, open_bsp};
+use crate::json::{self, Num};
+use crate::options::{BuildArgs, Outcome, describe_geometry, is_bsp, load_scene, open_bsp};
 use clap::Args as ClapArgs;
 use ropebsp::build::grid::{self, Resolution};
 use ropebsp::build::{Termination, median, ropes::set_ropes, sah};
 use ropebsp::geom::GeometryView;
 use ropebsp::view::RopeMode;
+use serde::Serialize;
 use std::process::ExitCode;
 
 /// Arguments of `bspc mem`.
@@ -17,11 +19,30 @@ pub struct Args {
     /// The scene: a .nff or .obj file, a built-in generator such as spd:balls:4,
     /// or a .bsp file (its structures, and the baselines over its primitives).
     scene: String,
-    /// Print one JSON object instead of a table.
+    /// Print one JSON object instead of a table (docs/json.md).
     #[arg(long)]
     json: bool,
     #[command(flatten)]
     build: BuildArgs,
+}
+
+/// `bspc mem --json`.
+#[derive(Serialize)]
+struct Mem<'a> {
+    scene: &'a str,
+    primitives: usize,
+    structures: Vec<Structure<'a>>,
+}
+
+/// One structure's row.
+#[derive(Serialize)]
+struct Structure<'a> {
+    name: &'a str,
+    bytes: usize,
+    bytes_per_primitive: Option<Num<f64>>,
+    peak_build_bytes: Option<usize>,
+    #[serde(serialize_with = "json::pairs")]
+    arrays: &'a [(&'static str, usize)],
 }
 
 /// One structure's footprint.
@@ -71,7 +92,7 @@ pub fn run(a: Args) -> Outcome {
         }
         rows.push(Row::new("whole file", [("bytes on disk", f.bytes().len())], None));
         baselines(&g, &mut rows);
-        print(&a.scene, &g, &rows, a.json);
+        print(&a.scene, &g, &rows, a.json)?;
         return Ok(ExitCode::SUCCESS);
     }
     let scene = load_scene(&a.scene)?;
@@ -96,7 +117,7 @@ pub fn run(a: Args) -> Outcome {
         (Err(e), _) => left_out("the grid", &e),
     }
     baselines(&g, &mut rows);
-    print(&scene.name, &g, &rows, a.json);
+    print(&scene.name, &g, &rows, a.json)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -107,30 +128,20 @@ fn left_out(what: &str, e: &dyn std::fmt::Display) {
 
 /// The rows as a table, or as one JSON object; bytes per primitive are left
 /// blank (`null`) for a scene without primitives.
-fn print(name: &str, g: &GeometryView<'_>, rows: &[Row], json: bool) {
+fn print(name: &str, g: &GeometryView<'_>, rows: &[Row], json: bool) -> Result<(), serde_json::Error> {
     let per_prim = |bytes: usize| (!g.is_empty()).then(|| bytes as f64 / g.len() as f64);
     if json {
-        let items: Vec<String> = rows
+        let structures = rows
             .iter()
-            .map(|r| {
-                let arrays: Vec<String> = r.arrays.iter().map(|(k, v)| format!("{}:{v}", json_string(k))).collect();
-                format!(
-                    "{{\"name\":{},\"bytes\":{},\"bytes_per_primitive\":{},\"peak_build_bytes\":{},\"arrays\":{{{}}}}}",
-                    json_string(&r.name),
-                    r.total(),
-                    per_prim(r.total()).map_or("null".into(), |x| format!("{x:.3}")),
-                    r.peak.map_or("null".into(), |p| p.to_string()),
-                    arrays.join(",")
-                )
+            .map(|r| Structure {
+                name: &r.name,
+                bytes: r.total(),
+                bytes_per_primitive: per_prim(r.total()).map(Num),
+                peak_build_bytes: r.peak,
+                arrays: &r.arrays,
             })
             .collect();
-        println!(
-            "{{\"scene\":{},\"primitives\":{},\"structures\":[{}]}}",
-            json_string(name),
-            g.len(),
-            items.join(",")
-        );
-        return;
+        return json::print(&Mem { scene: name, primitives: g.len(), structures });
     }
     println!("{}", describe_geometry(name, g));
     println!("{:<28} {:>12} {:>10} {:>15}", "structure / array", "bytes", "B/prim", "peak build KiB");
@@ -142,6 +153,7 @@ fn print(name: &str, g: &GeometryView<'_>, rows: &[Row], json: bool) {
             println!("  {:<26} {:>12} {:>10}", k, v, per(*v));
         }
     }
+    Ok(())
 }
 
 /// The baselines this bspc was built with.

@@ -206,21 +206,6 @@ pub fn load_scene(spec: &str) -> Result<Scene, Box<dyn Error>> {
     Ok(scene)
 }
 
-/// `s` as a JSON string, quoted and escaped.
-pub fn json_string(s: &str) -> String {
-    let mut out = String::from("\"");
-    for c in s.chars() {
-        match c {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
-            c => out.push(c),
-        }
-    }
-    out.push('"');
-    out
-}
-
 /// Opens and checks a `.bsp` file; an error names the file.
 pub fn open_bsp(path: impl AsRef<std::path::Path>) -> Result<BspFile, Box<dyn Error>> {
     let path = path.as_ref();

@@ -4,6 +4,7 @@
 //! No figure of speed is asserted. (The tables are measured against obvhs.)
 #![cfg(feature = "obvhs")]
 
+use serde_json::Value;
 use std::collections::HashMap;
 use std::process::{Command, Output};
 
@@ -139,25 +140,23 @@ fn json_gives_every_structure_the_same_hits() {
     let o = bspc(&args);
     let out = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
-    let structures: Vec<(&str, &str)> = out
-        .split("{\"name\":\"")
-        .skip(1)
-        .map(|s| {
-            let name = &s[..s.find('"').unwrap()];
-            assert!(s.contains("\"tests_per_ray\":{\"eye\":"), "tests per ray of {s}");
-            assert!(s.contains("\"steps_per_ray\":"), "steps per ray of {s}");
-            let hits = &s[s.find("\"hits\":").expect("hits") + 7..];
-            (name, &hits[..=hits.find(']').unwrap()])
-        })
-        .collect();
-    let names: Vec<&str> = structures.iter().map(|s| s.0).collect();
+    assert_eq!(out.lines().count(), 1, "one object for the one scene: {out}");
+    let v: Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    assert_eq!(v["hits_agree"], Value::Bool(true), "{v}");
+    let structures = v["structures"].as_array().expect("structures");
+    for s in structures {
+        assert!(s["tests_per_ray"]["eye"].is_f64(), "tests per ray of {s}");
+        assert!(s.get("steps_per_ray").is_some(), "steps per ray of {s}");
+        assert!(s["mrays_per_s"]["1"]["eye"].as_f64().is_some_and(|x| x > 0.0), "Mrays/s of {s}");
+    }
+    let names: Vec<&str> = structures.iter().map(|s| s["name"].as_str().unwrap()).collect();
     for name in OURS.iter().chain(&["obvhs-bvh2-medium", "obvhs-cwbvh-medium"]) {
         assert!(names.contains(name), "{name} in {names:?}");
     }
-    let (first, hits) = structures[0];
-    assert_ne!(hits, "[0, 0, 0, 0]", "{first} hits nothing");
-    for (name, h) in &structures {
-        assert_eq!(h, &hits, "{name} against {first}");
+    let hits = &structures[0]["hits"];
+    assert!(hits["eye"].as_u64().is_some_and(|h| h > 0), "{} hits nothing", names[0]);
+    for s in structures {
+        assert_eq!(&s["hits"], hits, "{} against {}", s["name"], names[0]);
     }
 }
 
@@ -196,6 +195,10 @@ fn a_kind_without_rays_shows_no_figure() {
     }
     assert!(seen >= 5, "the rows of our structures and the baselines: {out}");
     let json = bspc(&[&args[..], &["--json"]].concat());
-    let json = String::from_utf8_lossy(&json.stdout);
-    assert!(json.contains("\"random\":null") && !json.contains("\"random\":0."), "{json}");
+    let v: Value = serde_json::from_slice(&json.stdout).expect("one JSON object");
+    assert_eq!(v["rays"]["random"], 0, "{v}");
+    for s in v["structures"].as_array().unwrap() {
+        assert!(s["mrays_per_s"]["1"]["random"].is_null() && s["tests_per_ray"]["random"].is_null(), "{s}");
+        assert!(s["mrays_per_s"]["1"]["eye"].is_f64(), "{s}");
+    }
 }

@@ -2,6 +2,7 @@
 //! `stats` and `mem`; flags that do not go together are usage errors; a corrupt grid
 //! file is refused with the file, section and element at fault.
 
+use serde_json::{Value, json};
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -35,15 +36,11 @@ fn grid_files_are_built_described_and_checked() {
 
     let info = bspc(&["info", path, "--json", "--verify"]);
     assert!(info.status.success(), "{}", text(&info));
-    let t = text(&info);
+    let v: Value = serde_json::from_slice(&info.stdout).expect("one JSON object");
     // Built with --clean: 1.3, the flag that says so.
-    assert!(t.contains("\"version\": \"1.3\"") && t.contains("\"cleaned\": true"), "{t}");
-    assert!(t.contains("\"tree\": null"), "{t}");
-    assert!(t.contains("\"method\": \"grid\"") && t.contains("\"grid_resolution\": [9, 9, 2]"), "{t}");
-    assert!(
-        t.contains("\"grid\": {\"resolution\": [9, 9, 2]") && t.contains("\"checksums_ok\": true"),
-        "{t}"
-    );
+    assert!(v["version"] == "1.3" && v["cleaned"] == true && v["tree"].is_null(), "{v}");
+    assert!(v["build"]["method"] == "grid" && v["build"]["grid_resolution"] == json!([9, 9, 2]), "{v}");
+    assert!(v["grid"]["resolution"] == json!([9, 9, 2]) && v["checksums_ok"] == true, "{v}");
 
     // A flipped header byte that opening does not read: the checksum names the file.
     let mut bytes = std::fs::read(&out).unwrap();
@@ -67,13 +64,14 @@ fn grid_files_are_built_described_and_checked() {
     assert!(text(&stats).contains("resolution       9x9x2"), "{}", text(&stats));
 
     // The default density, and the fastest one, with the density in the build record.
-    for (flags, density) in [(&[][..], "\"grid_density\": 8"), (&["--grid-best"][..], "\"grid_density\": ")] {
+    for (flags, density) in [(&[][..], Some(8.0)), (&["--grid-best"][..], None)] {
         let mut args = vec!["build", "spd:tetra:3", "-o", path, "--method", "grid", "--quiet"];
         args.extend_from_slice(flags);
         let built = bspc(&args);
         assert!(built.status.success(), "{}", text(&built));
-        let t = text(&bspc(&["info", path, "--json"]));
-        assert!(t.contains(density) && !t.contains("\"grid_density\": null"), "{t}");
+        let v: Value = serde_json::from_slice(&bspc(&["info", path, "--json"]).stdout).expect("JSON");
+        let k = v["build"]["grid_density"].as_f64().unwrap_or_else(|| panic!("a density: {v}"));
+        assert!(density.is_none_or(|d| d == k), "{v}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

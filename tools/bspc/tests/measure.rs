@@ -3,6 +3,7 @@
 //! the hashed one; the trees and their traversal steps are the same (the grid is
 //! left out: its density is chosen by timing).
 
+use serde_json::Value;
 use std::process::Command;
 
 /// Our rows of `bspc measure --tsv`: method, NC, NRPRT, NAT.
@@ -35,15 +36,6 @@ fn the_stamp_mailbox_tests_no_more_than_the_hashed_one() {
     assert!(fewer > 0, "the hashed mailbox loses some entries on balls: {hashed:?} {stamps:?}");
 }
 
-/// The value after `key` in one line of `bspc measure --json`: a string's
-/// contents or a number's text.
-fn field<'a>(line: &'a str, key: &str) -> &'a str {
-    let rest = &line
-        [line.find(&format!("\"{key}\": ")).unwrap_or_else(|| panic!("no {key}: {line}")) + key.len() + 4..];
-    let rest = rest.strip_prefix('"').map_or(rest, |r| &r[..r.find('"').unwrap()]);
-    &rest[..rest.find([',', '}']).unwrap_or(rest.len())]
-}
-
 #[test]
 fn two_scenes_of_one_name_keep_their_own_ratios() {
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bspc-measure-names");
@@ -63,16 +55,20 @@ fn two_scenes_of_one_name_keep_their_own_ratios() {
     let o = Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).args(&scenes).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = String::from_utf8(o.stdout).unwrap();
-    let ttr = |source: &str, method: &str| -> f64 {
-        let line = out
-            .lines()
-            .find(|l| l.contains("\"rays\"") && field(l, "source") == source && field(l, "method") == method);
-        field(line.unwrap_or_else(|| panic!("no row {source} {method}: {out}")), "TTR").parse().unwrap()
-    };
-    for source in &scenes {
-        let line = out.lines().find(|l| l.contains("\"ratio\": \"B/A\"") && field(l, "source") == source);
-        let ratio: f64 =
-            field(line.unwrap_or_else(|| panic!("no B/A of {source}: {out}")), "ours").parse().unwrap();
-        assert_eq!(ratio, ttr(source, "B") / ttr(source, "A"), "{source}: {out}");
+    let lines: Vec<Value> = out.lines().map(|l| serde_json::from_str(l).expect(l)).collect();
+    assert_eq!(lines.len(), 2, "one object per scene: {out}");
+    for (v, source) in lines.iter().zip(&scenes) {
+        assert_eq!(
+            (v["source"].as_str(), v["scene"].as_str()),
+            (Some(source.as_str()), Some("scene")),
+            "{v}"
+        );
+        let ttr = |method: &str| -> f64 {
+            let row = v["methods"].as_array().unwrap().iter().find(|m| m["method"] == method);
+            row.unwrap_or_else(|| panic!("no row {method}: {v}"))["ours"]["TTR"].as_f64().unwrap()
+        };
+        let ratio = v["ratios"].as_array().unwrap().iter().find(|r| r["ratio"] == "B/A");
+        let ratio = ratio.unwrap_or_else(|| panic!("no B/A of {source}: {v}"))["ours"].as_f64().unwrap();
+        assert_eq!(ratio, ttr("B") / ttr("A"), "{source}: {v}");
     }
 }

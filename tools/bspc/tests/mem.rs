@@ -1,28 +1,31 @@
 //! `bspc mem`: a scene's structures and a file's agree array by array, and every
 //! build's heap peak holds at least what it built.
 
+use serde_json::Value;
 use std::process::{Command, Output};
 
 fn bspc(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs")
 }
 
-/// The structures of `bspc mem --json`: name, bytes, peak build bytes.
-fn structures(args: &[&str]) -> Vec<(String, usize, Option<usize>)> {
+/// The one line of `bspc mem --json`, parsed.
+fn mem_json(args: &[&str]) -> Value {
     let o = bspc(args);
     let out = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
-    let field = |s: &str, key: &str| -> String {
-        let rest =
-            &s[s.find(&format!("\"{key}\":")).unwrap_or_else(|| panic!("{key} in {s}")) + key.len() + 3..];
-        rest[..rest.find([',', '}']).unwrap()].to_string()
-    };
-    out.split("{\"name\":")
-        .skip(1)
+    assert_eq!(out.lines().count(), 1, "{out}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
+}
+
+/// The structures of `bspc mem --json`: name, bytes, peak build bytes.
+fn structures(args: &[&str]) -> Vec<(String, usize, Option<usize>)> {
+    let v = mem_json(args);
+    let rows = v["structures"].as_array().unwrap_or_else(|| panic!("structures in {v}"));
+    rows.iter()
         .map(|s| {
-            let name = s[1..s[1..].find('"').unwrap() + 1].to_string();
-            let peak = field(s, "peak_build_bytes");
-            (name, field(s, "bytes").parse().unwrap(), peak.parse().ok())
+            let bytes = s["bytes"].as_u64().unwrap_or_else(|| panic!("bytes of {s}")) as usize;
+            let peak = s["peak_build_bytes"].as_u64().map(|p| p as usize);
+            (s["name"].as_str().unwrap().to_string(), bytes, peak)
         })
         .collect()
 }
@@ -74,16 +77,16 @@ fn names_are_json_strings_and_an_empty_scene_has_no_bytes_per_primitive() {
     std::fs::create_dir_all(&dir).unwrap();
     let one = dir.join("q\"t\tx.obj");
     std::fs::write(&one, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
-    let o = bspc(&["mem", one.to_str().unwrap(), "--json"]);
-    let out = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success() && out.starts_with(r#"{"scene":"q\"t\u0009x","primitives":1,"#), "{out}");
+    let v = mem_json(&["mem", one.to_str().unwrap(), "--json"]);
+    assert_eq!((v["scene"].as_str(), v["primitives"].as_u64()), (Some("q\"t\tx"), Some(1)), "{v}");
 
     let empty = dir.join("empty.obj");
     std::fs::write(&empty, "v 0 0 0\n").unwrap();
-    let rows = structures(&["mem", empty.to_str().unwrap(), "--json"]);
-    let o = bspc(&["mem", empty.to_str().unwrap(), "--json"]);
-    let out = String::from_utf8_lossy(&o.stdout);
-    assert!(!rows.is_empty() && !out.contains("\"bytes_per_primitive\":0") && !out.contains("inf"), "{out}");
-    assert_eq!(out.matches("\"bytes_per_primitive\":null").count(), rows.len(), "{out}");
+    let v = mem_json(&["mem", empty.to_str().unwrap(), "--json"]);
+    let rows = v["structures"].as_array().unwrap();
+    assert!(!rows.is_empty(), "{v}");
+    for r in rows {
+        assert!(r["bytes"].is_u64() && r["bytes_per_primitive"].is_null(), "{r}");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
