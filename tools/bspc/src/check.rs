@@ -1,5 +1,6 @@
 //! `bspc check`: every traversal against brute force, ray for ray.
 
+use crate::json::{self, Num};
 use crate::options::{
     BuildArgs, GridArgs, Outcome, TerminationArg, describe, describe_grid, random_ray_count,
     refuse_build_flags_for_file, usage_error,
@@ -13,7 +14,9 @@ use ropebsp::method::{self, GridChoice, METHODS, Method, Structure, build_all};
 use ropebsp::trace::{MailboxKind, Tracer};
 use ropebsp::view::RopeMode;
 use ropebsp::{Accel, SceneView};
+use serde::Serialize;
 use std::error::Error;
+use std::fmt::Display;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
@@ -40,6 +43,9 @@ pub struct Args {
     /// Check only the SAH tree's traversals, not every method of Table 2.
     #[arg(long)]
     sah_only: bool,
+    /// Print one JSON object at the end instead of tables (docs/json.md).
+    #[arg(long)]
+    json: bool,
     #[command(flatten)]
     build: BuildArgs,
     #[command(flatten)]
@@ -57,7 +63,8 @@ pub fn run(a: Args) -> Outcome {
     // A .bsp file is traversed in place, and the oracle tests its primitives there.
     let source = Source::open(&a.scene)?;
     let scene = source.view();
-    println!("{}", describe(source.name(), &scene));
+    let mut out = Report { json: a.json, results: Vec::new() };
+    out.say(describe(source.name(), &scene));
     let spinner = |msg: &str| {
         let pb = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
         pb.set_style(
@@ -72,36 +79,36 @@ pub fn run(a: Args) -> Outcome {
     let t = Instant::now();
     let work = Workload::new(&scene, a.size, a.rays, a.seed);
     pb.finish_and_clear();
-    println!(
-        "oracle: {} eye, {} random, {} shadow, {} reflection rays in {:.1} s",
+    let oracle_s = t.elapsed().as_secs_f64();
+    out.say(format_args!(
+        "oracle: {} eye, {} random, {} shadow, {} reflection rays in {oracle_s:.1} s",
         work.eye.len(),
         work.random.len(),
         work.shadow.len(),
         work.reflection.len(),
-        t.elapsed().as_secs_f64()
-    );
+    ));
     let g = scene.geometry;
     let mut failed = false;
     if let Some(f) = source.file() {
         if let Some(v) = f.tree() {
-            println!(
+            out.say(format_args!(
                 "tree (file): {} nodes, {} leaves, {:?} ropes",
                 v.nodes.len(),
                 v.leaf_count(),
                 v.rope_mode
-            );
-            print_header();
-            failed |= report(&Accel::stack(v), "file", &work);
+            ));
+            out.header();
+            failed |= out.report(&Accel::stack(v), "file", &work);
             if v.rope_mode != RopeMode::None {
-                failed |= report(&Accel::tree(v), "file", &work);
+                failed |= out.report(&Accel::tree(v), "file", &work);
             }
         }
         if let Some(v) = f.grid() {
             // Method G, without and with each kind of mailbox.
-            println!("{} (file)", describe_grid(&v));
-            print_header();
+            out.say(format_args!("{} (file)", describe_grid(&v)));
+            out.header();
             for accel in with_mailboxes(Accel::grid(v)) {
-                failed |= report(&accel, "file", &work);
+                failed |= out.report(&accel, "file", &work);
             }
         }
     }
@@ -115,30 +122,42 @@ pub fn run(a: Args) -> Outcome {
     for termination in modes {
         let m = build_all(&scene, &sah_methods, &a.build.settings(termination, GridChoice::Fastest))?;
         if let Structure::Tree(b) = &m.built[0].structure {
-            println!(
+            out.say(format_args!(
                 "tree ({termination:?}): {} nodes, {} leaves, built in {:.1} ms",
                 b.nodes.len(),
                 b.leaf_count(),
                 m.built[0].tcb * 1e3
-            );
+            ));
         }
-        print_header();
+        out.header();
         for b in &m.built {
             let label = format!("{termination:?}").to_lowercase();
-            failed |= report(&b.structure.accel(g), &label, &work);
+            failed |= out.report(&b.structure.accel(g), &label, &work);
         }
     }
     if !a.sah_only {
-        failed |= check_all(&scene, &work, &a.build, &a.grid)?;
+        failed |= check_all(&scene, &work, &a.build, &a.grid, &mut out)?;
     }
-    println!(
-        "{}",
-        if failed {
-            "FAILED: some method disagrees with brute force"
-        } else {
-            "all methods agree with brute force"
-        }
-    );
+    out.say(if failed {
+        "FAILED: some method disagrees with brute force"
+    } else {
+        "all methods agree with brute force"
+    });
+    if a.json {
+        json::print(&Check {
+            scene: source.name(),
+            primitives: scene.len(),
+            oracle: Oracle {
+                eye: work.eye.len(),
+                random: work.random.len(),
+                shadow: work.shadow.len(),
+                reflection: work.reflection.len(),
+                seconds: Num(oracle_s),
+            },
+            results: out.results,
+            agree: !failed,
+        })?;
+    }
     Ok(if failed { ExitCode::FAILURE } else { ExitCode::SUCCESS })
 }
 
@@ -155,52 +174,118 @@ fn check_all(
     work: &Workload,
     build: &BuildArgs,
     grid: &GridArgs,
+    out: &mut Report,
 ) -> Result<bool, Box<dyn Error>> {
     let all: Vec<&'static Method> = METHODS.iter().collect();
     let m = build_all(scene, &all, &build.settings(Termination::Paper, grid.choice(GridChoice::Fastest)))?;
     let removed = |name| m.built.iter().find(|b| b.method.name == name).map_or(0, |b| b.removed);
-    println!(
+    out.say(format_args!(
         "methods of Table 2 (paper termination): grid {}; cleaning removed {} BSP and {} grid references",
         m.grid.as_deref().unwrap_or("-"),
         removed("BC"),
         removed("GC")
-    );
-    print_header();
+    ));
+    out.header();
     let mut failed = false;
     for b in &m.built {
         for accel in with_mailboxes(b.structure.accel(scene.geometry)) {
-            failed |= report(&accel, b.method.name, work);
+            failed |= out.report(&accel, b.method.name, work);
         }
     }
     Ok(failed)
 }
 
-/// The column heads of [`report`].
-pub fn print_header() {
-    println!(
-        "{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9}",
-        "method", "rays", "count", "hits", "disagree", "errors", "Mrays/s"
-    );
+/// What `check` reports: text as it goes, or, with `--json`, the results
+/// gathered for one JSON object at the end.
+struct Report {
+    json: bool,
+    results: Vec<CheckRow>,
 }
 
-/// Prints one row per ray kind for `tracer`; `true` if it disagreed or failed.
-pub fn report(tracer: &dyn Tracer, label: &str, work: &Workload) -> bool {
-    let mut failed = false;
-    for t in check(tracer, work) {
-        failed |= t.disagreements > 0 || t.errors > 0;
-        println!(
-            "{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9.2}",
-            format!("{}/{label}", tracer.name()),
-            t.kind.name(),
-            t.rays,
-            t.hits,
-            t.disagreements,
-            t.errors,
-            t.rays as f64 / t.seconds.max(1e-9) / 1e6
-        );
-        if let Some(first) = &t.first {
-            println!("    first: {first}");
+impl Report {
+    /// Prints a line of the text report.
+    fn say(&self, line: impl Display) {
+        if !self.json {
+            println!("{line}");
         }
     }
-    failed
+
+    /// The column heads of [`Report::report`].
+    fn header(&self) {
+        self.say(format_args!(
+            "{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9}",
+            "method", "rays", "count", "hits", "disagree", "errors", "Mrays/s"
+        ));
+    }
+
+    /// Checks `tracer`, one row per ray kind; `true` if it disagreed or failed.
+    fn report(&mut self, tracer: &dyn Tracer, label: &str, work: &Workload) -> bool {
+        let mut failed = false;
+        for t in check(tracer, work) {
+            failed |= t.disagreements > 0 || t.errors > 0;
+            let mrays = t.rays as f64 / t.seconds.max(1e-9) / 1e6;
+            self.say(format_args!(
+                "{:<22} {:<11} {:>9} {:>9} {:>8} {:>7} {:>9.2}",
+                format!("{}/{label}", tracer.name()),
+                t.kind.name(),
+                t.rays,
+                t.hits,
+                t.disagreements,
+                t.errors,
+                mrays
+            ));
+            if let Some(first) = &t.first {
+                self.say(format_args!("    first: {first}"));
+            }
+            if self.json {
+                self.results.push(CheckRow {
+                    traversal: tracer.name().to_string(),
+                    method: label.to_string(),
+                    kind: t.kind.name(),
+                    rays: t.rays,
+                    hits: t.hits,
+                    disagreements: t.disagreements,
+                    errors: t.errors,
+                    mrays_per_s: (t.rays > 0).then_some(Num(mrays)),
+                    first_disagreement: t.first,
+                });
+            }
+        }
+        failed
+    }
+}
+
+/// `bspc check --json`.
+#[derive(Serialize)]
+struct Check<'a> {
+    scene: &'a str,
+    primitives: usize,
+    oracle: Oracle,
+    results: Vec<CheckRow>,
+    agree: bool,
+}
+
+/// The rays cast, by kind, and the oracle's time.
+#[derive(Serialize)]
+struct Oracle {
+    eye: usize,
+    random: usize,
+    shadow: usize,
+    reflection: usize,
+    seconds: Num<f64>,
+}
+
+/// One traversal on one kind of ray.
+#[derive(Serialize)]
+struct CheckRow {
+    traversal: String,
+    method: String,
+    kind: &'static str,
+    rays: usize,
+    hits: usize,
+    disagreements: usize,
+    errors: usize,
+    /// `None` for a kind without rays.
+    mrays_per_s: Option<Num<f64>>,
+    first_disagreement: Option<String>,
 }
