@@ -1,6 +1,7 @@
 //! `bspc stats`: the numbers of a tree.
 
 use crate::info::print_sections;
+use crate::json::{self, Num, Section};
 use crate::options::{
     BuildArgs, GridArgs, Outcome, TerminationArg, built_cost, describe, describe_geometry, is_bsp,
     load_scene, open_bsp, refuse_build_flags_for_file, usage_error,
@@ -12,6 +13,7 @@ use ropebsp::build::stats::{CellStats, TreeStats};
 use ropebsp::build::{ropes::set_ropes, sah};
 use ropebsp::method::{GridChoice, METHODS, Method, build_all};
 use ropebsp::view::{GridView, RopeMode};
+use serde::Serialize;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -28,6 +30,9 @@ pub struct Args {
     /// the SAH tree's numbers.
     #[arg(long)]
     all_methods: bool,
+    /// Print one JSON object instead of text (docs/json.md).
+    #[arg(long)]
+    json: bool,
     #[command(flatten)]
     build: BuildArgs,
     #[command(flatten)]
@@ -51,6 +56,27 @@ pub fn run(a: Args) -> Outcome {
             usage_error("stats", "--all-methods builds every method from a scene, not from a .bsp file");
         }
         let f = open_bsp(&a.scene)?;
+        if a.json {
+            let tree = f.tree().map(|v| StatsTree {
+                termination: None,
+                rope_mode: json::rope_mode(v.rope_mode),
+                build_ms: None,
+                ropes_ms: None,
+                numbers: (&TreeStats::of_view(&v, v.geometry.len(), &built_cost(&f))).into(),
+                bytes_without_ropes: None,
+                bytes: v.arrays().iter().map(|x| x.1).sum(),
+                arrays: v.arrays().to_vec(),
+            });
+            json::print(&Stats {
+                scene: &a.scene,
+                primitives: f.geometry().len(),
+                trees: tree.into_iter().collect(),
+                grid: f.grid().as_ref().map(json::Grid::of),
+                sections: Some(Section::all(&f)),
+                all_methods: None,
+            })?;
+            return Ok(ExitCode::SUCCESS);
+        }
         println!("{}", describe_geometry(&a.scene, &f.geometry()));
         if let Some(v) = f.tree() {
             let s = TreeStats::of_view(&v, v.geometry.len(), &built_cost(&f));
@@ -64,11 +90,14 @@ pub fn run(a: Args) -> Outcome {
         return Ok(ExitCode::SUCCESS);
     }
     let scene = load_scene(&a.scene)?;
-    println!("{}", describe(&scene.name, &scene.view()));
+    if !a.json {
+        println!("{}", describe(&scene.name, &scene.view()));
+    }
     if a.all_methods {
-        return print_all_methods(&scene.view(), &a.build, &a.grid);
+        return print_all_methods(&scene.name, &scene.view(), &a.build, &a.grid, a.json);
     }
     let g = scene.geometry.view();
+    let mut trees = Vec::new();
     for termination in a.termination.unwrap_or(TerminationArg::Paper).modes() {
         let t = Instant::now();
         let mut bsp = sah::build(&g, &a.build.sah(termination));
@@ -78,6 +107,19 @@ pub fn run(a: Args) -> Outcome {
         set_ropes(&mut bsp, RopeMode::Trees);
         let roped = t.elapsed().as_secs_f64();
         let s = TreeStats::of(&bsp, scene.len(), &a.build.cost(termination));
+        if a.json {
+            trees.push(StatsTree {
+                termination: Some(format!("{termination:?}").to_lowercase()),
+                rope_mode: json::rope_mode(RopeMode::Trees),
+                build_ms: Some(Num(built * 1e3)),
+                ropes_ms: Some(Num(roped * 1e3)),
+                numbers: (&s).into(),
+                bytes_without_ropes: Some(bare),
+                bytes: bsp.bytes(),
+                arrays: bsp.arrays().to_vec(),
+            });
+            continue;
+        }
         println!("termination {termination:?}:");
         println!("  build            {:.1} ms (+ {:.1} ms ropes and rope trees)", built * 1e3, roped * 1e3);
         print_stats(&s);
@@ -90,7 +132,73 @@ pub fn run(a: Args) -> Outcome {
             println!("    {name:<14} {b:>10} bytes");
         }
     }
+    if a.json {
+        json::print(&Stats {
+            scene: &scene.name,
+            primitives: scene.len(),
+            trees,
+            grid: None,
+            sections: None,
+            all_methods: None,
+        })?;
+    }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `bspc stats --json`.
+#[derive(Serialize)]
+struct Stats<'a> {
+    scene: &'a str,
+    primitives: usize,
+    /// A file's tree, or the tree built in each termination mode.
+    trees: Vec<StatsTree>,
+    /// A file's grid.
+    grid: Option<json::Grid>,
+    /// A file's section table.
+    sections: Option<Vec<Section>>,
+    all_methods: Option<AllMethods<'a>>,
+}
+
+/// One tree's numbers and bytes.
+#[derive(Serialize)]
+struct StatsTree {
+    /// `None` for a file's tree.
+    termination: Option<String>,
+    rope_mode: String,
+    build_ms: Option<Num<f64>>,
+    ropes_ms: Option<Num<f64>>,
+    #[serde(flatten)]
+    numbers: json::Tree,
+    bytes_without_ropes: Option<usize>,
+    bytes: usize,
+    #[serde(serialize_with = "json::pairs")]
+    arrays: Vec<(&'static str, usize)>,
+}
+
+/// `--all-methods`: the structure part of Table 2.
+#[derive(Serialize)]
+struct AllMethods<'a> {
+    grid: Option<&'a str>,
+    methods: Vec<MethodRow>,
+}
+
+/// One method's structure numbers.
+#[derive(Serialize)]
+struct MethodRow {
+    method: &'static str,
+    tcb_ms: Num<f64>,
+    #[serde(rename = "NC")]
+    nc: usize,
+    #[serde(rename = "RETNC")]
+    retnc: Num<f64>,
+    #[serde(rename = "REVWV")]
+    revwv: Num<f64>,
+    #[serde(rename = "NADC")]
+    nadc: Num<f64>,
+    #[serde(rename = "NAOIFC")]
+    naoifc: Num<f64>,
+    removed: usize,
+    x: Option<Num<f64>>,
 }
 
 /// The structure numbers of a tree.
@@ -138,11 +246,46 @@ fn print_grid_stats(g: &GridView<'_>) {
 }
 
 /// `bspc stats --all-methods`: the structure part of Table 2 for every method.
-fn print_all_methods(scene: &SceneView<'_>, build: &BuildArgs, grid: &GridArgs) -> Outcome {
+fn print_all_methods(
+    name: &str,
+    scene: &SceneView<'_>,
+    build: &BuildArgs,
+    grid: &GridArgs,
+    json: bool,
+) -> Outcome {
     let all: Vec<&'static Method> = METHODS.iter().collect();
     let settings = build.settings(Termination::Paper, grid.choice(GridChoice::Fastest));
     let m = build_all(scene, &all, &settings)?;
     let cost = settings.cost();
+    if json {
+        let methods = m
+            .built
+            .iter()
+            .map(|b| {
+                let (s, x) = b.structure.accel(scene.geometry).cells(&cost);
+                MethodRow {
+                    method: b.method.name,
+                    tcb_ms: Num(b.tcb * 1e3),
+                    nc: s.cells,
+                    retnc: Num(s.retnc()),
+                    revwv: Num(s.revwv()),
+                    nadc: Num(s.nadc()),
+                    naoifc: Num(s.naoifc()),
+                    removed: b.removed,
+                    x: x.map(Num),
+                }
+            })
+            .collect();
+        json::print(&Stats {
+            scene: name,
+            primitives: scene.len(),
+            trees: Vec::new(),
+            grid: None,
+            sections: None,
+            all_methods: Some(AllMethods { grid: m.grid.as_deref(), methods }),
+        })?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let times: Vec<String> =
         m.built.iter().map(|b| format!("{} {:.1} ms", b.method.name, b.tcb * 1e3)).collect();
     println!("build: {}; grid {}", times.join(", "), m.grid.as_deref().unwrap_or("-"));
