@@ -27,8 +27,32 @@ pub enum Base {
     Grid,
 }
 
-/// A method: its base structure, whether it is cleaned up (section 5), and the
-/// ropes a tree gets (none: the stack traversal).
+/// A variant of the configuration a method's base structure is built in,
+/// reported beside the paper's rows, never instead of them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variant {
+    /// As the [`Settings`] say.
+    AsSet,
+    /// The same structure as the method it copies, measured as another method: the
+    /// null control of a timing comparison.
+    Copy,
+    /// Kaplan's tree over the scene box grown by [`EPS_BOX`] on every side.
+    EpsBox,
+    /// The SAH tree evaluated on section 2's sampled planes
+    /// ([`sah::SahOptions::sampled_planes`], [`SAMPLED_PLANES`] per axis).
+    SampledPlanes,
+    /// The grid of the fastest density, timed ([`GridChoice::Fastest`]).
+    FastestGrid,
+}
+
+/// The growth of the scene box, relative to its extent, of [`Variant::EpsBox`].
+pub const EPS_BOX: f32 = 1e-3;
+
+/// The planes per axis of [`Variant::SampledPlanes`].
+pub const SAMPLED_PLANES: u32 = 8;
+
+/// A method: its base structure, whether it is cleaned up (section 5), the ropes
+/// a tree gets (none: the stack traversal), and the configuration's variant.
 #[derive(Debug)]
 pub struct Method {
     /// The paper's letter, or a name of our own for a method it does not have.
@@ -41,6 +65,10 @@ pub struct Method {
     pub clean: bool,
     /// The ropes a tree gets.
     pub ropes: RopeMode,
+    /// The variant of the configuration.
+    pub variant: Variant,
+    /// The paper's method it is compared with (its own name for the paper's).
+    pub paper: &'static str,
 }
 
 impl Method {
@@ -51,7 +79,24 @@ impl Method {
         ropes: RopeMode,
         about: &'static str,
     ) -> Method {
-        Method { name, about, base, clean, ropes }
+        Method { name, about, base, clean, ropes, variant: Variant::AsSet, paper: name }
+    }
+
+    const fn variant(self, variant: Variant, paper: &'static str) -> Method {
+        Method { variant, paper, ..self }
+    }
+
+    /// What its base structure is built as: methods of the same key share one.
+    fn base_key(&self) -> (Base, Variant) {
+        match self.variant {
+            Variant::Copy => (self.base, Variant::AsSet),
+            v => (self.base, v),
+        }
+    }
+
+    /// Is it one of the paper's methods as the paper built it?
+    pub fn in_paper(&self) -> bool {
+        self.variant == Variant::AsSet && self.paper == self.name && !matches!(self.name, "R" | "GC")
     }
 
     /// Builds the method over `scene`.
@@ -79,6 +124,20 @@ pub const METHODS: &[Method] = &[
     Method::new("CC", Base::Sah, true, RopeMode::Trees, "C, cleaned up (section 5)"),
     Method::new("G", Base::Grid, false, RopeMode::None, "uniform grid, 3D-DDA"),
     Method::new("GC", Base::Grid, true, RopeMode::None, "G, cleaned up (not in Table 2)"),
+    Method::new(
+        "Ae",
+        Base::Median,
+        false,
+        RopeMode::None,
+        "A over the scene box grown by 0.1% on every side",
+    )
+    .variant(Variant::EpsBox, "A"),
+    Method::new("Bs", Base::Sah, false, RopeMode::None, "B on section 2's 8 sampled planes per axis")
+        .variant(Variant::SampledPlanes, "B"),
+    Method::new("GF", Base::Grid, false, RopeMode::None, "G of the fastest density, timed")
+        .variant(Variant::FastestGrid, "G"),
+    Method::new("B'", Base::Sah, false, RopeMode::None, "B again: the null control of the TTR ratios")
+        .variant(Variant::Copy, "B"),
 ];
 
 /// The method called `name` (in any case).
@@ -93,7 +152,7 @@ pub fn find(name: &str) -> Result<&'static Method, MethodError> {
 #[derive(Debug, thiserror::Error)]
 pub enum MethodError {
     /// No method has this name.
-    #[error("unknown method '{0}' (known: A, B, BC, R, C, CC, G, GC)")]
+    #[error("unknown method '{0}' (known: A, B, BC, R, C, CC, G, GC, Ae, Bs, GF, B')")]
     Unknown(String),
     /// The grid could not be built.
     #[error(transparent)]
@@ -258,6 +317,8 @@ pub struct Built {
     pub tcb: f64,
     /// The references cleaning removed.
     pub removed: usize,
+    /// A grid's resolution and how it was chosen, in words.
+    pub grid: Option<String>,
     /// The density a grid was built with, if it was built by density.
     pub grid_density: Option<f32>,
 }
@@ -284,6 +345,11 @@ pub struct Methods {
     pub grid: Option<String>,
 }
 
+/// A base structure built for [`build_all`]: its key, the structure (until its
+/// last method takes it), its build's seconds, and for a grid how its resolution
+/// was chosen and its density.
+type BaseBuilt = ((Base, Variant), Option<Structure>, f64, Option<(String, Option<f32>)>);
+
 /// Builds `methods` over `scene`. Each base structure is built once; each
 /// method cleans and ropes a copy of it, the last to use it the base itself.
 pub fn build_all(
@@ -292,28 +358,42 @@ pub fn build_all(
     s: &Settings,
 ) -> Result<Methods, MethodError> {
     let g = scene.geometry;
-    let mut bases: Vec<(Base, Option<Structure>, f64)> = Vec::new();
-    let mut grid_density = None;
+    let mut bases: Vec<BaseBuilt> = Vec::new();
     let mut out = Methods { built: Vec::new(), grid: None };
     for (m, &method) in methods.iter().enumerate() {
-        let i = bases.iter().position(|b| b.0 == method.base).unwrap_or(bases.len());
+        let key = method.base_key();
+        let i = bases.iter().position(|b| b.0 == key).unwrap_or(bases.len());
         if i == bases.len() {
             let t = Instant::now();
-            let (base, seconds) = match method.base {
-                Base::Median => (Structure::Tree(median::build(&g, &s.median)), t.elapsed().as_secs_f64()),
-                Base::Sah => (Structure::Tree(sah::build(&g, &s.sah)), t.elapsed().as_secs_f64()),
-                Base::Grid => {
-                    let c = s.grid.build(scene)?;
+            let mut grid = None;
+            let (base, seconds) = match key {
+                (Base::Median, v) => {
+                    let box_epsilon = if v == Variant::EpsBox { EPS_BOX } else { s.median.box_epsilon };
+                    let b = median::build(&g, &median::MedianOptions { box_epsilon, ..s.median });
+                    (Structure::Tree(b), t.elapsed().as_secs_f64())
+                }
+                (Base::Sah, v) => {
+                    let sampled =
+                        if v == Variant::SampledPlanes { Some(SAMPLED_PLANES) } else { s.sah.sampled_planes };
+                    let b = sah::build(&g, &sah::SahOptions { sampled_planes: sampled, ..s.sah });
+                    (Structure::Tree(b), t.elapsed().as_secs_f64())
+                }
+                (Base::Grid, v) => {
+                    let choice = if v == Variant::FastestGrid { GridChoice::Fastest } else { s.grid };
+                    let c = choice.build(scene)?;
                     let [x, y, z] = c.grid.header.resolution;
-                    out.grid = Some(format!("{x}x{y}x{z} ({})", c.how));
-                    grid_density = c.density;
+                    let how = format!("{x}x{y}x{z} ({})", c.how);
+                    if v == Variant::AsSet {
+                        out.grid = Some(how.clone());
+                    }
+                    grid = Some((how, c.density));
                     (Structure::Grid(c.grid), c.build_seconds)
                 }
             };
-            bases.push((method.base, Some(base), seconds));
+            bases.push((key, Some(base), seconds, grid));
         }
-        let last = !methods[m + 1..].iter().any(|later| later.base == method.base);
-        let (_, base, base_s) = &mut bases[i];
+        let last = !methods[m + 1..].iter().any(|later| later.base_key() == key);
+        let (_, base, base_s, grid) = &mut bases[i];
         let base =
             if last { base.take() } else { base.clone() }.expect("a base is taken by its last method only");
         let t = Instant::now();
@@ -328,9 +408,9 @@ pub fn build_all(
                 (Structure::Grid(grid), removed)
             }
         };
-        let grid_density = if method.base == Base::Grid { grid_density } else { None };
         let tcb = *base_s + t.elapsed().as_secs_f64();
-        out.built.push(Built { method, structure, tcb, removed, grid_density });
+        let (grid, grid_density) = grid.clone().map_or((None, None), |(how, k)| (Some(how), k));
+        out.built.push(Built { method, structure, tcb, removed, grid, grid_density });
     }
     Ok(out)
 }

@@ -6,7 +6,7 @@ mod common;
 use ropebsp::Accel;
 use ropebsp::build::{Bsp, ropes::set_ropes, sah};
 use ropebsp::lab::measure::{CellStats, count, replay};
-use ropebsp::render::{RayCounts, RenderError, RenderOptions, Rendered, render};
+use ropebsp::render::{RayCounts, Record, RenderError, RenderOptions, Rendered, render};
 use ropebsp::scene::{Scene, load};
 use ropebsp::trace::{TraceError, Tracer};
 use ropebsp::view::RopeMode;
@@ -103,7 +103,7 @@ fn the_image_does_not_depend_on_the_thread_count() {
     let scene = scene_file("glass.nff");
     let [_, _, ropes_trees] = trees(&scene);
     let tracer = Accel::tree(ropes_trees.view(scene.geometry.view()));
-    let opts = RenderOptions { size: 40, count: true, record: true, ..Default::default() };
+    let opts = RenderOptions { size: 40, count: true, record: Record::Casts, ..Default::default() };
     let run = |threads| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| render(&scene.view(), &tracer, &opts, &|| {}).unwrap())
@@ -113,6 +113,7 @@ fn the_image_does_not_depend_on_the_thread_count() {
     assert_eq!(one.counts, three.counts);
     assert_eq!(one.corner_stats, three.corner_stats);
     assert_eq!(one.casts, three.casts);
+    assert_eq!(one.fingerprint, three.fingerprint);
     assert_eq!(one.rgb8(), three.rgb8());
 }
 
@@ -148,21 +149,35 @@ fn the_measure_counts_and_replays_the_rays() {
     let g = scene.geometry.view();
     let opts = RenderOptions { size: 32, ..Default::default() };
     let mut results = Vec::new();
+    let mut first_casts = Vec::new();
     for (bsp, tracer) in [
         (&base, &Accel::stack(base.view(g)) as &dyn Tracer),
         (&ropes_trees, &Accel::tree(ropes_trees.view(g))),
     ] {
         let stats = ropebsp::build::stats::TreeStats::of(bsp, scene.len(), &ropebsp::build::CostModel::AUTO);
-        let (mut m, casts) =
-            count(&scene.view(), tracer, &CellStats::from(&stats), stats.neighbours(), 0.0, &opts).unwrap();
-        m.ttr = replay(tracer, &casts, m.counts.hits()).unwrap();
+        // The first keeps its rays, the second only its start leaves.
+        let record = if results.is_empty() { Record::Casts } else { Record::Starts };
+        let opts = RenderOptions { record, ..opts };
+        let cells = CellStats::from(&stats);
+        let c = count(&scene.view(), tracer, &cells, stats.neighbours(), 0.0, false, &opts).unwrap();
+        let mut m = c.measure;
+        let (casts, starts) = if results.is_empty() {
+            first_casts = c.casts;
+            (&first_casts, None)
+        } else {
+            assert!(c.casts.is_empty() && c.starts.len() == first_casts.len());
+            (&first_casts, Some(&c.starts[..]))
+        };
+        m.ttr = replay(tracer, casts, starts, m.counts.hits()).unwrap();
         // A replay that finds other than the rendering's hits says so.
-        assert!(replay(tracer, &casts, m.counts.hits() + 1).is_err());
+        assert!(replay(tracer, casts, starts, m.counts.hits() + 1).is_err());
         assert_eq!(m.nc, bsp.leaf_count());
-        assert!(m.nrprt >= 1.0 && m.nat > 0.0, "{m:?}");
+        assert!(m.nrprt >= 1.0 && m.nat > 0.0 && m.nat_paper > m.nat, "{m:?}");
+        assert!(m.nrprt_unmailboxed >= m.nrprt, "{m:?}");
         assert_eq!(m.x.is_some(), bsp.rope_mode == RopeMode::Trees);
-        results.push(m);
+        results.push((m, c.fingerprint));
     }
-    assert_eq!(results[0].counts, results[1].counts);
-    assert_eq!(results[0].stats.intersection_tests, results[1].stats.intersection_tests);
+    assert_eq!(results[0].0.counts, results[1].0.counts);
+    assert_eq!(results[0].1, results[1].1, "the two traversals cast other rays");
+    assert_eq!(results[0].0.stats.intersection_tests, results[1].0.stats.intersection_tests);
 }

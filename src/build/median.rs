@@ -10,7 +10,7 @@ use crate::geom::{Aabb, GeometryView};
 use crate::layout::MAX_DEPTH;
 
 /// How to build a spatial-median tree.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MedianOptions {
     /// The deepest leaf (at most [`MAX_DEPTH`]).
     pub max_depth: usize,
@@ -19,20 +19,33 @@ pub struct MedianOptions {
     /// Cells with at least this many primitives build their two halves in
     /// parallel. The tree does not depend on it, nor on the thread count.
     pub parallel_above: usize,
+    /// The root cell is the scene box grown by this fraction of its extent on
+    /// every side (0: the box itself), so that the median planes of a scene whose
+    /// vertices lie on them (the Sierpinski tetrahedron) miss its vertices.
+    pub box_epsilon: f32,
 }
 
 impl Default for MedianOptions {
     /// The paper's termination.
     fn default() -> Self {
         let t = Termination::Paper;
-        MedianOptions { max_depth: t.max_depth(0), leaf_size: t.leaf_size(), parallel_above: 4096 }
+        MedianOptions {
+            max_depth: t.max_depth(0),
+            leaf_size: t.leaf_size(),
+            parallel_above: 4096,
+            box_epsilon: 0.0,
+        }
     }
 }
 
 /// Builds the spatial-median tree over `geometry`. Primitives whose box is not
 /// finite are left out.
 pub fn build(geometry: &GeometryView<'_>, opts: &MedianOptions) -> Bsp {
-    let Boxes { boxes, prims, bounds } = Boxes::of(geometry);
+    let Boxes { boxes, prims, mut bounds } = Boxes::of(geometry);
+    if opts.box_epsilon > 0.0 && !bounds.is_empty() {
+        let grow = bounds.extent() * opts.box_epsilon;
+        bounds = Aabb::new(bounds.min - grow, bounds.max + grow);
+    }
     let opts = MedianOptions { max_depth: opts.max_depth.min(MAX_DEPTH), ..*opts };
     let tree = subdivide(&boxes, prims, bounds, 0, &opts);
     Layout::bsp(tree, bounds)

@@ -3,7 +3,8 @@
 //! by sorting the split events once and keeping them sorted as cells divide
 //! (Wald and Havran 2006). Every primitive-box boundary is a candidate, where
 //! section 2 samples a few planes between the spatial and the object median: the
-//! split found is at least as cheap.
+//! split found is at least as cheap. [`SahOptions::sampled_planes`] evaluates
+//! section 2's samples instead, a variant of the configuration.
 
 use super::tree::{Layout, Tree};
 use super::{Boxes, Bsp, CostModel, Termination};
@@ -24,6 +25,11 @@ pub struct SahOptions {
     /// its part inside and leaves it out where it does not meet the half at all.
     /// Without them (the paper's method B), every cell counts whole boxes.
     pub perfect_splits: bool,
+    /// Section 2's sampling instead of every boundary: on each axis, this many
+    /// planes evenly spaced from the spatial median (the cell's centre) to the
+    /// object median (the middle of the primitives' box centres), both included;
+    /// `None`, every box boundary (the default).
+    pub sampled_planes: Option<u32>,
 }
 
 impl SahOptions {
@@ -41,6 +47,7 @@ impl Default for SahOptions {
             termination: Termination::Auto,
             parallel_above: 4096,
             perfect_splits: true,
+            sampled_planes: None,
         }
     }
 }
@@ -154,7 +161,8 @@ impl Builder<'_> {
     }
 
     /// Sweeps the sorted events of each axis once, counting the primitives below
-    /// and above every candidate plane strictly inside the cell.
+    /// and above every candidate plane strictly inside the cell: every event's
+    /// position, or the sampled planes of [`SahOptions::sampled_planes`].
     fn best_split(&self, cell: &Cell) -> Option<Split> {
         let area = cell.bounds.surface_area();
         if area.is_nan() || area <= 0.0 {
@@ -164,17 +172,7 @@ impl Builder<'_> {
         let mut best: Option<Split> = None;
         for (axis, events) in cell.events.iter().enumerate() {
             let (lo, hi) = (cell.bounds.min[axis], cell.bounds.max[axis]);
-            let (mut n_below, mut n_above) = (0, n);
-            let mut i = 0;
-            while i < events.len() {
-                let pos = events[i].pos;
-                let mut count = [0usize; 3];
-                while i < events.len() && events[i].pos == pos {
-                    count[events[i].kind() as usize] += 1;
-                    i += 1;
-                }
-                let flat = count[PLANAR as usize];
-                n_above -= count[END as usize] + flat;
+            let mut consider = |pos: f32, n_below: usize, n_above: usize, flat: usize| {
                 if pos > lo && pos < hi {
                     let (b, a) = halves(cell.bounds, axis, pos);
                     let (s_b, s_a) = (b.surface_area(), a.surface_area());
@@ -185,11 +183,67 @@ impl Builder<'_> {
                         best = Some(Split { axis, pos, cost, flat_below });
                     }
                 }
+            };
+            let samples = self.opts.sampled_planes.map(|k| sampled_planes(&cell.bounds, axis, events, n, k));
+            let mut next = 0;
+            let (mut n_below, mut n_above) = (0, n);
+            let mut i = 0;
+            while i < events.len() {
+                let pos = events[i].pos;
+                // Samples before this position: no box starts, ends or lies there.
+                while let Some(&p) = samples.as_ref().and_then(|s| s.get(next)).filter(|&&p| p < pos) {
+                    consider(p, n_below, n_above, 0);
+                    next += 1;
+                }
+                let mut count = [0usize; 3];
+                while i < events.len() && events[i].pos == pos {
+                    count[events[i].kind() as usize] += 1;
+                    i += 1;
+                }
+                let flat = count[PLANAR as usize];
+                n_above -= count[END as usize] + flat;
+                let sampled = samples.as_ref().is_some_and(|s| s.get(next) == Some(&pos));
+                if samples.is_none() || sampled {
+                    consider(pos, n_below, n_above, flat);
+                }
+                next += usize::from(sampled);
                 n_below += count[START as usize] + flat;
+            }
+            for &p in samples.iter().flatten().skip(next) {
+                consider(p, n_below, n_above, 0);
             }
         }
         best
     }
+}
+
+/// Section 2's `k` candidate planes on `axis` of the cell `bounds` holding `n`
+/// primitives with these sorted `events`: evenly spaced from the spatial median to
+/// the object median, both included, in increasing order, each once.
+fn sampled_planes(bounds: &Aabb, axis: usize, events: &[Event], n: usize, k: u32) -> Vec<f32> {
+    let mut lo = vec![f32::NAN; n];
+    let mut hi = vec![f32::NAN; n];
+    for e in events {
+        match e.kind() {
+            START => lo[e.prim()] = e.pos,
+            END => hi[e.prim()] = e.pos,
+            _ => (lo[e.prim()], hi[e.prim()]) = (e.pos, e.pos),
+        }
+    }
+    let mut centres: Vec<f32> = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
+    let spatial = 0.5 * (bounds.min[axis] + bounds.max[axis]);
+    let object = if centres.is_empty() {
+        spatial
+    } else {
+        let mid = centres.len() / 2;
+        *centres.select_nth_unstable_by(mid, f32::total_cmp).1
+    };
+    let k = k.max(2);
+    let mut planes: Vec<f32> =
+        (0..k).map(|j| spatial + (object - spatial) * j as f32 / (k - 1) as f32).collect();
+    planes.sort_by(f32::total_cmp);
+    planes.dedup();
+    planes
 }
 
 /// The two halves of `b` split by the plane `x[axis] = pos`.

@@ -10,13 +10,15 @@
 //!   hit, shadow rays that are blocked) and none for a ray that finds nothing: what
 //!   an oracle that knew the answer would test.
 //! - NAT: traversal steps (the tracer's [`crate::trace::Counters`]) per ray, over all
-//!   rays of the rendering.
+//!   rays of the rendering: interior nodes passed and ropes followed. Section 3
+//!   counts "traversed interior nodes and leaves", and the same group's grid
+//!   statistics count cells: `nat_paper` counts so.
 //! - TTR: the time of intersections and traversals only. The rendering is done once
 //!   with counting and every ray it casts kept; the same rays, with the same start
 //!   leaves, are then cast again with the tracer's uncounted methods, timed, with
 //!   no shading in between; the fastest of several such replays.
 
-use crate::render::{Cast, RayCounts, RenderError, RenderOptions, cast_all, render};
+use crate::render::{Cast, CastKind, RayCounts, Record, RenderError, RenderOptions, cast_all, render};
 use crate::scene::SceneView;
 use crate::trace::{Stats, TraceError, Tracer};
 use std::time::Instant;
@@ -42,6 +44,11 @@ pub struct Measure {
     pub nrprt: f64,
     /// NAT: traversal steps per ray.
     pub nat: f64,
+    /// NAT in the paper's convention: interior nodes, ropes and leaves per ray for
+    /// a tree, cells per ray for a grid.
+    pub nat_paper: f64,
+    /// NRPRT with the tests a mailbox saved counted too.
+    pub nrprt_unmailboxed: f64,
     /// TCB: build time, seconds.
     pub tcb: f64,
     /// TTR: time of the rendering's traversals and intersections, seconds.
@@ -71,22 +78,39 @@ pub enum MeasureError {
     },
 }
 
-/// Measures `tracer` on `scene`, all but TTR (left at +∞, for [`replay`] to
-/// set), and returns the rays the rendering cast. `cells`, `x` (the neighbour
-/// leaves per face of a rope method) and `build_seconds` are what its structure
-/// reports; `opts.size` and `opts.depth` set the rendering (the paper: 513 × 513
-/// eye rays, size 512, and "maximal ray-recursion depth 4", read as 5 levels: the
-/// eye ray and 4 bounces).
+/// A counted rendering: the measure, and what it kept of the rays it cast.
+pub struct Counted {
+    /// The measure, all but TTR (left at +∞, for [`replay`] to set).
+    pub measure: Measure,
+    /// The rays cast ([`Record::Casts`]).
+    pub casts: Vec<Cast>,
+    /// Their start leaves ([`Record::Starts`]).
+    pub starts: Vec<u32>,
+    /// The rays' fingerprint ([`crate::render::Rendered::fingerprint`]).
+    pub fingerprint: u64,
+}
+
+/// Measures `tracer` on `scene`, all but TTR, keeping what `opts.record` asks of
+/// the rays the rendering cast. `cells`, `x` (the neighbour leaves per face of a
+/// rope method) and `build_seconds` are what its structure reports, `grid` whether
+/// it is a grid; `opts.size` and `opts.depth` set the rendering (the paper: 513 ×
+/// 513 eye rays, size 512, and "maximal ray-recursion depth 4", read as 5 levels:
+/// the eye ray and 4 bounces).
 pub fn count(
     scene: &SceneView<'_>,
     tracer: &dyn Tracer,
     cells: &CellStats,
     x: Option<f64>,
     build_seconds: f64,
+    grid: bool,
     opts: &RenderOptions,
-) -> Result<(Measure, Vec<Cast>), MeasureError> {
-    let opts = RenderOptions { count: true, record: true, ..*opts };
+) -> Result<Counted, MeasureError> {
+    let record = if opts.record == Record::Nothing { Record::Casts } else { opts.record };
+    let opts = RenderOptions { count: true, record, ..*opts };
     let out = render(scene, tracer, &opts, &|| {})?;
+    let rays = out.counts.total().max(1) as f64;
+    let s = out.stats;
+    let paper_steps = if grid { s.leaves_visited } else { s.traversal_steps + s.leaves_visited };
     let m = Measure {
         x,
         nc: cells.cells,
@@ -94,22 +118,30 @@ pub fn count(
         revwv: cells.revwv(),
         nadc: cells.nadc(),
         naoifc: cells.naoifc(),
-        nrprt: out.stats.intersection_tests as f64 / out.counts.hits().max(1) as f64,
-        nat: out.stats.traversal_steps as f64 / out.counts.total().max(1) as f64,
+        nrprt: s.intersection_tests as f64 / out.counts.hits().max(1) as f64,
+        nrprt_unmailboxed: (s.intersection_tests + s.mailbox_hits) as f64 / out.counts.hits().max(1) as f64,
+        nat: s.traversal_steps as f64 / rays,
+        nat_paper: paper_steps as f64 / rays,
         tcb: build_seconds,
         ttr: f64::INFINITY,
         counts: out.counts,
         stats: out.stats,
     };
-    Ok((m, out.casts))
+    Ok(Counted { measure: m, casts: out.casts, starts: out.starts, fingerprint: out.fingerprint })
 }
 
-/// One timed cast of `casts` with the tracer's uncounted methods: TTR, in seconds.
-/// Fails when they find other than `hits` hits. On a shared machine, replays of
-/// several methods in alternation, the fastest of each kept, compare best.
-pub fn replay(tracer: &dyn Tracer, casts: &[Cast], hits: u64) -> Result<f64, MeasureError> {
+/// One timed cast of `casts` (from `starts`, if given) with the tracer's
+/// uncounted methods: TTR, in seconds. Fails when they find other than `hits`
+/// hits. On a shared machine, replays of several methods in alternation compare
+/// best.
+pub fn replay(
+    tracer: &dyn Tracer,
+    casts: &[Cast],
+    starts: Option<&[u32]>,
+    hits: u64,
+) -> Result<f64, MeasureError> {
     let t = Instant::now();
-    let got = cast_all(tracer, casts)?;
+    let got = cast_all(tracer, casts, starts)?;
     let seconds = t.elapsed().as_secs_f64();
     if got != hits {
         return Err(MeasureError::Replay { expected: hits, got });
@@ -126,6 +158,8 @@ pub struct PaperRow {
     pub objects: usize,
     /// The method: A, B, BC, C, CC or G.
     pub method: String,
+    /// The grid's cells per axis (method G).
+    pub grid_res: Option<[u32; 3]>,
     /// The n-tuple (its counts and `counts`/`stats` left zero).
     pub measure: Measure,
 }
@@ -141,10 +175,13 @@ pub fn paper_rows() -> Vec<PaperRow> {
         .filter_map(|l| {
             let f: Vec<&str> = l.split('\t').collect();
             let num = |i: usize| f.get(i).and_then(|s| s.parse::<f64>().ok());
+            let res: Option<Vec<u32>> =
+                f.get(5).map(|r| r.split('x').filter_map(|n| n.parse().ok()).collect());
             Some(PaperRow {
                 scene: f.first()?.to_string(),
                 objects: f.get(1)?.parse().ok()?,
                 method: f.get(3)?.to_string(),
+                grid_res: res.and_then(|r| r.try_into().ok()),
                 measure: Measure {
                     x: num(4),
                     nc: f.get(6)?.parse().ok()?,
@@ -154,6 +191,8 @@ pub fn paper_rows() -> Vec<PaperRow> {
                     naoifc: num(10)?,
                     nrprt: num(11)?,
                     nat: num(12)?,
+                    nat_paper: num(12)?,
+                    nrprt_unmailboxed: f64::NAN,
                     tcb: num(13)?,
                     ttr: num(14)?,
                     ..Default::default()
@@ -177,8 +216,50 @@ pub fn paper_row<'a>(
 
 /// The TTR ratios the paper discusses (section 6), as `(numerator, denominator)`:
 /// the SAH over the median, cleaning up, rope trees (on the trees as built and as
-/// cleaned), and the grid.
-pub const RATIOS: [(&str, &str); 5] = [("B", "A"), ("BC", "B"), ("C", "B"), ("CC", "BC"), ("G", "B")];
+/// cleaned), and the grid; then the same with the variants of the configuration
+/// (the median tree over the ε-box, the SAH on sampled planes, the fastest grid),
+/// and the null control, B against an identical copy of itself.
+pub const RATIOS: [(&str, &str); 9] = [
+    ("B", "A"),
+    ("BC", "B"),
+    ("C", "B"),
+    ("CC", "BC"),
+    ("G", "B"),
+    ("B", "Ae"),
+    ("Bs", "A"),
+    ("GF", "B"),
+    ("B'", "B"),
+];
+
+/// The casts of a rendering sorted by kind, each kind one range, so that each
+/// kind's rays can be timed apart.
+pub struct ByKind {
+    /// The casts, eye rays first, then shadow rays, then secondary rays, each kind
+    /// in the order cast.
+    pub casts: Vec<Cast>,
+    /// Each kind's range of `casts`, in the order of [`CastKind::ALL`].
+    pub ranges: [std::ops::Range<usize>; 3],
+    /// Where each sorted cast was in the rendering's order.
+    order: Vec<u32>,
+}
+
+impl ByKind {
+    /// Sorts `casts` by kind.
+    pub fn new(casts: Vec<Cast>) -> ByKind {
+        let mut order: Vec<u32> = (0..casts.len() as u32).collect();
+        order.sort_by_key(|&i| casts[i as usize].kind);
+        let sorted: Vec<Cast> = order.iter().map(|&i| casts[i as usize]).collect();
+        let end = |k: CastKind| sorted.partition_point(|c| c.kind <= k);
+        let (e, s) = (end(CastKind::Eye), end(CastKind::Shadow));
+        ByKind { ranges: [0..e, e..s, s..sorted.len()], casts: sorted, order }
+    }
+
+    /// Start leaves of another rendering of the same rays ([`Record::Starts`]),
+    /// in the sorted order.
+    pub fn starts(&self, starts: &[u32]) -> Vec<u32> {
+        self.order.iter().map(|&i| starts[i as usize]).collect()
+    }
+}
 
 #[cfg(test)]
 mod tests {

@@ -51,13 +51,27 @@ pub struct RenderOptions {
     /// Count traversal steps and intersection tests of every eye ray's tree with
     /// the tracer's counted methods ([`Rendered::corner_stats`]).
     pub count: bool,
-    /// Keep every ray cast ([`Rendered::casts`]), to cast them again with [`cast_all`].
-    pub record: bool,
+    /// What to keep of the rays cast, to cast them again with [`cast_all`].
+    pub record: Record,
+}
+
+/// What a rendering keeps of the rays it casts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Record {
+    /// Nothing.
+    #[default]
+    Nothing,
+    /// Every ray with its start leaf ([`Rendered::casts`]).
+    Casts,
+    /// Only each ray's start leaf ([`Rendered::starts`]), for a tracer whose rays
+    /// are known already (every structure casts the same rays): a fingerprint of
+    /// the rays ([`Rendered::fingerprint`]) tells that they are the same.
+    Starts,
 }
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        RenderOptions { size: 512, depth: 5, count: false, record: false }
+        RenderOptions { size: 512, depth: 5, count: false, record: Record::Nothing }
     }
 }
 
@@ -128,8 +142,46 @@ pub struct Cast {
     pub ray: Ray,
     /// The start leaf handed to the tracer.
     pub start: Option<u32>,
-    /// A shadow (any-hit) ray rather than a closest-hit ray.
-    pub shadow: bool,
+    /// What kind of ray it is.
+    pub kind: CastKind,
+}
+
+/// The kinds of ray a rendering casts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum CastKind {
+    /// An eye ray (closest hit).
+    Eye,
+    /// A shadow ray (any hit).
+    Shadow,
+    /// A reflection or refraction ray (closest hit).
+    Secondary,
+}
+
+impl CastKind {
+    /// Every kind.
+    pub const ALL: [CastKind; 3] = [CastKind::Eye, CastKind::Shadow, CastKind::Secondary];
+
+    /// Its name in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            CastKind::Eye => "eye",
+            CastKind::Shadow => "shadow",
+            CastKind::Secondary => "secondary",
+        }
+    }
+}
+
+/// The start leaf of a cast, in four bytes: `u32::MAX` for none.
+fn packed(start: Option<u32>) -> u32 {
+    start.unwrap_or(u32::MAX)
+}
+
+/// Folds a ray and its kind into an FNV-1a fingerprint.
+fn fingerprint(h: u64, ray: &Ray, kind: CastKind) -> u64 {
+    let [o, d] = [ray.origin.to_array(), ray.dir.to_array()];
+    let words = [o[0], o[1], o[2], d[0], d[1], d[2], ray.t_min, ray.t_max];
+    let bits = words.into_iter().map(|x| u64::from(x.to_bits()));
+    bits.chain([kind as u64]).fold(h, |h, w| (h ^ w).wrapping_mul(0x100_0000_01b3))
 }
 
 /// A rendered image with what it took.
@@ -146,8 +198,14 @@ pub struct Rendered {
     /// The counts of each eye ray's whole tree, `(N + 1)²` corners row by row from
     /// the top (empty unless counted).
     pub corner_stats: Vec<Stats>,
-    /// Every ray cast, eye-ray tree by tree, row by row (empty unless recorded).
+    /// Every ray cast, eye-ray tree by tree, row by row ([`Record::Casts`]).
     pub casts: Vec<Cast>,
+    /// The start leaf of every ray cast, in the same order, `u32::MAX` for none
+    /// ([`Record::Starts`]).
+    pub starts: Vec<u32>,
+    /// A fingerprint of every ray cast, in order, and its kind (where recorded):
+    /// equal for renderings that cast the same rays.
+    pub fingerprint: u64,
 }
 
 impl Rendered {
@@ -221,28 +279,38 @@ pub fn render(
             (a[i] + a[i + 1] + b[i] + b[i + 1]) * 0.25
         })
         .collect();
+    out.fingerprint = FNV_OFFSET;
     for (_, stats, tally) in rows {
         out.counts += tally.counts;
         out.stats += tally.stats;
         out.corner_stats.extend(stats);
         out.casts.extend(tally.casts);
+        out.starts.extend(tally.starts);
+        out.fingerprint = (out.fingerprint ^ tally.fingerprint).wrapping_mul(0x100_0000_01b3);
     }
     debug_assert!(!opts.count || out.corner_stats.len() == w * w);
     Ok(out)
 }
 
-/// Casts `casts` again with the tracer's uncounted methods, in parallel; returns the
-/// number that hit (so the work cannot be optimised away).
-pub fn cast_all(tracer: &dyn Tracer, casts: &[Cast]) -> Result<u64, TraceError> {
+/// Casts `casts` again with the tracer's uncounted methods, in parallel, each
+/// from its own start leaf or, given `starts` (of [`Record::Starts`], in the same
+/// order), from those; returns the number that hit (so the work cannot be
+/// optimised away).
+pub fn cast_all(tracer: &dyn Tracer, casts: &[Cast], starts: Option<&[u32]>) -> Result<u64, TraceError> {
+    let start = |i: usize, c: &Cast| match starts {
+        Some(s) => Some(s[i]).filter(|&l| l != u32::MAX),
+        None => c.start,
+    };
     casts
         .par_chunks(4096)
-        .map(|chunk| {
+        .enumerate()
+        .map(|(k, chunk)| {
             let mut hits = 0;
-            for c in chunk {
-                let hit = if c.shadow {
-                    tracer.occluded(&c.ray, c.start, None)?
-                } else {
-                    tracer.closest(&c.ray, c.start, None)?.hit.is_some()
+            for (j, c) in chunk.iter().enumerate() {
+                let from = start(k * 4096 + j, c);
+                let hit = match c.kind {
+                    CastKind::Shadow => tracer.occluded(&c.ray, from, None)?,
+                    _ => tracer.closest(&c.ray, from, None)?.hit.is_some(),
                 };
                 hits += u64::from(hit);
             }
@@ -258,6 +326,7 @@ fn difference(a: Stats, b: Stats) -> Stats {
         leaves_visited: a.leaves_visited - b.leaves_visited,
         intersection_tests: a.intersection_tests - b.intersection_tests,
         mailbox_hits: a.mailbox_hits - b.mailbox_hits,
+        stack_fallbacks: a.stack_fallbacks - b.stack_fallbacks,
     }
 }
 
@@ -265,10 +334,12 @@ fn difference(a: Stats, b: Stats) -> Stats {
 /// the rays themselves when recorded.
 struct ThreadCasts {
     count: bool,
-    record: bool,
+    record: Record,
     counts: RayCounts,
     stats: Stats,
     casts: Vec<Cast>,
+    starts: Vec<u32>,
+    fingerprint: u64,
 }
 
 impl ThreadCasts {
@@ -279,23 +350,40 @@ impl ThreadCasts {
             counts: RayCounts::default(),
             stats: Stats::default(),
             casts: Vec::new(),
+            starts: Vec::new(),
+            fingerprint: FNV_OFFSET,
         }
     }
 
-    fn closest(&mut self, tracer: &dyn Tracer, ray: &Ray, start: Option<u32>) -> Result<Traced, TraceError> {
-        if self.record {
-            self.casts.push(Cast { ray: *ray, start, shadow: false });
+    /// Keeps what `record` asks of a ray about to be cast.
+    fn keep(&mut self, ray: &Ray, start: Option<u32>, kind: CastKind) {
+        match self.record {
+            Record::Nothing => return,
+            Record::Casts => self.casts.push(Cast { ray: *ray, start, kind }),
+            Record::Starts => self.starts.push(packed(start)),
         }
+        self.fingerprint = fingerprint(self.fingerprint, ray, kind);
+    }
+
+    fn closest(
+        &mut self,
+        tracer: &dyn Tracer,
+        ray: &Ray,
+        start: Option<u32>,
+        kind: CastKind,
+    ) -> Result<Traced, TraceError> {
+        self.keep(ray, start, kind);
         tracer.closest(ray, start, self.count.then_some(&mut self.stats))
     }
 
     fn occluded(&mut self, tracer: &dyn Tracer, ray: &Ray, start: Option<u32>) -> Result<bool, TraceError> {
-        if self.record {
-            self.casts.push(Cast { ray: *ray, start, shadow: true });
-        }
+        self.keep(ray, start, CastKind::Shadow);
         tracer.occluded(ray, start, self.count.then_some(&mut self.stats))
     }
 }
+
+/// The FNV-1a offset basis.
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 
 /// The scene as the shading sees it.
 struct Shader<'a> {
@@ -338,7 +426,7 @@ impl<'a> Shader<'a> {
         self.scene.material(prim)
     }
 
-    /// The colour seen along `ray`, a ray of tree level `level`.
+    /// The colour seen along `ray`, a ray of tree level `level` (1: an eye ray).
     fn trace(
         &self,
         ray: &Ray,
@@ -346,7 +434,8 @@ impl<'a> Shader<'a> {
         level: u32,
         tally: &mut ThreadCasts,
     ) -> Result<Vec3, TraceError> {
-        let traced = tally.closest(self.tracer, ray, start)?;
+        let kind = if level == 1 { CastKind::Eye } else { CastKind::Secondary };
+        let traced = tally.closest(self.tracer, ray, start, kind)?;
         let Some(hit) = traced.hit else { return Ok(self.background) };
         if level == 1 {
             tally.counts.eye_hits += 1;

@@ -10,6 +10,9 @@ pub trait Counters {
     fn intersection_test(&mut self);
     /// A test that a mailbox saved.
     fn mailbox_hit(&mut self);
+    /// A ray the rope walk handed to the stack traversal (section 4's walk cannot
+    /// follow a ray through a cell edge or in a splitting plane).
+    fn stack_fallback(&mut self);
 }
 
 /// Counts nothing, at no cost.
@@ -25,6 +28,8 @@ impl Counters for NoCounters {
     fn intersection_test(&mut self) {}
     #[inline(always)]
     fn mailbox_hit(&mut self) {}
+    #[inline(always)]
+    fn stack_fallback(&mut self) {}
 }
 
 /// Counts everything.
@@ -38,6 +43,8 @@ pub struct Stats {
     pub intersection_tests: u64,
     /// Intersection tests saved by a mailbox.
     pub mailbox_hits: u64,
+    /// Rays the rope walk handed to the stack traversal.
+    pub stack_fallbacks: u64,
 }
 
 impl Counters for Stats {
@@ -57,6 +64,10 @@ impl Counters for Stats {
     fn mailbox_hit(&mut self) {
         self.mailbox_hits += 1;
     }
+    #[inline(always)]
+    fn stack_fallback(&mut self) {
+        self.stack_fallbacks += 1;
+    }
 }
 
 impl std::ops::AddAssign for Stats {
@@ -65,5 +76,6 @@ impl std::ops::AddAssign for Stats {
         self.leaves_visited += o.leaves_visited;
         self.intersection_tests += o.intersection_tests;
         self.mailbox_hits += o.mailbox_hits;
+        self.stack_fallbacks += o.stack_fallbacks;
     }
 }

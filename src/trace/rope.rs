@@ -55,7 +55,10 @@ pub fn closest_in<C: Counters, M: Mailbox>(
         Walk::Missed => Traced::without_leaves(None),
         Walk::Done { entry, last } => Traced { hit: best, leaf: best.and(Some(last)), entry: Some(entry) },
         // The stack traversal starts afresh, with a fresh mailbox.
-        Walk::InPlane => Traced::without_leaves(stack::closest_in(bsp, ray, mb, c)),
+        Walk::InPlane => {
+            c.stack_fallback();
+            Traced::without_leaves(stack::closest_in(bsp, ray, mb, c))
+        }
     })
 }
 
@@ -85,7 +88,10 @@ pub fn occluded_in<C: Counters, M: Mailbox>(
     })?;
     Ok(match end {
         Walk::Missed | Walk::Done { .. } => hit,
-        Walk::InPlane => stack::occluded_in(bsp, ray, mb, c),
+        Walk::InPlane => {
+            c.stack_fallback();
+            stack::occluded_in(bsp, ray, mb, c)
+        }
     })
 }
 

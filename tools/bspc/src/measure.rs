@@ -2,14 +2,17 @@
 //! paper's row beside each one, the TTR ratios the paper discusses, and the check
 //! that every method casts the same rays.
 
+use crate::alloc::peak_of;
 use crate::json::{self, Num};
-use crate::options::{BuildArgs, OneTermination, Outcome, at_least_one};
+use crate::options::{BuildArgs, GridArgs, OneTermination, Outcome, at_least_one};
 use crate::render::print_counts;
 use crate::source::Source;
 use clap::{Args as ClapArgs, ValueEnum};
-use ropebsp::lab::measure::{Measure, PaperRow, RATIOS, count, paper_row, paper_rows, replay};
-use ropebsp::method::{GridChoice, METHODS, build_all, find};
-use ropebsp::render::{Cast, RayCounts, RenderOptions};
+use ropebsp::lab::ci::{Interval, median, paired_ratio};
+use ropebsp::lab::measure::{ByKind, Measure, PaperRow, RATIOS, count, paper_row, paper_rows, replay};
+use ropebsp::method::{GridChoice, METHODS, Variant, build_all, find};
+use ropebsp::rays::Rng;
+use ropebsp::render::{RayCounts, Record, RenderOptions, cast_all};
 use ropebsp::trace::{MailboxKind, Tracer};
 use ropebsp::{Accel, SceneView};
 use serde::Serialize;
@@ -20,10 +23,12 @@ use std::process::ExitCode;
 /// Arguments of `bspc measure`.
 #[derive(ClapArgs)]
 pub struct Args {
-    /// Scenes: .nff or .obj files, or built-in generators such as spd:balls:4.
+    /// Scenes: .nff or .obj files, built-in generators such as spd:balls:4, or
+    /// .bsp files (their own structures measured, read in place).
     scenes: Vec<String>,
     /// Methods, comma-separated, by the paper's letters where it has them (see
-    /// `--list-methods`) [default: those of the paper's Table 2, A,B,BC,C,CC,G].
+    /// `--list-methods`) [default: the paper's Table 2, A,B,BC,C,CC,G, then the
+    /// variants Ae, Bs, GF and the null control B'].
     #[arg(long, value_delimiter = ',')]
     methods: Vec<String>,
     /// Print the methods known and stop.
@@ -44,10 +49,15 @@ pub struct Args {
     /// Levels of the ray tree, the eye ray being level 1.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=ropebsp::render::MAX_RAY_DEPTH as i64))]
     depth: u32,
-    /// Rounds of casting every method's rays again in alternation; TTR is the
-    /// fastest of each method's.
+    /// Rounds of casting every method's rays again, the methods in a fresh random
+    /// order each round; TTR is the median of the rounds, and every TTR ratio the
+    /// median of its rounds' ratios with a 95% bootstrap interval.
     #[arg(long, default_value_t = 3, value_parser = at_least_one)]
-    reps: usize,
+    runs: usize,
+    /// Each round casts a method's rays as many times as takes at least this
+    /// long (TTR is the time of one cast).
+    #[arg(long, default_value_t = 1.0, value_parser = not_negative)]
+    min_seconds: f64,
     /// When a node becomes a leaf (the paper's: depth 18, 2 primitives).
     #[arg(long, value_enum, default_value = "paper")]
     termination: OneTermination,
@@ -56,6 +66,19 @@ pub struct Args {
     mailbox: MailboxArg,
     #[command(flatten)]
     build: BuildArgs,
+    /// The grid of G [default: the paper's resolution for its six SPD scenes
+    /// (Table 2's G rows), else the density of least counted cost].
+    #[command(flatten)]
+    grid: GridArgs,
+}
+
+/// A time in seconds, zero or more.
+fn not_negative(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        Ok(_) => Err("must be a finite number, 0 or more".into()),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 /// The mailboxes on the command line.
@@ -79,7 +102,23 @@ struct Row {
     /// Its objects.
     objects: usize,
     method: String,
+    /// The paper's method it is compared with.
+    paper: String,
     measure: Measure,
+    /// TTR of each round, seconds.
+    rounds: Vec<f64>,
+    /// TTR by kind of ray (eye, shadow, secondary), the median of the rounds.
+    by_kind: [f64; 3],
+}
+
+/// A structure measured: its label, the paper's method it compares with, its
+/// traversal, TCB, and whether it is a grid.
+struct Subject<'a> {
+    label: String,
+    paper: String,
+    accel: Accel<'a>,
+    tcb: f64,
+    grid: bool,
 }
 
 pub fn run(a: Args) -> Outcome {
@@ -93,7 +132,7 @@ pub fn run(a: Args) -> Outcome {
     let termination = a.termination.mode();
     let paper = paper_rows();
     let methods = if a.methods.is_empty() {
-        METHODS.iter().filter(|m| paper.iter().any(|r| r.method == m.name)).collect()
+        METHODS.iter().filter(|m| m.in_paper() || m.variant != Variant::AsSet).collect()
     } else {
         a.methods.iter().map(|name| find(name)).collect::<Result<Vec<_>, _>>()?
     };
@@ -108,107 +147,71 @@ pub fn run(a: Args) -> Outcome {
         MailboxArg::Hashed => MailboxKind::Hashed,
         MailboxArg::Stamps => MailboxKind::Stamps,
     };
-    // Method G takes the density that traces the scene's eye rays fastest, as
-    // the paper chose each scene's grid by measurement before timing it.
-    let settings = a.build.settings(termination, GridChoice::Fastest);
     let opts = RenderOptions { size: a.size, depth: a.depth, ..RenderOptions::default() };
     let text = !a.tsv && !a.json;
-    let mut rows = Vec::new();
     let mut mismatches = Vec::new();
     if a.tsv {
-        println!("source\tscene\tmethod\tx\tNC\tRETNC\tREVWV\tNADC\tNAOIFC\tNRPRT\tNAT\tTCB\tTTR");
+        println!(
+            "source\tscene\tmethod\tx\tNC\tRETNC\tREVWV\tNADC\tNAOIFC\tNRPRT\tNRPRT0\tNAT\tNATp\tTCB\tTTR\tTTR_eye\tTTR_shadow\tTTR_secondary"
+        );
     }
-    for spec in &scenes {
-        let source = Source::open(spec)?;
-        let scene = source.view();
-        let name = source.name().to_string();
-        if text {
-            println!("{name}: {} objects, {} × {} eye rays", scene.len(), a.size + 1, a.size + 1);
-        }
-        // Every method built (or the file's structures mapped) and counted; then
-        // the rays of each cast again in alternation, round after round, the
-        // fastest of each kept, so that the machine's drift falls on all methods
-        // alike.
-        let built = match source.file() {
-            Some(_) => None,
-            None => Some(build_all(&scene, &methods, &settings)?),
-        };
-        // Each method's name, structure and TCB; a file's structures by their names.
-        let subjects: Vec<(String, Accel<'_>, f64)> = match (&built, source.file()) {
-            (Some(m), _) => m
-                .built
-                .iter()
-                .map(|b| (b.method.name.to_string(), b.structure.accel(scene.geometry), b.tcb))
-                .collect(),
-            (None, Some(f)) => f.accels().into_iter().map(|x| (x.name().to_string(), x, 0.0)).collect(),
-            (None, None) => unreachable!("a scene is built, a file is mapped"),
-        };
-        let cost = source.file().map_or(settings.cost(), crate::options::built_cost);
-        if text {
-            if let Some(grid) = built.as_ref().and_then(|b| b.grid.as_ref()) {
-                println!("grid {grid}");
+    let (_, peak) = peak_of(|| -> Result<(), Box<dyn Error>> {
+        for spec in &scenes {
+            let source = Source::open(spec)?;
+            let scene = source.view();
+            let name = source.name().to_string();
+            // G at the paper's resolution for its scenes, unless a grid flag says.
+            let paper_grid = paper_row(&paper, &name, scene.len(), "G").and_then(|r| r.grid_res);
+            let grid = a.grid.choice(paper_grid.map_or(GridChoice::LeastCost, GridChoice::Cells));
+            let settings = a.build.settings(termination, grid);
+            if text {
+                println!("{name}: {} objects, {} × {} eye rays", scene.len(), a.size + 1, a.size + 1);
             }
-            println!("{}", header());
-        }
-        let counted = subjects
-            .iter()
-            .map(|&(_, accel, tcb)| count_one(&scene, accel.with_mailbox(mailbox), tcb, &cost, &opts))
-            .collect::<Result<Vec<_>, _>>()?;
-        let mut measures: Vec<Measure> = counted.iter().map(|c| c.0.clone()).collect();
-        for _ in 0..a.reps {
-            for (((_, accel, _), (_, casts)), m) in subjects.iter().zip(&counted).zip(&mut measures) {
-                m.ttr = m.ttr.min(replay(&accel.with_mailbox(mailbox), casts, m.counts.hits())?);
-            }
-        }
-        let mut first: Option<(&str, RayCounts)> = None;
-        let scene_rows = rows.len();
-        for ((label, _, _), row) in subjects.iter().zip(measures) {
-            match first {
-                None => first = Some((label, row.counts)),
-                Some((other, counts)) if counts != row.counts => {
-                    mismatches.push(format!(
-                        "{name}: methods {other} and {label} cast different rays:\n  {other}: {counts:?}\n  {label}: {:?}",
-                        row.counts
-                    ));
+            let built = match source.file() {
+                Some(_) => None,
+                None => Some(build_all(&scene, &methods, &settings)?),
+            };
+            let subjects: Vec<Subject<'_>> = match (&built, source.file()) {
+                (Some(m), _) => m
+                    .built
+                    .iter()
+                    .map(|b| Subject {
+                        label: b.method.name.to_string(),
+                        paper: b.method.paper.to_string(),
+                        accel: b.structure.accel(scene.geometry),
+                        tcb: b.tcb,
+                        grid: b.structure.accel(scene.geometry).as_grid().is_some(),
+                    })
+                    .collect(),
+                (None, Some(f)) => f
+                    .accels()
+                    .into_iter()
+                    .map(|x| Subject {
+                        label: x.name().to_string(),
+                        paper: String::new(),
+                        accel: x,
+                        tcb: 0.0,
+                        grid: x.as_grid().is_some(),
+                    })
+                    .collect(),
+                (None, None) => unreachable!("a scene is built, a file is mapped"),
+            };
+            let cost = source.file().map_or(settings.cost(), crate::options::built_cost);
+            if text {
+                for b in built.iter().flat_map(|m| &m.built) {
+                    if let Some(g) = &b.grid {
+                        println!("grid of {}: {g}", b.method.name);
+                    }
                 }
-                Some(_) => {}
+                println!("{}", header());
             }
-            let ours = Row { scene: name.clone(), objects: scene.len(), method: label.clone(), measure: row };
-            let theirs = paper_row(&paper, &name, scene.len(), label);
-            if a.tsv {
-                println!("{}", tsv("ours", &ours.scene, &ours.method, &ours.measure));
-                if let Some(p) = theirs {
-                    println!("{}", tsv("paper", &p.scene, &p.method, &p.measure));
-                }
-            } else if text {
-                println!("{}", line(label, &ours.measure));
-                if let Some(p) = theirs {
-                    println!("{}", line("paper", &p.measure));
-                }
-            }
-            rows.push(ours);
+            let rows = measure_scene(&scene, &name, &subjects, &cost, mailbox, &opts, &a, &mut mismatches)?;
+            report(spec, &name, &rows, &paper, &a)?;
         }
-        let ratios = ratios(&rows[scene_rows..], &paper);
-        if text {
-            if let Some((_, counts)) = first {
-                print_counts(&counts);
-            }
-            for (label, ours, theirs) in &ratios {
-                let theirs = theirs.map_or("-".into(), |p| format!("{p:.3}"));
-                println!("TTR {label}: {ours:.3} (paper {theirs})");
-            }
-            println!();
-        } else if a.tsv {
-            for (label, ours, theirs) in &ratios {
-                println!("ratio\t{name}\t{label}\t\t\t\t\t\t\t\t\t\t{ours:.4}");
-                if let Some(p) = theirs {
-                    println!("paper-ratio\t{name}\t{label}\t\t\t\t\t\t\t\t\t\t{p:.4}");
-                }
-            }
-        }
-        if a.json {
-            print_json((spec, &name, scene.len()), &rows[scene_rows..], &paper, &ratios)?;
-        }
+        Ok(())
+    });
+    if text {
+        println!("peak heap memory while measuring: {:.1} MiB", peak as f64 / (1 << 20) as f64);
     }
     if mismatches.is_empty() {
         if text && methods.len() > 1 {
@@ -223,17 +226,159 @@ pub fn run(a: Args) -> Outcome {
     }
 }
 
-/// Makes a built method's counted rendering: its measure but TTR, and the rays
-/// it cast.
-fn count_one(
+/// Counts every subject's rendering of `scene` and times its rays: the first
+/// subject's rays are kept, the others' start leaves only, their rays checked to
+/// be the first's by fingerprint; then `a.runs` rounds, the subjects in a fresh
+/// random order each, every subject's rays of each kind cast as many times as
+/// take `a.min_seconds`.
+#[allow(clippy::too_many_arguments)]
+fn measure_scene(
     scene: &SceneView<'_>,
-    accel: Accel<'_>,
-    tcb: f64,
+    name: &str,
+    subjects: &[Subject<'_>],
     cost: &ropebsp::build::CostModel,
+    mailbox: MailboxKind,
     opts: &RenderOptions,
-) -> Result<(Measure, Vec<Cast>), Box<dyn Error>> {
-    let (cells, x) = accel.cells(cost);
-    Ok(count(scene, &accel, &cells, x, tcb, opts)?)
+    a: &Args,
+    mismatches: &mut Vec<String>,
+) -> Result<Vec<Row>, Box<dyn Error>> {
+    let mut measures = Vec::new();
+    let mut rays: Option<(ByKind, u64, RayCounts)> = None;
+    let mut starts: Vec<Option<Vec<u32>>> = Vec::new();
+    for s in subjects {
+        let (cells, x) = s.accel.cells(cost);
+        let record = if rays.is_none() { Record::Casts } else { Record::Starts };
+        let opts = RenderOptions { record, ..*opts };
+        let c = count(scene, &s.accel.with_mailbox(mailbox), &cells, x, s.tcb, s.grid, &opts)?;
+        match &rays {
+            None => {
+                rays = Some((ByKind::new(c.casts), c.fingerprint, c.measure.counts));
+                starts.push(None);
+            }
+            Some((by_kind, fingerprint, counts)) => {
+                if c.fingerprint != *fingerprint || c.measure.counts != *counts {
+                    mismatches.push(format!(
+                        "{name}: methods {} and {} cast different rays:\n  {}: {counts:?}\n  {}: {:?}",
+                        subjects[0].label, s.label, subjects[0].label, s.label, c.measure.counts
+                    ));
+                }
+                starts.push(Some(by_kind.starts(&c.starts)));
+            }
+        }
+        measures.push(c.measure);
+    }
+    let Some((by_kind, _, _)) = rays else { return Ok(Vec::new()) };
+    if !mismatches.is_empty() {
+        return Err(mismatches.remove(0).into());
+    }
+    // The hits of each kind, by the first subject: every replay must find them.
+    let first = subjects[0].accel.with_mailbox(mailbox);
+    let hits: Vec<u64> = by_kind
+        .ranges
+        .iter()
+        .map(|r| cast_all(&first, &by_kind.casts[r.clone()], None))
+        .collect::<Result<_, _>>()?;
+    let replay_kind = |i: usize, k: usize, times: usize| -> Result<f64, Box<dyn Error>> {
+        let r = by_kind.ranges[k].clone();
+        let from = starts[i].as_deref().map(|s| &s[r.clone()]);
+        let accel = subjects[i].accel.with_mailbox(mailbox);
+        let mut total = 0.0;
+        for _ in 0..times {
+            total += replay(&accel, &by_kind.casts[r.clone()], from, hits[k])?;
+        }
+        Ok(total / times as f64)
+    };
+    // One cast of everything, untimed: each subject's repetitions for min_seconds.
+    let times: Vec<usize> = (0..subjects.len())
+        .map(|i| {
+            let once: f64 = (0..3).map(|k| replay_kind(i, k, 1)).sum::<Result<f64, _>>()?;
+            Ok(((a.min_seconds / once.max(1e-9)).ceil() as usize).max(1))
+        })
+        .collect::<Result<_, Box<dyn Error>>>()?;
+    let mut samples = vec![vec![[0.0; 3]; a.runs]; subjects.len()];
+    let mut rng = Rng::new(0x6d65_6173);
+    for round in 0..a.runs {
+        let mut order: Vec<usize> = (0..subjects.len()).collect();
+        for i in (1..order.len()).rev() {
+            order.swap(i, (rng.next_u64() % (i as u64 + 1)) as usize);
+        }
+        for &i in &order {
+            for (k, sample) in samples[i][round].iter_mut().enumerate() {
+                *sample = replay_kind(i, k, times[i])?;
+            }
+        }
+    }
+    Ok(subjects
+        .iter()
+        .zip(measures)
+        .zip(samples)
+        .map(|((s, mut measure), samples)| {
+            let rounds: Vec<f64> = samples.iter().map(|k| k.iter().sum()).collect();
+            measure.ttr = median(&rounds);
+            let by_kind = std::array::from_fn(|k| median(&samples.iter().map(|r| r[k]).collect::<Vec<_>>()));
+            Row {
+                scene: name.to_string(),
+                objects: scene.len(),
+                method: s.label.clone(),
+                paper: s.paper.clone(),
+                measure,
+                rounds,
+                by_kind,
+            }
+        })
+        .collect())
+}
+
+/// Prints one scene's rows, each beside the paper's, and its TTR ratios.
+fn report(spec: &str, name: &str, rows: &[Row], paper: &[PaperRow], a: &Args) -> Result<(), Box<dyn Error>> {
+    let theirs = |r: &Row| paper_row(paper, &r.scene, r.objects, &r.paper);
+    for r in rows {
+        if a.tsv {
+            println!("{}", tsv("ours", &r.scene, &r.method, &r.measure, Some(&r.by_kind)));
+            if let Some(p) = theirs(r) {
+                println!("{}", tsv("paper", &p.scene, &p.method, &p.measure, None));
+            }
+        } else if !a.json {
+            println!("{}", line(&r.method, &r.measure, Some(&r.by_kind)));
+            if let Some(p) = theirs(r) {
+                println!("{}", line("paper", &p.measure, None));
+            }
+        }
+    }
+    let ratios = ratios(rows, paper);
+    if a.json {
+        return Ok(print_json((spec, name, rows.first().map_or(0, |r| r.objects)), rows, paper, &ratios)?);
+    }
+    if a.tsv {
+        for (label, ours, theirs) in &ratios {
+            println!("ratio\t{name}\t{label}\t{}\t{}\t{}", ours.median, ours.lo, ours.hi);
+            if let Some(p) = theirs {
+                println!("paper-ratio\t{name}\t{label}\t{p}");
+            }
+        }
+        return Ok(());
+    }
+    if let Some(r) = rows.first() {
+        print_counts(&r.measure.counts);
+    }
+    for r in rows.iter().filter(|r| r.measure.stats.stack_fallbacks > 0) {
+        let rays = r.measure.counts.total().max(1) as f64;
+        let n = r.measure.stats.stack_fallbacks;
+        println!(
+            "{}: the rope walk handed {n} rays ({:.3}%) to the stack traversal",
+            r.method,
+            100.0 * n as f64 / rays
+        );
+    }
+    for (label, ours, theirs) in &ratios {
+        let theirs = theirs.map_or("-".into(), |p| format!("{p:.3}"));
+        println!(
+            "TTR {label}: {:.3} [{:.3}, {:.3}] over {} rounds (paper {theirs})",
+            ours.median, ours.lo, ours.hi, a.runs
+        );
+    }
+    println!();
+    Ok(())
 }
 
 /// The six SPD files, from `$ROPEBSP_SHARED/spd` or `../shared/spd`.
@@ -258,24 +403,43 @@ fn spd_files() -> Result<Vec<String>, Box<dyn Error>> {
 }
 
 /// The TTR ratios between the methods of `rows`, one scene's, whose two methods
-/// were measured: ours and, where it is one of the paper's scenes, the paper's.
-fn ratios(rows: &[Row], paper: &[PaperRow]) -> Vec<(String, f64, Option<f64>)> {
-    let ours = |m: &str| rows.iter().find(|r| r.method == m).map(|r| r.measure.ttr);
-    let theirs =
-        |m: &str| rows.first().and_then(|r| paper_row(paper, &r.scene, r.objects, m)).map(|r| r.measure.ttr);
+/// were measured: ours, the median of the rounds' ratios with its 95% interval,
+/// and, where it is one of the paper's scenes, the paper's (of the methods ours
+/// are compared with).
+fn ratios(rows: &[Row], paper: &[PaperRow]) -> Vec<(String, Interval, Option<f64>)> {
+    let row = |m: &str| rows.iter().find(|r| r.method == m);
+    let theirs = |m: &str| {
+        let r = row(m)?;
+        paper_row(paper, &r.scene, r.objects, &r.paper).map(|p| p.measure.ttr)
+    };
     RATIOS
         .iter()
         .filter_map(|&(n, d)| {
-            let r = ours(n)? / ours(d)?;
-            Some((format!("{n}/{d}"), r, theirs(n).zip(theirs(d)).map(|(a, b)| a / b)))
+            let i = paired_ratio(&row(n)?.rounds, &row(d)?.rounds);
+            Some((format!("{n}/{d}"), i, theirs(n).zip(theirs(d)).map(|(a, b)| a / b)))
         })
         .collect()
 }
 
 fn header() -> String {
     format!(
-        "{:<6} {:>5} {:>7} {:>6} {:>6} {:>6} {:>6} {:>7} {:>6} {:>6} {:>8}",
-        "method", "x", "NC", "RETNC", "REVWV", "NADC", "NAOIFC", "NRPRT", "NAT", "TCB", "TTR"
+        "{:<6} {:>5} {:>7} {:>6} {:>6} {:>6} {:>6} {:>7} {:>7} {:>6} {:>6} {:>6} {:>8} {:>8} {:>8} {:>8}",
+        "method",
+        "x",
+        "NC",
+        "RETNC",
+        "REVWV",
+        "NADC",
+        "NAOIFC",
+        "NRPRT",
+        "NRPRT0",
+        "NAT",
+        "NATp",
+        "TCB",
+        "TTR",
+        "eye",
+        "shadow",
+        "second."
     )
 }
 
@@ -283,9 +447,12 @@ fn opt(x: Option<f64>) -> String {
     x.map_or("-".into(), |x| format!("{x:.2}"))
 }
 
-fn line(label: &str, m: &Measure) -> String {
+/// A row of the text table; `by_kind` the TTR of each kind of ray, ours only.
+fn line(label: &str, m: &Measure, by_kind: Option<&[f64; 3]>) -> String {
+    let f = |x: f64, d: usize| if x.is_finite() { format!("{x:.d$}") } else { "-".into() };
+    let kinds = by_kind.map_or(["-".into(), "-".into(), "-".into()], |k| k.map(|t| f(t, 4)));
     format!(
-        "{:<6} {:>5} {:>7} {:>6.1} {:>6.1} {:>6.3} {:>6.2} {:>7.2} {:>6.2} {:>6.3} {:>8.3}",
+        "{:<6} {:>5} {:>7} {:>6.1} {:>6.1} {:>6.3} {:>6.2} {:>7.2} {:>7} {:>6.2} {:>6} {:>6.3} {:>8.4} {:>8} {:>8} {:>8}",
         label,
         opt(m.x),
         m.nc,
@@ -294,15 +461,23 @@ fn line(label: &str, m: &Measure) -> String {
         m.nadc,
         m.naoifc,
         m.nrprt,
+        f(m.nrprt_unmailboxed, 2),
         m.nat,
+        f(m.nat_paper, 2),
         m.tcb,
-        m.ttr
+        m.ttr,
+        kinds[0],
+        kinds[1],
+        kinds[2]
     )
 }
 
-fn tsv(source: &str, scene: &str, method: &str, m: &Measure) -> String {
+/// A row of the TSV table; `by_kind` the TTR of each kind of ray, ours only.
+fn tsv(source: &str, scene: &str, method: &str, m: &Measure, by_kind: Option<&[f64; 3]>) -> String {
+    let f = |x: f64| if x.is_finite() { format!("{x:.4}") } else { String::new() };
+    let kinds = by_kind.map_or([String::new(), String::new(), String::new()], |k| k.map(f));
     format!(
-        "{source}\t{scene}\t{method}\t{}\t{}\t{:.2}\t{:.2}\t{:.4}\t{:.4}\t{:.4}\t{:.4}\t{:.4}\t{:.4}",
+        "{source}\t{scene}\t{method}\t{}\t{}\t{:.2}\t{:.2}\t{:.4}\t{:.4}\t{:.4}\t{}\t{:.4}\t{}\t{:.4}\t{:.4}\t{}\t{}\t{}",
         m.x.map_or(String::new(), |x| format!("{x:.3}")),
         m.nc,
         m.retnc,
@@ -310,9 +485,14 @@ fn tsv(source: &str, scene: &str, method: &str, m: &Measure) -> String {
         m.nadc,
         m.naoifc,
         m.nrprt,
+        f(m.nrprt_unmailboxed),
         m.nat,
+        f(m.nat_paper),
         m.tcb,
-        m.ttr
+        m.ttr,
+        kinds[0],
+        kinds[1],
+        kinds[2]
     )
 }
 
@@ -330,9 +510,19 @@ struct SceneJson<'a> {
 #[derive(Serialize)]
 struct MethodJson<'a> {
     method: &'a str,
+    /// The paper's method it is compared with.
+    compared_with: &'a str,
     ours: MeasureJson,
     paper: Option<MeasureJson>,
     rays: RaysJson,
+    /// TTR of each round, seconds.
+    ttr_rounds: Vec<Num<f64>>,
+    /// TTR of each kind of ray, seconds (the median of the rounds).
+    ttr_eye: Num<f64>,
+    ttr_shadow: Num<f64>,
+    ttr_secondary: Num<f64>,
+    /// Rays the rope walk handed to the stack traversal.
+    stack_fallbacks: u64,
 }
 
 /// The <Λ,Δ> measure.
@@ -347,7 +537,13 @@ struct MeasureJson {
     nadc: Num<f64>,
     naoifc: Num<f64>,
     nrprt: Num<f64>,
+    /// NRPRT with the tests the mailbox saved counted too.
+    #[serde(rename = "NRPRT_unmailboxed")]
+    nrprt_unmailboxed: Num<f64>,
     nat: Num<f64>,
+    /// NAT in the paper's convention: interior nodes and leaves (cells).
+    #[serde(rename = "NAT_paper")]
+    nat_paper: Num<f64>,
     tcb: Num<f64>,
     ttr: Num<f64>,
 }
@@ -362,7 +558,9 @@ impl From<&Measure> for MeasureJson {
             nadc: Num(m.nadc),
             naoifc: Num(m.naoifc),
             nrprt: Num(m.nrprt),
+            nrprt_unmailboxed: Num(m.nrprt_unmailboxed),
             nat: Num(m.nat),
+            nat_paper: Num(m.nat_paper),
             tcb: Num(m.tcb),
             ttr: Num(m.ttr),
         }
@@ -385,7 +583,11 @@ struct RaysJson {
 #[derive(Serialize)]
 struct RatioJson<'a> {
     ratio: &'a str,
+    /// The median of the rounds' ratios.
     ours: Num<f64>,
+    /// Its 95% bootstrap interval.
+    ours_lo: Num<f64>,
+    ours_hi: Num<f64>,
     paper: Option<Num<f64>>,
 }
 
@@ -395,7 +597,7 @@ fn print_json(
     (source, scene, objects): (&str, &str, usize),
     rows: &[Row],
     paper: &[PaperRow],
-    ratios: &[(String, f64, Option<f64>)],
+    ratios: &[(String, Interval, Option<f64>)],
 ) -> Result<(), serde_json::Error> {
     let methods = rows
         .iter()
@@ -403,8 +605,14 @@ fn print_json(
             let c = &r.measure.counts;
             MethodJson {
                 method: &r.method,
+                compared_with: &r.paper,
                 ours: (&r.measure).into(),
-                paper: paper_row(paper, &r.scene, r.objects, &r.method).map(|p| (&p.measure).into()),
+                paper: paper_row(paper, &r.scene, r.objects, &r.paper).map(|p| (&p.measure).into()),
+                ttr_rounds: r.rounds.iter().map(|&t| Num(t)).collect(),
+                ttr_eye: Num(r.by_kind[0]),
+                ttr_shadow: Num(r.by_kind[1]),
+                ttr_secondary: Num(r.by_kind[2]),
+                stack_fallbacks: r.measure.stats.stack_fallbacks,
                 rays: RaysJson {
                     eye: c.eye,
                     eye_hits: c.eye_hits,
@@ -419,7 +627,13 @@ fn print_json(
         .collect();
     let ratios = ratios
         .iter()
-        .map(|(label, ours, theirs)| RatioJson { ratio: label, ours: Num(*ours), paper: theirs.map(Num) })
+        .map(|(label, ours, theirs)| RatioJson {
+            ratio: label,
+            ours: Num(ours.median),
+            ours_lo: Num(ours.lo),
+            ours_hi: Num(ours.hi),
+            paper: theirs.map(Num),
+        })
         .collect();
     json::print(&SceneJson { source, scene, objects, methods, ratios })
 }

@@ -109,7 +109,12 @@ pub fn run(a: Args) -> Outcome {
             Accel::tree(built.view(scene.geometry))
         }
     };
-    let opts = RenderOptions { size: a.size, depth: a.depth, count: a.heatmap.is_some(), record: false };
+    let opts = RenderOptions {
+        size: a.size,
+        depth: a.depth,
+        count: a.heatmap.is_some(),
+        ..RenderOptions::default()
+    };
     let pb = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new(u64::from(a.size) + 1) };
     pb.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} rows {elapsed}")

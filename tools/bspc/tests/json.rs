@@ -15,7 +15,7 @@ fn bspc(args: &[&str]) -> Output {
 const CHECK: [&str; 6] = ["--size", "16", "--rays", "200", "--quiet", "--sah-only"];
 #[cfg(feature = "obvhs")]
 const BENCH: [&str; 8] = ["--size", "16", "--rays", "200", "--reps", "1", "--threads", "1"];
-const MEASURE: [&str; 6] = ["--size", "16", "--reps", "1", "--methods", "A,B,G"];
+const MEASURE: [&str; 8] = ["--size", "16", "--runs", "1", "--min-seconds", "0", "--methods", "A,B,G"];
 
 /// The standard output of a successful `bspc args`, each line parsed strictly;
 /// `lines` of them.

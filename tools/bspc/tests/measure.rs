@@ -8,7 +8,19 @@ use std::process::Command;
 
 /// Our rows of `bspc measure --tsv`: method, NC, NRPRT, NAT.
 fn rows(mailbox: &str) -> Vec<(String, String, f64, String)> {
-    let args = ["measure", "spd:balls:2", "--size", "24", "--methods", "A,B,C", "--reps", "1", "--tsv"];
+    let args = [
+        "measure",
+        "spd:balls:2",
+        "--size",
+        "24",
+        "--methods",
+        "A,B,C",
+        "--runs",
+        "1",
+        "--min-seconds",
+        "0",
+        "--tsv",
+    ];
     let o =
         Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).args(["--mailbox", mailbox]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -51,7 +63,7 @@ fn two_scenes_of_one_name_keep_their_own_ratios() {
         std::fs::write(&path, text).unwrap();
         scenes.push(path.to_str().unwrap().to_string());
     }
-    let args = ["measure", "--size", "16", "--methods", "A,B", "--reps", "1", "--json"];
+    let args = ["measure", "--size", "16", "--methods", "A,B", "--runs", "1", "--min-seconds", "0", "--json"];
     let o = Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).args(&scenes).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = String::from_utf8(o.stdout).unwrap();
