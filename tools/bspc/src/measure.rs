@@ -295,15 +295,16 @@ fn measure_scene(
             Ok(((a.min_seconds / once.max(1e-9)).ceil() as usize).max(1))
         })
         .collect::<Result<_, Box<dyn Error>>>()?;
-    let mut samples = vec![vec![[0.0; 3]; a.runs]; subjects.len()];
+    // samples[round][subject][kind]: seconds of one cast.
+    let mut samples = vec![vec![[0.0; 3]; subjects.len()]; a.runs];
     let mut rng = Rng::new(0x6d65_6173);
-    for round in 0..a.runs {
+    for round in &mut samples {
         let mut order: Vec<usize> = (0..subjects.len()).collect();
         for i in (1..order.len()).rev() {
             order.swap(i, (rng.next_u64() % (i as u64 + 1)) as usize);
         }
         for &i in &order {
-            for (k, sample) in samples[i][round].iter_mut().enumerate() {
+            for (k, sample) in round[i].iter_mut().enumerate() {
                 *sample = replay_kind(i, k, times[i])?;
             }
         }
@@ -311,11 +312,12 @@ fn measure_scene(
     Ok(subjects
         .iter()
         .zip(measures)
-        .zip(samples)
-        .map(|((s, mut measure), samples)| {
-            let rounds: Vec<f64> = samples.iter().map(|k| k.iter().sum()).collect();
+        .enumerate()
+        .map(|(i, (s, mut measure))| {
+            let rounds: Vec<f64> = samples.iter().map(|r| r[i].iter().sum()).collect();
             measure.ttr = median(&rounds);
-            let by_kind = std::array::from_fn(|k| median(&samples.iter().map(|r| r[k]).collect::<Vec<_>>()));
+            let by_kind =
+                std::array::from_fn(|k| median(&samples.iter().map(|r| r[i][k]).collect::<Vec<_>>()));
             Row {
                 scene: name.to_string(),
                 objects: scene.len(),
