@@ -40,7 +40,7 @@
 //!
 //! The engine: [`scene`] (NFF, OBJ, the SPD generators), [`build`] (the trees of
 //! sections 2–3, the grid, cleaning, ropes), [`layout`] and [`view`] (the packed
-//! arrays), [`trace`] (the traversals), [`file`] (the `.bsp` format), [`render`]
+//! arrays), [`trace`] (the traversals), [`file`](mod@file) (the `.bsp` format), [`render`]
 //! (Whitted ray tracing by the SPD rules), [`method`] (the methods of Table 2).
 //! The experiment harness is [`lab`].
 

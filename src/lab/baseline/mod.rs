@@ -4,7 +4,7 @@
 //! callbacks) and, where its traversal is ours to see into, its node visits.
 //!
 //! Every baseline intersects primitives with [`GeometryView::hit_before`] (closest
-//! hits) and [`GeometryView::intersect`] (occlusion) on the caller's own [`Ray`],
+//! hits) and [`GeometryView::intersect`] (occlusion) on the caller's own [`Ray`](crate::Ray),
 //! keeps the hit that comes first by `(t, prim)`, and so answers exactly as
 //! [`crate::trace::brute::closest`] and [`crate::trace::brute::occluded`] do. Only the acceleration structure differs.
 //!
