@@ -137,7 +137,7 @@ pub fn run(a: Args) -> Outcome {
 fn refuse_misplaced_flags(a: &Args) {
     use StructureArg::{Grid, Median, Sah};
     let (t, grid) = (&a.build.tree, a.grid.given());
-    let flags: [(&str, bool, &[Method], &str); 5] = [
+    let flags: [(&str, bool, &[StructureArg], &str); 5] = [
         ("--ropes", a.ropes.is_some(), &[Sah, Median], "trees"),
         ("--termination", a.termination.is_some(), &[Sah], "--structure sah"),
         ("--splits", t.splits.is_some(), &[Sah], "--structure sah"),
