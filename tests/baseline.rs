@@ -198,63 +198,239 @@ fn key(h: Option<Hit>) -> Option<(u32, u32)> {
     h.map(|h| (h.prim, h.t.to_bits()))
 }
 
-/// Asserts that `b` answers every ray as the oracle does.
-fn assert_agrees((b, bytes): &(Box<dyn Tracer + '_>, usize), rays: &[Ray], oracle: &Oracle) {
-    let mut wrong = Vec::new();
-    for (i, ray) in rays.iter().enumerate() {
-        let (got, want) = (b.closest(ray, None, None).unwrap().hit, oracle.closest[i]);
-        if key(got) != key(want) {
-            wrong.push(format!("ray {i} {ray:?}: closest {got:?}, oracle {want:?}"));
-        }
-        let (got, want) = (b.occluded(ray, None, None).unwrap(), oracle.occluded[i]);
-        if got != want {
-            wrong.push(format!("ray {i} {ray:?}: occluded {got}, oracle {want}"));
-        }
-        // Counted, the same answers, and a hit was tested at least once.
-        let (mut closest, mut occluded) = (Stats::default(), Stats::default());
-        let (got, want) = (b.closest(ray, None, Some(&mut closest)).unwrap().hit, oracle.closest[i]);
-        if key(got) != key(want) || (want.is_some() && closest.intersection_tests == 0) {
-            wrong.push(format!("ray {i} {ray:?}: counted closest {got:?} in {closest:?}, oracle {want:?}"));
-        }
-        let (got, want) = (b.occluded(ray, None, Some(&mut occluded)).unwrap(), oracle.occluded[i]);
-        if got != want || (want && occluded.intersection_tests == 0) {
-            wrong.push(format!("ray {i} {ray:?}: counted occluded {got} in {occluded:?}, oracle {want}"));
+/// A baseline under test, with its bytes and how it must agree.
+struct Baseline<'g> {
+    tracer: Box<dyn Tracer + 'g>,
+    bytes: usize,
+    /// Does it run our intersection routines on every primitive, and so answer
+    /// exactly as the oracle? (Embree tests triangles and spheres natively.)
+    exact: bool,
+    /// Which primitives a counted query counts tests on.
+    counts_tests: fn(&GeometryView<'_>, u32) -> bool,
+}
+
+/// How an answer stands to the oracle's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Agreement {
+    /// The same primitive at the same `t`, bit for bit (or no hit, or the same
+    /// occlusion answer).
+    Exact,
+    /// The same primitive, `t` within the tolerance.
+    SamePrimitive,
+    /// Another primitive at the same `t` within the tolerance: a tie between two
+    /// surfaces.
+    Tie,
+    /// A hit or blocker one side sees and the other does not, within the
+    /// tolerance of an end of the ray's interval.
+    AtAnEnd,
+    /// A hit or blocker one side sees and the other does not, within the
+    /// tolerance of the primitive's boundary: a triangle's edge or vertex, a
+    /// sphere's silhouette.
+    Grazing,
+    Wrong,
+}
+
+/// Ties aside, for a baseline whose own primitive tests round differently from
+/// ours. Two `t` agree within `1e-4 × max(|t|, floor)`, where the floor is `1e-3`
+/// of the scene's diagonal in units of the ray's direction (for hits next to the
+/// origin); a point is within the tolerance of another at that `t` times the
+/// direction's length.
+///
+/// Closest hits agree when they are the same primitive at a `t` within the
+/// tolerance, or two primitives at `t` within it (a tie between surfaces), or
+/// when the hit only one side reports comes first and lies within the tolerance
+/// of an end of the interval or of its primitive's boundary (the ray grazes it).
+/// Occlusion answers agree except on a ray whose blockers all lie within the
+/// tolerance of an end or graze: the oracle blocks it, but every blocker it
+/// finds does; or the oracle does not, but the interval grown by the tolerance is
+/// blocked, or the baseline's own closest hit grazes.
+struct Tolerance<'a, 'g> {
+    geometry: &'a GeometryView<'g>,
+    /// The scene's diagonal.
+    scale: f32,
+}
+
+impl Tolerance<'_, '_> {
+    fn of(&self, ray: &Ray, t: f32) -> f32 {
+        1e-4 * t.abs().max(1e-3 * self.scale / ray.dir.length())
+    }
+
+    fn near_end(&self, ray: &Ray, t: f32) -> bool {
+        let tol = self.of(ray, t);
+        (t - ray.t_min).abs() <= tol || (t - ray.t_max).abs() <= tol
+    }
+
+    /// Does `ray` meet the boundary of `h`'s primitive within the tolerance at
+    /// `h.t`, where two tests of it may differ on hit or miss?
+    fn grazes(&self, ray: &Ray, h: Hit) -> bool {
+        use ropebsp::geom::{PrimKind, v3};
+        let tol = self.of(ray, h.t) * ray.dir.length();
+        let p = ray.at(h.t);
+        match self.geometry.locate(h.prim) {
+            (PrimKind::Triangle, i) => {
+                let v = self.geometry.triangles[i].v.map(v3);
+                (0..3).any(|k| {
+                    let (a, e) = (v[k], v[(k + 1) % 3] - v[k]);
+                    let s = ((p - a).dot(e) / e.length_squared()).clamp(0.0, 1.0);
+                    (a + e * s).distance(p) <= tol
+                })
+            }
+            (PrimKind::Sphere, i) => {
+                let s = self.geometry.spheres[i];
+                let (d, oc) = (ray.dir.normalize(), v3(s.center) - ray.origin);
+                ((oc - d * oc.dot(d)).length() - s.radius.abs()).abs() <= tol
+            }
+            _ => false,
         }
     }
+
+    /// Why a hit only one side reports, coming first, may be excused.
+    fn lone(&self, ray: &Ray, h: Hit) -> Agreement {
+        if self.near_end(ray, h.t) {
+            Agreement::AtAnEnd
+        } else if self.grazes(ray, h) {
+            Agreement::Grazing
+        } else {
+            Agreement::Wrong
+        }
+    }
+
+    fn closest(&self, ray: &Ray, got: Option<Hit>, want: Option<Hit>) -> Agreement {
+        if key(got) == key(want) {
+            return Agreement::Exact;
+        }
+        match (got, want) {
+            (Some(g), Some(w)) if (g.t - w.t).abs() <= self.of(ray, w.t) => {
+                if g.prim == w.prim {
+                    Agreement::SamePrimitive
+                } else {
+                    Agreement::Tie
+                }
+            }
+            (Some(g), Some(w)) => self.lone(ray, if g.t < w.t { g } else { w }),
+            (Some(h), None) | (None, Some(h)) => self.lone(ray, h),
+            (None, None) => unreachable!("equal keys"),
+        }
+    }
+
+    /// `got_closest` is the baseline's closest hit on the same ray.
+    fn occluded(&self, ray: &Ray, got: bool, want: bool, got_closest: Option<Hit>) -> Agreement {
+        if got == want {
+            return Agreement::Exact;
+        }
+        if want {
+            // Every blocker the oracle finds must be excused.
+            let mut worst = Agreement::AtAnEnd;
+            for prim in 0..self.geometry.len() as u32 {
+                if let Some(t) = self.geometry.intersect(prim, ray) {
+                    match self.lone(ray, Hit { t, prim }) {
+                        Agreement::Wrong => return Agreement::Wrong,
+                        Agreement::Grazing => worst = Agreement::Grazing,
+                        _ => {}
+                    }
+                }
+            }
+            return worst;
+        }
+        let (lo, hi) = (self.of(ray, ray.t_min), self.of(ray, ray.t_max));
+        let grown = Ray::segment(ray.origin, ray.dir, ray.t_min - lo, ray.t_max + hi);
+        if brute::occluded(self.geometry, &grown, &mut NoCounters) {
+            Agreement::AtAnEnd
+        } else if got_closest.is_some_and(|h| self.grazes(ray, h)) {
+            Agreement::Grazing
+        } else {
+            Agreement::Wrong
+        }
+    }
+}
+
+/// Asserts that `b` answers every ray as the oracle does: exactly, or for a
+/// baseline that is not exact, ties aside (see [`Tolerance`]).
+fn assert_agrees(b: &Baseline<'_>, geometry: &GeometryView<'_>, rays: &[Ray], oracle: &Oracle) {
+    let tolerance = Tolerance { geometry, scale: geometry.bounds_all().extent().length() };
+    let mut wrong = Vec::new();
+    // Answers in each class but `Exact` and `Wrong`: closest hits, then occlusion.
+    let mut tolerated = [[0usize; 4]; 2];
+    let mut judge = |i: usize, what: &str, agreement: Agreement, detail: String| {
+        let class = match agreement {
+            Agreement::Exact => return,
+            Agreement::SamePrimitive => 0,
+            Agreement::Tie => 1,
+            Agreement::AtAnEnd => 2,
+            Agreement::Grazing => 3,
+            Agreement::Wrong => {
+                wrong.push(format!("ray {i} {:?}: {what} {detail}", rays[i]));
+                return;
+            }
+        };
+        if b.exact {
+            wrong.push(format!("ray {i} {:?}: {what} {detail} ({agreement:?})", rays[i]));
+        } else if !what.starts_with("counted") {
+            tolerated[usize::from(what == "occluded")][class] += 1;
+        }
+    };
+    let tracer = b.tracer.as_ref();
+    for (i, ray) in rays.iter().enumerate() {
+        let want = oracle.closest[i];
+        let closest = tracer.closest(ray, None, None).unwrap().hit;
+        judge(i, "closest", tolerance.closest(ray, closest, want), format!("{closest:?}, oracle {want:?}"));
+        let got = tracer.occluded(ray, None, None).unwrap();
+        let blocked = oracle.occluded[i];
+        let agreement = tolerance.occluded(ray, got, blocked, closest);
+        judge(i, "occluded", agreement, format!("{got}, oracle {blocked}"));
+        // Counted, the same answers, and a hit on a primitive the structure counts
+        // tests on was tested at least once (a blocker, where it counts them all).
+        let (mut counted, mut occluded) = (Stats::default(), Stats::default());
+        let got = tracer.closest(ray, None, Some(&mut counted)).unwrap().hit;
+        let untested =
+            got.is_some_and(|g| (b.counts_tests)(geometry, g.prim)) && counted.intersection_tests == 0;
+        let agreement = if untested { Agreement::Wrong } else { tolerance.closest(ray, got, want) };
+        judge(i, "counted closest", agreement, format!("{got:?} in {counted:?}, oracle {want:?}"));
+        let got = tracer.occluded(ray, None, Some(&mut occluded)).unwrap();
+        let untested = b.exact && got && occluded.intersection_tests == 0;
+        let agreement =
+            if untested { Agreement::Wrong } else { tolerance.occluded(ray, got, blocked, closest) };
+        judge(i, "counted occluded", agreement, format!("{got} in {occluded:?}, oracle {blocked}"));
+    }
     let hits = oracle.closest.iter().filter(|h| h.is_some()).count();
+    let [[same, tie, end, grazing], [_, _, blocked_end, blocked_grazing]] = tolerated;
     eprintln!(
-        "{}: {} rays ({hits} hit), {} structure bytes, {} disagreements",
-        b.name(),
+        "{}: {} rays ({hits} hit), {} structure bytes, {} disagreements; within the tolerance: closest {same} same primitive, {tie} ties, {end} at an end, {grazing} grazing; occluded {blocked_end} at an end, {blocked_grazing} grazing",
+        tracer.name(),
         rays.len(),
-        bytes,
+        b.bytes,
         wrong.len()
     );
     assert!(
         wrong.is_empty(),
         "{}: {} disagreements, first:\n{}",
-        b.name(),
+        tracer.name(),
         wrong.len(),
         wrong[..wrong.len().min(10)].join("\n")
     );
 }
 
-/// The baselines under test for `geometry`, each with its bytes.
-fn baselines<'g>(geometry: &GeometryView<'g>) -> Vec<(Box<dyn Tracer + 'g>, usize)> {
-    let mut all: Vec<(Box<dyn Tracer + 'g>, usize)> = Vec::new();
+/// The baselines under test for `geometry`.
+fn baselines<'g>(geometry: &GeometryView<'g>) -> Vec<Baseline<'g>> {
+    let mut all: Vec<Baseline<'g>> = Vec::new();
     #[cfg(feature = "obvhs")]
     for preset in ropebsp::lab::baseline::obvhs::ObvhsPreset::ALL {
         use ropebsp::lab::baseline::obvhs::{ObvhsBvh2, ObvhsCwBvh};
+        let every = |_: &GeometryView<'_>, _: u32| true;
         let b = ObvhsBvh2::build(geometry, preset).unwrap();
-        all.push((Box::new(b.clone()), b.bytes()));
+        all.push(Baseline { bytes: b.bytes(), tracer: Box::new(b), exact: true, counts_tests: every });
         let b = ObvhsCwBvh::build(geometry, preset).unwrap();
-        all.push((Box::new(b.clone()), b.bytes()));
+        all.push(Baseline { bytes: b.bytes(), tracer: Box::new(b), exact: true, counts_tests: every });
     }
     #[cfg(feature = "embree")]
-    for quality in ropebsp::lab::baseline::embree::EmbreeQuality::ALL {
+    for options in ropebsp::lab::baseline::embree::EmbreeOptions::ALL {
+        use ropebsp::geom::PrimKind;
         use ropebsp::lab::baseline::embree::Embree;
-        let b = Embree::build(geometry, quality).unwrap();
-        let bytes = b.bytes();
-        all.push((Box::new(b), bytes));
+        let b = Embree::build(geometry, options).unwrap();
+        // Its user geometry: polygons and cones.
+        let user =
+            |g: &GeometryView<'_>, id: u32| matches!(g.locate(id).0, PrimKind::Polygon | PrimKind::Cone);
+        all.push(Baseline { bytes: b.bytes(), tracer: Box::new(b), exact: false, counts_tests: user });
     }
     all
 }
@@ -267,8 +443,8 @@ fn check_scene(geometry: &GeometryView<'_>, seed: u64) {
     assert!(hits > 2_000 && hits < 18_000, "{hits} hits: rays too easy");
     assert!(blocked > 2_000, "{blocked} occluded");
     for b in baselines(geometry) {
-        assert_agrees(&b, &rays, &oracle);
-        assert!(b.1 > 0, "{}", b.0.name());
+        assert_agrees(&b, geometry, &rays, &oracle);
+        assert!(b.bytes > 0, "{}", b.tracer.name());
     }
 }
 
@@ -290,37 +466,38 @@ fn mixed_kinds_agree_with_brute_force() {
 fn empty_and_single_primitive_scenes() {
     let empty = Geometry::default();
     let ray = Ray::new(Vec3::ZERO, Vec3::X);
-    for (b, _) in baselines(&empty.view()) {
+    for Baseline { tracer: b, .. } in baselines(&empty.view()) {
         assert_eq!(b.closest(&ray, None, None).unwrap().hit, None, "{}", b.name());
         assert!(!b.occluded(&ray, None, None).unwrap(), "{}", b.name());
     }
     let mut sb = SceneBuilder::default();
     sb.sphere(Sphere { center: [3.0, 0.0, 0.0], radius: 1.0 }, 0);
     let one = sb.finish("one").geometry;
-    for (b, _) in baselines(&one.view()) {
-        assert_eq!(b.closest(&ray, None, None).unwrap().hit, Some(Hit { t: 2.0, prim: 0 }), "{}", b.name());
+    for Baseline { tracer: b, exact, counts_tests, .. } in baselines(&one.view()) {
+        // At 2, or about 2 by a native test.
+        let at_two = |h: Option<Hit>| {
+            h.is_some_and(|h| h.prim == 0 && (h.t == 2.0 || !exact && (h.t - 2.0).abs() < 1e-5))
+        };
+        assert!(at_two(b.closest(&ray, None, None).unwrap().hit), "{}", b.name());
         assert!(b.occluded(&ray, None, None).unwrap(), "{}", b.name());
         assert!(
             !b.occluded(&Ray::segment(Vec3::ZERO, Vec3::X, 0.0, 1.5), None, None).unwrap(),
             "{}",
             b.name()
         );
-        // One test per query of the ray that meets the sphere, and at most one (Embree
-        // tests a lone primitive without a box) for a ray that misses its box.
+        // One test per query of the ray that meets the sphere (none where the sphere
+        // is tested natively, out of sight), and at most one (Embree tests a lone
+        // primitive without a box) for a ray that misses its box.
         let mut stats = Stats::default();
-        assert_eq!(
-            b.closest(&ray, None, Some(&mut stats)).unwrap().hit,
-            Some(Hit { t: 2.0, prim: 0 }),
-            "{}",
-            b.name()
-        );
+        assert!(at_two(b.closest(&ray, None, Some(&mut stats)).unwrap().hit), "{}", b.name());
         assert!(b.occluded(&ray, None, Some(&mut stats)).unwrap(), "{}", b.name());
-        assert_eq!(stats.intersection_tests, 2, "{}", b.name());
+        let per_query = u64::from(counts_tests(&one.view(), 0));
+        assert_eq!(stats.intersection_tests, 2 * per_query, "{}", b.name());
         assert_eq!(stats.traversal_steps > 0, b.counts_steps(), "{}: {stats:?}", b.name());
         let away = Ray::new(Vec3::ZERO, -Vec3::X);
         assert_eq!(b.closest(&away, None, Some(&mut stats)).unwrap().hit, None, "{}", b.name());
         assert!(!b.occluded(&away, None, Some(&mut stats)).unwrap(), "{}", b.name());
-        assert!(stats.intersection_tests <= 4, "{}: {stats:?}", b.name());
+        assert!(stats.intersection_tests <= 4 * per_query, "{}: {stats:?}", b.name());
     }
 }
 
@@ -389,7 +566,7 @@ fn shadow_segments_with_long_directions() {
     let oracle = Oracle::new(&g, &rays);
     assert!(oracle.occluded.iter().filter(|&&o| o).count() > 1000);
     for b in baselines(&g) {
-        assert_agrees(&b, &rays, &oracle);
+        assert_agrees(&b, &g, &rays, &oracle);
     }
 }
 
@@ -422,7 +599,7 @@ fn rays_that_start_next_to_small_triangles() {
         let near = oracle.closest.iter().filter(|h| h.is_some_and(|h| h.t < 1e-4 * scale)).count();
         assert!(near > 1_000, "scale {scale}: {near} hits near the origin");
         for b in baselines(&g) {
-            assert_agrees(&b, &rays, &oracle);
+            assert_agrees(&b, &g, &rays, &oracle);
         }
     }
 }
@@ -453,7 +630,67 @@ fn shared_scenes_agree_with_brute_force() {
         let oracle = Oracle::new(&g, &rays);
         eprintln!("{}:", scene.name);
         for b in baselines(&g) {
-            assert_agrees(&b, &rays, &oracle);
+            assert_agrees(&b, &g, &rays, &oracle);
+        }
+    }
+}
+
+/// Embree's packets of eight answer as its single rays do, ray for ray, on every
+/// kind of primitive and on a real scene's rays, a partial packet last: its packet
+/// kernels round differently from its one-ray kernels, so ties aside (as
+/// [`Tolerance`] tells them, the single ray standing for the oracle).
+#[cfg(feature = "embree")]
+#[test]
+fn embree_packets_answer_as_single_rays() {
+    use ropebsp::lab::baseline::embree::{Embree, EmbreeOptions};
+    let mut scenes: Vec<(Geometry, Vec<Ray>)> = [mixed_scene(3), triangle_soup(4, 2_000)]
+        .into_iter()
+        .map(|g| {
+            let rays = rays(&g.view(), 13, 10_003);
+            (g, rays)
+        })
+        .collect();
+    if let Some(dir) = common::shared_dir("embree_packets_answer_as_single_rays") {
+        let scene = ropebsp::scene::load(dir.join("models/teapot.obj").to_str().unwrap()).unwrap();
+        let mut rays = workload_rays(&scene, 24, 1_000);
+        rays.truncate(rays.len() / 8 * 8 - 5);
+        scenes.push((scene.geometry, rays));
+    }
+    for (g, rays) in &scenes {
+        let v = g.view();
+        let tolerance = Tolerance { geometry: &v, scale: v.bounds_all().extent().length() };
+        assert_eq!(rays.len() % 8, 3, "a partial packet last");
+        for options in EmbreeOptions::ALL {
+            let e = Embree::build(&v, options).unwrap();
+            let mut closest = vec![Some(Hit { t: -1.0, prim: u32::MAX }); rays.len()];
+            let mut occluded = vec![false; rays.len()];
+            e.closest_packet(rays, &mut closest);
+            e.occluded_packet(rays, &mut occluded);
+            let (mut hits, mut inexact) = (0, 0);
+            for (i, r) in rays.iter().enumerate() {
+                let single = e.closest(r, None, None).unwrap().hit;
+                let agreement = tolerance.closest(r, closest[i], single);
+                assert_ne!(
+                    agreement,
+                    Agreement::Wrong,
+                    "{}: ray {i} {r:?}: {:?}, single {single:?}",
+                    options.name(),
+                    closest[i]
+                );
+                let blocked = e.occluded(r, None, None).unwrap();
+                let agreement = tolerance.occluded(r, occluded[i], blocked, closest[i]);
+                assert_ne!(
+                    agreement,
+                    Agreement::Wrong,
+                    "{}: ray {i} {r:?}: occluded {}",
+                    options.name(),
+                    occluded[i]
+                );
+                hits += usize::from(single.is_some());
+                inexact += usize::from(key(closest[i]) != key(single)) + usize::from(occluded[i] != blocked);
+            }
+            eprintln!("{}: {} rays, {hits} hit, {inexact} answers ties aside", options.name(), rays.len());
+            assert!(hits > rays.len() / 10, "{}: {hits} hits", options.name());
         }
     }
 }
