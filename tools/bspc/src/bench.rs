@@ -72,6 +72,66 @@ struct Subject<'a> {
     load_ms: Option<f64>,
     bytes: usize,
     query: Box<dyn Tracer + 'a>,
+    /// Its own timed trace in packets, where it has one: the hits of a ray kind.
+    packets: Option<PacketTrace<'a>>,
+}
+
+/// A subject's trace of the rays of a kind in packets.
+type PacketTrace<'a> = Box<dyn Fn(&PacketRays, usize) -> usize + Sync + 'a>;
+
+/// The rays of a [`RaySet`] in packet order: the eye rays by tiles of 2 × 4 pixel
+/// corners (short at the image's edges), each tile a packet; the shadow and
+/// reflection rays in the order of their eye rays, and the random rays as they
+/// come, in packets of eight.
+#[cfg_attr(not(feature = "embree"), expect(dead_code, reason = "only Embree traces packets"))]
+struct PacketRays {
+    eye: Vec<Ray>,
+    /// Each tile's range in `eye`.
+    tiles: Vec<std::ops::Range<usize>>,
+    shadow: Vec<Ray>,
+    reflection: Vec<Ray>,
+    random: Vec<Ray>,
+}
+
+impl PacketRays {
+    /// `rays`, whose eye rays' hits `tracer` found, reordered for packets.
+    fn new(rays: &RaySet, tracer: &dyn Tracer, size: u32) -> PacketRays {
+        let n = size as usize + 1;
+        // Each eye ray's shadow and reflection rays: those of a hit come in eye-ray
+        // order, the shadow rays starting at the hit point.
+        let start = tracer.leaf_at(rays.viewpoint);
+        let (mut shadow_of, mut reflection_of) = (vec![0..0; rays.eye.len()], vec![0..0; rays.eye.len()]);
+        let (mut s, mut r) = (0, 0);
+        for (e, ray) in rays.eye.iter().enumerate() {
+            let Ok(Traced { hit: Some(h), .. }) = tracer.closest(ray, start, None) else { continue };
+            let (p, first) = (ray.at(h.t), s);
+            while s < rays.shadow.len() && rays.shadow[s].0.origin == p {
+                s += 1;
+            }
+            shadow_of[e] = first..s;
+            reflection_of[e] = r..(r + 1).min(rays.reflection.len());
+            r += 1;
+        }
+        let mut out = PacketRays {
+            eye: Vec::new(),
+            tiles: Vec::new(),
+            shadow: Vec::new(),
+            reflection: Vec::new(),
+            random: rays.random.clone(),
+        };
+        for ty in (0..n).step_by(2) {
+            for tx in (0..n).step_by(4) {
+                let first = out.eye.len();
+                for e in (ty..(ty + 2).min(n)).flat_map(|j| (tx..(tx + 4).min(n)).map(move |i| j * n + i)) {
+                    out.eye.push(rays.eye[e]);
+                    out.shadow.extend(rays.shadow[shadow_of[e].clone()].iter().map(|x| x.0));
+                    out.reflection.extend(rays.reflection[reflection_of[e].clone()].iter().map(|x| x.0));
+                }
+                out.tiles.push(first..out.eye.len());
+            }
+        }
+        out
+    }
 }
 
 /// The hits of `q` on rays of `kind`, traced with the current thread pool, and,
@@ -129,6 +189,62 @@ fn trace(q: &dyn Tracer, rays: &RaySet, kind: usize, counted: bool) -> (usize, S
 /// Did the query find a hit?
 fn hit(traced: Result<Traced, TraceError>) -> bool {
     traced.is_ok_and(|t| t.hit.is_some())
+}
+
+/// The hits of Embree's packets of eight on rays of `kind`, traced with the
+/// current thread pool: eye rays a tile a packet, the others eight at a time.
+#[cfg(feature = "embree")]
+fn trace_packets(e: &ropebsp::lab::baseline::embree::Embree<'_>, rays: &PacketRays, kind: usize) -> usize {
+    /// Rays per task, as `trace` hands them out.
+    const CHUNK: usize = 256;
+    let closest = |c: &[Ray]| {
+        let mut out = [None; CHUNK];
+        e.closest_packet(c, &mut out[..c.len()]);
+        out[..c.len()].iter().filter(|h| h.is_some()).count()
+    };
+    match kind {
+        0 => rays
+            .tiles
+            .par_chunks(CHUNK / 8)
+            .map(|c| c.iter().map(|t| closest(&rays.eye[t.clone()])).sum::<usize>())
+            .sum(),
+        1 => rays
+            .shadow
+            .par_chunks(CHUNK)
+            .map(|c| {
+                let mut out = [false; CHUNK];
+                e.occluded_packet(c, &mut out[..c.len()]);
+                out[..c.len()].iter().filter(|&&b| b).count()
+            })
+            .sum(),
+        2 => rays.reflection.par_chunks(CHUNK).map(closest).sum(),
+        _ => rays.random.par_chunks(CHUNK).map(closest).sum(),
+    }
+}
+
+/// A tracer under another name.
+#[cfg(feature = "embree")]
+struct Named<T>(T, String);
+
+#[cfg(feature = "embree")]
+impl<T: std::ops::Deref<Target: Tracer> + Sync> Tracer for Named<T> {
+    fn name(&self) -> &str {
+        &self.1
+    }
+    fn closest(
+        &self,
+        ray: &Ray,
+        start: Option<u32>,
+        stats: Option<&mut Stats>,
+    ) -> Result<Traced, TraceError> {
+        self.0.closest(ray, start, stats)
+    }
+    fn occluded(&self, ray: &Ray, start: Option<u32>, stats: Option<&mut Stats>) -> Result<bool, TraceError> {
+        self.0.occluded(ray, start, stats)
+    }
+    fn counts_steps(&self) -> bool {
+        self.0.counts_steps()
+    }
 }
 
 /// What a structure did per ray of each kind, counted in one pass apart from
@@ -209,6 +325,7 @@ fn from_file<'f>(
         load_ms,
         bytes: query.bytes(),
         query: Box::new(query),
+        packets: None,
     };
     let mut plain = Vec::new();
     if let Some(t) = f.tree() {
@@ -242,6 +359,7 @@ fn built_here<'a>(
             load_ms: Some(load_ms(scene, bsp, &opts, a.reps)?),
             bytes: bsp.bytes(),
             query: Box::new(query),
+            packets: None,
         });
     }
     for i in [0, 2] {
@@ -252,6 +370,7 @@ fn built_here<'a>(
             load_ms: subjects[i].load_ms,
             bytes: built[i].bytes(),
             query: Box::new(query),
+            packets: None,
         });
     }
     Ok((subjects, 3))
@@ -308,11 +427,25 @@ fn baseline<'g>(
         }
         #[cfg(feature = "embree")]
         "embree" => {
-            use ropebsp::lab::baseline::embree::{Embree, EmbreeQuality};
-            EmbreeQuality::ALL
-                .into_iter()
-                .map(|q| timed_build(reps, || Embree::build(g, q), Embree::bytes))
-                .collect()
+            use ropebsp::lab::baseline::embree::{Embree, EmbreeOptions};
+            let mut out = Vec::new();
+            for options in EmbreeOptions::ALL {
+                let single = timed_build(reps, || Embree::build(g, options), Embree::structure_bytes)?;
+                if !options.robust {
+                    // The same build traced in packets of eight.
+                    let e = std::sync::Arc::new(Embree::build(g, options)?);
+                    let traced = e.clone();
+                    out.push(Subject {
+                        name: format!("{}-packet8", options.name()),
+                        bytes: e.structure_bytes(),
+                        query: Box::new(Named(e.clone(), format!("{}-packet8", options.name()))),
+                        packets: Some(Box::new(move |rays, kind| trace_packets(&traced, rays, kind))),
+                        ..single
+                    });
+                }
+                out.push(single);
+            }
+            Ok(out)
         }
         other => {
             let _ = (g, reps);
@@ -359,7 +492,14 @@ fn timed_build<'g, B: Tracer + 'g, E: std::error::Error + 'static>(
     }
     let b = last.expect("at least one repetition");
     let (name, bytes) = (b.name().to_string(), bytes(&b));
-    Ok(Subject { name, build_ms: Some(median(times)), load_ms: None, bytes, query: Box::new(b) })
+    Ok(Subject {
+        name,
+        build_ms: Some(median(times)),
+        load_ms: None,
+        bytes,
+        query: Box::new(b),
+        packets: None,
+    })
 }
 
 pub fn run(mut a: Args) -> Outcome {
@@ -390,6 +530,7 @@ pub fn run(mut a: Args) -> Outcome {
         // Eye rays' hits and terminating leaves from the last of our plain traversals
         // (a rope walk, where there is one).
         let rays = &RaySet::new(&scene, subjects[plain - 1].query.as_ref(), a.size, a.rays);
+        let packets = &PacketRays::new(rays, subjects[plain - 1].query.as_ref(), a.size);
         let geo = g.bytes();
         let ours_count = subjects.len();
         subjects.extend(baselines(&g, &a)?);
@@ -403,7 +544,10 @@ pub fn run(mut a: Args) -> Outcome {
                 for (si, s) in subjects.iter().enumerate() {
                     for kind in 0..KINDS.len() {
                         let t = Instant::now();
-                        let (h, _) = pool.install(|| trace(s.query.as_ref(), rays, kind, false));
+                        let h = pool.install(|| match &s.packets {
+                            Some(p) => p(packets, kind),
+                            None => trace(s.query.as_ref(), rays, kind, false).0,
+                        });
                         if rep > 0 {
                             samples[si][ti][kind].push(t.elapsed().as_secs_f64());
                         }

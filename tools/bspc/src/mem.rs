@@ -165,13 +165,17 @@ fn baselines(g: &GeometryView<'_>, rows: &mut Vec<Row>) {
     #[cfg(feature = "embree")]
     {
         use ropebsp::Tracer;
-        use ropebsp::lab::baseline::embree::{Embree, EmbreeQuality};
-        for q in EmbreeQuality::ALL {
+        use ropebsp::lab::baseline::embree::{Embree, EmbreeOptions};
+        for o in EmbreeOptions::ALL {
             // Embree allocates through its own allocator: its device's peak is added
-            // (the two peaks need not coincide, so the sum is an upper bound).
-            match peak_of(|| Embree::build(g, q)) {
+            // (the two peaks need not coincide, so the sum is an upper bound). Its
+            // bytes are its memory monitor's: the structure, and its copy of the
+            // primitives (in place of our geometry arrays).
+            match peak_of(|| Embree::build(g, o)) {
                 (Ok(b), peak) => {
-                    rows.push(Row::new(b.name(), [("structure", b.bytes())], Some(peak + b.peak_bytes())))
+                    let arrays =
+                        [("structure", b.structure_bytes()), ("vertex, index buffers", b.buffer_bytes())];
+                    rows.push(Row::new(b.name(), arrays, Some(peak + b.peak_bytes())))
                 }
                 (Err(e), _) => left_out("Embree", &e),
             }
