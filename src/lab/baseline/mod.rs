@@ -7,6 +7,8 @@
 //! hits) and [`GeometryView::intersect`] (occlusion) on the caller's own [`Ray`],
 //! keeps the hit that comes first by `(t, prim)`, and so answers exactly as
 //! [`crate::trace::brute::closest`] and [`crate::trace::brute::occluded`] do. Only the acceleration structure differs.
+//! Embree is the exception: it tests triangles and spheres natively, as its users
+//! run it, and agrees ties aside.
 //!
 //! The structures are built over primitive boxes padded by a few ulps, which keeps
 //! their box tests conservative for rays grazing a box face or lying in a face plane
