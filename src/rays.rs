@@ -1,6 +1,7 @@
 //! The rays that checks, benchmarks and renders cast: eye rays through the pixel
 //! corners of an NFF camera, random rays about a box, and the shadow and
-//! reflection rays that the checks and benchmarks spawn at a hit.
+//! reflection rays that the checks and benchmarks spawn at a hit, and the
+//! segments between two hits that the checks cast.
 
 use crate::geom::{Aabb, GeometryView, Hit, Ray};
 use crate::layout::Camera;
@@ -141,6 +142,22 @@ pub fn shadow_rays(p: Vec3, lights: &[Vec3], eps: f32) -> impl Iterator<Item = R
         let len = d.length();
         (len > eps).then(|| Ray::segment(p, d, eps / len, 1.0))
     })
+}
+
+/// A light beside `bounds` and above (`+y` up): over the middle of the box's
+/// `+x`, `+y` edge, moved out diagonally by half the box's diagonal, so that the
+/// objects in the box shadow one another and themselves.
+pub fn side_light(bounds: &Aabb) -> Vec3 {
+    let edge = Vec3::new(bounds.max.x, bounds.max.y, bounds.center().z);
+    edge + Vec3::new(1.0, 1.0, 0.0).normalize() * (bounds.extent().length() * 0.5)
+}
+
+/// The segment between the surface points `p` and `q`, its interval starting
+/// `eps` off `p` and ending `eps` short of `q`; none when they are within `2 eps`.
+pub fn segment_ray(p: Vec3, q: Vec3, eps: f32) -> Option<Ray> {
+    let d = q - p;
+    let len = d.length();
+    (len > 2.0 * eps).then(|| Ray::segment(p, d, eps / len, 1.0 - eps / len))
 }
 
 /// The mirror reflection of `ray` where it hits `hit`, starting `eps` off the

@@ -87,8 +87,11 @@ fn every_kind_of_wrong_answer_is_found() {
         (Fault::LosesOddHits, &closest),
         (Fault::WrongPrimitive, &closest),
         (Fault::FartherByAnUlp, &closest),
-        (Fault::NeverBlocked, &[RayKind::Shadow]),
-        (Fault::Fails, &[RayKind::Eye, RayKind::Random, RayKind::Shadow, RayKind::Reflection]),
+        (Fault::NeverBlocked, &[RayKind::Shadow, RayKind::Segment]),
+        (
+            Fault::Fails,
+            &[RayKind::Eye, RayKind::Random, RayKind::Shadow, RayKind::Segment, RayKind::Reflection],
+        ),
     ];
     for (fault, wrong) in cases {
         let tracer = Faulty { inner: Accel::stack(bsp.view(scene.geometry.view())), fault };

@@ -1,9 +1,12 @@
 //! Cross-method agreement: every traversal against the brute-force oracle, ray for
-//! ray, on eye rays, random rays, and the shadow and reflection rays spawned at
-//! the eye rays' hits (started from the leaf where the eye ray terminated).
+//! ray, on eye rays, random rays, and the shadow rays, segments and reflection rays
+//! spawned at the eye rays' hits (started from the leaf where the eye ray
+//! terminated).
 
 use crate::geom::{Hit, Ray};
-use crate::rays::{eye_rays, random_rays, reflection_ray, shadow_rays, surface_offset};
+use crate::rays::{
+    Rng, eye_rays, random_rays, reflection_ray, segment_ray, shadow_rays, side_light, surface_offset,
+};
 use crate::scene::SceneView;
 use crate::trace::{BruteTracer, TraceError, Traced, Tracer};
 use glam::Vec3;
@@ -19,6 +22,8 @@ pub enum RayKind {
     Random,
     /// From each eye-ray hit to each light.
     Shadow,
+    /// From each eye-ray hit to another, drawn at random.
+    Segment,
     /// The mirror reflection of each eye-ray hit.
     Reflection,
 }
@@ -30,6 +35,7 @@ impl RayKind {
             RayKind::Eye => "eye",
             RayKind::Random => "random",
             RayKind::Shadow => "shadow",
+            RayKind::Segment => "segment",
             RayKind::Reflection => "reflection",
         }
     }
@@ -46,13 +52,19 @@ pub struct Workload {
     /// Shadow rays (segments to the lights), the eye ray each starts from, and
     /// whether the oracle finds them blocked.
     pub shadow: Vec<(Ray, u32, bool)>,
+    /// Segments between two eye-ray hits, the eye ray each starts from, and
+    /// whether the oracle finds them blocked.
+    pub segment: Vec<(Ray, u32, bool)>,
     /// Reflection rays, the eye ray each starts from, and the oracle's closest hits.
     pub reflection: Vec<(Ray, u32, Option<Hit>)>,
 }
 
 impl Workload {
     /// The rays for `scene`: `(size + 1)²` eye rays, `random` random rays from
-    /// `seed`, and the secondary rays of every eye-ray hit; with the oracle's answers.
+    /// `seed`, and the secondary rays of every eye-ray hit, with the oracle's
+    /// answers. Shadow rays go to the scene's lights, or, for a scene without any,
+    /// to the light at the camera and to a [`side_light`], so that some are
+    /// blocked; each hit also sends a segment to a hit drawn from `seed`.
     pub fn new(scene: &SceneView<'_>, size: u32, random: usize, seed: u64) -> Workload {
         let g = scene.geometry;
         let oracle = BruteTracer(g);
@@ -62,21 +74,31 @@ impl Workload {
         let camera = scene.camera_or_default();
         let eye = answer(eye_rays(&camera, size));
         let random = answer(random_rays(&bounds, random, seed));
-        let lights = scene.light_positions();
-        let eps = surface_offset(&bounds);
-        let mut shadow = Vec::new();
-        let mut reflection = Vec::new();
-        for (i, (ray, hit)) in eye.iter().enumerate() {
-            let Some(h) = hit else { continue };
-            shadow.extend(shadow_rays(ray.at(h.t), &lights, eps).map(|r| (r, i as u32)));
-            reflection.push((reflection_ray(&g, ray, h, eps), i as u32));
+        let mut lights = scene.light_positions();
+        if scene.lights.is_empty() {
+            lights.push(side_light(&bounds));
         }
-        let shadow = shadow
-            .into_par_iter()
-            .map(|(r, i)| (r, i, oracle.occluded(&r, None, None).unwrap_or(false)))
-            .collect();
+        let eps = surface_offset(&bounds);
+        let hits: Vec<(u32, Vec3, Hit)> =
+            eye.iter().enumerate().filter_map(|(i, (r, h))| h.map(|h| (i as u32, r.at(h.t), h))).collect();
+        let mut shadow = Vec::new();
+        let mut segment = Vec::new();
+        let mut reflection = Vec::new();
+        let mut rng = Rng::new(seed);
+        for (i, p, h) in &hits {
+            shadow.extend(shadow_rays(*p, &lights, eps).map(|r| (r, *i)));
+            let (_, q, _) = hits[(rng.next_u64() % hits.len() as u64) as usize];
+            segment.extend(segment_ray(*p, q, eps).map(|r| (r, *i)));
+            reflection.push((reflection_ray(&g, &eye[*i as usize].0, h, eps), *i));
+        }
+        let blocked = |rays: Vec<(Ray, u32)>| {
+            rays.into_par_iter()
+                .map(|(r, i)| (r, i, oracle.occluded(&r, None, None).unwrap_or(false)))
+                .collect::<Vec<_>>()
+        };
+        let (shadow, segment) = (blocked(shadow), blocked(segment));
         let reflection = reflection.into_par_iter().map(|(r, i)| (r, i, closest(&r))).collect();
-        Workload { viewpoint: Vec3::from_array(camera.from), eye, random, shadow, reflection }
+        Workload { viewpoint: Vec3::from_array(camera.from), eye, random, shadow, segment, reflection }
     }
 }
 
@@ -126,7 +148,7 @@ pub struct Tally {
     pub kind: RayKind,
     /// Rays cast.
     pub rays: usize,
-    /// Rays that hit (or, for shadow rays, were blocked).
+    /// Rays that hit (or, for shadow rays and segments, were blocked).
     pub hits: usize,
     /// Rays whose answer differs from the oracle's.
     pub disagreements: usize,
@@ -141,7 +163,8 @@ pub struct Tally {
 /// Casts every ray of `work` with `tracer` and compares with the oracle. Eye rays
 /// start from the viewpoint's leaf, when the tracer takes one and the viewpoint lies
 /// in the scene, or else from the leaf where the eye ray before them entered it;
-/// shadow and reflection rays from the leaf where this tracer's eye ray terminated.
+/// shadow rays, segments and reflection rays from the leaf where this tracer's eye
+/// ray terminated.
 pub fn check(tracer: &dyn Tracer, work: &Workload) -> Vec<Tally> {
     let start = tracer.leaf_at(work.viewpoint);
     let row = |c: &[(Ray, Option<Hit>)]| {
@@ -160,9 +183,11 @@ pub fn check(tracer: &dyn Tracer, work: &Workload) -> Vec<Tally> {
     let (random_s, random) = timed(|| {
         work.random.par_iter().map(|(r, _)| hits(tracer.closest(r, None, None))).collect::<Vec<_>>()
     });
-    let (shadow_s, shadow) = timed(|| {
-        work.shadow.par_iter().map(|(r, i, _)| tracer.occluded(r, leaf(i), None)).collect::<Vec<_>>()
-    });
+    let occluded = |rays: &[(Ray, u32, bool)]| {
+        timed(|| rays.par_iter().map(|(r, i, _)| tracer.occluded(r, leaf(i), None)).collect::<Vec<_>>())
+    };
+    let (shadow_s, shadow) = occluded(&work.shadow);
+    let (segment_s, segment) = occluded(&work.segment);
     let (reflection_s, reflection) = timed(|| {
         work.reflection.par_iter().map(|(r, i, _)| hits(tracer.closest(r, leaf(i), None))).collect::<Vec<_>>()
     });
@@ -171,6 +196,7 @@ pub fn check(tracer: &dyn Tracer, work: &Workload) -> Vec<Tally> {
         tally(RayKind::Eye, eye_s, work.eye.iter().zip(eye).map(|((r, w), g)| (r, *w, g))),
         tally(RayKind::Random, random_s, work.random.iter().zip(random).map(|((r, w), g)| (r, *w, g))),
         tally(RayKind::Shadow, shadow_s, work.shadow.iter().zip(shadow).map(|((r, _, w), g)| (r, *w, g))),
+        tally(RayKind::Segment, segment_s, work.segment.iter().zip(segment).map(|((r, _, w), g)| (r, *w, g))),
         tally(
             RayKind::Reflection,
             reflection_s,

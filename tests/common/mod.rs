@@ -39,19 +39,14 @@ pub fn shared_dir(test: &str) -> Option<PathBuf> {
 }
 
 /// The agreement workload of `scene` (`Workload::new`), checked to exercise every
-/// kind of ray: eye rays that hit, random rays, and the shadow rays (when the scene
-/// has lights) and reflection rays of their hits, so that agreeing on it says
-/// something.
+/// kind of ray: eye rays that hit, random rays, and the shadow rays, segments and
+/// reflection rays of their hits, so that agreeing on it says something.
 pub fn workload(scene: &Scene, size: u32, random: usize, seed: u64) -> Workload {
     let work = Workload::new(&scene.view(), size, random, seed);
     let eye_hits = work.eye.iter().filter(|(_, h)| h.is_some()).count();
     assert!(eye_hits > 0, "{}: no eye ray of {} hits", scene.name, work.eye.len());
-    assert!(
-        !work.random.is_empty() && !work.reflection.is_empty(),
-        "{}: no random or reflection rays",
-        scene.name
-    );
-    assert!(scene.lights.is_empty() || !work.shadow.is_empty(), "{}: no shadow rays", scene.name);
+    let kinds = [work.random.len(), work.shadow.len(), work.segment.len(), work.reflection.len()];
+    assert!(!kinds.contains(&0), "{}: random, shadow, segment, reflection rays: {kinds:?}", scene.name);
     work
 }
 

@@ -56,7 +56,8 @@ fn grid_files_are_built_described_and_checked() {
     let check = bspc(&["check", path, "--size", "16", "--rays", "500", "--sah-only", "--quiet"]);
     assert!(check.status.success(), "{}", text(&check));
     let t = text(&check);
-    assert_eq!(t.lines().filter(|l| l.starts_with("grid") && l.contains("/file")).count(), 12, "{t}");
+    // The grid without and with each mailbox, on five kinds of ray.
+    assert_eq!(t.lines().filter(|l| l.starts_with("grid") && l.contains("/file")).count(), 3 * 5, "{t}");
     assert!(t.contains("all methods agree with brute force"), "{t}");
 
     let stats = bspc(&["stats", path]);

@@ -95,8 +95,8 @@ fn every_command_writes_one_object_with_typed_fields() {
 
     assert_eq!(check["agree"], true, "{check}");
     let results = check["results"].as_array().unwrap();
-    // Stack, ropes and rope trees in both termination modes, on four kinds of ray.
-    assert_eq!(results.len(), 2 * 3 * 4, "{check}");
+    // Stack, ropes and rope trees in both termination modes, on five kinds of ray.
+    assert_eq!(results.len(), 2 * 3 * 5, "{check}");
     for r in results {
         assert!(r["disagreements"] == 0 && r["errors"] == 0 && r["first_disagreement"].is_null(), "{r}");
         assert!(r["mrays_per_s"].as_f64().is_some_and(|x| x > 0.0), "{r}");
