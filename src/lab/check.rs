@@ -141,6 +141,13 @@ impl RaySet {
     }
 }
 
+/// The share of `rays` (shadow rays or segments) that the oracle finds blocked;
+/// `None` when there are none.
+pub fn blocked_share(rays: &[(Ray, u32, bool)]) -> Option<f64> {
+    let blocked = rays.iter().filter(|r| r.2).count();
+    (!rays.is_empty()).then(|| blocked as f64 / rays.len() as f64)
+}
+
 /// How one method did on one kind of ray.
 #[derive(Clone, Debug)]
 pub struct Tally {

@@ -9,7 +9,7 @@ use crate::source::Source;
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
 use ropebsp::build::Termination;
-use ropebsp::lab::check::{Workload, check};
+use ropebsp::lab::check::{Workload, blocked_share, check};
 use ropebsp::method::{self, GridChoice, METHODS, Method, Structure, build_all};
 use ropebsp::trace::{MailboxKind, Tracer};
 use ropebsp::view::RopeMode;
@@ -81,12 +81,16 @@ pub fn run(a: Args) -> Outcome {
     pb.finish_and_clear();
     let oracle_s = t.elapsed().as_secs_f64();
     out.say(format_args!(
-        "oracle: {} eye, {} random, {} shadow, {} reflection rays in {oracle_s:.1} s",
+        "oracle: {} eye, {} random, {} shadow, {} segment, {} reflection rays in {oracle_s:.1} s",
         work.eye.len(),
         work.random.len(),
         work.shadow.len(),
+        work.segment.len(),
         work.reflection.len(),
     ));
+    let (shadow, segment) = (blocked_share(&work.shadow), blocked_share(&work.segment));
+    let share = |s: Option<f64>| s.map_or("no rays".to_string(), |s| format!("{:.1}% blocked", s * 100.0));
+    out.say(format_args!("occlusion: shadow {}, segment {}", share(shadow), share(segment)));
     let g = scene.geometry;
     let mut failed = false;
     if let Some(f) = source.file() {
@@ -151,7 +155,9 @@ pub fn run(a: Args) -> Outcome {
                 eye: work.eye.len(),
                 random: work.random.len(),
                 shadow: work.shadow.len(),
+                segment: work.segment.len(),
                 reflection: work.reflection.len(),
+                blocked_share: Blocked { shadow: shadow.map(Num), segment: segment.map(Num) },
                 seconds: Num(oracle_s),
             },
             results: out.results,
@@ -265,14 +271,25 @@ struct Check<'a> {
     agree: bool,
 }
 
-/// The rays cast, by kind, and the oracle's time.
+/// The rays cast, by kind, the share of the occlusion rays blocked, and the
+/// oracle's time.
 #[derive(Serialize)]
 struct Oracle {
     eye: usize,
     random: usize,
     shadow: usize,
+    segment: usize,
     reflection: usize,
+    blocked_share: Blocked,
     seconds: Num<f64>,
+}
+
+/// Of the shadow rays and of the segments, the share the oracle finds blocked
+/// (`None`: no rays of that kind).
+#[derive(Serialize)]
+struct Blocked {
+    shadow: Option<Num<f64>>,
+    segment: Option<Num<f64>>,
 }
 
 /// One traversal on one kind of ray.

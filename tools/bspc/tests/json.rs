@@ -104,6 +104,13 @@ fn every_command_writes_one_object_with_typed_fields() {
     let eye = results.iter().find(|r| r["kind"] == "eye").unwrap();
     assert_eq!(eye["rays"], check["oracle"]["eye"], "{check}");
     assert_eq!(eye["rays"], 17 * 17, "{check}");
+    // The oracle's blocked share is the share of blocked answers each traversal agreed on.
+    for kind in ["shadow", "segment"] {
+        let r = results.iter().find(|r| r["kind"] == kind).unwrap();
+        let share = r["hits"].as_f64().unwrap() / r["rays"].as_f64().unwrap();
+        assert_eq!(check["oracle"]["blocked_share"][kind].as_f64(), Some(share), "{check}");
+        assert_eq!(check["oracle"][kind], r["rays"], "{check}");
+    }
 
     let methods = measure["methods"].as_array().unwrap();
     let names: Vec<&str> = methods.iter().map(|m| m["method"].as_str().unwrap()).collect();
@@ -169,6 +176,11 @@ fn an_empty_scene_is_valid_json() {
     }
     assert_eq!(stats["trees"][0]["empty_leaves"], 1, "{stats}");
     assert!(check["agree"] == true && check["oracle"]["shadow"] == 0, "{check}");
+    assert_eq!(
+        check["oracle"]["blocked_share"],
+        serde_json::json!({"shadow": null, "segment": null}),
+        "{check}"
+    );
     let shadow = check["results"].as_array().unwrap().iter().find(|r| r["kind"] == "shadow").unwrap();
     assert!(shadow["rays"] == 0 && shadow["mrays_per_s"].is_null(), "{shadow}");
     assert_eq!(measure["methods"][0]["rays"]["eye_hits"], 0, "{measure}");
