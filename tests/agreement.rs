@@ -1,7 +1,10 @@
 //! Every traversal agrees with brute force, ray for ray, on the six SPD scenes and
 //! the real meshes of `../shared`, and on the built-in generators everywhere:
-//! eye rays at a reduced image size, random rays, and the shadow and reflection
-//! rays of every eye-ray hit started from the terminating leaf.
+//! eye rays at a reduced image size, random rays, and the shadow rays, segments
+//! and reflection rays of every eye-ray hit started from the terminating leaf. On
+//! every scene at least a tenth of the occlusion rays compared are blocked and at
+//! least a tenth are not, so that an any-hit traversal stopping too early or too
+//! late is seen.
 
 mod common;
 
@@ -13,6 +16,9 @@ use ropebsp::view::RopeMode;
 
 fn agree(scene: &Scene, size: u32, random: usize) {
     let work = common::workload(scene, size, random, 17);
+    let (blocked, rays) = common::blocked(&work);
+    let share = blocked as f64 / rays as f64;
+    assert!((0.1..=0.9).contains(&share), "{}: {blocked} of {rays} occlusion rays blocked", scene.name);
     let g = scene.geometry.view();
     for termination in [Termination::Paper, Termination::Auto] {
         let base = sah::build(&g, &sah::SahOptions { termination, ..Default::default() });

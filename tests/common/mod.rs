@@ -50,6 +50,13 @@ pub fn workload(scene: &Scene, size: u32, random: usize, seed: u64) -> Workload 
     work
 }
 
+/// Of the occlusion rays of `work` (shadow rays and segments), how many the
+/// oracle finds blocked, and how many there are.
+pub fn blocked(work: &Workload) -> (usize, usize) {
+    let rays = || work.shadow.iter().chain(&work.segment);
+    (rays().filter(|r| r.2).count(), rays().count())
+}
+
 /// A lattice of unit-spaced triangles and spheres, so that splitting planes and
 /// grid cell planes fall on coordinates that rays can hit exactly; one material.
 pub fn lattice() -> Scene {
