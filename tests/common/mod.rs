@@ -39,20 +39,22 @@ pub fn shared_dir(test: &str) -> Option<PathBuf> {
 }
 
 /// The agreement workload of `scene` (`Workload::new`), checked to exercise every
-/// kind of ray: eye rays that hit, random rays, and the shadow rays (when the scene
-/// has lights) and reflection rays of their hits, so that agreeing on it says
-/// something.
+/// kind of ray: eye rays that hit, random rays, and the shadow rays, segments and
+/// reflection rays of their hits, so that agreeing on it says something.
 pub fn workload(scene: &Scene, size: u32, random: usize, seed: u64) -> Workload {
     let work = Workload::new(&scene.view(), size, random, seed);
     let eye_hits = work.eye.iter().filter(|(_, h)| h.is_some()).count();
     assert!(eye_hits > 0, "{}: no eye ray of {} hits", scene.name, work.eye.len());
-    assert!(
-        !work.random.is_empty() && !work.reflection.is_empty(),
-        "{}: no random or reflection rays",
-        scene.name
-    );
-    assert!(scene.lights.is_empty() || !work.shadow.is_empty(), "{}: no shadow rays", scene.name);
+    let kinds = [work.random.len(), work.shadow.len(), work.segment.len(), work.reflection.len()];
+    assert!(!kinds.contains(&0), "{}: random, shadow, segment, reflection rays: {kinds:?}", scene.name);
     work
+}
+
+/// Of the occlusion rays of `work` (shadow rays and segments), how many the
+/// oracle finds blocked, and how many there are.
+pub fn blocked(work: &Workload) -> (usize, usize) {
+    let rays = || work.shadow.iter().chain(&work.segment);
+    (rays().filter(|r| r.2).count(), rays().count())
 }
 
 /// A lattice of unit-spaced triangles and spheres, so that splitting planes and
