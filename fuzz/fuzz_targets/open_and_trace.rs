@@ -8,7 +8,7 @@ use ropebsp::file::BspFile;
 use ropebsp::geom::Aabb;
 use ropebsp::rays::random_rays;
 
-#[path = "../../tests/common/exercise.rs"]
+#[path = "../../tests/engine/common/exercise.rs"]
 mod exercise;
 
 fuzz_target!(|data: &[u8]| {

@@ -12,7 +12,7 @@ use ropebsp::Accel;
 use ropebsp::view::RopeMode;
 use std::path::Path;
 
-#[path = "../../tests/common/agrees.rs"]
+#[path = "../../tests/engine/common/agrees.rs"]
 mod agrees;
 
 /// Scenes larger than this are only read: building and tracing them would make

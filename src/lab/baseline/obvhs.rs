@@ -316,7 +316,7 @@ fn obvhs_ray(ray: &Ray) -> ORay {
 /// entered. So the ray is handed over with a unit direction (a long one makes
 /// that `t` a long way) and its origin moved back along it by [`CWBVH_BACK`],
 /// its interval shifted to match: the culled stretch then lies behind the
-/// origin. Found by `tests/baseline.rs` in shadow segments `(ε, 1)` toward
+/// origin. Found by `tests/engine/baseline.rs` in shadow segments `(ε, 1)` toward
 /// distant lights, blocked at tiny `t`, and in rays starting next to small
 /// triangles. Hits are still computed on `ray`.
 #[inline(always)]

@@ -7,7 +7,7 @@
 //! intersection routines ([`user`]). Hits carry the global primitive index.
 //!
 //! Embree's native tests are not ours bit for bit, so its answers agree with the
-//! oracle's ties aside (`tests/baseline.rs` says how ties are told), not exactly.
+//! oracle's ties aside (`tests/engine/baseline.rs` says how ties are told), not exactly.
 //! Counted queries count the user geometry's tests only: Embree's native tests
 //! happen out of sight.
 //!

@@ -3,18 +3,8 @@
 //! `.bsp` file agrees with brute force, and `build` of a malformed scene says
 //! which file and line is wrong and writes nothing.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn bspc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs")
-}
-
-fn tempdir(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("bspc-commands-{name}"));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use crate::{bspc, tempdir};
+use std::path::Path;
 
 /// The width, height and RGB bytes of a PNG file.
 fn read_png(path: &Path) -> (u32, u32, Vec<u8>) {
@@ -37,7 +27,7 @@ fn colours(rgb: &[u8]) -> usize {
 
 #[test]
 fn render_writes_the_scene_and_a_heatmap() {
-    let dir = tempdir("render");
+    let dir = tempdir("commands-render");
     let image = dir.join("balls.png");
     let o = bspc(&["render", "spd:balls:2", "-o", image.to_str().unwrap(), "--size", "32", "--quiet"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -60,7 +50,7 @@ fn render_writes_the_scene_and_a_heatmap() {
 /// depends on the hits alone, and every traversal finds brute force's.
 #[test]
 fn render_of_a_file_is_the_render_of_its_scene() {
-    let dir = tempdir("render-file");
+    let dir = tempdir("commands-render-file");
     let (file, a, b, c) = (dir.join("balls.bsp"), dir.join("a.png"), dir.join("b.png"), dir.join("c.png"));
     let path = |p: &Path| p.to_str().unwrap().to_string();
     let o = bspc(&["build", "spd:balls:2", "-o", &path(&file), "--quiet"]);
@@ -92,7 +82,7 @@ fn render_of_a_file_is_the_render_of_its_scene() {
 
 #[test]
 fn check_traces_a_file_in_place() {
-    let dir = tempdir("check");
+    let dir = tempdir("commands-check");
     let file = dir.join("tetra.bsp");
     let o = bspc(&["build", "spd:tetra:3", "-o", file.to_str().unwrap(), "--quiet"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -104,7 +94,7 @@ fn check_traces_a_file_in_place() {
 
 #[test]
 fn a_malformed_scene_is_named_with_its_line_and_nothing_is_written() {
-    let dir = tempdir("malformed");
+    let dir = tempdir("commands-malformed");
     let out = dir.join("never.bsp");
     for (name, text, says) in [
         ("sphere.nff", "v\nfrom 0 0 5\ns 0 0 0\n", "radius of the sphere"),
@@ -125,7 +115,7 @@ fn a_malformed_scene_is_named_with_its_line_and_nothing_is_written() {
 /// infinities or the file's whole size.
 #[test]
 fn an_empty_scene_is_built_with_a_warning() {
-    let dir = tempdir("empty");
+    let dir = tempdir("commands-empty");
     let scene = dir.join("empty.nff");
     std::fs::write(&scene, "# nothing here\n").unwrap();
     let out = dir.join("empty.bsp");

@@ -4,13 +4,9 @@
 //! No figure of speed is asserted. (The tables are measured against obvhs.)
 #![cfg(feature = "obvhs")]
 
+use crate::bspc;
 use serde_json::Value;
 use std::collections::HashMap;
-use std::process::{Command, Output};
-
-fn bspc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs")
-}
 
 const SMALL: [&str; 8] = ["--size", "16", "--rays", "500", "--reps", "1", "--threads", "1"];
 

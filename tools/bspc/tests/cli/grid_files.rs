@@ -2,29 +2,12 @@
 //! `stats` and `mem`; flags that do not go together are usage errors; a corrupt grid
 //! file is refused with the file, section and element at fault.
 
+use crate::{bspc, tempdir, text};
 use serde_json::{Value, json};
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn bspc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs")
-}
-
-fn text(o: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
-}
-
-/// A fresh folder under the target directory.
-fn tempdir(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("bspc-{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 #[test]
 fn grid_files_are_built_described_and_checked() {
-    let dir = tempdir("grid");
+    let dir = tempdir("grid_files-grid");
     let out = dir.join("balls.bsp");
     let path = out.to_str().unwrap();
     let built =
@@ -79,7 +62,7 @@ fn grid_files_are_built_described_and_checked() {
 
 #[test]
 fn flags_that_do_not_go_together_are_usage_errors() {
-    let dir = tempdir("flags");
+    let dir = tempdir("grid_files-flags");
     let out = dir.join("x.bsp");
     let path = out.to_str().unwrap();
     for (args, says) in [
@@ -123,7 +106,7 @@ fn flags_that_do_not_go_together_are_usage_errors() {
 
 #[test]
 fn a_corrupt_grid_file_is_refused_by_name() {
-    let dir = tempdir("corrupt");
+    let dir = tempdir("grid_files-corrupt");
     let out = dir.join("g.bsp");
     let path = out.to_str().unwrap();
     let built =

@@ -3,13 +3,8 @@
 //! of 3e38 that make the SAH cost infinite) and on an empty one; the key fields
 //! have their types and values.
 
+use crate::{bspc, tempdir};
 use serde_json::Value;
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn bspc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs")
-}
 
 /// The small ray counts of the commands that cast rays.
 const CHECK: [&str; 6] = ["--size", "16", "--rays", "200", "--quiet", "--sah-only"];
@@ -35,12 +30,6 @@ fn objects(args: &[&str], lines: usize) -> Vec<Value> {
 /// The one object of `bspc args`.
 fn object(args: &[&str]) -> Value {
     objects(args, 1).remove(0)
-}
-
-fn tempdir(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("bspc-json-{name}"));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// Builds `scene` into `dir/name` with `flags`; its path.
@@ -69,7 +58,7 @@ fn every_command(scene: &str, file: &str) -> [Value; 6] {
 #[test]
 #[cfg(feature = "obvhs")]
 fn every_command_writes_one_object_with_typed_fields() {
-    let dir = tempdir("tetra");
+    let dir = tempdir("json-tetra");
     let scene = "spd:tetra:2";
     let file = build(&dir, scene, "tetra.bsp", &[]);
     let [info, mem, stats, check, measure, bench] = every_command(scene, &file);
@@ -131,7 +120,7 @@ fn every_command_writes_one_object_with_typed_fields() {
 /// 3e38 (its box's area is infinite) and of one built with costs of 3e38.
 #[test]
 fn numbers_that_overflow_are_null() {
-    let dir = tempdir("far");
+    let dir = tempdir("json-far");
     let nff = dir.join("far.nff");
     std::fs::write(
         &nff,
@@ -164,7 +153,7 @@ fn numbers_that_overflow_are_null() {
 #[test]
 #[cfg(feature = "obvhs")]
 fn an_empty_scene_is_valid_json() {
-    let dir = tempdir("empty");
+    let dir = tempdir("json-empty");
     let nff = dir.join("empty.nff");
     std::fs::write(&nff, "# nothing here\n").unwrap();
     let scene = nff.to_str().unwrap();

@@ -3,7 +3,7 @@
 //! the same bytes with any thread count; a file holds a tree, a grid or both, and
 //! never neither.
 
-mod common;
+use crate::common;
 
 use ropebsp::Accel;
 use ropebsp::build::clean::clean_grid;

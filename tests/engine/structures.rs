@@ -4,7 +4,7 @@
 //! both kinds of mailbox. On the built-in generators everywhere, and on the six SPD
 //! scenes and three of the meshes of `../shared`.
 
-mod common;
+use crate::common;
 
 use ropebsp::Accel;
 use ropebsp::build::clean::{clean_bsp, clean_grid};

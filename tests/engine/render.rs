@@ -1,7 +1,7 @@
 //! The renderer: ray counts that do not depend on the method, the SPD reference
 //! counts, images identical across methods and thread counts, and bad options.
 
-mod common;
+use crate::common;
 
 use ropebsp::Accel;
 use ropebsp::build::{Bsp, ropes::set_ropes, sah};

@@ -1,12 +1,8 @@
 //! `bspc mem`: a scene's structures and a file's agree array by array, and every
 //! build's heap peak holds at least what it built.
 
+use crate::bspc;
 use serde_json::Value;
-use std::process::{Command, Output};
-
-fn bspc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bspc")).args(args).output().expect("bspc runs")
-}
 
 /// The one line of `bspc mem --json`, parsed.
 fn mem_json(args: &[&str]) -> Value {

@@ -2,7 +2,7 @@
 
 #![cfg(any(feature = "obvhs", feature = "embree"))]
 
-mod common;
+use crate::common;
 
 use glam::Vec3;
 use ropebsp::Tracer;

@@ -6,7 +6,7 @@
 //! least a tenth are not, so that an any-hit traversal stopping too early or too
 //! late is seen.
 
-mod common;
+use crate::common;
 
 use ropebsp::Accel;
 use ropebsp::build::{Termination, ropes::set_ropes, sah};

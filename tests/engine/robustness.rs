@@ -3,7 +3,7 @@
 //! faces and outside the scene box, tiny and degenerate scenes, cones nearly flat
 //! or nearly parallel to an axis, corrupted ropes; on SAH and spatial-median trees.
 
-mod common;
+use crate::common;
 
 use glam::Vec3;
 use ropebsp::build::{Bsp, Termination, median, ropes::set_ropes, sah};

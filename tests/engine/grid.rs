@@ -3,7 +3,7 @@
 //! outside the grid, flat grids, an empty scene and a single primitive. Every
 //! answer is brute force's, with and without mailboxes, raw and cleaned.
 
-mod common;
+use crate::common;
 
 use glam::Vec3;
 use ropebsp::build::clean::clean_grid;

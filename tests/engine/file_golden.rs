@@ -6,7 +6,7 @@
 //! them byte for byte (set `ROPEBSP_BLESS_GOLDEN=1` to rewrite them after a
 //! deliberate format change, with a new version number).
 
-mod common;
+use crate::common;
 
 use glam::Vec3;
 use ropebsp::build::grid::{self, Resolution};

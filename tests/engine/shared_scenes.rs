@@ -2,7 +2,7 @@
 //! counts, bounding boxes, views and lights of the SPD files, triangle counts of
 //! the models, generators against the SPD files, and a concave gear face.
 
-mod common;
+use crate::common;
 
 use glam::Vec3;
 use ropebsp::geom::{Ray, intersect_polygon};

@@ -1,7 +1,7 @@
 //! The built-in SPD generators and `scene::load` specs; at the paper's sizes, against
 //! the NFF files of the SPD programs in `../shared/spd` (skipped without them).
 
-mod common;
+use crate::common;
 
 use glam::Vec3;
 use ropebsp::scene::{self, Scene, SceneError, spd};

@@ -1,7 +1,7 @@
 //! Round trips through `.bsp` files: the mapped tree answers every ray as the tree
 //! in memory does, and the same input always gives the same bytes.
 
-mod common;
+use crate::common;
 
 use ropebsp::build::{Bsp, ropes::set_ropes, sah};
 use ropebsp::file::{self, BspFile, Contents};

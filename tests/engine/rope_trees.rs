@@ -5,7 +5,7 @@
 //! in the leaf that holds its hit, where the rays it spawns start (section 4); an
 //! eye ray from outside can start where the ray beside it entered the scene.
 
-mod common;
+use crate::common;
 
 use std::collections::{HashMap, HashSet};
 

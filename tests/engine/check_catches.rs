@@ -3,7 +3,7 @@
 //! reported with disagreements (or errors) on the kinds of ray it gets wrong,
 //! while the same traversal unchanged agrees on every ray.
 
-mod common;
+use crate::common;
 
 use glam::Vec3;
 use ropebsp::build::sah;
