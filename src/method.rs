@@ -36,7 +36,8 @@ pub enum Variant {
     /// The same structure as the method it copies, measured as another method: the
     /// null control of a timing comparison.
     Copy,
-    /// Kaplan's tree over the scene box grown by [`EPS_BOX`] on every side.
+    /// Kaplan's tree over the scene box grown by [`EPS_BOX`] of its extent at its
+    /// maximum corner.
     EpsBox,
     /// The SAH tree evaluated on section 2's sampled planes
     /// ([`sah::SahOptions::sampled_planes`], [`SAMPLED_PLANES`] per axis).
@@ -45,7 +46,8 @@ pub enum Variant {
     FastestGrid,
 }
 
-/// The growth of the scene box, relative to its extent, of [`Variant::EpsBox`].
+/// The growth of the scene box at its maximum corner, relative to its extent, of
+/// [`Variant::EpsBox`].
 pub const EPS_BOX: f32 = 1e-3;
 
 /// The planes per axis of [`Variant::SampledPlanes`].
@@ -129,7 +131,7 @@ pub const METHODS: &[Method] = &[
         Base::Median,
         false,
         RopeMode::None,
-        "A over the scene box grown by 0.1% on every side",
+        "A over the scene box grown by 0.1% at its maximum corner",
     )
     .variant(Variant::EpsBox, "A"),
     Method::new("Bs", Base::Sah, false, RopeMode::None, "B on section 2's 8 sampled planes per axis")

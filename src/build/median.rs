@@ -19,9 +19,10 @@ pub struct MedianOptions {
     /// Cells with at least this many primitives build their two halves in
     /// parallel. The tree does not depend on it, nor on the thread count.
     pub parallel_above: usize,
-    /// The root cell is the scene box grown by this fraction of its extent on
-    /// every side (0: the box itself), so that the median planes of a scene whose
-    /// vertices lie on them (the Sierpinski tetrahedron) miss its vertices.
+    /// The root cell is the scene box with its maximum corner moved out by this
+    /// fraction of its extent (0: the box itself), so that the median planes of a
+    /// scene whose vertices lie on them (the Sierpinski tetrahedron) miss its
+    /// vertices; grown on both sides, the box would keep its centre.
     pub box_epsilon: f32,
 }
 
@@ -43,8 +44,7 @@ impl Default for MedianOptions {
 pub fn build(geometry: &GeometryView<'_>, opts: &MedianOptions) -> Bsp {
     let Boxes { boxes, prims, mut bounds } = Boxes::of(geometry);
     if opts.box_epsilon > 0.0 && !bounds.is_empty() {
-        let grow = bounds.extent() * opts.box_epsilon;
-        bounds = Aabb::new(bounds.min - grow, bounds.max + grow);
+        bounds = Aabb::new(bounds.min, bounds.max + bounds.extent() * opts.box_epsilon);
     }
     let opts = MedianOptions { max_depth: opts.max_depth.min(MAX_DEPTH), ..*opts };
     let tree = subdivide(&boxes, prims, bounds, 0, &opts);
