@@ -10,8 +10,11 @@ use ropebsp::build::{ropes::set_ropes, sah};
 use ropebsp::render::{RayCounts, RenderOptions, render};
 use ropebsp::view::RopeMode;
 
+/// Our count of one kind of ray.
+type Count = fn(&RayCounts) -> u64;
+
 /// The invariants' rows, in the file's words, and our count of each.
-const ROWS: [(&str, fn(&RayCounts) -> u64); 6] = [
+const ROWS: [(&str, Count); 6] = [
     ("PrimaryRay[-]", |c| c.eye),
     ("UsedIntPrimRay[-]", |c| c.eye_hits),
     ("ShadowRay[-]", |c| c.shadow),
