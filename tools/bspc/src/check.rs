@@ -2,8 +2,8 @@
 
 use crate::json::{self, Num};
 use crate::options::{
-    BuildArgs, GridArgs, Outcome, TerminationArg, describe, describe_grid, random_ray_count,
-    refuse_build_flags_for_file, usage_error,
+    BuildArgs, GridArgs, Outcome, TerminationArg, describe, describe_grid, fits, light_count,
+    random_ray_count, refuse_build_flags_for_file, usage_error,
 };
 use crate::source::Source;
 use clap::Args as ClapArgs;
@@ -13,7 +13,7 @@ use ropebsp::lab::check::{Workload, blocked_share, check};
 use ropebsp::method::{self, GridChoice, METHODS, Method, Structure, build_all};
 use ropebsp::trace::{MailboxKind, Tracer};
 use ropebsp::view::RopeMode;
-use ropebsp::{Accel, SceneView};
+use ropebsp::{Accel, Hit, Ray, SceneView};
 use serde::Serialize;
 use std::error::Error;
 use std::fmt::Display;
@@ -77,6 +77,19 @@ pub fn run(a: Args) -> Outcome {
     };
     let pb = spinner("casting every ray against every primitive (the oracle)");
     let t = Instant::now();
+    // Every eye ray, its hit's shadow rays (to each light, and a light beside the
+    // scene without lights), reflection and segment, and the random rays, each
+    // with the oracle's answer and each traversal's.
+    let eye = u64::from(a.size + 1).pow(2);
+    let per_eye = 2 * size_of::<(Ray, Option<Hit>)>() as u64 * (3 + light_count(&scene) + 1);
+    fits(
+        eye * per_eye + a.rays as u64 * 2 * size_of::<(Ray, Option<Hit>)>() as u64,
+        &format!(
+            "checking {eye} eye rays and the shadow rays of their hits to {} lights",
+            light_count(&scene)
+        ),
+        "give a smaller --size or --rays, or a scene with fewer lights",
+    )?;
     let work = Workload::new(&scene, a.size, a.rays, a.seed);
     pb.finish_and_clear();
     let oracle_s = t.elapsed().as_secs_f64();

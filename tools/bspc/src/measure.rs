@@ -155,11 +155,24 @@ pub fn run(a: Args) -> Outcome {
             "source\tscene\tmethod\tx\tNC\tRETNC\tREVWV\tNADC\tNAOIFC\tNRPRT\tNRPRT0\tNAT\tNATp\tTCB\tTTR\tTTR_eye\tTTR_shadow\tTTR_secondary"
         );
     }
-    let (_, peak) = peak_of(|| -> Result<(), Box<dyn Error>> {
+    let (measured, peak) = peak_of(|| -> Result<(), Box<dyn Error>> {
         for spec in &scenes {
             let source = Source::open(spec)?;
             let scene = source.view();
             let name = source.name().to_string();
+            // The first method's rays are kept, about (1 + lights) per level of
+            // the ray tree for every eye ray, and each other method's start leaves.
+            let lights = crate::options::light_count(&scene);
+            let rays = u64::from(a.size + 1).pow(2) * (1 + lights) * u64::from(a.depth);
+            let per_ray = size_of::<ropebsp::render::Cast>() as u64 + 4 * methods.len() as u64;
+            crate::options::fits(
+                rays * per_ray,
+                &format!(
+                    "{name}: keeping the rays of {} eye rays' trees to {lights} lights",
+                    (a.size + 1).pow(2)
+                ),
+                "give a smaller --size or --depth, or a scene with fewer lights",
+            )?;
             // G at the paper's resolution for its scenes, unless a grid flag says.
             let paper_grid = paper_row(&paper, &name, scene.len(), "G").and_then(|r| r.grid_res);
             let grid = a.grid.choice(paper_grid.map_or(GridChoice::LeastCost, GridChoice::Cells));
@@ -210,6 +223,7 @@ pub fn run(a: Args) -> Outcome {
         }
         Ok(())
     });
+    measured?;
     if text {
         println!("peak heap memory while measuring: {:.1} MiB", peak as f64 / (1 << 20) as f64);
     }

@@ -315,6 +315,32 @@ fn not_negative(s: &str) -> Result<f32, String> {
     }
 }
 
+/// The most memory a command's rays and images may take, by the estimate of
+/// [`fits`], before it refuses to start.
+pub const MEMORY_LIMIT: u64 = 2 << 30;
+
+/// `Ok` when `bytes`, a command's estimate of the memory its rays or image take,
+/// is within [`MEMORY_LIMIT`]; otherwise an error that says what the estimate is
+/// of (`what`) and what to change (`fix`), before anything is allocated.
+pub fn fits(bytes: u64, what: &str, fix: &str) -> Result<(), Box<dyn Error>> {
+    if bytes <= MEMORY_LIMIT {
+        return Ok(());
+    }
+    let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+    Err(format!(
+        "{what} would take about {:.1} GiB, more than {:.0} GiB: {fix}",
+        gib(bytes),
+        gib(MEMORY_LIMIT)
+    )
+    .into())
+}
+
+/// The lights a command's rays go to: the scene's, or the one a scene without
+/// lights gets.
+pub fn light_count(scene: &SceneView<'_>) -> u64 {
+    scene.lights.len().max(1) as u64
+}
+
 /// Stops with a usage error of the subcommand `name`, as clap reports its own
 /// (exit code 2).
 pub fn usage_error(name: &str, message: impl Display) -> ! {

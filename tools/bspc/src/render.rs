@@ -3,7 +3,8 @@
 
 use crate::alloc::peak_of;
 use crate::options::{
-    BuildArgs, OneTermination, Outcome, check_output, check_sources, describe, refuse_build_flags_for_file,
+    BuildArgs, OneTermination, Outcome, check_output, check_sources, describe, fits,
+    refuse_build_flags_for_file,
 };
 use crate::source::Source;
 use clap::{Args as ClapArgs, ValueEnum};
@@ -95,6 +96,11 @@ pub fn run(a: Args) -> Outcome {
     }
     let scene = source.view();
     println!("{}", describe(source.name(), &scene));
+    // The colours of the pixel corners and the image, and each corner's counts
+    // for a heatmap.
+    let corners = u64::from(a.size + 1).pow(2);
+    let per_corner = 3 * size_of::<glam::Vec3>() as u64 + if a.heatmap.is_some() { 64 } else { 0 };
+    fits(corners * per_corner, &format!("a {0} × {0} image", a.size), "give a smaller --size")?;
     let built;
     let accel = match source.file() {
         Some(f) => file_accel(f, a.traversal)?,

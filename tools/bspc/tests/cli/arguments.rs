@@ -331,3 +331,30 @@ fn the_help_says_mapped_files_are_replaced_by_rename() {
         assert!(help.contains("SIGBUS") && help.contains("renaming it over the old"), "{args:?}: {help}");
     }
 }
+
+/// Tiny inputs that ask for gigabytes are refused before anything is allocated:
+/// a scene of two spheres and a thousand lights (its shadow rays), and the largest
+/// image size (its eye rays, its pixels), each within seconds, naming what to change.
+#[test]
+fn amplified_inputs_are_refused_before_allocating() {
+    let dir = scratch("amplified");
+    let mut nff = String::from("v\nfrom 0 0 5\nat 0 0 0\nup 0 1 0\nangle 30\nhither 1\nresolution 8 8\n");
+    for i in 0..1000 {
+        nff += &format!("l {} {} 5\n", i % 40 - 20, i / 40 - 12);
+    }
+    nff += "f 1 0 0 1 0 0 0 1\ns 0 0 0 1\ns 2 0 0 1\n";
+    std::fs::write(dir.join("lights.nff"), &nff).unwrap();
+    let png = dir.join("x.png");
+    let png = png.to_str().unwrap();
+    for (args, says) in [
+        (&["check", "lights.nff", "--sah-only", "--quiet"][..], "fewer lights"),
+        (&["measure", "lights.nff", "--methods", "B", "--runs", "1"][..], "fewer lights"),
+        (&["check", "spd:tetra:1", "--size", "16384", "--quiet"][..], "smaller --size"),
+        (&["render", "spd:tetra:1", "--size", "16384", "-o", png, "--quiet"][..], "smaller --size"),
+    ] {
+        let o = bspc_within(&dir, args, Duration::from_secs(10));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains("GiB") && err.contains(says), "{args:?}: {err}");
+    }
+    assert!(!Path::new(png).exists(), "nothing is written");
+}
