@@ -2,8 +2,7 @@
 //! per depth the leaves, the empty ones and the references of the full ones, and
 //! how many interior nodes split at their cell's spatial median.
 //!
-//! Run as an example of the crate: `cp tools/scripts/depth_profile.rs examples/ &&
-//! cargo run --release --example depth_profile -- spd:tetra:8`
+//! `cargo run --release --example depth_profile -- spd:tetra:8`
 
 use ropebsp::build::median::{self, MedianOptions};
 use ropebsp::build::sah::{self, SahOptions};
@@ -62,7 +61,10 @@ fn main() {
     let g = scene.geometry.view();
     println!("{spec}: {} primitives", scene.len());
     profile("A (median, paper termination)", &median::build(&g, &MedianOptions::default()));
-    profile("Ae (median, box grown 0.1%)", &median::build(&g, &MedianOptions { box_epsilon: 0.001, ..Default::default() }));
+    profile(
+        "Ae (median, box grown 0.1%)",
+        &median::build(&g, &MedianOptions { box_epsilon: 0.001, ..Default::default() }),
+    );
     let b = sah::build(&g, &SahOptions::paper());
     profile("B (SAH, paper termination)", &b);
     ties(&b, &g, &CostModel::PAPER);
@@ -72,7 +74,10 @@ fn main() {
         perfect_splits: false,
         ..SahOptions::default()
     };
-    profile("B, paper cost and whole boxes, depth bound 8 + 1.3 log2 N, leaf size 1", &sah::build(&g, &unbounded));
+    profile(
+        "B, paper cost and whole boxes, depth bound 8 + 1.3 log2 N, leaf size 1",
+        &sah::build(&g, &unbounded),
+    );
     profile("B (SAH, auto termination)", &sah::build(&g, &SahOptions::default()));
 }
 
@@ -147,5 +152,7 @@ pub fn ties(bsp: &Bsp, g: &ropebsp::geom::GeometryView<'_>, cost: &CostModel) {
         todo.push((i + 1, (lo, bh)));
         todo.push((n.index(), (al, hi)));
     }
-    println!("  splits off the middle: {off}; the middle split on the same axis costs the same (to 1e-4): {tie}, more: {dearer}, less: {cheaper}");
+    println!(
+        "  splits off the middle: {off}; the middle split on the same axis costs the same (to 1e-4): {tie}, more: {dearer}, less: {cheaper}"
+    );
 }
