@@ -77,6 +77,12 @@ impl<'a> Accel<'a> {
         }
     }
 
+    /// Does its traversal start from a given leaf (the rope walk)? The others
+    /// ignore the start leaf.
+    pub fn takes_start(&self) -> bool {
+        matches!(self.walk, Walk::Rope(_))
+    }
+
     /// The primitives.
     pub fn geometry(&self) -> GeometryView<'a> {
         match &self.walk {

@@ -244,14 +244,32 @@ pub struct ByKind {
 }
 
 impl ByKind {
-    /// Sorts `casts` by kind.
-    pub fn new(casts: Vec<Cast>) -> ByKind {
+    /// Sorts `casts` by kind, in place: no second copy of the rays.
+    pub fn new(mut casts: Vec<Cast>) -> ByKind {
         let mut order: Vec<u32> = (0..casts.len() as u32).collect();
         order.sort_by_key(|&i| casts[i as usize].kind);
-        let sorted: Vec<Cast> = order.iter().map(|&i| casts[i as usize]).collect();
-        let end = |k: CastKind| sorted.partition_point(|c| c.kind <= k);
+        // Position j takes the cast at order[j]: follow each cycle once.
+        let mut done = vec![false; casts.len()];
+        for start in 0..casts.len() {
+            if done[start] {
+                continue;
+            }
+            let first = casts[start];
+            let mut j = start;
+            loop {
+                done[j] = true;
+                let from = order[j] as usize;
+                if from == start {
+                    casts[j] = first;
+                    break;
+                }
+                casts[j] = casts[from];
+                j = from;
+            }
+        }
+        let end = |k: CastKind| casts.partition_point(|c| c.kind <= k);
         let (e, s) = (end(CastKind::Eye), end(CastKind::Shadow));
-        ByKind { ranges: [0..e, e..s, s..sorted.len()], casts: sorted, order }
+        ByKind { ranges: [0..e, e..s, s..casts.len()], casts, order }
     }
 
     /// Start leaves of another rendering of the same rays ([`Record::Starts`]),
@@ -275,5 +293,28 @@ mod tests {
         assert_eq!(paper_row(&rows, "tetra", 4096, "B").unwrap().measure.x, None);
         // Another scene of the same name is not the paper's.
         assert_eq!(paper_row(&rows, "tetra", 64, "B"), None);
+        assert_eq!(paper_row(&rows, "rings", 8401, "G").unwrap().grid_res, Some([61, 59, 61]));
+    }
+
+    #[test]
+    fn casts_sorted_by_kind_keep_their_order_and_their_start_leaves() {
+        use crate::geom::Ray;
+        use glam::Vec3;
+        let kinds = [CastKind::Shadow, CastKind::Eye, CastKind::Secondary, CastKind::Eye, CastKind::Shadow];
+        let casts: Vec<Cast> = kinds
+            .iter()
+            .enumerate()
+            .map(|(i, &kind)| Cast {
+                ray: Ray::new(Vec3::splat(i as f32), Vec3::X),
+                start: Some(i as u32),
+                kind,
+            })
+            .collect();
+        let by = ByKind::new(casts.clone());
+        let order: Vec<u32> = by.casts.iter().map(|c| c.start.unwrap()).collect();
+        assert_eq!(order, [1, 3, 0, 4, 2]);
+        assert_eq!(by.ranges, [0..2, 2..4, 4..5]);
+        // Another rendering's start leaves follow the same order.
+        assert_eq!(by.starts(&[10, 11, 12, 13, 14]), [11, 13, 10, 14, 12]);
     }
 }

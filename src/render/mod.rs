@@ -67,6 +67,8 @@ pub enum Record {
     /// are known already (every structure casts the same rays): a fingerprint of
     /// the rays ([`Rendered::fingerprint`]) tells that they are the same.
     Starts,
+    /// Only the fingerprint, for a tracer that takes no start leaves.
+    Fingerprint,
 }
 
 impl Default for RenderOptions {
@@ -280,6 +282,8 @@ pub fn render(
         })
         .collect();
     out.fingerprint = FNV_OFFSET;
+    out.casts.reserve_exact(rows.iter().map(|r| r.2.casts.len()).sum());
+    out.starts.reserve_exact(rows.iter().map(|r| r.2.starts.len()).sum());
     for (_, stats, tally) in rows {
         out.counts += tally.counts;
         out.stats += tally.stats;
@@ -361,6 +365,7 @@ impl ThreadCasts {
             Record::Nothing => return,
             Record::Casts => self.casts.push(Cast { ray: *ray, start, kind }),
             Record::Starts => self.starts.push(packed(start)),
+            Record::Fingerprint => {}
         }
         self.fingerprint = fingerprint(self.fingerprint, ray, kind);
     }

@@ -265,7 +265,13 @@ fn measure_scene(
     let mut starts: Vec<Option<Vec<u32>>> = Vec::new();
     for s in subjects {
         let (cells, x) = s.accel.cells(cost);
-        let record = if rays.is_none() { Record::Casts } else { Record::Starts };
+        // The first subject's rays are kept; of the others, the start leaves of
+        // those that take them, and of every one the rays' fingerprint.
+        let record = match (&rays, s.accel.takes_start()) {
+            (None, _) => Record::Casts,
+            (Some(_), true) => Record::Starts,
+            (Some(_), false) => Record::Fingerprint,
+        };
         let opts = RenderOptions { record, ..*opts };
         let c = count(scene, &s.accel.with_mailbox(mailbox), &cells, x, s.tcb, s.grid, &opts)?;
         match &rays {
@@ -280,7 +286,7 @@ fn measure_scene(
                         subjects[0].label, s.label, subjects[0].label, s.label, c.measure.counts
                     ));
                 }
-                starts.push(Some(by_kind.starts(&c.starts)));
+                starts.push(s.accel.takes_start().then(|| by_kind.starts(&c.starts)));
             }
         }
         measures.push(c.measure);
