@@ -60,127 +60,82 @@ pub const ENTRY_LEN: usize = 40;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct SectionKind(pub u32);
 
-impl SectionKind {
+/// The one table of the section kinds this version reads, in the order it writes
+/// them: the constant, its `kind` number, its name (as reports and
+/// `format/SPEC.md` give it), and its element type. A new section is one line
+/// here, its type in `layout`, and its row in `format/SPEC.md`.
+macro_rules! section_kinds {
+    ($($(#[$doc:meta])* $kind:ident = $number:literal, $name:literal, $element:ty;)*) => {
+        impl SectionKind {
+            $($(#[$doc])* pub const $kind: SectionKind = SectionKind($number);)*
+
+            /// Every kind this version reads, in the order it writes them.
+            pub const KNOWN: [SectionKind; [$($number),*].len()] = [$(Self::$kind),*];
+
+            /// The section's name, as reports and `format/SPEC.md` give it.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Self::$kind => $name,)*
+                    _ => "unknown",
+                }
+            }
+
+            /// The element size of a kind this version reads.
+            pub fn element_size(self) -> Option<usize> {
+                match self {
+                    $(Self::$kind => Some(std::mem::size_of::<$element>()),)*
+                    _ => None,
+                }
+            }
+        }
+    };
+}
+
+section_kinds! {
     /// One [`crate::layout::TreeRecord`] (required).
-    pub const TREE: SectionKind = SectionKind(1);
-    /// BSP nodes (at least one in a file with a tree).
-    pub const NODES: SectionKind = SectionKind(2);
-    /// Leaf records.
-    pub const LEAVES: SectionKind = SectionKind(3);
-    /// Primitive references (`u32`).
-    pub const REFS: SectionKind = SectionKind(4);
-    /// Six ropes per leaf.
-    pub const ROPES: SectionKind = SectionKind(5);
-    /// The cell box of every leaf.
-    pub const LEAF_BOXES: SectionKind = SectionKind(6);
-    /// Rope-tree nodes.
-    pub const ROPE_NODES: SectionKind = SectionKind(7);
-    /// Triangles.
-    pub const TRIANGLES: SectionKind = SectionKind(16);
-    /// Polygons.
-    pub const POLYGONS: SectionKind = SectionKind(17);
-    /// Polygon vertices (`[f32; 3]`).
-    pub const POLYGON_VERTICES: SectionKind = SectionKind(18);
-    /// Spheres.
-    pub const SPHERES: SectionKind = SectionKind(19);
-    /// Cones.
-    pub const CONES: SectionKind = SectionKind(20);
-    /// The material index of every primitive (`u32`).
-    pub const MATERIAL_OF: SectionKind = SectionKind(32);
-    /// Materials.
-    pub const MATERIALS: SectionKind = SectionKind(33);
-    /// Point lights.
-    pub const LIGHTS: SectionKind = SectionKind(34);
-    /// The camera (at most one).
-    pub const CAMERA: SectionKind = SectionKind(35);
+    TREE = 1, "tree", crate::layout::TreeRecord;
     /// One [`BuildRecord`].
-    pub const BUILD: SectionKind = SectionKind(36);
+    BUILD = 36, "build record", BuildRecord;
+    /// BSP nodes (at least one in a file with a tree).
+    NODES = 2, "nodes", crate::layout::Node;
+    /// Leaf records.
+    LEAVES = 3, "leaves", crate::layout::Leaf;
+    /// Primitive references (`u32`).
+    REFS = 4, "references", u32;
+    /// Six ropes per leaf.
+    ROPES = 5, "ropes", crate::view::LeafRopes;
+    /// The cell box of every leaf.
+    LEAF_BOXES = 6, "leaf boxes", crate::layout::PackedAabb;
+    /// Rope-tree nodes.
+    ROPE_NODES = 7, "rope-tree nodes", crate::layout::Node;
     /// The uniform grid's [`GridHeader`](crate::layout::GridHeader) (one in a
     /// file with a grid).
-    pub const GRID_HEADER: SectionKind = SectionKind(64);
+    GRID_HEADER = 64, "grid header", crate::layout::GridHeader;
     /// Where each grid cell's references start (`u32`, the cell count plus one).
-    pub const GRID_CELL_STARTS: SectionKind = SectionKind(65);
+    GRID_CELL_STARTS = 65, "grid cell starts", u32;
     /// The grid cells' primitive references (`u32`).
-    pub const GRID_CELL_REFS: SectionKind = SectionKind(66);
+    GRID_CELL_REFS = 66, "grid cell references", u32;
+    /// Triangles.
+    TRIANGLES = 16, "triangles", crate::layout::Triangle;
+    /// Polygons.
+    POLYGONS = 17, "polygons", crate::layout::Polygon;
+    /// Polygon vertices (`[f32; 3]`).
+    POLYGON_VERTICES = 18, "polygon vertices", [f32; 3];
+    /// Spheres.
+    SPHERES = 19, "spheres", crate::layout::Sphere;
+    /// Cones.
+    CONES = 20, "cones", crate::layout::Cone;
+    /// The material index of every primitive (`u32`).
+    MATERIAL_OF = 32, "material indices", u32;
+    /// Materials.
+    MATERIALS = 33, "materials", crate::layout::Material;
+    /// Point lights.
+    LIGHTS = 34, "lights", crate::layout::Light;
+    /// The camera (at most one).
+    CAMERA = 35, "camera", crate::layout::Camera;
+}
 
-    /// Every kind this version reads, in the order it writes them.
-    pub const KNOWN: [SectionKind; 20] = [
-        Self::TREE,
-        Self::BUILD,
-        Self::NODES,
-        Self::LEAVES,
-        Self::REFS,
-        Self::ROPES,
-        Self::LEAF_BOXES,
-        Self::ROPE_NODES,
-        Self::GRID_HEADER,
-        Self::GRID_CELL_STARTS,
-        Self::GRID_CELL_REFS,
-        Self::TRIANGLES,
-        Self::POLYGONS,
-        Self::POLYGON_VERTICES,
-        Self::SPHERES,
-        Self::CONES,
-        Self::MATERIAL_OF,
-        Self::MATERIALS,
-        Self::LIGHTS,
-        Self::CAMERA,
-    ];
-
-    /// The section's name, as reports and `format/SPEC.md` give it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::TREE => "tree",
-            Self::NODES => "nodes",
-            Self::LEAVES => "leaves",
-            Self::REFS => "references",
-            Self::ROPES => "ropes",
-            Self::LEAF_BOXES => "leaf boxes",
-            Self::ROPE_NODES => "rope-tree nodes",
-            Self::TRIANGLES => "triangles",
-            Self::POLYGONS => "polygons",
-            Self::POLYGON_VERTICES => "polygon vertices",
-            Self::SPHERES => "spheres",
-            Self::CONES => "cones",
-            Self::MATERIAL_OF => "material indices",
-            Self::MATERIALS => "materials",
-            Self::LIGHTS => "lights",
-            Self::CAMERA => "camera",
-            Self::BUILD => "build record",
-            Self::GRID_HEADER => "grid header",
-            Self::GRID_CELL_STARTS => "grid cell starts",
-            Self::GRID_CELL_REFS => "grid cell references",
-            _ => "unknown",
-        }
-    }
-
-    /// The element size of a kind this version reads.
-    pub fn element_size(self) -> Option<usize> {
-        use crate::layout::*;
-        use std::mem::size_of;
-        Some(match self {
-            Self::TREE => size_of::<TreeRecord>(),
-            Self::NODES | Self::ROPE_NODES => size_of::<Node>(),
-            Self::LEAVES => size_of::<Leaf>(),
-            Self::REFS | Self::MATERIAL_OF | Self::GRID_CELL_STARTS | Self::GRID_CELL_REFS => {
-                size_of::<u32>()
-            }
-            Self::ROPES => size_of::<crate::view::LeafRopes>(),
-            Self::LEAF_BOXES => size_of::<PackedAabb>(),
-            Self::TRIANGLES => size_of::<Triangle>(),
-            Self::POLYGONS => size_of::<Polygon>(),
-            Self::POLYGON_VERTICES => size_of::<[f32; 3]>(),
-            Self::SPHERES => size_of::<Sphere>(),
-            Self::CONES => size_of::<Cone>(),
-            Self::MATERIALS => size_of::<Material>(),
-            Self::LIGHTS => size_of::<Light>(),
-            Self::CAMERA => size_of::<Camera>(),
-            Self::BUILD => size_of::<BuildRecord>(),
-            Self::GRID_HEADER => size_of::<GridHeader>(),
-            _ => return None,
-        })
-    }
-
+impl SectionKind {
     /// Its place in [`SectionKind::KNOWN`], if this version reads it.
     fn slot(self) -> Option<usize> {
         Self::KNOWN.iter().position(|&k| k == self)
