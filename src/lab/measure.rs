@@ -14,9 +14,10 @@
 //!   counts "traversed interior nodes and leaves", and the same group's grid
 //!   statistics count cells: `nat_paper` counts so.
 //! - TTR: the time of intersections and traversals only. The rendering is done once
-//!   with counting and every ray it casts kept; the same rays, with the same start
-//!   leaves, are then cast again with the tracer's uncounted methods, timed, with
-//!   no shading in between; the fastest of several such replays.
+//!   with counting and every ray it casts kept (without its inverse direction, which
+//!   the replay computes again: one reciprocal per ray, alike for every method); the
+//!   same rays, with the same start leaves, are then cast again with the tracer's
+//!   uncounted methods, timed, with no shading in between.
 
 use crate::render::{Cast, CastKind, RayCounts, Record, RenderError, RenderOptions, cast_all, render};
 use crate::scene::SceneView;
@@ -304,14 +305,10 @@ mod tests {
         let casts: Vec<Cast> = kinds
             .iter()
             .enumerate()
-            .map(|(i, &kind)| Cast {
-                ray: Ray::new(Vec3::splat(i as f32), Vec3::X),
-                start: Some(i as u32),
-                kind,
-            })
+            .map(|(i, &kind)| Cast::new(&Ray::new(Vec3::splat(i as f32), Vec3::X), Some(i as u32), kind))
             .collect();
         let by = ByKind::new(casts.clone());
-        let order: Vec<u32> = by.casts.iter().map(|c| c.start.unwrap()).collect();
+        let order: Vec<u32> = by.casts.iter().map(|c| c.start().unwrap()).collect();
         assert_eq!(order, [1, 3, 0, 4, 2]);
         assert_eq!(by.ranges, [0..2, 2..4, 4..5]);
         // Another rendering's start leaves follow the same order.

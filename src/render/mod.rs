@@ -137,15 +137,46 @@ impl std::ops::AddAssign for RayCounts {
 }
 
 /// One ray of a rendering, as cast: kept to cast the same rays again, untimed
-/// shading left out (the measure's TTR).
+/// shading left out (the measure's TTR). 40 bytes: the ray without its inverse
+/// direction, which [`Cast::ray`] computes again.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cast {
-    /// The ray.
-    pub ray: Ray,
-    /// The start leaf handed to the tracer.
-    pub start: Option<u32>,
+    origin: [f32; 3],
+    dir: [f32; 3],
+    interval: [f32; 2],
+    start: u32,
     /// What kind of ray it is.
     pub kind: CastKind,
+}
+
+impl Cast {
+    /// `ray` of kind `kind`, started in leaf `start`.
+    pub fn new(ray: &Ray, start: Option<u32>, kind: CastKind) -> Cast {
+        Cast {
+            origin: ray.origin.to_array(),
+            dir: ray.dir.to_array(),
+            interval: [ray.t_min, ray.t_max],
+            start: packed(start),
+            kind,
+        }
+    }
+
+    /// The ray.
+    #[inline(always)]
+    pub fn ray(&self) -> Ray {
+        Ray::segment(
+            Vec3::from_array(self.origin),
+            Vec3::from_array(self.dir),
+            self.interval[0],
+            self.interval[1],
+        )
+    }
+
+    /// The start leaf handed to the tracer.
+    #[inline(always)]
+    pub fn start(&self) -> Option<u32> {
+        Some(self.start).filter(|&l| l != u32::MAX)
+    }
 }
 
 /// The kinds of ray a rendering casts.
@@ -269,6 +300,8 @@ pub fn render(
                 }
             }
             row_done();
+            tally.casts.shrink_to_fit();
+            tally.starts.shrink_to_fit();
             Ok((colors, stats, tally))
         })
         .collect::<Result<Vec<_>, TraceError>>()?;
@@ -282,6 +315,7 @@ pub fn render(
         })
         .collect();
     out.fingerprint = FNV_OFFSET;
+    // Each row's rays (its vectors cut to their length) and the whole: never more.
     out.casts.reserve_exact(rows.iter().map(|r| r.2.casts.len()).sum());
     out.starts.reserve_exact(rows.iter().map(|r| r.2.starts.len()).sum());
     for (_, stats, tally) in rows {
@@ -303,7 +337,7 @@ pub fn render(
 pub fn cast_all(tracer: &dyn Tracer, casts: &[Cast], starts: Option<&[u32]>) -> Result<u64, TraceError> {
     let start = |i: usize, c: &Cast| match starts {
         Some(s) => Some(s[i]).filter(|&l| l != u32::MAX),
-        None => c.start,
+        None => c.start(),
     };
     casts
         .par_chunks(4096)
@@ -311,10 +345,10 @@ pub fn cast_all(tracer: &dyn Tracer, casts: &[Cast], starts: Option<&[u32]>) -> 
         .map(|(k, chunk)| {
             let mut hits = 0;
             for (j, c) in chunk.iter().enumerate() {
-                let from = start(k * 4096 + j, c);
+                let (ray, from) = (c.ray(), start(k * 4096 + j, c));
                 let hit = match c.kind {
-                    CastKind::Shadow => tracer.occluded(&c.ray, from, None)?,
-                    _ => tracer.closest(&c.ray, from, None)?.hit.is_some(),
+                    CastKind::Shadow => tracer.occluded(&ray, from, None)?,
+                    _ => tracer.closest(&ray, from, None)?.hit.is_some(),
                 };
                 hits += u64::from(hit);
             }
@@ -363,7 +397,7 @@ impl ThreadCasts {
     fn keep(&mut self, ray: &Ray, start: Option<u32>, kind: CastKind) {
         match self.record {
             Record::Nothing => return,
-            Record::Casts => self.casts.push(Cast { ray: *ray, start, kind }),
+            Record::Casts => self.casts.push(Cast::new(ray, start, kind)),
             Record::Starts => self.starts.push(packed(start)),
             Record::Fingerprint => {}
         }
