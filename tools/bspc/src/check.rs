@@ -137,7 +137,8 @@ pub fn run(a: Args) -> Outcome {
     // The stack traversal, plain ropes and rope trees over the SAH tree.
     let sah_methods = ["B", "R", "C"].map(method::find).into_iter().collect::<Result<Vec<_>, _>>()?;
     for termination in modes {
-        let m = build_all(&scene, &sah_methods, &a.build.settings(termination, GridChoice::LeastCost))?;
+        let settings = a.build.settings(termination, GridChoice::LeastCost);
+        let m = build_all(&scene, &sah_methods, &settings).map_err(|e| format!("{}: {e}", a.scene))?;
         if let Structure::Tree(b) = &m.built[0].structure {
             out.say(format_args!(
                 "tree ({termination:?}): {} nodes, {} leaves, built in {:.1} ms",
@@ -153,7 +154,14 @@ pub fn run(a: Args) -> Outcome {
         }
     }
     if !a.sah_only {
-        failed |= check_all(&scene, &work, &a.build, &a.grid, &mut out)?;
+        failed |=
+            check_all(&scene, &work, &a.build, &a.grid, &mut out).map_err(|e| format!("{}: {e}", a.scene))?;
+    }
+    if failed && source.file().is_some() {
+        eprintln!(
+            "bspc: {0} answers some rays wrongly; its checksums were not verified: bspc info {0} --verify",
+            a.scene
+        );
     }
     out.say(if failed {
         "FAILED: some method disagrees with brute force"

@@ -129,3 +129,31 @@ fn an_empty_scene_is_built_with_a_warning() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("all methods agree"));
 }
+
+/// A file whose bytes changed after it was written can still be accepted (its
+/// primitives are not checked against its tree, only its checksums tell) and
+/// answer wrongly: `check` says so and points to `info --verify`.
+#[test]
+fn a_corrupt_file_that_answers_wrongly_is_pointed_to_verify() {
+    let dir = tempdir("corrupt-verify");
+    let file = dir.join("tetra.bsp");
+    let path = file.to_str().unwrap();
+    let o = bspc(&["build", "spd:tetra:3", "-o", path, "--quiet"]);
+    assert!(o.status.success());
+    let mut bytes = std::fs::read(&file).unwrap();
+    let f = ropebsp::file::BspFile::from_bytes(&bytes).unwrap();
+    let triangles = f.sections().find(|s| s.kind == ropebsp::file::SectionKind::TRIANGLES.0).unwrap();
+    // Every vertex of the first eight triangles moved far to +x.
+    for k in 0..8 * 9 {
+        let at = triangles.offset as usize + 4 * k;
+        if k % 3 == 0 {
+            bytes[at..at + 4].copy_from_slice(&5.0f32.to_le_bytes());
+        }
+    }
+    drop(f);
+    std::fs::write(&file, &bytes).unwrap();
+    let o = bspc(&["check", path, "--size", "32", "--rays", "2000", "--quiet", "--sah-only"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "the corrupt file agreed: {}", String::from_utf8_lossy(&o.stdout));
+    assert!(err.contains("--verify"), "{err}");
+}
