@@ -259,7 +259,7 @@ fn grid_best_writes_the_same_file_every_run() {
     let runs: Vec<Vec<u8>> = (0..6)
         .map(|i| {
             let out = format!("g{i}.bsp");
-            let o = bspc(&dir, &["build", "spd:balls:2", "--structure", "grid", "--grid-best", "-o", &out]);
+            let o = bspc(&dir, &["build", "spd:gears:2", "--structure", "grid", "--grid-best", "-o", &out]);
             assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
             std::fs::read(dir.join(out)).unwrap()
         })
