@@ -69,7 +69,8 @@ pub struct Method {
     pub ropes: RopeMode,
     /// The variant of the configuration.
     pub variant: Variant,
-    /// The paper's method it is compared with (its own name for the paper's).
+    /// The paper's method it is compared with (its own name for the paper's,
+    /// empty for a method of our own).
     pub paper: &'static str,
 }
 
@@ -88,6 +89,11 @@ impl Method {
         Method { variant, paper, ..self }
     }
 
+    /// A method of our own, which no row of the paper's compares with.
+    const fn ours(self) -> Method {
+        Method { paper: "", ..self }
+    }
+
     /// What its base structure is built as: methods of the same key share one.
     fn base_key(&self) -> (Base, Variant) {
         match self.variant {
@@ -98,7 +104,7 @@ impl Method {
 
     /// Is it one of the paper's methods as the paper built it?
     pub fn in_paper(&self) -> bool {
-        self.variant == Variant::AsSet && self.paper == self.name && !matches!(self.name, "R" | "GC")
+        self.variant == Variant::AsSet && self.paper == self.name
     }
 
     /// Builds the method over `scene`.
@@ -121,11 +127,12 @@ pub const METHODS: &[Method] = &[
     Method::new("A", Base::Median, false, RopeMode::None, "Kaplan's spatial-median BSP, stack traversal"),
     Method::new("B", Base::Sah, false, RopeMode::None, "SAH BSP tree (formula 3), stack traversal"),
     Method::new("BC", Base::Sah, true, RopeMode::None, "B, cleaned up (section 5)"),
-    Method::new("R", Base::Sah, false, RopeMode::Ropes, "SAH BSP tree, plain ropes (not in the paper)"),
+    Method::new("R", Base::Sah, false, RopeMode::Ropes, "SAH BSP tree, plain ropes (not in the paper)")
+        .ours(),
     Method::new("C", Base::Sah, false, RopeMode::Trees, "SAH BSP tree, rope-tree traversal (section 4)"),
     Method::new("CC", Base::Sah, true, RopeMode::Trees, "C, cleaned up (section 5)"),
     Method::new("G", Base::Grid, false, RopeMode::None, "uniform grid, 3D-DDA"),
-    Method::new("GC", Base::Grid, true, RopeMode::None, "G, cleaned up (not in Table 2)"),
+    Method::new("GC", Base::Grid, true, RopeMode::None, "G, cleaned up (not in Table 2)").ours(),
     Method::new(
         "Ae",
         Base::Median,

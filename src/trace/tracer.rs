@@ -31,6 +31,30 @@ pub trait Tracer: Sync {
     }
 }
 
+/// A structure shared between owners answers as the structure does.
+impl<T: Tracer + Send + ?Sized> Tracer for std::sync::Arc<T> {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn closest(
+        &self,
+        ray: &Ray,
+        start: Option<u32>,
+        stats: Option<&mut Stats>,
+    ) -> Result<Traced, TraceError> {
+        (**self).closest(ray, start, stats)
+    }
+    fn occluded(&self, ray: &Ray, start: Option<u32>, stats: Option<&mut Stats>) -> Result<bool, TraceError> {
+        (**self).occluded(ray, start, stats)
+    }
+    fn leaf_at(&self, p: Vec3) -> Option<u32> {
+        (**self).leaf_at(p)
+    }
+    fn counts_steps(&self) -> bool {
+        (**self).counts_steps()
+    }
+}
+
 /// Brute force, every primitive for every ray: the oracle.
 pub struct BruteTracer<'a>(pub GeometryView<'a>);
 

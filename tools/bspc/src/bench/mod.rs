@@ -220,31 +220,6 @@ fn trace_packets(e: &ropebsp::lab::baseline::embree::Embree<'_>, rays: &PacketRa
     }
 }
 
-/// A tracer under another name.
-#[cfg(feature = "embree")]
-struct Named<T>(T, String);
-
-#[cfg(feature = "embree")]
-impl<T: std::ops::Deref<Target: Tracer> + Sync> Tracer for Named<T> {
-    fn name(&self) -> &str {
-        &self.1
-    }
-    fn closest(
-        &self,
-        ray: &Ray,
-        start: Option<u32>,
-        stats: Option<&mut Stats>,
-    ) -> Result<Traced, TraceError> {
-        self.0.closest(ray, start, stats)
-    }
-    fn occluded(&self, ray: &Ray, start: Option<u32>, stats: Option<&mut Stats>) -> Result<bool, TraceError> {
-        self.0.occluded(ray, start, stats)
-    }
-    fn counts_steps(&self) -> bool {
-        self.0.counts_steps()
-    }
-}
-
 /// What a structure did per ray of each kind, counted in one pass apart from
 /// the timed ones.
 struct PerRay {

@@ -175,7 +175,7 @@ pub(super) fn baseline<'g>(
                     out.push(Subject {
                         name: format!("{}-packet8", options.name()),
                         bytes: e.structure_bytes(),
-                        query: Box::new(Named(e.clone(), format!("{}-packet8", options.name()))),
+                        query: Box::new(e.clone()),
                         packets: Some(Box::new(move |rays, kind| trace_packets(&traced, rays, kind))),
                         ..single
                     });

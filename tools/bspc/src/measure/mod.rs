@@ -192,12 +192,15 @@ pub fn run(a: Args) -> Outcome {
                 (Some(m), _) => m
                     .built
                     .iter()
-                    .map(|b| Subject {
-                        label: b.method.name.to_string(),
-                        paper: b.method.paper.to_string(),
-                        accel: b.structure.accel(scene.geometry),
-                        tcb: b.tcb,
-                        grid: b.structure.accel(scene.geometry).as_grid().is_some(),
+                    .map(|b| {
+                        let accel = b.structure.accel(scene.geometry);
+                        Subject {
+                            label: b.method.name.to_string(),
+                            paper: b.method.paper.to_string(),
+                            accel,
+                            tcb: b.tcb,
+                            grid: accel.as_grid().is_some(),
+                        }
                     })
                     .collect(),
                 (None, Some(f)) => f
