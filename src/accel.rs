@@ -4,8 +4,9 @@
 
 use crate::build::CostModel;
 use crate::build::stats::{CellStats, TreeStats};
-use crate::geom::{GeometryView, Ray};
+use crate::geom::{Aabb, GeometryView, Hit, Ray};
 use crate::trace::mailbox::{HASHED_ENTRIES, HashedMailbox, with_stamps};
+use crate::trace::packet::{self, MAX_LANES, stream};
 use crate::trace::{
     Counters, Mailbox, MailboxKind, NoCounters, NoMailbox, Stats, TraceError, Traced, Tracer, grid, rope,
     stack,
@@ -114,6 +115,79 @@ impl<'a> Accel<'a> {
             }
             Walk::Grid(g) => (CellStats::of_grid(g), None),
         }
+    }
+
+    /// The closest hits of a packet of rays (at most `N`: 4 or 8, up to
+    /// [`MAX_LANES`]) traced together, into `out`: `out[i]` is what
+    /// [`closest`](Tracer::closest)`(&rays[i], starts[i], None)` answers, the same
+    /// primitive, `t` and leaves. `starts` is empty or holds one start leaf per
+    /// ray. The stack traversal and the rope walk trace packets (module
+    /// [`crate::trace::packet`]); a grid or a mailbox traces the rays one by one.
+    /// Packets pay off where the rays run together: eye rays of a tile of pixels,
+    /// or the shadow rays of such a tile's hits toward one light.
+    ///
+    /// # Panics
+    /// If `rays` holds more than `N` rays, `out` differs from it in length, or
+    /// `starts` is neither empty nor as long.
+    pub fn closest_packet<const N: usize>(
+        &self,
+        rays: &[Ray],
+        starts: &[Option<u32>],
+        out: &mut [Traced],
+    ) -> Result<(), TraceError> {
+        check_packet::<N>(rays.len(), starts.len(), out.len());
+        match (&self.walk, self.mailbox) {
+            _ if rays.is_empty() => Ok(()),
+            (Walk::Stack(t), None) => {
+                packet::stack_closest::<N>(t, rays, out);
+                Ok(())
+            }
+            (Walk::Rope(t), None) => packet::rope_closest::<N>(t, rays, starts, out),
+            _ => {
+                for (i, (r, o)) in rays.iter().zip(out).enumerate() {
+                    *o = self.closest(r, starts.get(i).copied().flatten(), None)?;
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Whether each ray of a packet is blocked, into `out`; as
+    /// [`closest_packet`](Self::closest_packet) for [`occluded`](Tracer::occluded).
+    ///
+    /// # Panics
+    /// As [`closest_packet`](Self::closest_packet).
+    pub fn occluded_packet<const N: usize>(
+        &self,
+        rays: &[Ray],
+        starts: &[Option<u32>],
+        out: &mut [bool],
+    ) -> Result<(), TraceError> {
+        check_packet::<N>(rays.len(), starts.len(), out.len());
+        match (&self.walk, self.mailbox) {
+            _ if rays.is_empty() => Ok(()),
+            (Walk::Stack(t), None) => {
+                packet::stack_occluded::<N>(t, rays, out);
+                Ok(())
+            }
+            (Walk::Rope(t), None) => packet::rope_occluded::<N>(t, rays, starts, out),
+            _ => {
+                for (i, (r, o)) in rays.iter().zip(out).enumerate() {
+                    *o = self.occluded(r, starts.get(i).copied().flatten(), None)?;
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// How far apart the origins of a stream's packet may lie on each axis: a
+    /// sixteenth of the scene box's largest side.
+    fn spread(&self) -> f32 {
+        let bounds = match &self.walk {
+            Walk::Stack(t) | Walk::Rope(t) => t.bounds,
+            Walk::Grid(g) => Aabb::new(g.header.min.into(), g.header.max.into()),
+        };
+        bounds.extent().max_element() / 16.0
     }
 
     /// Runs `q` with this structure's mailbox and the counters `stats` asks for.
@@ -231,4 +305,38 @@ impl Tracer for Accel<'_> {
             _ => None,
         }
     }
+
+    /// Groups the rays by the octant of their directions and traces each group of
+    /// eight whose rays run together as a packet ([`Accel::closest_packet`]), the
+    /// others one by one.
+    fn closest_many(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), TraceError> {
+        assert_eq!(rays.len(), out.len(), "one answer per ray");
+        stream::trace(
+            rays,
+            self.spread(),
+            |p, a: &mut [Traced]| self.closest_packet::<MAX_LANES>(p, &[], a),
+            |r| self.closest(r, None, None),
+            |i, a| out[i] = a.hit,
+        )
+    }
+
+    /// [`closest_many`](Tracer::closest_many) for occlusion.
+    fn occluded_many(&self, rays: &[Ray], out: &mut [bool]) -> Result<(), TraceError> {
+        assert_eq!(rays.len(), out.len(), "one answer per ray");
+        stream::trace(
+            rays,
+            self.spread(),
+            |p, a: &mut [bool]| self.occluded_packet::<MAX_LANES>(p, &[], a),
+            |r| self.occluded(r, None, None),
+            |i, a| out[i] = a,
+        )
+    }
+}
+
+/// Panics unless a packet's slices fit together.
+fn check_packet<const N: usize>(rays: usize, starts: usize, out: usize) {
+    assert!(N <= MAX_LANES, "packets are at most {MAX_LANES} rays wide");
+    assert!(rays <= N, "{rays} rays do not fit in a packet of {N}");
+    assert_eq!(rays, out, "one answer per ray");
+    assert!(starts == 0 || starts == rays, "no start leaves, or one per ray");
 }

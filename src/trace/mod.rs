@@ -6,6 +6,7 @@ pub mod brute;
 mod counters;
 pub mod grid;
 pub mod mailbox;
+pub mod packet;
 pub mod rope;
 pub mod stack;
 mod tracer;
@@ -34,7 +35,7 @@ pub enum TraceError {
 /// The closest hit of a rope traversal, the leaf where the ray terminated (the
 /// leaf that holds the hit point), from which rays spawned at the hit can start,
 /// and the leaf where it entered the scene, from which a ray beside it can start.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Traced {
     /// The closest hit, if any.
     pub hit: Option<Hit>,

@@ -16,7 +16,7 @@ use super::{
 use crate::geom::{Aabb, Ray};
 use crate::layout::MAX_DEPTH;
 use crate::layout::{Node, ROPE_INDIRECT, Rope};
-use crate::view::{BspView, RopeMode};
+use crate::view::{BspView, LeafRopes, RopeMode};
 use glam::{BVec3A, Vec3, Vec3A};
 
 /// The lanes of each axis.
@@ -120,52 +120,173 @@ fn walk<C: Counters>(
     c: &mut C,
     mut visit: impl FnMut(u32, f32, &mut C) -> bool,
 ) -> Result<Walk, TraceError> {
-    let indirect: &[Node] = match bsp.rope_mode {
-        RopeMode::None => return Err(TraceError::NoRopes),
-        RopeMode::Ropes => bsp.nodes,
-        RopeMode::Trees => bsp.rope_nodes,
-    };
-    // The interval outside the scene box holds no hit, wherever the ray starts.
-    let Some((t0, _)) = bsp.bounds.clip(ray) else { return Ok(Walk::Missed) };
-    let known = start
-        .filter(|&l| bsp.leaf_boxes.get(l as usize).is_some_and(|b| Aabb::from(*b).contains(ray.origin)));
-    let mut leaf = match known {
-        Some(l) => {
-            if lies_in_face(&Aabb::from(bsp.leaf_boxes[l as usize]), ray) {
-                return Ok(Walk::InPlane);
-            }
-            l
-        }
-        None => {
-            let entry = ray.at(t0).clamp(bsp.bounds.min, bsp.bounds.max);
-            let tol = ray.rounding(t0);
-            let found = start
-                .filter(|&l| holds_clearly(bsp, l, entry, tol))
-                .or_else(|| locate(bsp.nodes, 0, entry.to_array(), tol.to_array(), c));
-            match found {
-                Some(l) => l,
-                None => return Ok(Walk::InPlane),
-            }
-        }
+    let indirect = indirect_nodes(bsp)?;
+    let mut leaf = match entry(bsp, ray, start, c) {
+        Entry::Missed => return Ok(Walk::Missed),
+        Entry::InPlane => return Ok(Walk::InPlane),
+        Entry::Leaf(l) => l,
     };
     let first = leaf;
-    // The exit face of each axis is the cell's maximum where the ray goes up. For a
-    // zero component, the face whose plane gives t = +∞ (or NaN, on it), which
-    // never comes first. The per-axis work runs in the lanes of a `Vec3A`.
-    let up = BVec3A::from(ray.dir.to_array().map(f32::is_sign_positive));
-    let up_bits = up.bitmask() as usize;
-    let (origin, dir, inv_dir) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir), Vec3A::from(ray.inv_dir));
-    // `ray.rounding(t)` as `err_o + err_d · |t|`.
-    let err_o = origin.abs() * (4.0 * f32::EPSILON) + Vec3A::splat(f32::MIN_POSITIVE);
-    let err_d = dir.abs() * (4.0 * f32::EPSILON);
-    let limit = 2 * bsp.leaves.len() + 2;
+    let walker = Walker::new(ray);
+    let limit = step_limit(bsp);
     for _ in 0..limit {
-        // The six ropes are loaded with the box, before the exit face is known.
+        let cell = walker.cell(bsp, leaf);
+        if !cell.before(ray) {
+            c.leaf_visited();
+            if visit(leaf, cell.t_exit, c) {
+                return Ok(Walk::Done { entry: first, last: leaf });
+            }
+        }
+        match walker.next(indirect, &cell, ray, c) {
+            Next::Leaf(l) => leaf = l,
+            Next::End => return Ok(Walk::Done { entry: first, last: leaf }),
+            Next::InPlane => return Ok(Walk::InPlane),
+        }
+    }
+    Err(TraceError::StepLimit { limit })
+}
+
+/// The nodes indirect ropes point into: the BSP tree's (plain ropes) or the rope
+/// trees'.
+#[inline(always)]
+pub(crate) fn indirect_nodes<'a>(bsp: &BspView<'a>) -> Result<&'a [Node], TraceError> {
+    match bsp.rope_mode {
+        RopeMode::None => Err(TraceError::NoRopes),
+        RopeMode::Ropes => Ok(bsp.nodes),
+        RopeMode::Trees => Ok(bsp.rope_nodes),
+    }
+}
+
+/// The most steps a walk takes: `2 × leaves + 2`; more means corrupt ropes.
+#[inline(always)]
+pub(crate) fn step_limit(bsp: &BspView<'_>) -> usize {
+    2 * bsp.leaves.len() + 2
+}
+
+/// Where a walk starts.
+pub(crate) enum Entry {
+    /// The ray misses the scene box.
+    Missed,
+    /// In this leaf.
+    Leaf(u32),
+    /// Nowhere: its origin or entry point lies within rounding of a splitting plane.
+    InPlane,
+}
+
+/// The leaf a walk starts in: `start` if its cell holds the origin, or holds the
+/// entry point clearly; else the entry point located from `from` (the root, or a
+/// node whose cell holds the entry point clearly).
+#[inline(always)]
+pub(crate) fn entry<C: Counters>(bsp: &BspView<'_>, ray: &Ray, start: Option<u32>, c: &mut C) -> Entry {
+    entry_from(bsp, ray, start, 0, c)
+}
+
+/// [`entry`], locating from node `from`.
+#[inline(always)]
+pub(crate) fn entry_from<C: Counters>(
+    bsp: &BspView<'_>,
+    ray: &Ray,
+    start: Option<u32>,
+    from: u32,
+    c: &mut C,
+) -> Entry {
+    // The interval outside the scene box holds no hit, wherever the ray starts.
+    let Some((t0, _)) = bsp.bounds.clip(ray) else { return Entry::Missed };
+    let known = start
+        .filter(|&l| bsp.leaf_boxes.get(l as usize).is_some_and(|b| Aabb::from(*b).contains(ray.origin)));
+    if let Some(l) = known {
+        return if lies_in_face(&Aabb::from(bsp.leaf_boxes[l as usize]), ray) {
+            Entry::InPlane
+        } else {
+            Entry::Leaf(l)
+        };
+    }
+    let (p, tol) = entry_point(bsp, ray, t0);
+    let found = start
+        .filter(|&l| holds_clearly(bsp, l, p, tol))
+        .or_else(|| locate(bsp.nodes, from, p.to_array(), tol.to_array(), c));
+    found.map_or(Entry::InPlane, Entry::Leaf)
+}
+
+/// Where the ray enters the scene box at `t0`, clamped into it, and its rounding.
+#[inline(always)]
+pub(crate) fn entry_point(bsp: &BspView<'_>, ray: &Ray, t0: f32) -> (Vec3, Vec3) {
+    (ray.at(t0).clamp(bsp.bounds.min, bsp.bounds.max), ray.rounding(t0))
+}
+
+/// What a rope walk computes once per ray, in the lanes of a `Vec3A`.
+#[derive(Clone, Copy)]
+pub(crate) struct Walker {
+    /// The exit face of each axis is the cell's maximum where the ray goes up. For
+    /// a zero component, the face whose plane gives t = +∞ (or NaN, on it), which
+    /// never comes first.
+    up: BVec3A,
+    up_bits: usize,
+    origin: Vec3A,
+    dir: Vec3A,
+    inv_dir: Vec3A,
+    /// `ray.rounding(t)` as `err_o + err_d · |t|`.
+    err_o: Vec3A,
+    err_d: Vec3A,
+}
+
+/// A cell of the walk: where the ray leaves it, and its ropes.
+pub(crate) struct Cell {
+    /// The ray parameter of the exit.
+    pub t_exit: f32,
+    /// The exit axis, `usize::MAX` if the ray never leaves (it cannot: a guard).
+    axis: usize,
+    planes: Vec3A,
+    lo: Vec3A,
+    hi: Vec3A,
+    ropes: LeafRopes,
+}
+
+impl Cell {
+    /// Does the ray leave the cell clearly before its interval starts (a segment
+    /// from a point on a face, outward)? Then it holds no hit and is skipped, as
+    /// the stack traversal skips it.
+    #[inline(always)]
+    pub fn before(&self, ray: &Ray) -> bool {
+        self.t_exit + self.t_exit.abs() * (8.0 * f32::EPSILON) < ray.t_min
+    }
+}
+
+/// The step after a cell.
+pub(crate) enum Next {
+    /// On into this leaf.
+    Leaf(u32),
+    /// The walk is over: the ray's interval ends, or it leaves the scene.
+    End,
+    /// The ray passes within rounding of an edge of the exit face.
+    InPlane,
+}
+
+impl Walker {
+    #[inline(always)]
+    pub fn new(ray: &Ray) -> Walker {
+        let up = BVec3A::from(ray.dir.to_array().map(f32::is_sign_positive));
+        let (origin, dir) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir));
+        Walker {
+            up,
+            up_bits: up.bitmask() as usize,
+            origin,
+            dir,
+            inv_dir: Vec3A::from(ray.inv_dir),
+            err_o: origin.abs() * (4.0 * f32::EPSILON) + Vec3A::splat(f32::MIN_POSITIVE),
+            err_d: dir.abs() * (4.0 * f32::EPSILON),
+        }
+    }
+
+    /// The exit of cell `leaf`. Its six ropes are loaded with the box, before the
+    /// exit face is known.
+    #[inline(always)]
+    pub fn cell(&self, bsp: &BspView<'_>, leaf: u32) -> Cell {
         let ropes = bsp.ropes[leaf as usize];
         let cell = &bsp.leaf_boxes[leaf as usize];
         let (lo, hi) = (Vec3A::from_array(cell.min), Vec3A::from_array(cell.max));
-        let planes = Vec3A::select(up, hi, lo);
-        let [tx, ty, tz] = ((planes - origin) * inv_dir).to_array();
+        let planes = Vec3A::select(self.up, hi, lo);
+        let [tx, ty, tz] = ((planes - self.origin) * self.inv_dir).to_array();
         // The first axis of the smallest; NaN (a ray in a face plane) never wins.
         let (mut t_exit, mut axis) = (f32::INFINITY, usize::MAX);
         for (a, t) in [tx, ty, tz].into_iter().enumerate() {
@@ -173,43 +294,39 @@ fn walk<C: Counters>(
                 (t_exit, axis) = (t, a);
             }
         }
-        // A cell the ray leaves clearly before its interval starts (a segment from a
-        // point on a face, outward) holds no hit: skipped, as the stack skips it.
-        let before = t_exit + t_exit.abs() * (8.0 * f32::EPSILON) < ray.t_min;
-        if !before {
-            c.leaf_visited();
-            if visit(leaf, t_exit, c) {
-                return Ok(Walk::Done { entry: first, last: leaf });
-            }
-        }
+        Cell { t_exit, axis, planes, lo, hi, ropes }
+    }
+
+    /// The leaf after `cell`, through its exit face: by a rope, and where the
+    /// rope is indirect, by locating the exit point in `indirect`.
+    #[inline(always)]
+    pub fn next<C: Counters>(&self, indirect: &[Node], cell: &Cell, ray: &Ray, c: &mut C) -> Next {
+        let (t_exit, axis) = (cell.t_exit, cell.axis);
         if t_exit >= ray.t_max || axis == usize::MAX {
-            return Ok(Walk::Done { entry: first, last: leaf });
+            return Next::End;
         }
         // The exit point, on the exit face's plane exactly; within rounding of an
         // edge of the face, the ray touches the cells across that edge too.
         let on_face = AXES[axis];
-        let exit = Vec3A::select(on_face, planes, origin + dir * t_exit);
-        let tol = err_o + err_d * t_exit.abs();
-        let near = (exit - lo).cmple(tol) | (hi - exit).cmple(tol);
+        let exit = Vec3A::select(on_face, cell.planes, self.origin + self.dir * t_exit);
+        let tol = self.err_o + self.err_d * t_exit.abs();
+        let near = (exit - cell.lo).cmple(tol) | (cell.hi - exit).cmple(tol);
         if near.bitmask() & !on_face.bitmask() != 0 {
-            return Ok(Walk::InPlane);
+            return Next::InPlane;
         }
-        let face = 2 * axis + (up_bits >> axis & 1);
-        let rope = ropes[face];
+        let rope = cell.ropes[2 * axis + (self.up_bits >> axis & 1)];
         if rope == Rope::NONE {
-            return Ok(Walk::Done { entry: first, last: leaf });
+            return Next::End;
         }
         c.traversal_step();
-        leaf = if rope.0 & ROPE_INDIRECT == 0 {
-            rope.0
-        } else {
-            match locate(indirect, rope.0 & !ROPE_INDIRECT, exit.to_array(), tol.to_array(), c) {
-                Some(l) => l,
-                None => return Ok(Walk::InPlane),
-            }
-        };
+        if rope.0 & ROPE_INDIRECT == 0 {
+            return Next::Leaf(rope.0);
+        }
+        match locate(indirect, rope.0 & !ROPE_INDIRECT, exit.to_array(), tol.to_array(), c) {
+            Some(l) => Next::Leaf(l),
+            None => Next::InPlane,
+        }
     }
-    Err(TraceError::StepLimit { limit })
 }
 
 /// The leaf whose cell holds `p`, from which rays with origin `p` can start: `None`
@@ -263,7 +380,7 @@ pub fn locate<C: Counters>(
 /// have a neighbour (those on the scene boundary have none)? Then the point
 /// location of `p` from the root finds `leaf`, and within no splitting plane's
 /// tolerance: every plane it passes lies beyond one of those faces.
-fn holds_clearly(bsp: &BspView<'_>, leaf: u32, p: Vec3, tol: Vec3) -> bool {
+pub(crate) fn holds_clearly(bsp: &BspView<'_>, leaf: u32, p: Vec3, tol: Vec3) -> bool {
     let (Some(cell), Some(ropes)) = (bsp.leaf_boxes.get(leaf as usize), bsp.ropes.get(leaf as usize)) else {
         return false;
     };

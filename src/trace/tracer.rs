@@ -1,6 +1,6 @@
 use super::{Stats, brute};
 use super::{TraceError, Traced};
-use crate::geom::{GeometryView, Ray};
+use crate::geom::{GeometryView, Hit, Ray};
 use glam::Vec3;
 
 /// The one query of every structure, ours ([`crate::Accel`]) and the baselines
@@ -29,6 +29,33 @@ pub trait Tracer: Sync {
     fn counts_steps(&self) -> bool {
         true
     }
+    /// The closest hit of each of `rays`, in any order, into `out` (ray for ray, as
+    /// [`closest`](Self::closest) answers it from no start leaf): the stream
+    /// query, for a renderer that does not form packets itself. A structure may
+    /// group the rays and trace them in packets; by default they are traced one
+    /// by one.
+    ///
+    /// # Panics
+    /// If `rays` and `out` differ in length.
+    fn closest_many(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), TraceError> {
+        assert_eq!(rays.len(), out.len(), "one answer per ray");
+        for (r, o) in rays.iter().zip(out) {
+            *o = self.closest(r, None, None)?.hit;
+        }
+        Ok(())
+    }
+    /// Whether each of `rays` is blocked, into `out`; as
+    /// [`closest_many`](Self::closest_many) for [`occluded`](Self::occluded).
+    ///
+    /// # Panics
+    /// If `rays` and `out` differ in length.
+    fn occluded_many(&self, rays: &[Ray], out: &mut [bool]) -> Result<(), TraceError> {
+        assert_eq!(rays.len(), out.len(), "one answer per ray");
+        for (r, o) in rays.iter().zip(out) {
+            *o = self.occluded(r, None, None)?;
+        }
+        Ok(())
+    }
 }
 
 /// A structure shared between owners answers as the structure does.
@@ -52,6 +79,12 @@ impl<T: Tracer + Send + ?Sized> Tracer for std::sync::Arc<T> {
     }
     fn counts_steps(&self) -> bool {
         (**self).counts_steps()
+    }
+    fn closest_many(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), TraceError> {
+        (**self).closest_many(rays, out)
+    }
+    fn occluded_many(&self, rays: &[Ray], out: &mut [bool]) -> Result<(), TraceError> {
+        (**self).occluded_many(rays, out)
     }
 }
 

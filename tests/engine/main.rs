@@ -19,6 +19,7 @@ mod invariants;
 mod nff;
 mod obj;
 mod overlap;
+mod packets;
 mod paper;
 mod render;
 mod robustness;

@@ -1,0 +1,252 @@
+//! Packets: up to eight rays traced together through one tree, each lane's answer
+//! the one its own traversal gives (the same primitive, the same `t`).
+//!
+//! The stack traversal of a packet is Wald, Slusallek et al.'s ("Interactive
+//! Rendering with Coherent Ray Tracing", 2001): the rays of a packet share the
+//! signs of their directions, so that one front-to-back order of the children
+//! holds for all, and each lane keeps its own interval and drops out of a subtree
+//! it does not enter. The rope walk of a packet follows Popov, Günther et al.
+//! ("Stackless KD-Tree Traversal", 2007): the lanes in one leaf are tested
+//! together and each then follows its own rope; the packet's entry point is found
+//! once, as Reshetov, Soupikov and Hurley's entry-point search (2005) does, by
+//! descending from the root while the rays' entry points lie on one side of every
+//! plane. A leaf's triangle is tested against all its lanes in the lanes of one
+//! vector register ([`triangle`]), in the order of operations of the one-ray test,
+//! so that its `t` is the same to the bit.
+//!
+//! The vector width is picked at run time ([`multiversion`]): AVX2 where the
+//! processor has it, SSE2 (every x86-64) otherwise, and the architecture's own
+//! elsewhere.
+
+pub(crate) mod rope;
+pub(crate) mod stack;
+pub(crate) mod stream;
+
+use super::{TraceError, Traced};
+use crate::geom::{GeometryView, Hit, PrimKind, Ray};
+use crate::layout::Triangle;
+use crate::view::BspView;
+use multiversion::multiversion;
+
+/// The widest packet.
+pub const MAX_LANES: usize = 8;
+
+/// A set of lanes, bit `i` for lane `i`.
+pub(crate) type Mask = u32;
+
+/// The rays of a packet, each axis in its own array (structure of arrays). Lanes
+/// past the packet's rays hold the first ray again, and are masked off.
+pub(crate) struct Lanes<const N: usize> {
+    pub o: [[f32; N]; 3],
+    pub d: [[f32; N]; 3],
+    pub inv: [[f32; N]; 3],
+    pub t_min: [f32; N],
+    pub t_max: [f32; N],
+}
+
+impl<const N: usize> Lanes<N> {
+    /// The lanes of `rays` (at most `N`, at least one).
+    #[inline(always)]
+    pub fn new(rays: &[Ray]) -> Lanes<N> {
+        const { assert!(N >= 1 && N <= MAX_LANES) };
+        let ray = |i: usize| &rays[if i < rays.len() { i } else { 0 }];
+        let axis = |f: fn(&Ray) -> glam::Vec3| {
+            std::array::from_fn(|a| std::array::from_fn(|i| f(ray(i)).to_array()[a]))
+        };
+        Lanes {
+            o: axis(|r| r.origin),
+            d: axis(|r| r.dir),
+            inv: axis(|r| r.inv_dir),
+            t_min: std::array::from_fn(|i| ray(i).t_min),
+            t_max: std::array::from_fn(|i| ray(i).t_max),
+        }
+    }
+}
+
+/// The mask of the lanes where `f` holds.
+#[inline(always)]
+pub(crate) fn mask<const N: usize>(f: impl Fn(usize) -> bool) -> Mask {
+    let mut m = 0;
+    for i in 0..N {
+        m |= (f(i) as Mask) << i;
+    }
+    m
+}
+
+/// The lanes of a mask, lowest first.
+#[inline(always)]
+pub(crate) fn lanes(mut m: Mask) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (m != 0).then(|| {
+            let i = m.trailing_zeros() as usize;
+            m &= m - 1;
+            i
+        })
+    })
+}
+
+/// The octant of a direction: bit `a` set where component `a` has a positive sign
+/// (`+0` included), which tells the order in which the ray meets the two sides of
+/// a plane across axis `a`.
+#[inline(always)]
+pub(crate) fn octant(ray: &Ray) -> u32 {
+    let d = ray.dir.to_array();
+    (0..3).map(|a| (d[a].is_sign_positive() as u32) << a).sum()
+}
+
+/// The closest hit of each lane so far: `t` is +∞ where there is none.
+pub(crate) struct Best<const N: usize> {
+    pub t: [f32; N],
+    pub prim: [u32; N],
+}
+
+impl<const N: usize> Best<N> {
+    pub fn none() -> Best<N> {
+        Best { t: [f32::INFINITY; N], prim: [u32::MAX; N] }
+    }
+
+    /// Lane `i`'s hit.
+    #[inline(always)]
+    pub fn hit(&self, i: usize) -> Option<Hit> {
+        (self.t[i] != f32::INFINITY).then(|| Hit { t: self.t[i], prim: self.prim[i] })
+    }
+
+    /// Keeps lane `i`'s `hit` if it comes before the best so far.
+    #[inline(always)]
+    fn offer(&mut self, i: usize, hit: Option<Hit>) {
+        if let Some(h) = Hit::closest(self.hit(i), hit) {
+            (self.t[i], self.prim[i]) = (h.t, h.prim);
+        }
+    }
+}
+
+/// The lanes whose ray hits the triangle, and the parameter of each hit:
+/// Möller–Trumbore as [`crate::geom::intersect_triangle`] computes it, operation
+/// for operation (no fused multiply-add), so that each lane's `t` is that test's.
+#[inline(always)]
+pub(crate) fn triangle<const N: usize>(tri: &Triangle, l: &Lanes<N>) -> (Mask, [f32; N]) {
+    let v0 = tri.v[0];
+    let e1: [f32; 3] = std::array::from_fn(|a| tri.v[1][a] - v0[a]);
+    let e2: [f32; 3] = std::array::from_fn(|a| tri.v[2][a] - v0[a]);
+    let mut t = [0.0; N];
+    let mut hit = [false; N];
+    for i in 0..N {
+        let (dx, dy, dz) = (l.d[0][i], l.d[1][i], l.d[2][i]);
+        // p = dir × e2
+        let (px, py, pz) = (dy * e2[2] - e2[1] * dz, dz * e2[0] - e2[2] * dx, dx * e2[1] - e2[0] * dy);
+        let det = (e1[0] * px) + (e1[1] * py) + (e1[2] * pz);
+        let inv = 1.0 / det;
+        let (sx, sy, sz) = (l.o[0][i] - v0[0], l.o[1][i] - v0[1], l.o[2][i] - v0[2]);
+        let u = ((sx * px) + (sy * py) + (sz * pz)) * inv;
+        // q = s × e1
+        let (qx, qy, qz) = (sy * e1[2] - e1[1] * sz, sz * e1[0] - e1[2] * sx, sx * e1[1] - e1[0] * sy);
+        let v = ((dx * qx) + (dy * qy) + (dz * qz)) * inv;
+        t[i] = ((e2[0] * qx) + (e2[1] * qy) + (e2[2] * qz)) * inv;
+        hit[i] = det != 0.0
+            && u >= 0.0
+            && u <= 1.0
+            && v >= 0.0
+            && u + v <= 1.0
+            && t[i] > l.t_min[i]
+            && t[i] < l.t_max[i];
+    }
+    (mask::<N>(|i| hit[i]), t)
+}
+
+/// Tests `prims` against the lanes of `m` and keeps each lane's closest hit.
+#[inline(always)]
+pub(crate) fn prims_closest<const N: usize>(
+    g: &GeometryView<'_>,
+    prims: &[u32],
+    rays: &[Ray],
+    l: &Lanes<N>,
+    m: Mask,
+    best: &mut Best<N>,
+) {
+    for &prim in prims {
+        match g.locate(prim) {
+            (PrimKind::Triangle, k) => {
+                let (hits, t) = triangle(&g.triangles[k], l);
+                // Before the best by (t, prim), as `Hit::before` orders them.
+                let better = mask::<N>(|i| t[i] < best.t[i] || (t[i] == best.t[i] && prim < best.prim[i]));
+                for i in lanes(hits & better & m) {
+                    (best.t[i], best.prim[i]) = (t[i], prim);
+                }
+            }
+            _ => {
+                for i in lanes(m) {
+                    let hit = g.hit_before(prim, &rays[i], best.hit(i));
+                    best.offer(i, hit);
+                }
+            }
+        }
+    }
+}
+
+/// The lanes of `m` whose interval one of `prims` blocks.
+#[inline(always)]
+pub(crate) fn prims_any<const N: usize>(
+    g: &GeometryView<'_>,
+    prims: &[u32],
+    rays: &[Ray],
+    l: &Lanes<N>,
+    mut m: Mask,
+) -> Mask {
+    let mut blocked = 0;
+    for &prim in prims {
+        let hits = match g.locate(prim) {
+            (PrimKind::Triangle, k) => triangle(&g.triangles[k], l).0 & m,
+            _ => mask::<N>(|i| m >> i & 1 == 1 && g.intersect(prim, &rays[i]).is_some()),
+        };
+        blocked |= hits;
+        m &= !hits;
+        if m == 0 {
+            break;
+        }
+    }
+    blocked
+}
+
+// The entry points, one per vector width: each compiled for AVX2 and for the
+// baseline, the choice made at run time.
+
+/// The stack traversal of a packet of at most `N` rays: closest hits.
+#[multiversion(targets("x86_64+avx2"))]
+pub(crate) fn stack_closest<const N: usize>(bsp: &BspView<'_>, rays: &[Ray], out: &mut [Traced]) {
+    let mut best = Best::<N>::none();
+    stack::closest::<N>(bsp, rays, &mut best);
+    for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
+        *o = Traced::without_leaves(best.hit(i));
+    }
+}
+
+/// The stack traversal of a packet of at most `N` rays: occlusion.
+#[multiversion(targets("x86_64+avx2"))]
+pub(crate) fn stack_occluded<const N: usize>(bsp: &BspView<'_>, rays: &[Ray], out: &mut [bool]) {
+    let blocked = stack::occluded::<N>(bsp, rays);
+    for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
+        *o = blocked >> i & 1 == 1;
+    }
+}
+
+/// The rope walk of a packet of at most `N` rays: closest hits and leaves.
+#[multiversion(targets("x86_64+avx2"))]
+pub(crate) fn rope_closest<const N: usize>(
+    bsp: &BspView<'_>,
+    rays: &[Ray],
+    starts: &[Option<u32>],
+    out: &mut [Traced],
+) -> Result<(), TraceError> {
+    rope::closest::<N>(bsp, rays, starts, out)
+}
+
+/// The rope walk of a packet of at most `N` rays: occlusion.
+#[multiversion(targets("x86_64+avx2"))]
+pub(crate) fn rope_occluded<const N: usize>(
+    bsp: &BspView<'_>,
+    rays: &[Ray],
+    starts: &[Option<u32>],
+    out: &mut [bool],
+) -> Result<(), TraceError> {
+    rope::occluded::<N>(bsp, rays, starts, out)
+}

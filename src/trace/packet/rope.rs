@@ -1,0 +1,204 @@
+//! The rope walk of a packet (Popov, Günther et al. 2007, on the ropes of section
+//! 3): each lane walks its own chain of cells, as the one-ray walk
+//! ([`crate::trace::rope`]) does, and the lanes in the same leaf are tested
+//! together. The packet's entry point is found once (Reshetov et al. 2005): the
+//! descent from the root goes as far as every lane's entry point lies clearly on
+//! one side of each plane, and each lane locates its own leaf from there.
+
+use super::{Best, Lanes, Mask, lanes, mask, prims_any, prims_closest};
+use crate::geom::Ray;
+use crate::layout::MAX_DEPTH;
+use crate::trace::rope::{Cell, Entry, Next, Walker, entry_from, entry_point, indirect_nodes, step_limit};
+use crate::trace::{NoCounters, TraceError, Traced, near_enough, stack};
+use crate::view::BspView;
+use std::mem::MaybeUninit;
+
+/// How a lane's walk ended.
+#[derive(Clone, Copy)]
+enum End {
+    /// It is still walking.
+    Walking,
+    /// It missed the scene box.
+    Missed,
+    /// It ended in leaf `last`, having started in `entry`.
+    Done { entry: u32, last: u32 },
+    /// It meets cells on both sides of a plane: the stack traversal answers it.
+    InPlane,
+}
+
+/// The state of a packet's walks.
+struct Walks<const N: usize> {
+    leaf: [u32; N],
+    first: [u32; N],
+    walker: [Walker; N],
+    end: [End; N],
+    walking: Mask,
+}
+
+impl<const N: usize> Walks<N> {
+    /// Each lane's first leaf, `starts` as for the one-ray walk (empty, or one
+    /// per ray).
+    #[inline(always)]
+    fn new(bsp: &BspView<'_>, rays: &[Ray], starts: &[Option<u32>]) -> Walks<N> {
+        let start = |i: usize| starts.get(i).copied().flatten();
+        let from = common_node(bsp, rays);
+        let mut w = Walks {
+            leaf: [0; N],
+            first: [0; N],
+            walker: [Walker::new(&rays[0]); N],
+            end: [End::Walking; N],
+            walking: 0,
+        };
+        for (i, ray) in rays.iter().enumerate() {
+            match entry_from(bsp, ray, start(i), from, &mut NoCounters) {
+                Entry::Missed => w.end[i] = End::Missed,
+                Entry::InPlane => w.end[i] = End::InPlane,
+                Entry::Leaf(l) => {
+                    (w.leaf[i], w.first[i], w.walker[i]) = (l, l, Walker::new(ray));
+                    w.walking |= 1 << i;
+                }
+            }
+        }
+        w
+    }
+
+    /// Walks the lanes until each has ended, `visit(leaf, lanes, t_exit)` testing
+    /// a leaf for the lanes in it, which returns the lanes that are done there.
+    #[inline(always)]
+    fn run(
+        &mut self,
+        bsp: &BspView<'_>,
+        rays: &[Ray],
+        mut visit: impl FnMut(u32, Mask, &[f32; N]) -> Mask,
+    ) -> Result<(), TraceError> {
+        let indirect = indirect_nodes(bsp)?;
+        let limit = step_limit(bsp);
+        let mut steps = 0;
+        let mut cells = [const { MaybeUninit::<Cell>::uninit() }; N];
+        while self.walking != 0 {
+            // Every step moves at least one lane on, and each lane takes at most
+            // `limit` steps.
+            steps += 1;
+            if steps > limit * N {
+                return Err(TraceError::StepLimit { limit });
+            }
+            let leaf = self.leaf[self.walking.trailing_zeros() as usize];
+            let here = self.walking & mask::<N>(|i| self.leaf[i] == leaf);
+            let mut t_exit = [0.0; N];
+            let mut tested = 0;
+            for i in lanes(here) {
+                let cell = self.walker[i].cell(bsp, leaf);
+                t_exit[i] = cell.t_exit;
+                tested |= (!cell.before(&rays[i]) as Mask) << i;
+                cells[i] = MaybeUninit::new(cell);
+            }
+            let done = visit(leaf, tested, &t_exit) & tested;
+            for i in lanes(here) {
+                // SAFETY: written above for every lane of `here`.
+                let cell = unsafe { cells[i].assume_init_ref() };
+                let next = if done >> i & 1 == 1 {
+                    Next::End
+                } else {
+                    self.walker[i].next(indirect, cell, &rays[i], &mut NoCounters)
+                };
+                match next {
+                    Next::Leaf(l) => self.leaf[i] = l,
+                    Next::End => self.stop(i, End::Done { entry: self.first[i], last: leaf }),
+                    Next::InPlane => self.stop(i, End::InPlane),
+                }
+            }
+        }
+        Ok(())
+    }
+
+    #[inline(always)]
+    fn stop(&mut self, i: usize, end: End) {
+        self.end[i] = end;
+        self.walking &= !(1 << i);
+    }
+}
+
+/// The deepest node on the path from the root whose cell holds every ray's entry
+/// point clearly (farther than its rounding from each plane on the way): from it,
+/// the point location of each finds the leaf that a location from the root finds.
+#[inline(always)]
+fn common_node(bsp: &BspView<'_>, rays: &[Ray]) -> u32 {
+    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    for ray in rays {
+        let Some((t0, _)) = bsp.bounds.clip(ray) else { continue };
+        let (p, tol) = entry_point(bsp, ray, t0);
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a] - tol[a]);
+            hi[a] = hi[a].max(p[a] + tol[a]);
+        }
+    }
+    let mut node = 0u32;
+    for _ in 0..MAX_DEPTH {
+        let n = bsp.nodes[node as usize];
+        if n.is_leaf() {
+            break;
+        }
+        let a = n.axis();
+        // Strictly on one side, with a margin for the rounding of `p ± tol`.
+        if hi[a] < n.split && hi[a] + hi[a].abs() * f32::EPSILON < n.split {
+            node += 1;
+        } else if lo[a] > n.split && lo[a] - lo[a].abs() * f32::EPSILON > n.split {
+            node = n.index();
+        } else {
+            break;
+        }
+    }
+    node
+}
+
+/// The closest hit of each ray (at most `N`), with its leaves as the one-ray walk
+/// gives them, into `out`.
+#[inline(always)]
+pub(crate) fn closest<const N: usize>(
+    bsp: &BspView<'_>,
+    rays: &[Ray],
+    starts: &[Option<u32>],
+    out: &mut [Traced],
+) -> Result<(), TraceError> {
+    let l = Lanes::<N>::new(rays);
+    let mut best = Best::<N>::none();
+    let mut w = Walks::<N>::new(bsp, rays, starts);
+    w.run(bsp, rays, |leaf, m, t_exit| {
+        prims_closest(&bsp.geometry, bsp.leaf_refs(leaf), rays, &l, m, &mut best);
+        mask::<N>(|i| best.t[i] != f32::INFINITY && near_enough(best.t[i], t_exit[i]))
+    })?;
+    for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
+        let hit = best.hit(i);
+        *o = match w.end[i] {
+            End::Done { entry, last } => Traced { hit, leaf: hit.and(Some(last)), entry: Some(entry) },
+            End::InPlane => Traced::without_leaves(stack::closest(bsp, &rays[i], &mut NoCounters)),
+            End::Missed | End::Walking => Traced::without_leaves(None),
+        };
+    }
+    Ok(())
+}
+
+/// Whether each ray's interval is blocked (at most `N` rays), into `out`.
+#[inline(always)]
+pub(crate) fn occluded<const N: usize>(
+    bsp: &BspView<'_>,
+    rays: &[Ray],
+    starts: &[Option<u32>],
+    out: &mut [bool],
+) -> Result<(), TraceError> {
+    let l = Lanes::<N>::new(rays);
+    let mut blocked = 0;
+    let mut w = Walks::<N>::new(bsp, rays, starts);
+    w.run(bsp, rays, |leaf, m, _| {
+        let b = prims_any(&bsp.geometry, bsp.leaf_refs(leaf), rays, &l, m);
+        blocked |= b;
+        b
+    })?;
+    for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
+        *o = match w.end[i] {
+            End::InPlane => stack::occluded(bsp, &rays[i], &mut NoCounters),
+            _ => blocked >> i & 1 == 1,
+        };
+    }
+    Ok(())
+}
