@@ -178,15 +178,18 @@ pub(crate) enum Entry {
 /// node whose cell holds the entry point clearly).
 #[inline(always)]
 pub(crate) fn entry<C: Counters>(bsp: &BspView<'_>, ray: &Ray, start: Option<u32>, c: &mut C) -> Entry {
-    entry_from(bsp, ray, start, 0, c)
+    entry_from(bsp, ray, start, None, 0, c)
 }
 
-/// [`entry`], locating from node `from`.
+/// [`entry`], trying the leaf `beside` too for an entry point held clearly (that
+/// of a ray beside this one: the same answer, no point location), and locating
+/// from node `from`.
 #[inline(always)]
 pub(crate) fn entry_from<C: Counters>(
     bsp: &BspView<'_>,
     ray: &Ray,
     start: Option<u32>,
+    beside: Option<u32>,
     from: u32,
     c: &mut C,
 ) -> Entry {
@@ -202,7 +205,7 @@ pub(crate) fn entry_from<C: Counters>(
         };
     }
     let (p, tol) = entry_point(bsp, ray, t0);
-    let found = start
+    let found = (start.or(beside))
         .filter(|&l| holds_clearly(bsp, l, p, tol))
         .or_else(|| locate(bsp.nodes, from, p.to_array(), tol.to_array(), c));
     found.map_or(Entry::InPlane, Entry::Leaf)

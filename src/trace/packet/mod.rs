@@ -49,28 +49,45 @@ impl<const N: usize> Lanes<N> {
     #[inline(always)]
     pub fn new(rays: &[Ray]) -> Lanes<N> {
         const { assert!(N >= 1 && N <= MAX_LANES) };
-        let ray = |i: usize| &rays[if i < rays.len() { i } else { 0 }];
-        let axis = |f: fn(&Ray) -> glam::Vec3| {
-            std::array::from_fn(|a| std::array::from_fn(|i| f(ray(i)).to_array()[a]))
+        let mut l = Lanes {
+            o: [[0.0; N]; 3],
+            d: [[0.0; N]; 3],
+            inv: [[0.0; N]; 3],
+            t_min: [0.0; N],
+            t_max: [0.0; N],
         };
-        Lanes {
-            o: axis(|r| r.origin),
-            d: axis(|r| r.dir),
-            inv: axis(|r| r.inv_dir),
-            t_min: std::array::from_fn(|i| ray(i).t_min),
-            t_max: std::array::from_fn(|i| ray(i).t_max),
+        for i in 0..N {
+            let r = &rays[if i < rays.len() { i } else { 0 }];
+            let (o, d, inv) = (r.origin.to_array(), r.dir.to_array(), r.inv_dir.to_array());
+            for a in 0..3 {
+                (l.o[a][i], l.d[a][i], l.inv[a][i]) = (o[a], d[a], inv[a]);
+            }
+            (l.t_min[i], l.t_max[i]) = (r.t_min, r.t_max);
         }
+        l
     }
 }
 
 /// The mask of the lanes where `f` holds.
 #[inline(always)]
 pub(crate) fn mask<const N: usize>(f: impl Fn(usize) -> bool) -> Mask {
-    let mut m = 0;
-    for i in 0..N {
-        m |= (f(i) as Mask) << i;
+    // Each lane's bit in a lane of its own, then or-ed together: a form the
+    // compiler turns into vector shifts and one reduction.
+    let mut bits = [0; N];
+    for (i, b) in bits.iter_mut().enumerate() {
+        *b = (f(i) as Mask) << i;
     }
-    m
+    bits.iter().fold(0, |m, b| m | b)
+}
+
+/// The lanes of a mask, one flag per lane.
+#[inline(always)]
+pub(crate) fn flags<const N: usize>(m: Mask) -> [bool; N] {
+    let mut f = [false; N];
+    for (i, x) in f.iter_mut().enumerate() {
+        *x = m >> i & 1 == 1;
+    }
+    f
 }
 
 /// The lanes of a mask, lowest first.
@@ -124,10 +141,11 @@ impl<const N: usize> Best<N> {
 /// Möller–Trumbore as [`crate::geom::intersect_triangle`] computes it, operation
 /// for operation (no fused multiply-add), so that each lane's `t` is that test's.
 #[inline(always)]
-pub(crate) fn triangle<const N: usize>(tri: &Triangle, l: &Lanes<N>) -> (Mask, [f32; N]) {
+pub(crate) fn triangle<const N: usize>(tri: &Triangle, l: &Lanes<N>) -> ([bool; N], [f32; N]) {
     let v0 = tri.v[0];
-    let e1: [f32; 3] = std::array::from_fn(|a| tri.v[1][a] - v0[a]);
-    let e2: [f32; 3] = std::array::from_fn(|a| tri.v[2][a] - v0[a]);
+    let [v1, v2] = [tri.v[1], tri.v[2]];
+    let e1 = [v1[0] - v0[0], v1[1] - v0[1], v1[2] - v0[2]];
+    let e2 = [v2[0] - v0[0], v2[1] - v0[1], v2[2] - v0[2]];
     let mut t = [0.0; N];
     let mut hit = [false; N];
     for i in 0..N {
@@ -142,15 +160,16 @@ pub(crate) fn triangle<const N: usize>(tri: &Triangle, l: &Lanes<N>) -> (Mask, [
         let (qx, qy, qz) = (sy * e1[2] - e1[1] * sz, sz * e1[0] - e1[2] * sx, sx * e1[1] - e1[0] * sy);
         let v = ((dx * qx) + (dy * qy) + (dz * qz)) * inv;
         t[i] = ((e2[0] * qx) + (e2[1] * qy) + (e2[2] * qz)) * inv;
-        hit[i] = det != 0.0
-            && u >= 0.0
-            && u <= 1.0
-            && v >= 0.0
-            && u + v <= 1.0
-            && t[i] > l.t_min[i]
-            && t[i] < l.t_max[i];
+        // `&`, not `&&`: every lane computes every test, in vector lanes.
+        hit[i] = (det != 0.0)
+            & (u >= 0.0)
+            & (u <= 1.0)
+            & (v >= 0.0)
+            & (u + v <= 1.0)
+            & (t[i] > l.t_min[i])
+            & (t[i] < l.t_max[i]);
     }
-    (mask::<N>(|i| hit[i]), t)
+    (hit, t)
 }
 
 /// Tests `prims` against the lanes of `m` and keeps each lane's closest hit.
@@ -163,14 +182,17 @@ pub(crate) fn prims_closest<const N: usize>(
     m: Mask,
     best: &mut Best<N>,
 ) {
+    let on = flags::<N>(m);
     for &prim in prims {
         match g.locate(prim) {
             (PrimKind::Triangle, k) => {
-                let (hits, t) = triangle(&g.triangles[k], l);
-                // Before the best by (t, prim), as `Hit::before` orders them.
-                let better = mask::<N>(|i| t[i] < best.t[i] || (t[i] == best.t[i] && prim < best.prim[i]));
-                for i in lanes(hits & better & m) {
-                    (best.t[i], best.prim[i]) = (t[i], prim);
+                let (hit, t) = triangle(&g.triangles[k], l);
+                let any = mask::<N>(|i| on[i] & hit[i]);
+                for i in lanes(any) {
+                    // Before the best by (t, prim), as `Hit::before` orders them.
+                    if t[i] < best.t[i] || (t[i] == best.t[i] && prim < best.prim[i]) {
+                        (best.t[i], best.prim[i]) = (t[i], prim);
+                    }
                 }
             }
             _ => {
@@ -195,7 +217,10 @@ pub(crate) fn prims_any<const N: usize>(
     let mut blocked = 0;
     for &prim in prims {
         let hits = match g.locate(prim) {
-            (PrimKind::Triangle, k) => triangle(&g.triangles[k], l).0 & m,
+            (PrimKind::Triangle, k) => {
+                let (hit, _) = triangle(&g.triangles[k], l);
+                mask::<N>(|i| hit[i]) & m
+            }
             _ => mask::<N>(|i| m >> i & 1 == 1 && g.intersect(prim, &rays[i]).is_some()),
         };
         blocked |= hits;

@@ -49,27 +49,30 @@ impl<const N: usize> Walks<N> {
             end: [End::Walking; N],
             walking: 0,
         };
+        // A lane without a start leaf tries the one the lane before it entered.
+        let mut beside = None;
         for (i, ray) in rays.iter().enumerate() {
-            match entry_from(bsp, ray, start(i), from, &mut NoCounters) {
+            match entry_from(bsp, ray, start(i), beside, from, &mut NoCounters) {
                 Entry::Missed => w.end[i] = End::Missed,
                 Entry::InPlane => w.end[i] = End::InPlane,
                 Entry::Leaf(l) => {
                     (w.leaf[i], w.first[i], w.walker[i]) = (l, l, Walker::new(ray));
                     w.walking |= 1 << i;
+                    beside = Some(l);
                 }
             }
         }
         w
     }
 
-    /// Walks the lanes until each has ended, `visit(leaf, lanes, t_exit)` testing
-    /// a leaf for the lanes in it, which returns the lanes that are done there.
+    /// Walks the lanes until each has ended, `v` testing a leaf for the lanes in it.
     #[inline(always)]
     fn run(
         &mut self,
         bsp: &BspView<'_>,
         rays: &[Ray],
-        mut visit: impl FnMut(u32, Mask, &[f32; N]) -> Mask,
+        l: &Lanes<N>,
+        v: &mut impl Visit<N>,
     ) -> Result<(), TraceError> {
         let indirect = indirect_nodes(bsp)?;
         let limit = step_limit(bsp);
@@ -92,7 +95,7 @@ impl<const N: usize> Walks<N> {
                 tested |= (!cell.before(&rays[i]) as Mask) << i;
                 cells[i] = MaybeUninit::new(cell);
             }
-            let done = visit(leaf, tested, &t_exit) & tested;
+            let done = v.visit(bsp, leaf, rays, l, tested, &t_exit) & tested;
             for i in lanes(here) {
                 // SAFETY: written above for every lane of `here`.
                 let cell = unsafe { cells[i].assume_init_ref() };
@@ -115,6 +118,66 @@ impl<const N: usize> Walks<N> {
     fn stop(&mut self, i: usize, end: End) {
         self.end[i] = end;
         self.walking &= !(1 << i);
+    }
+}
+
+/// What a walk does in a leaf: tests its primitives for the lanes of `m`, and
+/// returns the lanes that are done there, each lane `i` leaving the cell at
+/// `t_exit[i]`. A trait rather than a closure, so that it is compiled inline, for
+/// the vector width of the walk.
+trait Visit<const N: usize> {
+    fn visit(
+        &mut self,
+        bsp: &BspView<'_>,
+        leaf: u32,
+        rays: &[Ray],
+        l: &Lanes<N>,
+        m: Mask,
+        t_exit: &[f32; N],
+    ) -> Mask;
+}
+
+/// The closest-hit search.
+struct Closest<const N: usize> {
+    best: Best<N>,
+}
+
+impl<const N: usize> Visit<N> for Closest<N> {
+    #[inline(always)]
+    fn visit(
+        &mut self,
+        bsp: &BspView<'_>,
+        leaf: u32,
+        rays: &[Ray],
+        l: &Lanes<N>,
+        m: Mask,
+        t_exit: &[f32; N],
+    ) -> Mask {
+        let best = &mut self.best;
+        prims_closest(&bsp.geometry, bsp.leaf_refs(leaf), rays, l, m, best);
+        mask::<N>(|i| best.t[i] != f32::INFINITY && near_enough(best.t[i], t_exit[i]))
+    }
+}
+
+/// The any-hit search.
+struct Any {
+    blocked: Mask,
+}
+
+impl<const N: usize> Visit<N> for Any {
+    #[inline(always)]
+    fn visit(
+        &mut self,
+        bsp: &BspView<'_>,
+        leaf: u32,
+        rays: &[Ray],
+        l: &Lanes<N>,
+        m: Mask,
+        _: &[f32; N],
+    ) -> Mask {
+        let b = prims_any(&bsp.geometry, bsp.leaf_refs(leaf), rays, l, m);
+        self.blocked |= b;
+        b
     }
 }
 
@@ -161,14 +224,11 @@ pub(crate) fn closest<const N: usize>(
     out: &mut [Traced],
 ) -> Result<(), TraceError> {
     let l = Lanes::<N>::new(rays);
-    let mut best = Best::<N>::none();
+    let mut search = Closest { best: Best::<N>::none() };
     let mut w = Walks::<N>::new(bsp, rays, starts);
-    w.run(bsp, rays, |leaf, m, t_exit| {
-        prims_closest(&bsp.geometry, bsp.leaf_refs(leaf), rays, &l, m, &mut best);
-        mask::<N>(|i| best.t[i] != f32::INFINITY && near_enough(best.t[i], t_exit[i]))
-    })?;
+    w.run(bsp, rays, &l, &mut search)?;
     for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
-        let hit = best.hit(i);
+        let hit = search.best.hit(i);
         *o = match w.end[i] {
             End::Done { entry, last } => Traced { hit, leaf: hit.and(Some(last)), entry: Some(entry) },
             End::InPlane => Traced::without_leaves(stack::closest(bsp, &rays[i], &mut NoCounters)),
@@ -187,17 +247,13 @@ pub(crate) fn occluded<const N: usize>(
     out: &mut [bool],
 ) -> Result<(), TraceError> {
     let l = Lanes::<N>::new(rays);
-    let mut blocked = 0;
+    let mut any = Any { blocked: 0 };
     let mut w = Walks::<N>::new(bsp, rays, starts);
-    w.run(bsp, rays, |leaf, m, _| {
-        let b = prims_any(&bsp.geometry, bsp.leaf_refs(leaf), rays, &l, m);
-        blocked |= b;
-        b
-    })?;
+    w.run(bsp, rays, &l, &mut any)?;
     for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
         *o = match w.end[i] {
             End::InPlane => stack::occluded(bsp, &rays[i], &mut NoCounters),
-            _ => blocked >> i & 1 == 1,
+            _ => any.blocked >> i & 1 == 1,
         };
     }
     Ok(())

@@ -16,36 +16,72 @@ use std::mem::MaybeUninit;
 #[inline(always)]
 pub(crate) fn closest<const N: usize>(bsp: &BspView<'_>, rays: &[Ray], best: &mut Best<N>) {
     let l = Lanes::<N>::new(rays);
-    by_octant::<N>(bsp, rays, |m, t0, t1| {
-        walk::<N>(bsp, &l, m, t0, t1, octant(&rays[m.trailing_zeros() as usize]), |leaf, m| {
-            prims_closest(&bsp.geometry, bsp.node_refs(leaf), rays, &l, m, best);
-            best.t
-        })
-    });
+    walk_octants(bsp, rays, &l, &mut Closest { best });
 }
 
 /// The lanes whose ray's interval is blocked.
 #[inline(always)]
 pub(crate) fn occluded<const N: usize>(bsp: &BspView<'_>, rays: &[Ray]) -> Mask {
     let l = Lanes::<N>::new(rays);
-    let mut blocked = 0;
-    by_octant::<N>(bsp, rays, |m, t0, t1| {
-        walk::<N>(bsp, &l, m, t0, t1, octant(&rays[m.trailing_zeros() as usize]), |leaf, m| {
-            blocked |= prims_any(&bsp.geometry, bsp.node_refs(leaf), rays, &l, m);
-            std::array::from_fn(|i| if blocked >> i & 1 == 1 { f32::NEG_INFINITY } else { f32::INFINITY })
-        })
-    });
-    blocked
+    let mut any = Any { blocked: 0 };
+    walk_octants(bsp, rays, &l, &mut any);
+    any.blocked
 }
 
-/// Clips the rays to the scene box and calls `each(lanes, t0, t1)` once per
-/// octant of directions among the rays that meet it.
+/// What a walk does in a leaf: tests its primitives for the lanes of `m`, and
+/// returns each lane's best hit so far (−∞ for a lane that is done). A trait
+/// rather than a closure, so that it is compiled inline, for the vector width of
+/// the walk.
+trait Visit<const N: usize> {
+    fn visit(&mut self, bsp: &BspView<'_>, leaf: Node, rays: &[Ray], l: &Lanes<N>, m: Mask) -> [f32; N];
+}
+
+/// The closest-hit search.
+struct Closest<'b, const N: usize> {
+    best: &'b mut Best<N>,
+}
+
+impl<const N: usize> Visit<N> for Closest<'_, N> {
+    #[inline(always)]
+    fn visit(&mut self, bsp: &BspView<'_>, leaf: Node, rays: &[Ray], l: &Lanes<N>, m: Mask) -> [f32; N] {
+        prims_closest(&bsp.geometry, bsp.node_refs(leaf), rays, l, m, self.best);
+        self.best.t
+    }
+}
+
+/// The any-hit search.
+struct Any {
+    blocked: Mask,
+}
+
+impl<const N: usize> Visit<N> for Any {
+    #[inline(always)]
+    fn visit(&mut self, bsp: &BspView<'_>, leaf: Node, rays: &[Ray], l: &Lanes<N>, m: Mask) -> [f32; N] {
+        self.blocked |= prims_any(&bsp.geometry, bsp.node_refs(leaf), rays, l, m);
+        let mut stop = [f32::INFINITY; N];
+        for (i, s) in stop.iter_mut().enumerate() {
+            if self.blocked >> i & 1 == 1 {
+                *s = f32::NEG_INFINITY;
+            }
+        }
+        stop
+    }
+}
+
+/// Walks the rays that meet the scene box, one octant of directions at a time.
 #[inline(always)]
-fn by_octant<const N: usize>(
-    bsp: &BspView<'_>,
-    rays: &[Ray],
-    mut each: impl FnMut(Mask, [f32; N], [f32; N]),
-) {
+fn walk_octants<const N: usize>(bsp: &BspView<'_>, rays: &[Ray], l: &Lanes<N>, v: &mut impl Visit<N>) {
+    let (t0, t1, mut todo) = clip::<N>(bsp, rays);
+    while todo != 0 {
+        let (m, octant) = one_octant::<N>(rays, todo);
+        todo &= !m;
+        walk::<N>(bsp, rays, l, m, t0, t1, octant, v);
+    }
+}
+
+/// Each ray's interval in the scene box, and the lanes of the rays that meet it.
+#[inline(always)]
+fn clip<const N: usize>(bsp: &BspView<'_>, rays: &[Ray]) -> ([f32; N], [f32; N], Mask) {
     let (mut t0, mut t1) = ([0.0; N], [0.0; N]);
     let mut todo: Mask = 0;
     for (i, ray) in rays.iter().enumerate() {
@@ -54,29 +90,33 @@ fn by_octant<const N: usize>(
             todo |= 1 << i;
         }
     }
-    while todo != 0 {
-        let o = octant(&rays[todo.trailing_zeros() as usize]);
-        let m = todo & mask::<N>(|i| i < rays.len() && octant(&rays[i]) == o);
-        each(m, t0, t1);
-        todo &= !m;
-    }
+    (t0, t1, todo)
+}
+
+/// The lanes of `todo` whose directions lie in the octant of its first, and that
+/// octant.
+#[inline(always)]
+fn one_octant<const N: usize>(rays: &[Ray], todo: Mask) -> (Mask, u32) {
+    let o = octant(&rays[todo.trailing_zeros() as usize]);
+    (todo & mask::<N>(|i| i < rays.len() && octant(&rays[i]) == o), o)
 }
 
 /// A subtree still to visit, with the lanes that enter it and their intervals.
 type Entry<const N: usize> = (u32, Mask, [f32; N], [f32; N]);
 
-/// Visits the leaves the lanes of `m` pierce, front to back, calling
-/// `visit(leaf node, lanes)`, which returns each lane's best hit so far (−∞ for a
-/// lane that is done); a lane leaves the subtrees it enters clearly after it.
+/// Visits the leaves the lanes of `m` pierce, front to back; a lane leaves the
+/// subtrees it enters clearly after its best hit.
 #[inline(always)]
+#[expect(clippy::too_many_arguments, reason = "the walk's state, passed once")]
 fn walk<const N: usize>(
     bsp: &BspView<'_>,
+    rays: &[Ray],
     l: &Lanes<N>,
     mut m: Mask,
     mut t0: [f32; N],
     mut t1: [f32; N],
     octant: u32,
-    mut visit: impl FnMut(Node, Mask) -> [f32; N],
+    v: &mut impl Visit<N>,
 ) {
     let mut stack = [const { MaybeUninit::<Entry<N>>::uninit() }; MAX_DEPTH];
     let mut top = 0;
@@ -84,7 +124,7 @@ fn walk<const N: usize>(
     loop {
         let n = bsp.nodes[node as usize];
         if n.is_leaf() {
-            let best = visit(n, m);
+            let best = v.visit(bsp, n, rays, l, m);
             loop {
                 if top == 0 {
                     return;
@@ -105,15 +145,20 @@ fn walk<const N: usize>(
         // Inclusive and widened by the rounding of `t_split`, as in the one-ray
         // traversal; a lane in the plane (NaN) enters both sides over its interval.
         let (mut enter, mut leave) = ([0.0; N], [0.0; N]);
+        let (mut far_t0, mut near_t1) = (t0, t1);
         for i in 0..N {
             let t_split = (n.split - l.o[a][i]) * l.inv[a][i];
             let slack = (t_split.abs() * (8.0 * f32::EPSILON)).min(f32::MAX);
             (enter[i], leave[i]) = (t_split - slack, t_split + slack);
+            if enter[i] > t0[i] {
+                far_t0[i] = enter[i];
+            }
+            if leave[i] < t1[i] {
+                near_t1[i] = leave[i];
+            }
         }
         let near_m = m & mask::<N>(|i| !(leave[i] < t0[i]));
         let far_m = m & mask::<N>(|i| !(enter[i] > t1[i]));
-        let far_t0: [f32; N] = std::array::from_fn(|i| if enter[i] > t0[i] { enter[i] } else { t0[i] });
-        let near_t1: [f32; N] = std::array::from_fn(|i| if leave[i] < t1[i] { leave[i] } else { t1[i] });
         if near_m == 0 {
             (node, m, t0) = (far, far_m, far_t0);
         } else {

@@ -12,6 +12,7 @@ use rayon::prelude::*;
 use ropebsp::build::{Bsp, Termination, ropes::set_ropes, sah, sah::SahOptions};
 use ropebsp::file::{self, Contents};
 use ropebsp::geom::{GeometryView, Ray};
+use ropebsp::glam::Vec3;
 use ropebsp::lab::check::RaySet;
 use ropebsp::layout::BuildRecord;
 use ropebsp::trace::{MailboxKind, Stats, TraceError, Traced, Tracer};
@@ -79,15 +80,19 @@ type PacketTrace<'a> = Box<dyn Fn(&PacketRays, usize) -> usize + Sync + 'a>;
 
 /// The rays of a [`RaySet`] in packet order: the eye rays by tiles of 2 × 4 pixel
 /// corners (short at the image's edges), each tile a packet; the shadow and
-/// reflection rays in the order of their eye rays, and the random rays as they
-/// come, in packets of eight.
-#[cfg_attr(not(feature = "embree"), expect(dead_code, reason = "only Embree traces packets"))]
+/// reflection rays in the order of their eye rays, with the eye ray's terminating
+/// leaf, and the random rays as they come, in packets of eight.
 struct PacketRays {
+    viewpoint: Vec3,
     eye: Vec<Ray>,
     /// Each tile's range in `eye`.
     tiles: Vec<std::ops::Range<usize>>,
+    /// The eye rays row by row, as a renderer without tiles casts them.
+    eye_rows: Vec<Ray>,
     shadow: Vec<Ray>,
+    shadow_starts: Vec<Option<u32>>,
     reflection: Vec<Ray>,
+    reflection_starts: Vec<Option<u32>>,
     random: Vec<Ray>,
 }
 
@@ -111,10 +116,14 @@ impl PacketRays {
             r += 1;
         }
         let mut out = PacketRays {
+            viewpoint: rays.viewpoint,
             eye: Vec::new(),
             tiles: Vec::new(),
+            eye_rows: rays.eye.clone(),
             shadow: Vec::new(),
+            shadow_starts: Vec::new(),
             reflection: Vec::new(),
+            reflection_starts: Vec::new(),
             random: rays.random.clone(),
         };
         for ty in (0..n).step_by(2) {
@@ -122,13 +131,94 @@ impl PacketRays {
                 let first = out.eye.len();
                 for e in (ty..(ty + 2).min(n)).flat_map(|j| (tx..(tx + 4).min(n)).map(move |i| j * n + i)) {
                     out.eye.push(rays.eye[e]);
-                    out.shadow.extend(rays.shadow[shadow_of[e].clone()].iter().map(|x| x.0));
-                    out.reflection.extend(rays.reflection[reflection_of[e].clone()].iter().map(|x| x.0));
+                    for (ray, leaf) in &rays.shadow[shadow_of[e].clone()] {
+                        out.shadow.push(*ray);
+                        out.shadow_starts.push(*leaf);
+                    }
+                    for (ray, leaf) in &rays.reflection[reflection_of[e].clone()] {
+                        out.reflection.push(*ray);
+                        out.reflection_starts.push(*leaf);
+                    }
                 }
                 out.tiles.push(first..out.eye.len());
             }
         }
         out
+    }
+}
+
+/// Rays per task, as `trace` hands them out.
+const CHUNK: usize = 256;
+
+/// The hits of our packets of `N` on rays of `kind`, traced with the current
+/// thread pool: eye rays a tile a packet (a tile of eight in two packets of four),
+/// started in the viewpoint's leaf where the camera is in the scene; shadow and
+/// reflection rays `N` at a time from their eye ray's terminating leaf; random
+/// rays by the stream query.
+fn trace_our_packets<const N: usize>(a: &Accel<'_>, rays: &PacketRays, kind: usize) -> usize {
+    let closest = |c: &[Ray], starts: &[Option<u32>]| {
+        let mut out = [Traced::default(); N];
+        let mut hits = 0;
+        for (i, p) in c.chunks(N).enumerate() {
+            let s = if starts.is_empty() { starts } else { &starts[i * N..][..p.len()] };
+            if a.closest_packet::<N>(p, s, &mut out[..p.len()]).is_ok() {
+                hits += out[..p.len()].iter().filter(|t| t.hit.is_some()).count();
+            }
+        }
+        hits
+    };
+    match kind {
+        0 => {
+            let start = a.leaf_at(rays.viewpoint);
+            let starts = [start; 8];
+            rays.tiles
+                .par_chunks(CHUNK / 8)
+                .map(|c| {
+                    let from =
+                        |t: &std::ops::Range<usize>| if start.is_some() { &starts[..t.len()] } else { &[] };
+                    c.iter().map(|t| closest(&rays.eye[t.clone()], from(t))).sum::<usize>()
+                })
+                .sum()
+        }
+        1 => (rays.shadow.par_chunks(CHUNK).zip(rays.shadow_starts.par_chunks(CHUNK)))
+            .map(|(c, s)| {
+                let mut out = [false; N];
+                let mut hits = 0;
+                for (p, s) in c.chunks(N).zip(s.chunks(N)) {
+                    if a.occluded_packet::<N>(p, s, &mut out[..p.len()]).is_ok() {
+                        hits += out[..p.len()].iter().filter(|&&b| b).count();
+                    }
+                }
+                hits
+            })
+            .sum(),
+        2 => (rays.reflection.par_chunks(CHUNK).zip(rays.reflection_starts.par_chunks(CHUNK)))
+            .map(|(c, s)| closest(c, s))
+            .sum(),
+        _ => trace_stream(a, rays, kind),
+    }
+}
+
+/// The hits of `q`'s stream query ([`Tracer::closest_many`]) on rays of `kind`,
+/// traced with the current thread pool, the eye rays row by row.
+fn trace_stream(q: &dyn Tracer, rays: &PacketRays, kind: usize) -> usize {
+    let closest = |c: &[Ray]| {
+        let mut out = [None; CHUNK];
+        q.closest_many(c, &mut out[..c.len()]).map_or(0, |_| out[..c.len()].iter().flatten().count())
+    };
+    match kind {
+        0 => rays.eye_rows.par_chunks(CHUNK).map(closest).sum(),
+        1 => rays
+            .shadow
+            .par_chunks(CHUNK)
+            .map(|c| {
+                let mut out = [false; CHUNK];
+                q.occluded_many(c, &mut out[..c.len()])
+                    .map_or(0, |_| out[..c.len()].iter().filter(|&&b| b).count())
+            })
+            .sum(),
+        2 => rays.reflection.par_chunks(CHUNK).map(closest).sum(),
+        _ => rays.random.par_chunks(CHUNK).map(closest).sum(),
     }
 }
 
@@ -193,8 +283,6 @@ fn hit(traced: Result<Traced, TraceError>) -> bool {
 /// current thread pool: eye rays a tile a packet, the others eight at a time.
 #[cfg(feature = "embree")]
 fn trace_packets(e: &ropebsp::lab::baseline::embree::Embree<'_>, rays: &PacketRays, kind: usize) -> usize {
-    /// Rays per task, as `trace` hands them out.
-    const CHUNK: usize = 256;
     let closest = |c: &[Ray]| {
         let mut out = [None; CHUNK];
         e.closest_packet(c, &mut out[..c.len()]);

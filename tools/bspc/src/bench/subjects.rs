@@ -72,7 +72,27 @@ pub(super) fn from_file<'f>(
     let n = plain.len();
     let hashed: Vec<_> =
         plain.iter().filter(|x| x.as_tree().is_some()).map(|x| x.with_mailbox(MailboxKind::Hashed)).collect();
-    Ok((plain.into_iter().chain(hashed).map(subject).collect(), n))
+    let packets: Vec<_> =
+        plain.iter().filter(|x| x.as_tree().is_some()).flat_map(|x| in_packets(*x)).collect();
+    let mut subjects: Vec<Subject<'f>> = plain.into_iter().chain(hashed).map(subject).collect();
+    subjects.extend(packets.into_iter().map(|(name, query, trace)| Subject {
+        name,
+        query: Box::new(query),
+        packets: Some(trace),
+        ..subject(query)
+    }));
+    Ok((subjects, n))
+}
+
+/// Our packet and stream traces of `accel` (a tree): packets of eight and of
+/// four, and the stream query; each with its name.
+pub(super) fn in_packets<'a>(accel: Accel<'a>) -> [(String, Accel<'a>, PacketTrace<'a>); 3] {
+    let name = accel.name().to_string();
+    [
+        (format!("{name}-packet8"), accel, Box::new(move |r, k| trace_our_packets::<8>(&accel, r, k))),
+        (format!("{name}-packet4"), accel, Box::new(move |r, k| trace_our_packets::<4>(&accel, r, k))),
+        (format!("{name}-stream"), accel, Box::new(move |r, k| trace_stream(&accel, r, k))),
+    ]
 }
 
 /// Our three traversals of the structures `ours` built (the stack traversal, ropes,
@@ -106,6 +126,18 @@ pub(super) fn built_here<'a>(
             query: Box::new(query),
             packets: None,
         });
+    }
+    for i in [0, 2] {
+        for (name, query, trace) in in_packets(Accel::tree(built[i].view(scene.geometry))) {
+            subjects.push(Subject {
+                name,
+                build_ms: Some(build_ms[i]),
+                load_ms: subjects[i].load_ms,
+                bytes: built[i].bytes(),
+                query: Box::new(query),
+                packets: Some(trace),
+            });
+        }
     }
     Ok((subjects, 3))
 }
