@@ -180,6 +180,27 @@ impl<'a> Accel<'a> {
         }
     }
 
+    /// [`Tracer::closest_many`] with the leaves of each answer, as
+    /// [`closest`](Tracer::closest) gives them from no start leaf.
+    ///
+    /// # Panics
+    /// If `rays` and `out` differ in length.
+    pub fn closest_stream(&self, rays: &[Ray], out: &mut [Traced]) -> Result<(), TraceError> {
+        assert_eq!(rays.len(), out.len(), "one answer per ray");
+        self.stream(rays, |i, a| out[i] = a)
+    }
+
+    /// The stream query, each answer into `put(index, answer)`.
+    fn stream(&self, rays: &[Ray], put: impl FnMut(usize, Traced)) -> Result<(), TraceError> {
+        stream::trace(
+            rays,
+            self.spread(),
+            |p, a: &mut [Traced]| Accel::closest_packet::<MAX_LANES>(self, p, &[], a),
+            |r| self.closest(r, None, None),
+            put,
+        )
+    }
+
     /// How far apart the origins of a stream's packet may lie on each axis: a
     /// sixteenth of the scene box's largest side.
     fn spread(&self) -> f32 {
@@ -306,18 +327,32 @@ impl Tracer for Accel<'_> {
         }
     }
 
+    /// A packet of eight ([`Accel::closest_packet`]).
+    fn closest_packet(
+        &self,
+        rays: &[Ray],
+        starts: &[Option<u32>],
+        out: &mut [Traced],
+    ) -> Result<(), TraceError> {
+        Accel::closest_packet::<MAX_LANES>(self, rays, starts, out)
+    }
+
+    /// A packet of eight ([`Accel::occluded_packet`]).
+    fn occluded_packet(
+        &self,
+        rays: &[Ray],
+        starts: &[Option<u32>],
+        out: &mut [bool],
+    ) -> Result<(), TraceError> {
+        Accel::occluded_packet::<MAX_LANES>(self, rays, starts, out)
+    }
+
     /// Groups the rays by the octant of their directions and traces each group of
     /// eight whose rays run together as a packet ([`Accel::closest_packet`]), the
     /// others one by one.
     fn closest_many(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), TraceError> {
         assert_eq!(rays.len(), out.len(), "one answer per ray");
-        stream::trace(
-            rays,
-            self.spread(),
-            |p, a: &mut [Traced]| self.closest_packet::<MAX_LANES>(p, &[], a),
-            |r| self.closest(r, None, None),
-            |i, a| out[i] = a.hit,
-        )
+        self.stream(rays, |i, a| out[i] = a.hit)
     }
 
     /// [`closest_many`](Tracer::closest_many) for occlusion.
@@ -326,17 +361,15 @@ impl Tracer for Accel<'_> {
         stream::trace(
             rays,
             self.spread(),
-            |p, a: &mut [bool]| self.occluded_packet::<MAX_LANES>(p, &[], a),
+            |p, a: &mut [bool]| Accel::occluded_packet::<MAX_LANES>(self, p, &[], a),
             |r| self.occluded(r, None, None),
             |i, a| out[i] = a,
         )
     }
 }
 
-/// Panics unless a packet's slices fit together.
+/// Panics unless a packet of `N` fits its slices.
 fn check_packet<const N: usize>(rays: usize, starts: usize, out: usize) {
-    assert!(N <= MAX_LANES, "packets are at most {MAX_LANES} rays wide");
     assert!(rays <= N, "{rays} rays do not fit in a packet of {N}");
-    assert_eq!(rays, out, "one answer per ray");
-    assert!(starts == 0 || starts == rays, "no start leaves, or one per ray");
+    crate::trace::tracer::check_packet(rays, starts, out);
 }

@@ -167,12 +167,21 @@ fn occluded(accel: &Accel<'_>, r: &rbsp_ray) -> Result<u8> {
     }
 }
 
-/// `query` of each ray, into `out`; an error names the ray.
-fn each<T>(rays: &[rbsp_ray], out: &mut [T], query: impl Fn(&rbsp_ray) -> Result<T>) -> Result<()> {
-    for (i, (r, o)) in rays.iter().zip(out).enumerate() {
-        *o = query(r).map_err(|Error(status, message)| Error(status, format!("ray {i}: {message}")))?;
+/// The rays before the first that is not one, and that one's error, naming it.
+fn valid_prefix(rays: &[rbsp_ray]) -> (Vec<Ray>, Result<()>) {
+    let mut out = Vec::with_capacity(rays.len());
+    for (i, r) in rays.iter().enumerate() {
+        match ray(r) {
+            Ok(r) => out.push(r),
+            Err(Error(status, message)) => return (out, Err(Error(status, format!("ray {i}: {message}")))),
+        }
     }
-    Ok(())
+    (out, Ok(()))
+}
+
+/// An error of the stream query, naming no ray (it traces them together).
+fn traced_all(result: std::result::Result<(), engine::TraceError>) -> Result<()> {
+    result.or_else(|e| fail(rbsp_status::RBSP_ERR_TRACE, e.to_string()))
 }
 
 /// The message of the last call on this thread that failed: a NUL-terminated
@@ -391,8 +400,15 @@ pub unsafe extern "C" fn rbsp_closest_many(
         let rays = unsafe { array(rays, n, "rays") }?;
         // SAFETY: `out` is NULL or holds `n` writable hits apart from `rays`, as the caller guarantees.
         let out = unsafe { array_mut(out, n, "out") }?;
-        let accel = f.accel();
-        each(rays, out, |r| closest(&accel, r))
+        // The rays by the stream query: grouped by direction, in packets where
+        // they run together.
+        let (valid, result) = valid_prefix(rays);
+        let mut traced = vec![Traced::default(); valid.len()];
+        traced_all(f.accel().closest_stream(&valid, &mut traced))?;
+        for (o, t) in out.iter_mut().zip(&traced) {
+            *o = hit(t);
+        }
+        result
     })
 }
 
@@ -417,7 +433,12 @@ pub unsafe extern "C" fn rbsp_occluded_many(
         let rays = unsafe { array(rays, n, "rays") }?;
         // SAFETY: `out` is NULL or holds `n` writable bytes apart from `rays`, as the caller guarantees.
         let out = unsafe { array_mut(out, n, "out") }?;
-        let accel = f.accel();
-        each(rays, out, |r| occluded(&accel, r))
+        let (valid, result) = valid_prefix(rays);
+        let mut blocked = vec![false; valid.len()];
+        traced_all(f.accel().occluded_many(&valid, &mut blocked))?;
+        for (o, b) in out.iter_mut().zip(&blocked) {
+            *o = u8::from(*b);
+        }
+        result
     })
 }

@@ -9,7 +9,7 @@ pub mod mailbox;
 pub mod packet;
 pub mod rope;
 pub mod stack;
-mod tracer;
+pub(crate) mod tracer;
 
 pub use counters::{Counters, NoCounters, Stats};
 pub use mailbox::{Mailbox, MailboxKind, NoMailbox};

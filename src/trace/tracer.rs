@@ -1,3 +1,4 @@
+use super::packet::MAX_LANES;
 use super::{Stats, brute};
 use super::{TraceError, Traced};
 use crate::geom::{GeometryView, Hit, Ray};
@@ -28,6 +29,44 @@ pub trait Tracer: Sync {
     /// another library's call.
     fn counts_steps(&self) -> bool {
         true
+    }
+    /// The closest hits of a packet of at most [`MAX_LANES`] rays traced together
+    /// (eye rays of a tile of pixels, say), into `out`: `out[i]` is what
+    /// [`closest`](Self::closest)`(&rays[i], starts[i], None)` answers. `starts` is
+    /// empty or holds one start leaf per ray. By default the rays are traced one
+    /// by one.
+    ///
+    /// # Panics
+    /// If `rays` holds more than [`MAX_LANES`] rays, `out` differs from it in
+    /// length, or `starts` is neither empty nor as long.
+    fn closest_packet(
+        &self,
+        rays: &[Ray],
+        starts: &[Option<u32>],
+        out: &mut [Traced],
+    ) -> Result<(), TraceError> {
+        check_packet(rays.len(), starts.len(), out.len());
+        for (i, (r, o)) in rays.iter().zip(out).enumerate() {
+            *o = self.closest(r, starts.get(i).copied().flatten(), None)?;
+        }
+        Ok(())
+    }
+    /// Whether each ray of a packet is blocked, into `out`; as
+    /// [`closest_packet`](Self::closest_packet) for [`occluded`](Self::occluded).
+    ///
+    /// # Panics
+    /// As [`closest_packet`](Self::closest_packet).
+    fn occluded_packet(
+        &self,
+        rays: &[Ray],
+        starts: &[Option<u32>],
+        out: &mut [bool],
+    ) -> Result<(), TraceError> {
+        check_packet(rays.len(), starts.len(), out.len());
+        for (i, (r, o)) in rays.iter().zip(out).enumerate() {
+            *o = self.occluded(r, starts.get(i).copied().flatten(), None)?;
+        }
+        Ok(())
     }
     /// The closest hit of each of `rays`, in any order, into `out` (ray for ray, as
     /// [`closest`](Self::closest) answers it from no start leaf): the stream
@@ -80,12 +119,35 @@ impl<T: Tracer + Send + ?Sized> Tracer for std::sync::Arc<T> {
     fn counts_steps(&self) -> bool {
         (**self).counts_steps()
     }
+    fn closest_packet(
+        &self,
+        rays: &[Ray],
+        starts: &[Option<u32>],
+        out: &mut [Traced],
+    ) -> Result<(), TraceError> {
+        (**self).closest_packet(rays, starts, out)
+    }
+    fn occluded_packet(
+        &self,
+        rays: &[Ray],
+        starts: &[Option<u32>],
+        out: &mut [bool],
+    ) -> Result<(), TraceError> {
+        (**self).occluded_packet(rays, starts, out)
+    }
     fn closest_many(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), TraceError> {
         (**self).closest_many(rays, out)
     }
     fn occluded_many(&self, rays: &[Ray], out: &mut [bool]) -> Result<(), TraceError> {
         (**self).occluded_many(rays, out)
     }
+}
+
+/// Panics unless a packet's slices fit together.
+pub(crate) fn check_packet(rays: usize, starts: usize, out: usize) {
+    assert!(rays <= MAX_LANES, "{rays} rays do not fit in a packet of {MAX_LANES}");
+    assert_eq!(rays, out, "one answer per ray");
+    assert!(starts == 0 || starts == rays, "no start leaves, or one per ray");
 }
 
 /// Brute force, every primitive for every ray: the oracle.

@@ -664,8 +664,8 @@ fn embree_packets_answer_as_single_rays() {
             let e = Embree::build(&v, options).unwrap();
             let mut closest = vec![Some(Hit { t: -1.0, prim: u32::MAX }); rays.len()];
             let mut occluded = vec![false; rays.len()];
-            e.closest_packet(rays, &mut closest);
-            e.occluded_packet(rays, &mut occluded);
+            e.intersect8(rays, &mut closest);
+            e.occluded8(rays, &mut occluded);
             let (mut hits, mut inexact) = (0, 0);
             for (i, r) in rays.iter().enumerate() {
                 let single = e.closest(r, None, None).unwrap().hit;

@@ -162,8 +162,7 @@ pub(crate) fn triangle<const N: usize>(tri: &Triangle, l: &Lanes<N>) -> ([bool; 
         t[i] = ((e2[0] * qx) + (e2[1] * qy) + (e2[2] * qz)) * inv;
         // `&`, not `&&`: every lane computes every test, in vector lanes.
         hit[i] = (det != 0.0)
-            & (u >= 0.0)
-            & (u <= 1.0)
+            & (0.0..=1.0).contains(&u)
             & (v >= 0.0)
             & (u + v <= 1.0)
             & (t[i] > l.t_min[i])
@@ -274,4 +273,52 @@ pub(crate) fn rope_occluded<const N: usize>(
     out: &mut [bool],
 ) -> Result<(), TraceError> {
     rope::occluded::<N>(bsp, rays, starts, out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::build::{Termination, ropes::set_ropes, sah};
+    use crate::rays::random_rays;
+    use crate::trace::{NoCounters, rope as one_rope, stack as one_stack};
+    use crate::view::RopeMode;
+
+    /// The vector width picked at run time (AVX2 on a processor that has it) and
+    /// the baseline's (the walks called directly, compiled for SSE2 on x86-64)
+    /// give the one-ray answers, on rays of every octant in packets of eight.
+    #[test]
+    fn every_vector_width_gives_the_one_ray_answers() {
+        let scene = crate::scene::load("spd:tetra:4").unwrap();
+        let g = scene.geometry.view();
+        let mut tree =
+            sah::build(&g, &sah::SahOptions { termination: Termination::Auto, ..Default::default() });
+        set_ropes(&mut tree, RopeMode::Trees);
+        let bsp = tree.view(g);
+        let rays = random_rays(&scene.bounds(), 4000, 3);
+        for p in rays.chunks(MAX_LANES) {
+            let one: Vec<Traced> =
+                p.iter().map(|r| one_rope::closest(&bsp, r, None, &mut NoCounters).unwrap()).collect();
+            let hits: Vec<_> = p.iter().map(|r| one_stack::closest(&bsp, r, &mut NoCounters)).collect();
+            let (mut a, mut b) = ([Traced::default(); MAX_LANES], [Traced::default(); MAX_LANES]);
+            rope_closest::<MAX_LANES>(&bsp, p, &[], &mut a[..p.len()]).unwrap();
+            rope::closest::<MAX_LANES>(&bsp, p, &[], &mut b[..p.len()]).unwrap();
+            assert_eq!(a[..p.len()], one[..]);
+            assert_eq!(b[..p.len()], one[..]);
+            let mut best = Best::<MAX_LANES>::none();
+            stack::closest::<MAX_LANES>(&bsp, p, &mut best);
+            stack_closest::<MAX_LANES>(&bsp, p, &mut a[..p.len()]);
+            for i in 0..p.len() {
+                assert_eq!((best.hit(i), a[i].hit), (hits[i], hits[i]));
+            }
+            let blocked: Vec<bool> =
+                p.iter().map(|r| one_stack::occluded(&bsp, r, &mut NoCounters)).collect();
+            let mut o = [false; MAX_LANES];
+            stack_occluded::<MAX_LANES>(&bsp, p, &mut o[..p.len()]);
+            assert_eq!(o[..p.len()], blocked[..]);
+            let m = stack::occluded::<MAX_LANES>(&bsp, p);
+            assert!((0..p.len()).all(|i| (m >> i & 1 == 1) == blocked[i]));
+            rope::occluded::<MAX_LANES>(&bsp, p, &[], &mut o[..p.len()]).unwrap();
+            assert_eq!(o[..p.len()], blocked[..]);
+        }
+    }
 }

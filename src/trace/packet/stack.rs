@@ -157,8 +157,8 @@ fn walk<const N: usize>(
                 near_t1[i] = leave[i];
             }
         }
-        let near_m = m & mask::<N>(|i| !(leave[i] < t0[i]));
-        let far_m = m & mask::<N>(|i| !(enter[i] > t1[i]));
+        let near_m = m & !mask::<N>(|i| leave[i] < t0[i]);
+        let far_m = m & !mask::<N>(|i| enter[i] > t1[i]);
         if near_m == 0 {
             (node, m, t0) = (far, far_m, far_t0);
         } else {

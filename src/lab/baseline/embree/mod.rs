@@ -14,8 +14,8 @@
 //! Each scene has its own device with one build thread (`threads=1`, as every
 //! other structure of `bspc bench` builds), the default scene flags or
 //! `RTC_SCENE_FLAG_ROBUST`, and a build quality; `tnear` is `max(t_min, 0)`.
-//! Besides the one-ray queries of [`Tracer`], [`Embree::closest_packet`] and
-//! [`Embree::occluded_packet`] trace packets of eight.
+//! Besides the one-ray queries of [`Tracer`], [`Embree::intersect8`] and
+//! [`Embree::occluded8`] trace packets of eight.
 //!
 //! Every build and query runs with the MXCSR flush-to-zero and denormals-are-zero
 //! flags set, as Embree asks, and restores the caller's flags afterwards.
@@ -368,6 +368,22 @@ impl Tracer for Embree<'_> {
     fn counts_steps(&self) -> bool {
         false
     }
+
+    /// `rtcIntersect8`, the start leaves ignored.
+    fn closest_packet(&self, rays: &[Ray], _: &[Option<u32>], out: &mut [Traced]) -> Result<(), TraceError> {
+        let mut hits = [None; 8];
+        self.intersect8(rays, &mut hits[..rays.len()]);
+        for (o, h) in out.iter_mut().zip(hits) {
+            *o = Traced::without_leaves(h);
+        }
+        Ok(())
+    }
+
+    /// `rtcOccluded8`, the start leaves ignored.
+    fn occluded_packet(&self, rays: &[Ray], _: &[Option<u32>], out: &mut [bool]) -> Result<(), TraceError> {
+        self.occluded8(rays, out);
+        Ok(())
+    }
 }
 
 /// Embree's ray for `ray`, as lane 0.
@@ -439,7 +455,7 @@ mod tests {
         assert!(embree.closest(&rays[0], None, None).unwrap().hit.is_some());
         assert!(embree.occluded(&rays[3], None, None).unwrap());
         let mut out = [None; 4];
-        embree.closest_packet(&rays, &mut out);
+        embree.intersect8(&rays, &mut out);
         assert_eq!(mxcsr::get(), before);
     }
 
@@ -460,14 +476,14 @@ mod tests {
                 assert!((hit.t - t).abs() < 1e-5, "{}: {hit:?}", options.name());
             }
             let mut packet = [None; 4];
-            embree.closest_packet(&rays, &mut packet);
+            embree.intersect8(&rays, &mut packet);
             assert_eq!(packet.as_slice(), single.as_slice());
             // Stopped short of each primitive, and past it.
             let short: Vec<Ray> = rays.iter().map(|r| Ray::segment(r.origin, r.dir, 0.0, 3.5)).collect();
             let mut blocked = [true; 4];
-            embree.occluded_packet(&short, &mut blocked);
+            embree.occluded8(&short, &mut blocked);
             assert_eq!(blocked, [false; 4]);
-            embree.occluded_packet(&rays, &mut blocked);
+            embree.occluded8(&rays, &mut blocked);
             assert_eq!(blocked, [true; 4]);
         }
     }

@@ -53,7 +53,7 @@ impl Embree<'_> {
     ///
     /// # Panics
     /// If `rays` and `out` differ in length.
-    pub fn closest_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) {
+    pub fn intersect8(&self, rays: &[Ray], out: &mut [Option<Hit>]) {
         assert_eq!(rays.len(), out.len(), "one answer per ray");
         if !self.packets {
             for (ray, o) in rays.iter().zip(out) {
@@ -83,7 +83,7 @@ impl Embree<'_> {
     ///
     /// # Panics
     /// If `rays` and `out` differ in length.
-    pub fn occluded_packet(&self, rays: &[Ray], out: &mut [bool]) {
+    pub fn occluded8(&self, rays: &[Ray], out: &mut [bool]) {
         assert_eq!(rays.len(), out.len(), "one answer per ray");
         if !self.packets {
             for (ray, o) in rays.iter().zip(out) {
@@ -96,7 +96,7 @@ impl Embree<'_> {
             let valid = Valid::first(rays.len());
             let mut query = Query::new(rays);
             let mut packet = rtc_ray8(rays);
-            // SAFETY: as in `closest_packet`.
+            // SAFETY: as in `intersect8`.
             unsafe { rtcOccluded8(valid.0.as_ptr(), self.scene, query.context(), &mut packet) };
             for (i, o) in out.iter_mut().enumerate() {
                 *o = packet.tfar[i] == f32::NEG_INFINITY;

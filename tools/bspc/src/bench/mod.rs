@@ -285,7 +285,7 @@ fn hit(traced: Result<Traced, TraceError>) -> bool {
 fn trace_packets(e: &ropebsp::lab::baseline::embree::Embree<'_>, rays: &PacketRays, kind: usize) -> usize {
     let closest = |c: &[Ray]| {
         let mut out = [None; CHUNK];
-        e.closest_packet(c, &mut out[..c.len()]);
+        e.intersect8(c, &mut out[..c.len()]);
         out[..c.len()].iter().filter(|h| h.is_some()).count()
     };
     match kind {
@@ -299,7 +299,7 @@ fn trace_packets(e: &ropebsp::lab::baseline::embree::Embree<'_>, rays: &PacketRa
             .par_chunks(CHUNK)
             .map(|c| {
                 let mut out = [false; CHUNK];
-                e.occluded_packet(c, &mut out[..c.len()]);
+                e.occluded8(c, &mut out[..c.len()]);
                 out[..c.len()].iter().filter(|&&b| b).count()
             })
             .sum(),
