@@ -38,7 +38,7 @@ fn agree(scene: &Scene, res: Resolution, rays: &[Ray]) {
 
 /// Rays at and along the integer planes, edges and corners of `bounds`, from
 /// inside and outside, axis-parallel with ±0, and in planes at an angle.
-fn plane_rays(bounds: &Aabb, rng: &mut Rng) -> Vec<Ray> {
+pub(crate) fn plane_rays(bounds: &Aabb, rng: &mut Rng) -> Vec<Ray> {
     let mut rays = Vec::new();
     let (lo, hi) = (bounds.min.floor(), bounds.max.ceil());
     for _ in 0..400 {
