@@ -1,0 +1,82 @@
+//! Traces a scene's eye rays with one method, for a profiler: the structure is
+//! built and the rays counted first, then every ray is traced once, uncounted, in
+//! [`trace_all`], a function of its own that a profiler can collect alone
+//! (`valgrind --tool=callgrind --collect-atstart=no --toggle-collect='*trace_all*'`).
+//!
+//! Methods: `B` (stack traversal), `C` (rope trees), `G` (our 3D-DDA), `dda` (the
+//! textbook 3D-DDA over G's grid). Eye rays start in the viewpoint's leaf when it
+//! lies in the scene (section 4), as in a rendering.
+//!
+//! `cargo run --release --example step_cost -- spd:balls:4 C 128`
+
+use ropebsp::geom::Ray;
+use ropebsp::glam::Vec3;
+use ropebsp::lab::dda::TextbookDda;
+use ropebsp::method::{self, Settings, Structure};
+use ropebsp::rays::eye_rays;
+use ropebsp::trace::{Stats, Tracer};
+use std::error::Error;
+
+/// Traces every ray from `start`; the number that hit.
+#[inline(never)]
+fn trace_all(tracer: &dyn Tracer, rays: &[Ray], start: Option<u32>) -> usize {
+    rays.iter().filter(|r| tracer.closest(r, start, None).is_ok_and(|t| t.hit.is_some())).count()
+}
+
+fn main() -> Result<(), Box<dyn Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [spec, name, rest @ ..] = args.as_slice() else {
+        return Err("usage: step_cost SCENE (B|C|G|dda) [SIZE, default 128]".into());
+    };
+    let size: u32 = rest.first().map_or(Ok(128), |s| s.parse())?;
+    let scene = ropebsp::scene::load(spec)?;
+    let view = scene.view();
+    let textbook = name.eq_ignore_ascii_case("dda");
+    let m = method::find(if textbook { "G" } else { name })?;
+    let built = m.build(&view, &Settings::default())?;
+    let accel = built.structure.accel(view.geometry);
+    let dda;
+    let tracer: &dyn Tracer = match &built.structure {
+        Structure::Grid(g) if textbook => {
+            dda = TextbookDda(g.view(view.geometry));
+            &dda
+        }
+        _ => &accel,
+    };
+    let camera = view.camera_or_default();
+    let rays = eye_rays(&camera, size);
+    let start = tracer.leaf_at(Vec3::from_array(camera.from));
+
+    let mut stats = Stats::default();
+    let mut hits = 0;
+    for r in &rays {
+        hits += usize::from(tracer.closest(r, start, Some(&mut stats))?.hit.is_some());
+    }
+    let traced = trace_all(tracer, &rays, start);
+    assert_eq!(traced, hits, "the counted and the uncounted pass disagree");
+
+    let n = rays.len() as f64;
+    println!(
+        "scene {} ({} primitives), method {} ({}), {}",
+        scene.name,
+        view.geometry.len(),
+        m.name,
+        tracer.name(),
+        built.grid.as_deref().unwrap_or("tree")
+    );
+    println!(
+        "rays {} hits {hits} steps {} leaves {} tests {} fallbacks {}",
+        rays.len(),
+        stats.traversal_steps,
+        stats.leaves_visited,
+        stats.intersection_tests,
+        stats.stack_fallbacks
+    );
+    println!(
+        "per ray: {:.2} traversal steps, {:.2} leaves or cells, {:.2} intersection tests",
+        stats.traversal_steps as f64 / n,
+        stats.leaves_visited as f64 / n,
+        stats.intersection_tests as f64 / n
+    );
+    Ok(())
+}
