@@ -4,15 +4,18 @@
 //! (`valgrind --tool=callgrind --collect-atstart=no --toggle-collect='*trace_all*'`).
 //!
 //! Methods: `B` (stack traversal), `C` (rope trees), `G` (our 3D-DDA), `dda` (the
-//! textbook 3D-DDA over G's grid). Eye rays start in the viewpoint's leaf when it
-//! lies in the scene (section 4), as in a rendering.
+//! textbook 3D-DDA over G's grid). G's grid has the paper's resolution on an SPD
+//! scene of Table 2 (as in `bspc measure`), else the density of least counted cost.
+//! Eye rays start in the viewpoint's leaf when it lies in the scene (section 4), as
+//! in a rendering.
 //!
-//! `cargo run --release --example step_cost -- spd:balls:4 C 128`
+//! `cargo run --release --example step_cost -- ../shared/spd/balls.nff C 128`
 
 use ropebsp::geom::Ray;
 use ropebsp::glam::Vec3;
 use ropebsp::lab::dda::TextbookDda;
-use ropebsp::method::{self, Settings, Structure};
+use ropebsp::lab::measure::{paper_row, paper_rows};
+use ropebsp::method::{self, GridChoice, Settings, Structure};
 use ropebsp::rays::eye_rays;
 use ropebsp::trace::{Stats, Tracer};
 use std::error::Error;
@@ -33,7 +36,10 @@ fn main() -> Result<(), Box<dyn Error>> {
     let view = scene.view();
     let textbook = name.eq_ignore_ascii_case("dda");
     let m = method::find(if textbook { "G" } else { name })?;
-    let built = m.build(&view, &Settings::default())?;
+    let rows = paper_rows();
+    let paper_grid = paper_row(&rows, &scene.name, view.geometry.len(), "G").and_then(|r| r.grid_res);
+    let grid = paper_grid.map_or(GridChoice::LeastCost, GridChoice::Cells);
+    let built = m.build(&view, &Settings { grid, ..Settings::default() })?;
     let accel = built.structure.accel(view.geometry);
     let dda;
     let tracer: &dyn Tracer = match &built.structure {

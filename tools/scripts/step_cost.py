@@ -105,43 +105,65 @@ def frames(binary, addrs):
     return chains
 
 
+def short(fn):
+    """`ropebsp::trace::grid::Dda::advance::h12…` or `advance<…>` as `advance`, a
+    closure with its function."""
+    fn = re.sub(r"::h[0-9a-f]{16}.*$", "", fn.replace("..", "::"))
+    depth, out = 0, ""
+    for ch in fn:
+        depth += ch == "<"
+        if depth == 0:
+            out += ch
+        depth -= ch == ">"
+    parts = out.split("::")
+    keep = 2 if parts[-1].startswith("{closure") and len(parts) > 1 else 1
+    return "::".join(parts[-keep:]) or fn
+
+
 def category(chain, symbol):
-    """The category of an instruction by its inline chain, else by its symbol."""
-    for fn, file in chain:
+    """The category of an instruction by its inline chain, else by its symbol; and
+    for traversal, the function of ours it lies in."""
+    for i, (fn, file) in enumerate(chain):
         if file.endswith(TRAVERSAL):
-            return "traversal"
+            # A closure counts for the function of ours that holds it.
+            names = [short(f) for f, where in chain[i:] if where.endswith(TRAVERSAL)]
+            return "traversal", next((n for n in names if not n.startswith("{closure")), names[0])
         if "/src/geom/" in file and not file.endswith(HELPERS):
-            return "intersection"
+            return "intersection", None
         if file.endswith("src/trace/mod.rs") and fn.startswith(LEAF_FNS):
-            return "leaf"
+            return "leaf", None
         if file.endswith(("src/accel.rs", "src/trace/tracer.rs", "examples/step_cost.rs")):
-            return "dispatch"
+            return "dispatch", None
     # An instruction of the function itself that no line of ours claims.
     symbol = (symbol or "").replace("..", "::")
     if re.search(r"ropebsp::(trace::(stack|rope|grid)|lab::dda)::", symbol):
-        return "traversal"
+        return "traversal", short(symbol)
     if re.search(r"ropebsp::geom::(triangle|polygon|sphere|cone|geometry)::", symbol):
-        return "intersection"
-    return "other"
+        return "intersection", None
+    return "other", None
 
 
 def attribute(binary, main, costs, calls, chains):
-    """Costs by category. A function none of whose instructions is ours (a helper
-    called out of line, such as `floorf` or `GridHeader::cell_range`, or one of
-    another object) counts, with what it calls, for the instruction calling it."""
+    """Costs by category, and the traversal's by function. A function none of whose
+    instructions is ours (a helper called out of line, such as `floorf` or
+    `GridHeader::cell_range`, or one of another object) counts, with what it
+    calls, for the instruction calling it."""
     def cat(ob, fn, addr):
-        return category(chains.get(addr, []), fn) if ob == main else "other"
+        return category(chains.get(addr, []), fn) if ob == main else ("other", None)
 
     fns = {}
     for (ob, fn, addr), row in costs.items():
-        fns.setdefault((ob, fn), set()).add(cat(ob, fn, addr))
+        fns.setdefault((ob, fn), set()).add(cat(ob, fn, addr)[0])
     helper = {f for f, cats in fns.items() if cats == {"other"}}
-    by = {}
+    by, walk = {}, {}
 
     def add(k, row):
-        acc = by.setdefault(k, [0] * len(EVENTS))
-        for i, v in enumerate(row):
-            acc[i] += v
+        for table, key in ((by, k[0]), (walk, k[1])):
+            if key is None:
+                continue
+            acc = table.setdefault(key, [0] * len(EVENTS))
+            for i, v in enumerate(row):
+                acc[i] += v
 
     for (ob, fn, addr), row in costs.items():
         if (ob, fn) not in helper:
@@ -149,7 +171,7 @@ def attribute(binary, main, costs, calls, chains):
     for ob, fn, addr, cob, cfn, row in calls:
         if (ob, fn) in fns and (ob, fn) not in helper and (cob, cfn) in helper:
             add(cat(ob, fn, addr), row)
-    return by
+    return by, walk
 
 
 def counts(path):
@@ -182,8 +204,10 @@ def main():
           + ", ".join(cols) + " | per ray: " + ", ".join(cols)
           + " | traversal share of Ir | intersection per test: Ir, Bcm, D1 |")
     print("|---|---:|---:|---:|---|---|---:|---|")
+    walks = []
     for label, (costs, calls, summary), c in profiles:
-        by = attribute(binary, main_ob, costs, calls, chains)
+        by, walk = attribute(binary, main_ob, costs, calls, chains)
+        walks.append((label, walk, c["rays"]))
         zero = [0] * len(EVENTS)
         trav = by.get("traversal", zero)
         total = [sum(r[i] for r in by.values()) for i in range(len(EVENTS))]
@@ -200,6 +224,17 @@ def main():
             print(f"<!-- {label}: categories sum to {pick(total, 'Ir')} Ir of {summary} -->")
         if other > 0.01:
             print(f"<!-- {label}: {other:.1%} of Ir unattributed -->")
+    print()
+    print("| scene, method | traversal by function: share of its Ir, of its Bcm; per ray Ir, Bcm, D1 |")
+    print("|---|---|")
+    for label, walk, n in walks:
+        ir = sum(pick(r, "Ir") for r in walk.values())
+        bcm = max(sum(pick(r, "Bcm") for r in walk.values()), 1)
+        parts = [f"{name} {pick(r, 'Ir') / ir:.0%}, {pick(r, 'Bcm') / bcm:.0%}; "
+                 f"{pick(r, 'Ir') / n:.0f}, {pick(r, 'Bcm') / n:.1f}, {pick(r, 'D1') / n:.2f}"
+                 for name, r in sorted(walk.items(), key=lambda kv: -kv[1][0])
+                 if pick(r, "Ir") >= 0.03 * ir]
+        print(f"| {label} | " + " · ".join(parts) + " |")
 
 
 if __name__ == "__main__":

@@ -6,7 +6,8 @@
 # Prints the table of docs/table2.md ("Per traversal step").
 #
 # usage: tools/scripts/step_cost.sh [OUT_DIR]   (default target/step_cost)
-#   SCENES="balls mount rings"  SPD scenes at the paper's sizes
+#   SCENES="balls mount rings"  SPD scenes of ../shared/spd (or $ROPEBSP_SHARED/spd),
+#                               at the paper's sizes; G at the paper's resolution
 #   SIZE=128                    (SIZE + 1)² eye rays
 # Simulated caches: I1 and D1 32 KiB 8-way, LL 512 KiB 8-way (the host's L2),
 # 64-byte lines. Not for CI: each run takes up to a minute or two.
@@ -15,6 +16,7 @@ cd "$(dirname "$0")/../.."
 out=${1:-target/step_cost}
 size=${SIZE:-128}
 scenes=${SCENES:-balls mount rings}
+spd=${ROPEBSP_SHARED:-../shared}/spd
 mkdir -p "$out"
 cargo build --release --example step_cost
 bin=${CARGO_TARGET_DIR:-target}/release/examples/step_cost
@@ -26,7 +28,7 @@ for s in $scenes; do
         valgrind --tool=callgrind --collect-atstart=no --toggle-collect='step_cost::trace_all' \
             --branch-sim=yes --cache-sim=yes --I1=32768,8,64 --D1=32768,8,64 --LL=524288,8,64 \
             --dump-instr=yes --callgrind-out-file="$base.callgrind" \
-            "$bin" "spd:$s" "$m" "$size" >"$base.txt" 2>"$base.log"
+            "$bin" "$spd/$s.nff" "$m" "$size" >"$base.txt" 2>"$base.log"
         runs+=("$s, $m=$base.callgrind:$base.txt")
     done
 done
