@@ -9,6 +9,7 @@
 #   SCENES="balls mount rings"  SPD scenes of ../shared/spd (or $ROPEBSP_SHARED/spd),
 #                               at the paper's sizes; G at the paper's resolution
 #   SIZE=128                    (SIZE + 1)² eye rays
+#   KINDS="eye reflection"      the eye rays, and the reflections of their hits
 # Simulated caches: I1 and D1 32 KiB 8-way, LL 512 KiB 8-way (the host's L2),
 # 64-byte lines. Not for CI: each run takes up to a minute or two.
 set -euo pipefail
@@ -16,20 +17,23 @@ cd "$(dirname "$0")/../.."
 out=${1:-target/step_cost}
 size=${SIZE:-128}
 scenes=${SCENES:-balls mount rings}
+kinds=${KINDS:-eye reflection}
 spd=${ROPEBSP_SHARED:-../shared}/spd
 mkdir -p "$out"
 cargo build --release --example step_cost
 bin=${CARGO_TARGET_DIR:-target}/release/examples/step_cost
 runs=()
-for s in $scenes; do
-    for m in B C G dda; do
-        base=$out/$s.$m
-        echo "$s $m" >&2
-        valgrind --tool=callgrind --collect-atstart=no --toggle-collect='step_cost::trace_all' \
-            --branch-sim=yes --cache-sim=yes --I1=32768,8,64 --D1=32768,8,64 --LL=524288,8,64 \
-            --dump-instr=yes --callgrind-out-file="$base.callgrind" \
-            "$bin" "$spd/$s.nff" "$m" "$size" >"$base.txt" 2>"$base.log"
-        runs+=("$s, $m=$base.callgrind:$base.txt")
+for k in $kinds; do
+    for s in $scenes; do
+        for m in B C G dda; do
+            base=$out/$s.$k.$m
+            echo "$s $k $m" >&2
+            valgrind --tool=callgrind --collect-atstart=no --toggle-collect='step_cost::trace_all' \
+                --branch-sim=yes --cache-sim=yes --I1=32768,8,64 --D1=32768,8,64 --LL=524288,8,64 \
+                --dump-instr=yes --callgrind-out-file="$base.callgrind" \
+                "$bin" "$spd/$s.nff" "$m" "$size" "$k" >"$base.txt" 2>"$base.log"
+            runs+=("$s $k, $m=$base.callgrind:$base.txt")
+        done
     done
 done
 python3 tools/scripts/step_cost.py "$bin" "${runs[@]}"
