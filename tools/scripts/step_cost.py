@@ -13,8 +13,15 @@ inlined them:
   leaf loop     prims_closest / prims_any / leaf_closest in trace/mod.rs
   dispatch      accel.rs, trace/tracer.rs, the example's loop
 
+A function called out of line none of whose instructions is ours (`floorf`,
+`GridHeader::cell_range`, libc) counts, with what it calls, for its call site.
+The traversal's cost is divided by the counted steps; the intersection's and the
+leaf loop's by the counted tests. A second table breaks the traversal's cost down
+by the function of ours it lies in (a closure counts for its function).
+
 usage: step_cost.py BINARY RUN... where RUN is LABEL=CALLGRIND_OUT:COUNTS_FILE
-(the counts file is the example's standard output). Prints a Markdown table.
+(the counts file is the example's standard output), the profiles made with
+BINARY. Prints two Markdown tables.
 """
 
 import re
@@ -143,7 +150,7 @@ def category(chain, symbol):
     return "other", None
 
 
-def attribute(binary, main, costs, calls, chains):
+def attribute(main, costs, calls, chains):
     """Costs by category, and the traversal's by function. A function none of whose
     instructions is ours (a helper called out of line, such as `floorf` or
     `GridHeader::cell_range`, or one of another object) counts, with what it
@@ -206,7 +213,7 @@ def main():
     print("|---|---:|---:|---:|---|---|---:|---|")
     walks = []
     for label, (costs, calls, summary), c in profiles:
-        by, walk = attribute(binary, main_ob, costs, calls, chains)
+        by, walk = attribute(main_ob, costs, calls, chains)
         walks.append((label, walk, c["rays"]))
         zero = [0] * len(EVENTS)
         trav = by.get("traversal", zero)
