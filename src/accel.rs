@@ -191,7 +191,13 @@ impl<'a> Accel<'a> {
     }
 
     /// The stream query, each answer into `put(index, answer)`.
-    fn stream(&self, rays: &[Ray], put: impl FnMut(usize, Traced)) -> Result<(), TraceError> {
+    fn stream(&self, rays: &[Ray], mut put: impl FnMut(usize, Traced)) -> Result<(), TraceError> {
+        if !self.packets_pay() {
+            for (i, r) in rays.iter().enumerate() {
+                put(i, self.closest(r, None, None)?);
+            }
+            return Ok(());
+        }
         stream::trace(
             rays,
             self.spread(),
@@ -199,6 +205,16 @@ impl<'a> Accel<'a> {
             |r| self.closest(r, None, None),
             put,
         )
+    }
+
+    /// Do packets trace faster than single rays here? For the stack traversal (on
+    /// the eye rays of `bspc render`, 0.91–0.96× the time); not yet for the rope
+    /// walk, whose lanes each step through their cells alone (1.05–1.07×), nor
+    /// for a grid or with a mailbox, which trace packets one ray at a time.
+    /// [`Tracer::closest_packet`] and the stream query use packets only here;
+    /// [`Accel::closest_packet`] always does.
+    pub fn packets_pay(&self) -> bool {
+        matches!((&self.walk, self.mailbox), (Walk::Stack(_), None))
     }
 
     /// How far apart the origins of a stream's packet may lie on each axis: a
@@ -327,29 +343,36 @@ impl Tracer for Accel<'_> {
         }
     }
 
-    /// A packet of eight ([`Accel::closest_packet`]).
+    /// A packet of eight ([`Accel::closest_packet`]) where packets pay
+    /// ([`Accel::packets_pay`]), else the rays one by one.
     fn closest_packet(
         &self,
         rays: &[Ray],
         starts: &[Option<u32>],
         out: &mut [Traced],
     ) -> Result<(), TraceError> {
-        Accel::closest_packet::<MAX_LANES>(self, rays, starts, out)
+        match self.packets_pay() {
+            true => Accel::closest_packet::<MAX_LANES>(self, rays, starts, out),
+            false => one_by_one(rays, starts, out, |r, s| self.closest(r, s, None)),
+        }
     }
 
-    /// A packet of eight ([`Accel::occluded_packet`]).
+    /// [`Tracer::closest_packet`] for occlusion.
     fn occluded_packet(
         &self,
         rays: &[Ray],
         starts: &[Option<u32>],
         out: &mut [bool],
     ) -> Result<(), TraceError> {
-        Accel::occluded_packet::<MAX_LANES>(self, rays, starts, out)
+        match self.packets_pay() {
+            true => Accel::occluded_packet::<MAX_LANES>(self, rays, starts, out),
+            false => one_by_one(rays, starts, out, |r, s| self.occluded(r, s, None)),
+        }
     }
 
     /// Groups the rays by the octant of their directions and traces each group of
     /// eight whose rays run together as a packet ([`Accel::closest_packet`]), the
-    /// others one by one.
+    /// others one by one; where packets do not pay, all one by one.
     fn closest_many(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), TraceError> {
         assert_eq!(rays.len(), out.len(), "one answer per ray");
         self.stream(rays, |i, a| out[i] = a.hit)
@@ -358,6 +381,12 @@ impl Tracer for Accel<'_> {
     /// [`closest_many`](Tracer::closest_many) for occlusion.
     fn occluded_many(&self, rays: &[Ray], out: &mut [bool]) -> Result<(), TraceError> {
         assert_eq!(rays.len(), out.len(), "one answer per ray");
+        if !self.packets_pay() {
+            for (r, o) in rays.iter().zip(out) {
+                *o = self.occluded(r, None, None)?;
+            }
+            return Ok(());
+        }
         stream::trace(
             rays,
             self.spread(),
@@ -366,6 +395,20 @@ impl Tracer for Accel<'_> {
             |i, a| out[i] = a,
         )
     }
+}
+
+/// `query` of each ray of a packet from its start leaf, into `out`.
+fn one_by_one<T>(
+    rays: &[Ray],
+    starts: &[Option<u32>],
+    out: &mut [T],
+    query: impl Fn(&Ray, Option<u32>) -> Result<T, TraceError>,
+) -> Result<(), TraceError> {
+    check_packet::<MAX_LANES>(rays.len(), starts.len(), out.len());
+    for (i, (r, o)) in rays.iter().zip(out).enumerate() {
+        *o = query(r, starts.get(i).copied().flatten())?;
+    }
+    Ok(())
 }
 
 /// Panics unless a packet of `N` fits its slices.

@@ -30,6 +30,7 @@ use crate::geom::{GeometryView, Ray};
 use crate::layout::Material;
 use crate::rays::Frame;
 use crate::scene::SceneView;
+use crate::trace::packet::MAX_LANES;
 use crate::trace::{Stats, TraceError, Traced, Tracer};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -285,26 +286,64 @@ pub fn render(
     // Eye rays start in the viewpoint's leaf when it lies in the scene (section 4).
     let eye_leaf = tracer.leaf_at(frame.eye);
     let n = opts.size;
-    let rows = (0..=n)
+    // Eye rays in tiles of 2 × 4 pixel corners, each tile one packet (one by one
+    // where every ray is counted); each row pair on a thread of its own.
+    let pairs = (0..=n)
+        .step_by(2)
+        .collect::<Vec<_>>()
         .into_par_iter()
-        .map(|j| {
+        .map(|j0| {
+            let rows = j0..(j0 + 2).min(n + 1);
             let mut tally = ThreadCasts::new(opts);
-            let mut colors = Vec::with_capacity(n as usize + 1);
-            let mut stats = Vec::new();
-            for i in 0..=n {
-                let before = tally.stats;
-                tally.counts.eye += 1;
-                colors.push(shader.trace(&frame.corner_ray(i, j, n), eye_leaf, 1, &mut tally)?);
-                if opts.count {
-                    stats.push(difference(tally.stats, before));
+            let mut colors = vec![Vec::with_capacity(n as usize + 1); rows.len()];
+            let mut stats = vec![Vec::new(); rows.len()];
+            let starts = [eye_leaf; MAX_LANES];
+            for i0 in (0..=n).step_by(4) {
+                let (mut corners, mut rays, mut len) =
+                    ([(0, 0); MAX_LANES], [Ray::new(Vec3::ZERO, Vec3::Z); MAX_LANES], 0);
+                for j in rows.clone() {
+                    for i in i0..(i0 + 4).min(n + 1) {
+                        (corners[len], rays[len]) = ((i, j), frame.corner_ray(i, j, n));
+                        len += 1;
+                    }
+                }
+                let (corners, rays) = (&corners[..len], &rays[..len]);
+                let mut traced = [Traced::default(); MAX_LANES];
+                let traced = &mut traced[..len];
+                if !opts.count {
+                    for r in rays {
+                        tally.keep(r, eye_leaf, CastKind::Eye);
+                    }
+                    tracer.closest_packet(rays, &starts[..len], traced)?;
+                }
+                for (k, (&(i, j), ray)) in corners.iter().zip(rays).enumerate() {
+                    let before = tally.stats;
+                    tally.counts.eye += 1;
+                    if opts.count {
+                        traced[k] = tally.closest(tracer, ray, eye_leaf, CastKind::Eye)?;
+                    }
+                    let row = (j - j0) as usize;
+                    colors[row].push(shader.shade(ray, &traced[k], 1, &mut tally)?);
+                    if opts.count {
+                        stats[row].push(difference(tally.stats, before));
+                    }
+                    debug_assert_eq!(colors[row].len() as u32, i + 1);
                 }
             }
-            row_done();
+            for _ in rows {
+                row_done();
+            }
             tally.casts.shrink_to_fit();
             tally.starts.shrink_to_fit();
             Ok((colors, stats, tally))
         })
         .collect::<Result<Vec<_>, TraceError>>()?;
+    let mut rows = Vec::with_capacity(n as usize + 1);
+    let mut tallies = Vec::with_capacity(pairs.len());
+    for (colors, stats, tally) in pairs {
+        rows.extend(colors.into_iter().zip(stats));
+        tallies.push(tally);
+    }
     let mut out = Rendered { size: n, ..Default::default() };
     let w = n as usize + 1;
     out.pixels = (0..n as usize)
@@ -316,12 +355,14 @@ pub fn render(
         .collect();
     out.fingerprint = FNV_OFFSET;
     // Each row's rays (its vectors cut to their length) and the whole: never more.
-    out.casts.reserve_exact(rows.iter().map(|r| r.2.casts.len()).sum());
-    out.starts.reserve_exact(rows.iter().map(|r| r.2.starts.len()).sum());
-    for (_, stats, tally) in rows {
+    out.casts.reserve_exact(tallies.iter().map(|t| t.casts.len()).sum());
+    out.starts.reserve_exact(tallies.iter().map(|t| t.starts.len()).sum());
+    for (_, stats) in rows {
+        out.corner_stats.extend(stats);
+    }
+    for tally in tallies {
         out.counts += tally.counts;
         out.stats += tally.stats;
-        out.corner_stats.extend(stats);
         out.casts.extend(tally.casts);
         out.starts.extend(tally.starts);
         out.fingerprint = (out.fingerprint ^ tally.fingerprint).wrapping_mul(0x100_0000_01b3);
@@ -475,6 +516,17 @@ impl<'a> Shader<'a> {
     ) -> Result<Vec3, TraceError> {
         let kind = if level == 1 { CastKind::Eye } else { CastKind::Secondary };
         let traced = tally.closest(self.tracer, ray, start, kind)?;
+        self.shade(ray, &traced, level, tally)
+    }
+
+    /// The colour seen along `ray`, which `traced` answers.
+    fn shade(
+        &self,
+        ray: &Ray,
+        traced: &Traced,
+        level: u32,
+        tally: &mut ThreadCasts,
+    ) -> Result<Vec3, TraceError> {
         let Some(hit) = traced.hit else { return Ok(self.background) };
         if level == 1 {
             tally.counts.eye_hits += 1;

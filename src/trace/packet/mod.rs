@@ -181,6 +181,16 @@ pub(crate) fn prims_closest<const N: usize>(
     m: Mask,
     best: &mut Best<N>,
 ) {
+    if m.count_ones() == 1 {
+        // One lane: the one-ray test, which the vector test would only widen.
+        let i = m.trailing_zeros() as usize;
+        let mut hit = best.hit(i);
+        for &prim in prims {
+            hit = Hit::closest(hit, g.hit_before(prim, &rays[i], hit));
+        }
+        best.offer(i, hit);
+        return;
+    }
     let on = flags::<N>(m);
     for &prim in prims {
         match g.locate(prim) {
@@ -213,6 +223,10 @@ pub(crate) fn prims_any<const N: usize>(
     l: &Lanes<N>,
     mut m: Mask,
 ) -> Mask {
+    if m.count_ones() == 1 {
+        let i = m.trailing_zeros() as usize;
+        return if prims.iter().any(|&p| g.intersect(p, &rays[i]).is_some()) { m } else { 0 };
+    }
     let mut blocked = 0;
     for &prim in prims {
         let hits = match g.locate(prim) {
