@@ -45,6 +45,22 @@ pub const MAX_DEPTH: usize = 60;
 /// The largest index a [`Node`] can hold (30 bits).
 pub const MAX_NODE_INDEX: u32 = (1 << 30) - 1;
 
+impl TriangleBlock {
+    /// Lane `i`: `v0`, `e1`, `e2`.
+    pub fn lane(&self, i: usize) -> [[f32; 3]; 3] {
+        [self.v0, self.e1, self.e2].map(|a| a.map(|axis| axis[i]))
+    }
+
+    /// Sets lane `i` to `v0`, `e1`, `e2`.
+    pub fn set_lane(&mut self, i: usize, lane: [[f32; 3]; 3]) {
+        for (array, value) in [&mut self.v0, &mut self.e1, &mut self.e2].into_iter().zip(lane) {
+            for (axis, x) in array.iter_mut().zip(value) {
+                axis[i] = x;
+            }
+        }
+    }
+}
+
 impl Node {
     /// An interior node splitting on `axis` at `split`, whose second child is `above`.
     pub fn interior(axis: usize, split: f32, above: u32) -> Node {
@@ -233,6 +249,25 @@ packed! {
     pub struct Triangle {
         /// The vertices, in the order read (counter-clockwise seen from the front).
         pub v: [[f32; 3]; 3],
+    }
+}
+
+/// The lanes of a [`TriangleBlock`].
+pub const LANES: usize = 8;
+
+packed! {
+    /// Eight triangles of the references in structure-of-arrays form, for testing a
+    /// leaf's triangles in SIMD lanes: lane `i` of block `b` is reference `8b + i`.
+    /// For a reference to triangle `(a, b, c)` the lane holds `v0 = a`, `e1 = b − a`
+    /// and `e2 = c − a`, computed in `f32` as the scalar test computes them; every
+    /// other lane (a reference to another kind, or past the last) is zero. 288 bytes.
+    pub struct TriangleBlock {
+        /// The first vertex: x, y, z, each by lane.
+        pub v0: [[f32; LANES]; 3],
+        /// The first edge, `v1 − v0`.
+        pub e1: [[f32; LANES]; 3],
+        /// The second edge, `v2 − v0`.
+        pub e2: [[f32; LANES]; 3],
     }
 }
 
@@ -437,6 +472,7 @@ mod tests {
         assert_eq!(size_of::<Rope>(), 4);
         assert_eq!(size_of::<PackedAabb>(), 24);
         assert_eq!(size_of::<Triangle>(), 36);
+        assert_eq!(size_of::<TriangleBlock>(), 288);
         assert_eq!(size_of::<Polygon>(), 24);
         assert_eq!(size_of::<Sphere>(), 16);
         assert_eq!(size_of::<Cone>(), 32);

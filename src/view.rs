@@ -2,7 +2,8 @@
 //! over a freshly built structure or a memory-mapped file alike.
 
 use crate::geom::{Aabb, GeometryView};
-use crate::layout::{GridHeader, Leaf, Node, PackedAabb, Rope};
+use crate::layout::{GridHeader, Leaf, Node, PackedAabb, Rope, TriangleBlock};
+use std::ops::Range;
 
 /// The six ropes of a leaf, indexed by [`crate::layout::LeafFace`].
 pub type LeafRopes = [Rope; 6];
@@ -42,6 +43,10 @@ pub struct BspView<'a> {
     pub rope_nodes: &'a [Node],
     /// What indirect ropes point to.
     pub rope_mode: RopeMode,
+    /// The references' triangles in blocks of eight lanes, reference `8b + i` in
+    /// lane `i` of block `b` (`crate::build::triangle_blocks`); empty, and every
+    /// leaf is tested one primitive at a time.
+    pub triangle_blocks: &'a [TriangleBlock],
     /// The primitives.
     pub geometry: GeometryView<'a>,
 }
@@ -57,17 +62,31 @@ impl<'a> BspView<'a> {
     /// leaf records (one with ropes). [`BspView::node_refs`] reads either form.
     #[inline(always)]
     pub fn leaf_refs(&self, leaf: u32) -> &'a [u32] {
+        &self.refs[self.leaf_range(leaf)]
+    }
+
+    /// Where in the references those of leaf `leaf` lie, by its record.
+    #[inline(always)]
+    pub fn leaf_range(&self, leaf: u32) -> Range<usize> {
         let l = self.leaves[leaf as usize];
-        &self.refs[l.first as usize..][..l.count as usize]
+        l.first as usize..l.first as usize + l.count as usize
     }
 
     /// The primitive references of the leaf node `leaf`, inline or by its record.
     #[inline(always)]
     pub fn node_refs(&self, leaf: Node) -> &'a [u32] {
+        &self.refs[self.node_range(leaf)]
+    }
+
+    /// Where in the references those of the leaf node `leaf` lie, inline or by
+    /// its record.
+    #[inline(always)]
+    pub fn node_range(&self, leaf: Node) -> Range<usize> {
         if self.leaves_inline() {
-            &self.refs[leaf.index() as usize..][..leaf.inline_count() as usize]
+            let first = leaf.index() as usize;
+            first..first + leaf.inline_count() as usize
         } else {
-            self.leaf_refs(leaf.index())
+            self.leaf_range(leaf.index())
         }
     }
 
@@ -81,7 +100,7 @@ impl<'a> BspView<'a> {
     }
 
     /// The bytes of each array, by name (the primitives not counted).
-    pub fn arrays(&self) -> [(&'static str, usize); 6] {
+    pub fn arrays(&self) -> [(&'static str, usize); 7] {
         use std::mem::size_of_val;
         [
             ("nodes", size_of_val(self.nodes)),
@@ -90,6 +109,7 @@ impl<'a> BspView<'a> {
             ("ropes", size_of_val(self.ropes)),
             ("leaf boxes", size_of_val(self.leaf_boxes)),
             ("rope trees", size_of_val(self.rope_nodes)),
+            ("triangle blocks", size_of_val(self.triangle_blocks)),
         ]
     }
 }

@@ -12,8 +12,8 @@ pub mod stats;
 mod tree;
 
 use crate::aligned::AlignedVec;
-use crate::geom::{Aabb, GeometryView};
-use crate::layout::{Leaf, MAX_DEPTH, MAX_NODE_INDEX, Node, PackedAabb};
+use crate::geom::{Aabb, GeometryView, block_lane};
+use crate::layout::{LANES, Leaf, MAX_DEPTH, MAX_NODE_INDEX, Node, PackedAabb, Triangle, TriangleBlock};
 use crate::view::{BspView, LeafRopes, RopeMode};
 
 /// The constants of the cost model, formula 3 of the paper:
@@ -134,11 +134,33 @@ pub struct Bsp {
     pub rope_nodes: AlignedVec<Node>,
     /// What indirect ropes point to.
     pub rope_mode: RopeMode,
+    /// The references' triangles in blocks of eight lanes ([`triangle_blocks`]),
+    /// or empty: then every leaf is tested one primitive at a time.
+    pub triangle_blocks: AlignedVec<TriangleBlock>,
+}
+
+/// The [`TriangleBlock`]s of `refs`, lane `i` of block `b` for reference `8b + i`:
+/// what the traversals test a leaf's triangles from, eight at a time. Built last,
+/// since cleaning changes the references.
+pub fn triangle_blocks(refs: &[u32], triangles: &[Triangle]) -> AlignedVec<TriangleBlock> {
+    let mut blocks = AlignedVec::<TriangleBlock>::zeroed(refs.len().div_ceil(LANES));
+    for (block, refs) in blocks.as_mut_slice().iter_mut().zip(refs.chunks(LANES)) {
+        for (i, &prim) in refs.iter().enumerate() {
+            block.set_lane(i, block_lane(triangles, prim));
+        }
+    }
+    blocks
 }
 
 impl Bsp {
+    /// Adds the [`triangle_blocks`] of the references over `triangles` (those
+    /// the tree was built on), or replaces them.
+    pub fn add_triangle_blocks(&mut self, triangles: &[Triangle]) {
+        self.triangle_blocks = triangle_blocks(&self.refs, triangles);
+    }
+
     /// The bytes of each array, by name ([`BspView::arrays`]).
-    pub fn arrays(&self) -> [(&'static str, usize); 6] {
+    pub fn arrays(&self) -> [(&'static str, usize); 7] {
         self.view(GeometryView::default()).arrays()
     }
 
@@ -199,6 +221,7 @@ impl Bsp {
             leaf_boxes: &self.leaf_boxes,
             rope_nodes: &self.rope_nodes,
             rope_mode: self.rope_mode,
+            triangle_blocks: &self.triangle_blocks,
             geometry,
         }
     }

@@ -28,10 +28,11 @@ pub const MAGIC: [u8; 8] = *b"ROPEBSP\0";
 pub const VERSION_MAJOR: u16 = 1;
 /// The newest minor version this crate writes: 1.1 adds the uniform grid, 1.2 rope
 /// trees that share subtrees ([`FLAG_SHARED_SUBTREES`]), 1.3 the optional flag
-/// [`FLAG_CLEANED`], 1.4 inline leaves ([`FLAG_INLINE_LEAVES`]). A file is
+/// [`FLAG_CLEANED`], 1.4 inline leaves ([`FLAG_INLINE_LEAVES`]), 1.5 the optional
+/// triangle blocks ([`SectionKind::TRIANGLE_BLOCKS`]). A file is
 /// written with the oldest minor version that holds what it uses: one that uses
 /// none of these is a 1.0 file, byte for byte.
-pub const VERSION_MINOR: u16 = 4;
+pub const VERSION_MINOR: u16 = 5;
 /// The endianness mark, `0x0102_0304`: the bytes `04 03 02 01` in a little-endian file.
 pub const ENDIAN_MARK: u32 = 0x0102_0304;
 /// The header flags a reader must understand (the high 16 bits).
@@ -108,6 +109,8 @@ section_kinds! {
     LEAF_BOXES = 6, "leaf boxes", crate::layout::PackedAabb;
     /// Rope-tree nodes.
     ROPE_NODES = 7, "rope-tree nodes", crate::layout::Node;
+    /// The references' triangles in blocks of eight lanes (1.5, optional).
+    TRIANGLE_BLOCKS = 8, "triangle blocks", crate::layout::TriangleBlock;
     /// The uniform grid's [`GridHeader`](crate::layout::GridHeader) (one in a
     /// file with a grid).
     GRID_HEADER = 64, "grid header", crate::layout::GridHeader;

@@ -151,6 +151,7 @@ impl BspFile {
             leaf_boxes: p.leaf_boxes,
             rope_nodes: p.rope_nodes,
             rope_mode: self.checked.rope_mode,
+            triangle_blocks: p.triangle_blocks,
             geometry: p.geometry,
         })
     }
@@ -310,6 +311,7 @@ impl BspFile {
             ropes: self.slice(SectionKind::ROPES),
             leaf_boxes: self.slice(SectionKind::LEAF_BOXES),
             rope_nodes: self.slice(SectionKind::ROPE_NODES),
+            triangle_blocks: self.slice(SectionKind::TRIANGLE_BLOCKS),
             grid_headers: self.slice(SectionKind::GRID_HEADER),
             cell_start: self.slice(SectionKind::GRID_CELL_STARTS),
             cell_refs: self.slice(SectionKind::GRID_CELL_REFS),

@@ -6,8 +6,10 @@
 
 use super::{FileError, Section, SectionKind};
 use crate::build::grid::MAX_CELLS;
-use crate::geom::GeometryView;
-use crate::layout::{GridHeader, Leaf, MAX_DEPTH, Node, PackedAabb, ROPE_INDIRECT, Rope, TreeRecord};
+use crate::geom::{GeometryView, block_lane};
+use crate::layout::{
+    GridHeader, LANES, Leaf, MAX_DEPTH, Node, PackedAabb, ROPE_INDIRECT, Rope, TreeRecord, TriangleBlock,
+};
 use crate::view::{LeafRopes, RopeMode};
 use rayon::prelude::*;
 use std::ops::Range;
@@ -24,6 +26,7 @@ pub(super) struct Parts<'a> {
     pub ropes: &'a [LeafRopes],
     pub leaf_boxes: &'a [PackedAabb],
     pub rope_nodes: &'a [Node],
+    pub triangle_blocks: &'a [TriangleBlock],
     pub grid_headers: &'a [GridHeader],
     pub cell_start: &'a [u32],
     pub cell_refs: &'a [u32],
@@ -70,7 +73,14 @@ pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
     }
     // A tree is its nodes; a grid is its header. A file holds one or both.
     let tree = !p.nodes.is_empty();
-    let tree_arrays = [p.leaves.len(), p.refs.len(), p.ropes.len(), p.leaf_boxes.len(), p.rope_nodes.len()];
+    let tree_arrays = [
+        p.leaves.len(),
+        p.refs.len(),
+        p.ropes.len(),
+        p.leaf_boxes.len(),
+        p.rope_nodes.len(),
+        p.triangle_blocks.len(),
+    ];
     if !tree && (mode != RopeMode::None || tree_arrays.iter().any(|&n| n > 0)) {
         return Err(FileError::Missing { section: data(SectionKind::NODES) });
     }
@@ -106,6 +116,7 @@ pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
     nodes?;
     let prims = rest?;
     rope_nodes?;
+    check_triangle_blocks(p.triangle_blocks, p.refs, p.geometry.triangles)?;
     let grid = check_grid(p.grid_headers, p.cell_start, p.cell_refs, prims)?;
 
     if !p.material_of.is_empty() && p.material_of.len() as u64 != prims {
@@ -116,6 +127,57 @@ pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
         return Err(bad_index(SectionKind::MATERIAL_OF, i, p.material_of[i] as u64, p.materials as u64));
     }
     Ok(Checked { tree, rope_mode: mode, grid })
+}
+
+/// The triangle blocks (`format/SPEC.md`, "What a reader checks", 11): none, or
+/// one per eight references, each lane what [`block_lane`] makes of its reference
+/// (the triangle's `v0`, `e1`, `e2` bit for bit, zero for another kind or past the
+/// last reference), so that a lane answers as the scalar test of its triangle.
+/// Two NaNs count as equal: a lane with a NaN, like its triangle, hits nothing.
+fn check_triangle_blocks(
+    blocks: &[TriangleBlock],
+    refs: &[u32],
+    triangles: &[crate::layout::Triangle],
+) -> Result<(), FileError> {
+    let section = Section::Data(SectionKind::TRIANGLE_BLOCKS);
+    if blocks.is_empty() {
+        return Ok(());
+    }
+    let expected = refs.len().div_ceil(LANES);
+    if blocks.len() != expected {
+        let message = format!("{} blocks for {} references, expected {expected}", blocks.len(), refs.len());
+        return Err(FileError::value(section, 0, message));
+    }
+    let same = |a: f32, b: f32| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+    // The first lane of block `b` that differs: (lane, value index 0..9, found, expected).
+    let fault = |b: usize| {
+        (0..LANES).find_map(|i| {
+            let lane = refs.get(b * LANES + i).map_or([[0.0; 3]; 3], |&prim| block_lane(triangles, prim));
+            let found = blocks[b].lane(i);
+            (0..9)
+                .find(|&k| !same(found[k / 3][k % 3], lane[k / 3][k % 3]))
+                .map(|k| (i, k, found[k / 3][k % 3], lane[k / 3][k % 3]))
+        })
+    };
+    let Some(b) = (0..blocks.len()).into_par_iter().position_first(|b| fault(b).is_some()) else {
+        return Ok(());
+    };
+    let (i, k, found, lane) = fault(b).expect("the block found faulty");
+    let value = ["v0", "e1", "e2"][k / 3].to_string() + [".x", ".y", ".z"][k % 3];
+    let of = match refs.get(b * LANES + i) {
+        Some(&prim) if (prim as usize) < triangles.len() => {
+            format!("reference {}, triangle {prim}", b * LANES + i)
+        }
+        Some(&prim) => format!("reference {}, primitive {prim}, not a triangle", b * LANES + i),
+        None => "past the last reference".to_string(),
+    };
+    let byte = b * size_of::<TriangleBlock>() + (k / 3 * 3 + k % 3) * LANES * 4 + i * 4;
+    let message = format!(
+        "lane {i} ({of}), byte {byte} of the section: {value} is {found:?} ({:#010x}), expected {lane:?} ({:#010x})",
+        found.to_bits(),
+        lane.to_bits()
+    );
+    Err(FileError::value(section, b as u64, message))
 }
 
 /// The rope-tree nodes (`format/SPEC.md`, "What a reader checks", 8): each node

@@ -9,7 +9,9 @@ use super::{
 };
 use crate::aligned::ALIGN;
 use crate::build::{Bsp, grid::Grid};
-use crate::layout::{BuildRecord, FileHeader, Leaf, Node, PackedAabb, SectionEntry, TreeRecord};
+use crate::layout::{
+    BuildRecord, FileHeader, Leaf, Node, PackedAabb, SectionEntry, TreeRecord, TriangleBlock,
+};
 use crate::method::Structure;
 use crate::scene::SceneView;
 use crate::view::{LeafRopes, RopeMode};
@@ -241,6 +243,7 @@ impl<'a> Plan<'a> {
         let ropes: &[LeafRopes] = c.tree.map_or(&[], |b| &b.ropes);
         let leaf_boxes: &[PackedAabb] = c.tree.map_or(&[], |b| &b.leaf_boxes);
         let rope_nodes: &[Node] = c.tree.map_or(&[], |b| &b.rope_nodes);
+        let blocks: &[TriangleBlock] = c.tree.map_or(&[], |b| &b.triangle_blocks);
         let grid_header = c.grid.map(|g| std::slice::from_ref(&g.header)).unwrap_or_default();
         let (cell_start, cell_refs) = c.grid.map_or((&[][..], &[][..]), |g| (&g.cell_start[..], &g.refs[..]));
         let g = &scene.geometry;
@@ -255,6 +258,7 @@ impl<'a> Plan<'a> {
             ropes,
             leaf_boxes,
             rope_nodes,
+            triangle_blocks: blocks,
             grid_headers: grid_header,
             cell_start,
             cell_refs,
@@ -273,6 +277,7 @@ impl<'a> Plan<'a> {
             (SectionKind::ROPES, ropes.len(), ropes.as_bytes()),
             (SectionKind::LEAF_BOXES, leaf_boxes.len(), leaf_boxes.as_bytes()),
             (SectionKind::ROPE_NODES, rope_nodes.len(), rope_nodes.as_bytes()),
+            (SectionKind::TRIANGLE_BLOCKS, blocks.len(), blocks.as_bytes()),
             (SectionKind::GRID_HEADER, grid_header.len(), grid_header.as_bytes()),
             (SectionKind::GRID_CELL_STARTS, cell_start.len(), cell_start.as_bytes()),
             (SectionKind::GRID_CELL_REFS, cell_refs.len(), cell_refs.as_bytes()),
@@ -306,11 +311,17 @@ impl<'a> Plan<'a> {
         }
         let end =
             table.last().map_or(HEADER_LEN + present.len() * ENTRY_LEN, |e| (e.offset + e.length) as usize);
-        // Inline leaves are 1.4; the cleaned-up flag 1.3; rope-tree nodes share
+        // Triangle blocks are 1.5; inline leaves 1.4; the cleaned-up flag 1.3; rope-tree nodes share
         // subtrees (1.2); a grid is 1.1; a file with none of these uses nothing
         // after 1.0, and is a 1.0 file.
         let shared = c.tree.is_some_and(|t| !t.rope_nodes.is_empty());
-        let minor = [(inline, VERSION_MINOR), (c.cleaned, 3), (shared, 2), (c.grid.is_some(), 1)];
+        let minor = [
+            (!blocks.is_empty(), VERSION_MINOR),
+            (inline, 4),
+            (c.cleaned, 3),
+            (shared, 2),
+            (c.grid.is_some(), 1),
+        ];
         let mut header = FileHeader {
             magic: MAGIC,
             major: VERSION_MAJOR,

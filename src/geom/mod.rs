@@ -20,7 +20,7 @@ pub use geometry::{Geometry, GeometryView, PrimKind};
 pub use polygon::{intersect_polygon, polygon_bounds};
 pub use ray::{Hit, Ray, next_up};
 pub use sphere::{intersect_sphere, sphere_bounds};
-pub use triangle::{intersect_triangle, triangle_bounds};
+pub use triangle::{block_lane, intersect_triangle, triangle_bounds, triangle_edges};
 
 /// Converts a stored `[f32; 3]` to a vector.
 #[inline(always)]

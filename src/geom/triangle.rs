@@ -1,13 +1,12 @@
 use super::{Aabb, Ray, v3};
 use crate::layout::Triangle;
+use glam::Vec3;
 
 /// The ray parameter of the hit on a triangle (Möller–Trumbore, two-sided, edges
 /// included), if it lies in the ray's interval.
 #[inline(always)]
 pub fn intersect_triangle(tri: &Triangle, ray: &Ray) -> Option<f32> {
-    let v0 = v3(tri.v[0]);
-    let e1 = v3(tri.v[1]) - v0;
-    let e2 = v3(tri.v[2]) - v0;
+    let [v0, e1, e2] = triangle_edges(tri);
     let p = ray.dir.cross(e2);
     let det = e1.dot(p);
     if det == 0.0 {
@@ -28,6 +27,21 @@ pub fn intersect_triangle(tri: &Triangle, ray: &Ray) -> Option<f32> {
     ray.accepts(t).then_some(t)
 }
 
+/// A triangle's first vertex and its edges from it, `v1 − v0` and `v2 − v0`, as
+/// [`intersect_triangle`] computes them (and a [`TriangleBlock`](crate::layout::TriangleBlock)
+/// stores them).
+#[inline(always)]
+pub fn triangle_edges(tri: &Triangle) -> [Vec3; 3] {
+    let v0 = v3(tri.v[0]);
+    [v0, v3(tri.v[1]) - v0, v3(tri.v[2]) - v0]
+}
+
+/// The lane of a [`TriangleBlock`](crate::layout::TriangleBlock) for a reference to primitive `prim`: `v0`,
+/// `e1`, `e2` ([`triangle_edges`]) of a triangle, zero for any other primitive.
+pub fn block_lane(triangles: &[Triangle], prim: u32) -> [[f32; 3]; 3] {
+    triangles.get(prim as usize).map_or([[0.0; 3]; 3], |t| triangle_edges(t).map(|v| v.to_array()))
+}
+
 /// The triangle's bounding box.
 pub fn triangle_bounds(tri: &Triangle) -> Aabb {
     Aabb::from_points(tri.v.iter().map(|&p| v3(p)))
@@ -36,7 +50,6 @@ pub fn triangle_bounds(tri: &Triangle) -> Aabb {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::Vec3;
 
     fn tri() -> Triangle {
         Triangle { v: [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] }

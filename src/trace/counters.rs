@@ -8,6 +8,13 @@ pub trait Counters {
     fn leaf_visited(&mut self);
     /// One ray–primitive intersection test.
     fn intersection_test(&mut self);
+    /// `n` intersection tests (the triangles of a leaf tested in SIMD lanes).
+    #[inline(always)]
+    fn intersection_tests(&mut self, n: usize) {
+        for _ in 0..n {
+            self.intersection_test();
+        }
+    }
     /// A test that a mailbox saved.
     fn mailbox_hit(&mut self);
     /// A ray the rope walk handed to the stack traversal (section 4's walk cannot
@@ -59,6 +66,10 @@ impl Counters for Stats {
     #[inline(always)]
     fn intersection_test(&mut self) {
         self.intersection_tests += 1;
+    }
+    #[inline(always)]
+    fn intersection_tests(&mut self, n: usize) {
+        self.intersection_tests += n as u64;
     }
     #[inline(always)]
     fn mailbox_hit(&mut self) {

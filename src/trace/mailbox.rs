@@ -14,6 +14,10 @@ use std::cell::RefCell;
 
 /// Remembers the primitives tested for the current ray.
 pub trait Mailbox {
+    /// Does it remember anything? A traversal with a mailbox that does tests one
+    /// primitive at a time, asking it of each; without one, it may test a leaf's
+    /// triangles in SIMD lanes.
+    const REMEMBERS: bool = true;
     /// A new ray: forget every primitive tested so far.
     fn begin(&mut self);
     /// Has `prim` been tested for this ray? Marks it tested.
@@ -25,6 +29,7 @@ pub trait Mailbox {
 pub struct NoMailbox;
 
 impl Mailbox for NoMailbox {
+    const REMEMBERS: bool = false;
     #[inline(always)]
     fn begin(&mut self) {}
     #[inline(always)]

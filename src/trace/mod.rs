@@ -5,6 +5,7 @@
 pub mod brute;
 mod counters;
 pub mod grid;
+mod leaf;
 pub mod mailbox;
 pub mod rope;
 pub mod stack;
@@ -16,6 +17,7 @@ pub use tracer::{BruteTracer, Tracer};
 
 use crate::geom::{GeometryView, Hit, Ray};
 use crate::view::BspView;
+use std::ops::Range;
 
 /// Why a traversal could not answer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
@@ -51,19 +53,67 @@ impl Traced {
     }
 }
 
-/// Tests the primitives of `leaf` and returns the closer of `best` and their
-/// closest hit. A hit beyond the leaf's exit is kept all the same: the primitive
-/// reaches into a later cell, where the search will stop at it.
+/// Tests the primitives of a leaf, its references `range`, and returns the
+/// closer of `best` and their closest hit. A hit beyond the leaf's exit is kept
+/// all the same: the primitive reaches into a later cell, where the search will
+/// stop at it. Without a mailbox, where the tree has triangle blocks, the leaf's
+/// triangles (the first of its references) are tested eight at a time, each
+/// counted as one test; the other primitives one at a time.
 #[inline(always)]
 pub(crate) fn leaf_closest<C: Counters, M: Mailbox>(
     bsp: &BspView<'_>,
-    leaf: u32,
+    range: Range<usize>,
     ray: &Ray,
-    best: Option<Hit>,
+    mut best: Option<Hit>,
     mb: &mut M,
     c: &mut C,
 ) -> Option<Hit> {
-    prims_closest(&bsp.geometry, bsp.leaf_refs(leaf), ray, best, mb, c)
+    let refs = &bsp.refs[range.clone()];
+    if M::REMEMBERS || bsp.triangle_blocks.is_empty() {
+        return prims_closest(&bsp.geometry, refs, ray, best, mb, c);
+    }
+    let n = triangle_refs(bsp, refs);
+    if n > 0 {
+        c.intersection_tests(n);
+        best = leaf::closest(bsp.triangle_blocks, bsp.refs, range.start..range.start + n, ray, best);
+    }
+    prims_closest(&bsp.geometry, &refs[n..], ray, best, mb, c)
+}
+
+/// Does any primitive of a leaf, its references `range`, block the ray? Its
+/// triangles as [`leaf_closest`] tests them, counted as the tests up to the first
+/// that hits, as one at a time would count them.
+#[inline(always)]
+pub(crate) fn leaf_any<C: Counters, M: Mailbox>(
+    bsp: &BspView<'_>,
+    range: Range<usize>,
+    ray: &Ray,
+    mb: &mut M,
+    c: &mut C,
+) -> bool {
+    let refs = &bsp.refs[range.clone()];
+    if M::REMEMBERS || bsp.triangle_blocks.is_empty() {
+        return prims_any(&bsp.geometry, refs, ray, mb, c);
+    }
+    let n = triangle_refs(bsp, refs);
+    if n > 0 {
+        if let Some(at) = leaf::first_hit(bsp.triangle_blocks, ray, range.start..range.start + n) {
+            c.intersection_tests(at + 1 - range.start);
+            return true;
+        }
+        c.intersection_tests(n);
+    }
+    prims_any(&bsp.geometry, &refs[n..], ray, mb, c)
+}
+
+/// How many of a leaf's references, sorted, are triangles (which come first).
+#[inline(always)]
+fn triangle_refs(bsp: &BspView<'_>, refs: &[u32]) -> usize {
+    let triangles = bsp.geometry.triangles.len();
+    match refs.last() {
+        Some(&last) if (last as usize) < triangles => refs.len(),
+        _ => refs.partition_point(|&p| (p as usize) < triangles),
+    }
 }
 
 /// Tests `prims` (those the mailbox has not seen for this ray) and returns the

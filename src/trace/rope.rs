@@ -10,8 +10,7 @@
 //! visits every cell the ray touches.
 
 use super::{
-    Counters, Mailbox, NoMailbox, TraceError, Traced, keep_branch, leaf_closest, near_enough, prims_any,
-    stack,
+    Counters, Mailbox, NoMailbox, TraceError, Traced, keep_branch, leaf_any, leaf_closest, near_enough, stack,
 };
 use crate::geom::{Aabb, Ray};
 use crate::layout::MAX_DEPTH;
@@ -48,7 +47,7 @@ pub fn closest_in<C: Counters, M: Mailbox>(
     mb.begin();
     let mut best = None;
     let end = walk(bsp, ray, start, c, |leaf, t_exit, c| {
-        best = leaf_closest(bsp, leaf, ray, best, mb, c);
+        best = leaf_closest(bsp, bsp.leaf_range(leaf), ray, best, mb, c);
         best.is_some_and(|h| near_enough(h.t, t_exit))
     })?;
     Ok(match end {
@@ -83,7 +82,7 @@ pub fn occluded_in<C: Counters, M: Mailbox>(
     mb.begin();
     let mut hit = false;
     let end = walk(bsp, ray, start, c, |leaf, _, c| {
-        hit = prims_any(&bsp.geometry, bsp.leaf_refs(leaf), ray, mb, c);
+        hit = leaf_any(bsp, bsp.leaf_range(leaf), ray, mb, c);
         hit
     })?;
     Ok(match end {

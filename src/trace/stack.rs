@@ -1,7 +1,7 @@
 //! The recursive front-to-back traversal (Jansen; Havran's TA_B^rec), in the
 //! iterative form with a stack of `(node, t_min, t_max)`.
 
-use super::{Counters, Mailbox, NoMailbox, near_enough, prims_any, prims_closest};
+use super::{Counters, Mailbox, NoMailbox, leaf_any, leaf_closest, near_enough};
 use crate::geom::{Hit, Ray};
 use crate::layout::MAX_DEPTH;
 use crate::layout::Node;
@@ -23,7 +23,7 @@ pub fn closest_in<C: Counters, M: Mailbox>(
     mb.begin();
     let mut best: Option<Hit> = None;
     walk(bsp, ray, c, |leaf, c| {
-        best = prims_closest(&bsp.geometry, bsp.node_refs(leaf), ray, best, mb, c);
+        best = leaf_closest(bsp, bsp.node_range(leaf), ray, best, mb, c);
         best.map_or(f32::INFINITY, |h| h.t)
     });
     best
@@ -39,7 +39,7 @@ pub fn occluded_in<C: Counters, M: Mailbox>(bsp: &BspView<'_>, ray: &Ray, mb: &m
     mb.begin();
     let mut hit = false;
     walk(bsp, ray, c, |leaf, c| {
-        hit = prims_any(&bsp.geometry, bsp.node_refs(leaf), ray, mb, c);
+        hit = leaf_any(bsp, bsp.node_range(leaf), ray, mb, c);
         if hit { f32::NEG_INFINITY } else { f32::INFINITY }
     });
     hit

@@ -47,6 +47,11 @@ pub struct Args {
     /// (cleaning up, section 5).
     #[arg(long)]
     clean: bool,
+    /// Trees: leave out the triangle blocks (section kind 8, 36 bytes per
+    /// reference), from which the traversals test a leaf's triangles eight at a
+    /// time; the file is then traced one primitive at a time.
+    #[arg(long)]
+    no_triangle_blocks: bool,
     #[command(flatten)]
     grid: GridFlags,
     /// Show no progress while working; the summary is printed all the same.
@@ -138,8 +143,9 @@ pub fn run(a: Args) -> Outcome {
 fn refuse_misplaced_flags(a: &Args) {
     use StructureArg::{Grid, Median, Sah};
     let (t, grid) = (&a.build.tree, a.grid.given());
-    let flags: [(&str, bool, &[StructureArg], &str); 5] = [
+    let flags: [(&str, bool, &[StructureArg], &str); 6] = [
         ("--ropes", a.ropes.is_some(), &[Sah, Median], "trees"),
+        ("--no-triangle-blocks", a.no_triangle_blocks, &[Sah, Median], "trees"),
         ("--termination", a.termination.is_some(), &[Sah], "--structure sah"),
         ("--splits", t.splits.is_some(), &[Sah], "--structure sah"),
         ("a --cost-* flag", t.cost_given(), &[Sah], "--structure sah"),
@@ -182,6 +188,9 @@ fn build_tree(a: &Args, scene: &Scene) -> Result<Built, Box<dyn std::error::Erro
     let (removed, ropes_s) = stage(a.quiet, "adding ropes", || {
         let removed = a.clean.then(|| clean_bsp(&mut bsp, &scene.geometry.view()));
         set_ropes(&mut bsp, mode);
+        if !a.no_triangle_blocks {
+            bsp.add_triangle_blocks(&scene.geometry.triangles);
+        }
         removed
     });
     let (written, write_s) = stage(a.quiet, "writing", || {
