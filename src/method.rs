@@ -115,10 +115,15 @@ impl Method {
 }
 
 impl Accel<'_> {
-    /// Builds `method` over `scene` in memory, with the default [`Settings`];
+    /// Builds `method` over `scene` in memory, with the default [`Settings`], a
+    /// tree with its triangle blocks ([`Bsp::add_triangle_blocks`]);
     /// [`Structure::accel`] then borrows it.
     pub fn build(scene: &SceneView<'_>, method: &'static Method) -> Result<Structure, MethodError> {
-        Ok(method.build(scene, &Settings::default())?.structure)
+        let mut structure = method.build(scene, &Settings::default())?.structure;
+        if let Structure::Tree(b) = &mut structure {
+            b.add_triangle_blocks(scene.geometry.triangles);
+        }
+        Ok(structure)
     }
 }
 

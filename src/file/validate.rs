@@ -116,7 +116,6 @@ pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
     nodes?;
     let prims = rest?;
     rope_nodes?;
-    check_triangle_blocks(p.triangle_blocks, p.refs, p.geometry.triangles)?;
     let grid = check_grid(p.grid_headers, p.cell_start, p.cell_refs, prims)?;
 
     if !p.material_of.is_empty() && p.material_of.len() as u64 != prims {
@@ -126,6 +125,7 @@ pub(super) fn check(p: &Parts<'_>) -> Result<Checked, FileError> {
     if let Some(i) = first_at_least(p.material_of, p.materials as u64) {
         return Err(bad_index(SectionKind::MATERIAL_OF, i, p.material_of[i] as u64, p.materials as u64));
     }
+    check_triangle_blocks(p.triangle_blocks, p.refs, p.geometry.triangles)?;
     Ok(Checked { tree, rope_mode: mode, grid })
 }
 

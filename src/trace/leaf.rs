@@ -110,3 +110,116 @@ pub(crate) fn closest(
 pub(crate) fn first_hit(blocks: &[TriangleBlock], ray: &Ray, range: Range<usize>) -> Option<usize> {
     first_hit_lanes(blocks, ray, range)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::build::triangle_blocks;
+    use crate::geom::intersect_triangle;
+    use crate::layout::Triangle;
+    use crate::rays::Rng;
+    use glam::Vec3;
+
+    /// Small triangles in the unit cube, some degenerate, a few sharing a
+    /// plane (so hits tie), and rays through the cube, some as segments.
+    fn scene(rng: &mut Rng) -> (Vec<Triangle>, Vec<Ray>) {
+        let point = |rng: &mut Rng| [rng.f32(), rng.f32(), rng.f32()];
+        let mut tris: Vec<Triangle> = (0..200)
+            .map(|_| {
+                let a = point(rng);
+                let b = a.map(|x| x + rng.range(-0.3, 0.3));
+                let c = a.map(|x| x + rng.range(-0.3, 0.3));
+                Triangle { v: [a, b, c] }
+            })
+            .collect();
+        tris.push(Triangle { v: [[0.0, 0.0, 0.5], [1.0, 0.0, 0.5], [0.0, 1.0, 0.5]] });
+        tris.push(Triangle { v: [[1.0, 1.0, 0.5], [1.0, 0.0, 0.5], [0.0, 1.0, 0.5]] });
+        tris.push(Triangle { v: [[0.2, 0.2, 0.2]; 3] });
+        let rays = (0..2000)
+            .map(|k| {
+                let o = Vec3::from(point(rng)) * 3.0 - Vec3::ONE;
+                let d = Vec3::from(point(rng)) - o;
+                if k % 3 == 0 { Ray::segment(o, d, 0.1, 0.8) } else { Ray::new(o, d) }
+            })
+            .collect();
+        (tris, rays)
+    }
+
+    /// The reference: each triangle by the scalar test, in reference order.
+    fn scalar(tris: &[Triangle], refs: &[u32], range: Range<usize>, ray: &Ray) -> Option<Hit> {
+        refs[range].iter().fold(None, |best, &p| {
+            let hit = intersect_triangle(&tris[p as usize], ray).map(|t| Hit { t, prim: p });
+            Hit::closest(best, hit)
+        })
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn avx2(b: &[TriangleBlock], refs: &[u32], r: Range<usize>, ray: &Ray) -> (Option<Hit>, Option<usize>) {
+        (closest_lanes(b, refs, r.clone(), ray, None), first_hit_lanes(b, ray, r))
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "sse4.1")]
+    fn sse41(b: &[TriangleBlock], refs: &[u32], r: Range<usize>, ray: &Ray) -> (Option<Hit>, Option<usize>) {
+        (closest_lanes(b, refs, r.clone(), ray, None), first_hit_lanes(b, ray, r))
+    }
+
+    /// Every instruction set's kernel, and the dispatched one, gives the scalar
+    /// test's hit bit for bit, over leaves of every length and lane offset.
+    #[test]
+    fn every_dispatch_level_answers_as_the_scalar_test() {
+        let mut rng = Rng::new(27);
+        let (tris, rays) = scene(&mut rng);
+        let refs: Vec<u32> = (0..tris.len() as u32).collect();
+        let blocks = triangle_blocks(&refs, &tris);
+        let mut hits = 0;
+        for (k, ray) in rays.iter().enumerate() {
+            let start = k % 40;
+            let range = start..(start + 1 + k % 23).min(refs.len());
+            let want = scalar(&tris, &refs, range.clone(), ray);
+            let first = range.clone().find(|&i| intersect_triangle(&tris[refs[i] as usize], ray).is_some());
+            hits += want.is_some() as usize;
+            let same = |(hit, at): (Option<Hit>, Option<usize>), level: &str| {
+                let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.prim));
+                assert_eq!(bits(hit), bits(want), "{level}: ray {k}, references {range:?}");
+                assert_eq!(at, first, "{level}: ray {k}, references {range:?}");
+            };
+            let baseline = (closest_lanes(&blocks, &refs, range.clone(), ray, None), {
+                first_hit_lanes(&blocks, ray, range.clone())
+            });
+            same(baseline, "baseline");
+            let dispatched = (closest(&blocks, &refs, range.clone(), ray, None), {
+                first_hit(&blocks, ray, range.clone())
+            });
+            same(dispatched, "dispatched");
+            #[cfg(target_arch = "x86_64")]
+            {
+                if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+                    // SAFETY: the processor has the features the function is compiled for.
+                    same(unsafe { avx2(&blocks, &refs, range.clone(), ray) }, "AVX2");
+                }
+                if is_x86_feature_detected!("sse4.1") {
+                    // SAFETY: as above.
+                    same(unsafe { sse41(&blocks, &refs, range.clone(), ray) }, "SSE4.1");
+                }
+            }
+        }
+        assert!(hits > 100, "only {hits} rays hit: the test says little");
+    }
+
+    /// A best hit handed in is kept unless a lane's hit comes before it.
+    #[test]
+    fn the_best_hit_so_far_is_kept_or_beaten_by_t_then_index() {
+        let tris = [Triangle { v: [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 1.0, 1.0]] }; 3];
+        let refs = [0, 1, 2];
+        let blocks = triangle_blocks(&refs, &tris);
+        let ray = Ray::new(Vec3::new(0.25, 0.25, 0.0), Vec3::Z);
+        let hit = |t, prim| Some(Hit { t, prim });
+        assert_eq!(closest(&blocks, &refs, 0..3, &ray, None), hit(1.0, 0));
+        assert_eq!(closest(&blocks, &refs, 1..3, &ray, hit(1.0, 0)), hit(1.0, 0));
+        assert_eq!(closest(&blocks, &refs, 1..3, &ray, hit(1.0, 7)), hit(1.0, 1));
+        assert_eq!(closest(&blocks, &refs, 2..3, &ray, hit(0.5, 7)), hit(0.5, 7));
+        assert_eq!(first_hit(&blocks, &ray, 1..3), Some(1));
+    }
+}

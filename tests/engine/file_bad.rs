@@ -883,6 +883,7 @@ fn ropes_to_the_root(depth: u32) -> Bsp {
         leaf_boxes: vec![cell; n].into(),
         rope_nodes: Vec::new().into(),
         rope_mode: RopeMode::Ropes,
+        triangle_blocks: Vec::new().into(),
     }
 }
 

@@ -83,6 +83,7 @@ fn record_tables_match_layout() {
         ("Leaf", record!(Leaf { first, count })),
         ("Rope", (size_of::<Rope>(), vec![("value".to_string(), 0, size_of::<u32>())])),
         ("Triangle", record!(Triangle { v })),
+        ("TriangleBlock", record!(TriangleBlock { v0, e1, e2 })),
         ("Polygon", record!(Polygon { normal, offset, first, count })),
         ("Sphere", record!(Sphere { center, radius })),
         ("Cone", record!(Cone { base, base_radius, apex, apex_radius })),

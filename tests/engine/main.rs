@@ -28,3 +28,4 @@ mod shared_scenes;
 mod spd;
 mod stack;
 mod structures;
+mod triangle_blocks;

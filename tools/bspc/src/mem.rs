@@ -103,11 +103,16 @@ pub fn run(a: Args) -> Outcome {
         let (bsp, peak) = peak_of(|| {
             let mut b = sah::build(&g, &opts);
             set_ropes(&mut b, mode);
+            b.add_triangle_blocks(g.triangles);
             b
         });
         rows.push(Row::new(tree_name(mode), bsp.arrays(), Some(peak)));
     }
-    let (median, peak) = peak_of(|| median::build(&g, &median::MedianOptions::default()));
+    let (median, peak) = peak_of(|| {
+        let mut b = median::build(&g, &median::MedianOptions::default());
+        b.add_triangle_blocks(g.triangles);
+        b
+    });
     rows.push(Row::new("median kd-tree (method A)", median.arrays(), Some(peak)));
     match peak_of(|| grid::build(&g, Resolution::Density(grid::DEFAULT_DENSITY))) {
         (Ok(grid), peak) => {
@@ -153,7 +158,40 @@ fn print(name: &str, g: &GeometryView<'_>, rows: &[Row], json: bool) -> Result<(
             println!("  {:<26} {:>12} {:>10}", k, v, per(*v));
         }
     }
+    per_triangle(g, rows);
     Ok(())
+}
+
+/// The triangle blocks' bytes per triangle in each tree (`format/SPEC.md`,
+/// "`TriangleBlock`"), beside the bytes per triangle of Embree's structures.
+fn per_triangle(g: &GeometryView<'_>, rows: &[Row]) {
+    let triangles = g.triangles.len();
+    if triangles == 0 {
+        return;
+    }
+    let per = |bytes: usize| bytes as f64 / triangles as f64;
+    let blocks = |r: &Row| r.arrays.iter().find(|a| a.0 == "triangle blocks").map(|a| a.1);
+    let embree: Vec<String> = rows
+        .iter()
+        .filter(|r| r.name.starts_with("embree"))
+        .filter_map(|r| {
+            Some(format!("{} {:.1}", r.name, per(r.arrays.iter().find(|a| a.0 == "structure")?.1)))
+        })
+        .collect();
+    for r in rows {
+        if let Some(b) = blocks(r) {
+            let beside = if embree.is_empty() {
+                String::new()
+            } else {
+                format!("; Embree's structures: {}", embree.join(", "))
+            };
+            println!(
+                "triangle blocks of {}: {:.1} bytes per triangle (36 per reference){beside}",
+                r.name,
+                per(b)
+            );
+        }
+    }
 }
 
 /// The baselines this bspc was built with.
