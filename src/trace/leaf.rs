@@ -49,6 +49,8 @@ pub(crate) fn block_hits(block: &TriangleBlock, ray: &Ray, mask: u32) -> (u32, [
         let qz = sx * e1y[i] - e1x[i] * sy;
         let v = (dx * qx + dy * qy + dz * qz) * inv;
         t[i] = (e2x[i] * qx + e2y[i] * qy + e2z[i] * qz) * inv;
+        // `&` on every lane, not `&&`: no branch, so the loop stays in vector lanes.
+        #[allow(clippy::manual_range_contains)]
         let hit = (det != 0.0)
             & (u >= 0.0)
             & (u <= 1.0)

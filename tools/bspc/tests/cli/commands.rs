@@ -138,7 +138,9 @@ fn a_corrupt_file_that_answers_wrongly_is_pointed_to_verify() {
     let dir = tempdir("corrupt-verify");
     let file = dir.join("tetra.bsp");
     let path = file.to_str().unwrap();
-    let o = bspc(&["build", "spd:tetra:3", "-o", path, "--quiet"]);
+    // Without triangle blocks, which would no longer match the triangles moved
+    // below, and open would refuse the file.
+    let o = bspc(&["build", "spd:tetra:3", "-o", path, "--quiet", "--no-triangle-blocks"]);
     assert!(o.status.success());
     let mut bytes = std::fs::read(&file).unwrap();
     let f = ropebsp::file::BspFile::from_bytes(&bytes).unwrap();
@@ -156,4 +158,33 @@ fn a_corrupt_file_that_answers_wrongly_is_pointed_to_verify() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "the corrupt file agreed: {}", String::from_utf8_lossy(&o.stdout));
     assert!(err.contains("--verify"), "{err}");
+}
+
+#[test]
+fn build_writes_triangle_blocks_unless_told_not_to() {
+    let dir = tempdir("triangle-blocks");
+    let (with, without) = (dir.join("with.bsp"), dir.join("without.bsp"));
+    let path = |p: &Path| p.to_str().unwrap().to_string();
+    for (out, extra) in [(&with, None), (&without, Some("--no-triangle-blocks"))] {
+        let mut args =
+            vec!["build".to_string(), "spd:tetra:3".into(), "-o".into(), path(out), "--quiet".into()];
+        args.extend(extra.map(String::from));
+        let o = bspc(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(o.status.success(), "{}", crate::text(&o));
+        assert_eq!(crate::text(&o).contains("triangle blocks"), extra.is_none(), "{}", crate::text(&o));
+    }
+    let f = ropebsp::file::open(&with).unwrap();
+    assert_eq!(f.header().minor, 5);
+    assert!(!f.tree().unwrap().triangle_blocks.is_empty());
+    let g = ropebsp::file::open(&without).unwrap();
+    assert!(g.tree().unwrap().triangle_blocks.is_empty());
+    for file in [&with, &without] {
+        let o = bspc(&["check", file.to_str().unwrap(), "--size", "24", "--rays", "500", "--quiet"]);
+        assert!(o.status.success(), "{}", crate::text(&o));
+    }
+    let o = bspc(&["mem", with.to_str().unwrap()]);
+    assert!(crate::text(&o).contains("bytes per triangle"), "{}", crate::text(&o));
+    let o =
+        bspc(&["build", "spd:tetra:2", "-o", &path(&without), "--structure", "grid", "--no-triangle-blocks"]);
+    assert!(!o.status.success() && crate::text(&o).contains("--no-triangle-blocks applies to trees"));
 }
