@@ -11,7 +11,30 @@ use std::collections::HashMap;
 const SMALL: [&str; 8] = ["--size", "16", "--rays", "500", "--reps", "1", "--threads", "1"];
 
 /// Our structures, in the order `bspc bench` lists them.
-const OURS: [&str; 5] = ["stack", "ropes", "rope-trees", "stack+hashed", "rope-trees+hashed"];
+const OURS: [&str; 11] = [
+    "stack",
+    "ropes",
+    "rope-trees",
+    "stack+hashed",
+    "rope-trees+hashed",
+    "stack-packet8",
+    "stack-packet4",
+    "stack-stream",
+    "rope-trees-packet8",
+    "rope-trees-packet4",
+    "rope-trees-stream",
+];
+
+/// Our traversals in packets and by the stream query, and the one-ray traversal
+/// each answers as.
+const PACKETS: [(&str, &str); 6] = [
+    ("stack-packet8", "stack"),
+    ("stack-packet4", "stack"),
+    ("stack-stream", "stack"),
+    ("rope-trees-packet8", "rope-trees"),
+    ("rope-trees-packet4", "rope-trees"),
+    ("rope-trees-stream", "rope-trees"),
+];
 
 /// The ratio rows of one scene's table, by label: one figure per ray kind.
 fn ratio_rows(table: &str) -> HashMap<String, Vec<f64>> {
@@ -114,6 +137,10 @@ fn every_structure_agrees_and_the_ratio_rows_follow_from_them() {
                 "{table}"
             );
             assert!(of("obvhs-cwbvh-medium") > 0.0 && of("obvhs-bvh2-very-slow") > 0.0, "{table}");
+            // Counted one ray at a time: a packet tests what its lanes' rays test.
+            for (packet, one) in PACKETS {
+                assert_eq!(of(packet), of(one), "{packet}: {table}");
+            }
         }
         // Steps where counted: a mailbox changes no cell visited; obvhs's BVH2
         // traverses inside the library, uncounted.
