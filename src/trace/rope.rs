@@ -217,8 +217,7 @@ pub(crate) fn entry_point(bsp: &BspView<'_>, ray: &Ray, t0: f32) -> (Vec3, Vec3)
 }
 
 /// What a rope walk computes once per ray, in the lanes of a `Vec3A`.
-#[derive(Clone, Copy)]
-pub(crate) struct Walker {
+struct Walker {
     /// The exit face of each axis is the cell's maximum where the ray goes up. For
     /// a zero component, the face whose plane gives t = +∞ (or NaN, on it), which
     /// never comes first.
@@ -233,9 +232,9 @@ pub(crate) struct Walker {
 }
 
 /// A cell of the walk: where the ray leaves it, and its ropes.
-pub(crate) struct Cell {
+struct Cell {
     /// The ray parameter of the exit.
-    pub t_exit: f32,
+    t_exit: f32,
     /// The exit axis, `usize::MAX` if the ray never leaves (it cannot: a guard).
     axis: usize,
     planes: Vec3A,
@@ -249,13 +248,13 @@ impl Cell {
     /// from a point on a face, outward)? Then it holds no hit and is skipped, as
     /// the stack traversal skips it.
     #[inline(always)]
-    pub fn before(&self, ray: &Ray) -> bool {
+    fn before(&self, ray: &Ray) -> bool {
         self.t_exit + self.t_exit.abs() * (8.0 * f32::EPSILON) < ray.t_min
     }
 }
 
 /// The step after a cell.
-pub(crate) enum Next {
+enum Next {
     /// On into this leaf.
     Leaf(u32),
     /// The walk is over: the ray's interval ends, or it leaves the scene.
@@ -266,7 +265,7 @@ pub(crate) enum Next {
 
 impl Walker {
     #[inline(always)]
-    pub fn new(ray: &Ray) -> Walker {
+    fn new(ray: &Ray) -> Walker {
         let up = BVec3A::from(ray.dir.to_array().map(f32::is_sign_positive));
         let (origin, dir) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir));
         Walker {
@@ -283,7 +282,7 @@ impl Walker {
     /// The exit of cell `leaf`. Its six ropes are loaded with the box, before the
     /// exit face is known.
     #[inline(always)]
-    pub fn cell(&self, bsp: &BspView<'_>, leaf: u32) -> Cell {
+    fn cell(&self, bsp: &BspView<'_>, leaf: u32) -> Cell {
         let ropes = bsp.ropes[leaf as usize];
         let cell = &bsp.leaf_boxes[leaf as usize];
         let (lo, hi) = (Vec3A::from_array(cell.min), Vec3A::from_array(cell.max));
@@ -302,7 +301,7 @@ impl Walker {
     /// The leaf after `cell`, through its exit face: by a rope, and where the
     /// rope is indirect, by locating the exit point in `indirect`.
     #[inline(always)]
-    pub fn next<C: Counters>(&self, indirect: &[Node], cell: &Cell, ray: &Ray, c: &mut C) -> Next {
+    fn next<C: Counters>(&self, indirect: &[Node], cell: &Cell, ray: &Ray, c: &mut C) -> Next {
         let (t_exit, axis) = (cell.t_exit, cell.axis);
         if t_exit >= ray.t_max || axis == usize::MAX {
             return Next::End;

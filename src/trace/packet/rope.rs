@@ -8,10 +8,10 @@
 use super::{Best, Lanes, Mask, lanes, mask, prims_any, prims_closest};
 use crate::geom::Ray;
 use crate::layout::MAX_DEPTH;
-use crate::trace::rope::{Cell, Entry, Next, Walker, entry_from, entry_point, indirect_nodes, step_limit};
+use crate::layout::{ROPE_INDIRECT, Rope};
+use crate::trace::rope::{Entry, entry_from, entry_point, indirect_nodes, locate, step_limit};
 use crate::trace::{NoCounters, TraceError, Traced, near_enough, stack};
 use crate::view::BspView;
-use std::mem::MaybeUninit;
 
 /// How a lane's walk ended.
 #[derive(Clone, Copy)]
@@ -26,11 +26,16 @@ enum End {
     InPlane,
 }
 
-/// The state of a packet's walks.
+/// The state of a packet's walks, lane by lane (structure of arrays).
 struct Walks<const N: usize> {
     leaf: [u32; N],
     first: [u32; N],
-    walker: [Walker; N],
+    /// Does lane `i` go up on axis `a` (`+0` included): its exit face there is
+    /// the cell's maximum.
+    up: [[bool; N]; 3],
+    /// The rounding of a point of the ray at `t`: `err_o + err_d · |t|`.
+    err_o: [[f32; N]; 3],
+    err_d: [[f32; N]; 3],
     end: [End; N],
     walking: Mask,
 }
@@ -39,33 +44,45 @@ impl<const N: usize> Walks<N> {
     /// Each lane's first leaf, `starts` as for the one-ray walk (empty, or one
     /// per ray).
     #[inline(always)]
-    fn new(bsp: &BspView<'_>, rays: &[Ray], starts: &[Option<u32>]) -> Walks<N> {
+    fn new(bsp: &BspView<'_>, rays: &[Ray], l: &Lanes<N>, starts: &[Option<u32>]) -> Walks<N> {
         let start = |i: usize| starts.get(i).copied().flatten();
         let from = common_node(bsp, rays);
         let mut w = Walks {
             leaf: [0; N],
             first: [0; N],
-            walker: [Walker::new(&rays[0]); N],
+            up: [[false; N]; 3],
+            err_o: [[0.0; N]; 3],
+            err_d: [[0.0; N]; 3],
             end: [End::Walking; N],
             walking: 0,
         };
+        for a in 0..3 {
+            for i in 0..N {
+                w.up[a][i] = l.d[a][i].is_sign_positive();
+                w.err_o[a][i] = l.o[a][i].abs() * (4.0 * f32::EPSILON) + f32::MIN_POSITIVE;
+                w.err_d[a][i] = l.d[a][i].abs() * (4.0 * f32::EPSILON);
+            }
+        }
         // A lane without a start leaf tries the one the lane before it entered.
         let mut beside = None;
         for (i, ray) in rays.iter().enumerate() {
             match entry_from(bsp, ray, start(i), beside, from, &mut NoCounters) {
                 Entry::Missed => w.end[i] = End::Missed,
                 Entry::InPlane => w.end[i] = End::InPlane,
-                Entry::Leaf(l) => {
-                    (w.leaf[i], w.first[i], w.walker[i]) = (l, l, Walker::new(ray));
+                Entry::Leaf(leaf) => {
+                    (w.leaf[i], w.first[i]) = (leaf, leaf);
                     w.walking |= 1 << i;
-                    beside = Some(l);
+                    beside = Some(leaf);
                 }
             }
         }
         w
     }
 
-    /// Walks the lanes until each has ended, `v` testing a leaf for the lanes in it.
+    /// Walks the lanes until each has ended, `v` testing a leaf for the lanes in
+    /// it. The lanes in one leaf find their exits together, in vector lanes, by
+    /// the operations of the one-ray walk's `Walker`, so that each takes the
+    /// same steps.
     #[inline(always)]
     fn run(
         &mut self,
@@ -77,7 +94,6 @@ impl<const N: usize> Walks<N> {
         let indirect = indirect_nodes(bsp)?;
         let limit = step_limit(bsp);
         let mut steps = 0;
-        let mut cells = [const { MaybeUninit::<Cell>::uninit() }; N];
         while self.walking != 0 {
             // Every step moves at least one lane on, and each lane takes at most
             // `limit` steps.
@@ -87,22 +103,56 @@ impl<const N: usize> Walks<N> {
             }
             let leaf = self.leaf[self.walking.trailing_zeros() as usize];
             let here = self.walking & mask::<N>(|i| self.leaf[i] == leaf);
-            let mut t_exit = [0.0; N];
-            let mut tested = 0;
+            let ropes = bsp.ropes[leaf as usize];
+            let cell = &bsp.leaf_boxes[leaf as usize];
+            let (lo, hi) = (cell.min, cell.max);
+            // The exit: the first axis of the smallest parameter; NaN never wins.
+            let mut plane = [[0.0; N]; 3];
+            let (mut t_exit, mut axis) = ([f32::INFINITY; N], [3usize; N]);
             for i in lanes(here) {
-                let cell = self.walker[i].cell(bsp, leaf);
-                t_exit[i] = cell.t_exit;
-                tested |= (!cell.before(&rays[i]) as Mask) << i;
-                cells[i] = MaybeUninit::new(cell);
+                for a in 0..3 {
+                    plane[a][i] = if self.up[a][i] { hi[a] } else { lo[a] };
+                    let t = (plane[a][i] - l.o[a][i]) * l.inv[a][i];
+                    if t < t_exit[i] {
+                        (t_exit[i], axis[i]) = (t, a);
+                    }
+                }
             }
+            let before = mask::<N>(|i| t_exit[i] + t_exit[i].abs() * (8.0 * f32::EPSILON) < l.t_min[i]);
+            let tested = here & !before;
             let done = v.visit(bsp, leaf, rays, l, tested, &t_exit) & tested;
+            // The exit points, on the exit face's plane exactly; within rounding of
+            // an edge of the face, a lane touches the cells across that edge too.
+            let (mut exit, mut tol) = ([[0.0; N]; 3], [[0.0; N]; 3]);
+            let mut near = [false; N];
             for i in lanes(here) {
-                // SAFETY: written above for every lane of `here`.
-                let cell = unsafe { cells[i].assume_init_ref() };
-                let next = if done >> i & 1 == 1 {
+                for a in 0..3 {
+                    let on_face = axis[i] == a;
+                    exit[a][i] = if on_face { plane[a][i] } else { l.o[a][i] + l.d[a][i] * t_exit[i] };
+                    tol[a][i] = self.err_o[a][i] + self.err_d[a][i] * t_exit[i].abs();
+                    let edge = (exit[a][i] - lo[a] <= tol[a][i]) | (hi[a] - exit[a][i] <= tol[a][i]);
+                    near[i] |= edge & !on_face;
+                }
+            }
+            for i in lanes(here) {
+                let a = axis[i];
+                let next = if done >> i & 1 == 1 || t_exit[i] >= l.t_max[i] || a == 3 {
                     Next::End
+                } else if near[i] {
+                    Next::InPlane
                 } else {
-                    self.walker[i].next(indirect, cell, &rays[i], &mut NoCounters)
+                    match ropes[2 * a + self.up[a][i] as usize] {
+                        Rope::NONE => Next::End,
+                        rope if rope.0 & ROPE_INDIRECT == 0 => Next::Leaf(rope.0),
+                        rope => {
+                            let p = [exit[0][i], exit[1][i], exit[2][i]];
+                            let tol = [tol[0][i], tol[1][i], tol[2][i]];
+                            match locate(indirect, rope.0 & !ROPE_INDIRECT, p, tol, &mut NoCounters) {
+                                Some(l) => Next::Leaf(l),
+                                None => Next::InPlane,
+                            }
+                        }
+                    }
                 };
                 match next {
                     Next::Leaf(l) => self.leaf[i] = l,
@@ -119,6 +169,13 @@ impl<const N: usize> Walks<N> {
         self.end[i] = end;
         self.walking &= !(1 << i);
     }
+}
+
+/// The step after a cell.
+enum Next {
+    Leaf(u32),
+    End,
+    InPlane,
 }
 
 /// What a walk does in a leaf: tests its primitives for the lanes of `m`, and
@@ -225,7 +282,7 @@ pub(crate) fn closest<const N: usize>(
 ) -> Result<(), TraceError> {
     let l = Lanes::<N>::new(rays);
     let mut search = Closest { best: Best::<N>::none() };
-    let mut w = Walks::<N>::new(bsp, rays, starts);
+    let mut w = Walks::<N>::new(bsp, rays, &l, starts);
     w.run(bsp, rays, &l, &mut search)?;
     for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
         let hit = search.best.hit(i);
@@ -248,7 +305,7 @@ pub(crate) fn occluded<const N: usize>(
 ) -> Result<(), TraceError> {
     let l = Lanes::<N>::new(rays);
     let mut any = Any { blocked: 0 };
-    let mut w = Walks::<N>::new(bsp, rays, starts);
+    let mut w = Walks::<N>::new(bsp, rays, &l, starts);
     w.run(bsp, rays, &l, &mut any)?;
     for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
         *o = match w.end[i] {
