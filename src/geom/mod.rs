@@ -12,7 +12,7 @@ pub mod overlap;
 mod polygon;
 mod ray;
 mod sphere;
-mod triangle;
+pub(crate) mod triangle;
 
 pub use aabb::Aabb;
 pub use cone::{cone_bounds, intersect_cone};

@@ -2,7 +2,10 @@ use super::{Aabb, Ray, v3};
 use crate::layout::Triangle;
 
 /// The ray parameter of the hit on a triangle (Möller–Trumbore, two-sided, edges
-/// included), if it lies in the ray's interval.
+/// included), if it lies in the ray's interval. A ray that grazes the triangle's
+/// plane ([`grazing`]) is tested in `f64` instead ([`intersect_triangle_f64`]): in
+/// `f32` its crossing point is lost to rounding, and a hit could be reported far
+/// outside the triangle (and its box).
 #[inline(always)]
 pub fn intersect_triangle(tri: &Triangle, ray: &Ray) -> Option<f32> {
     let v0 = v3(tri.v[0]);
@@ -10,8 +13,9 @@ pub fn intersect_triangle(tri: &Triangle, ray: &Ray) -> Option<f32> {
     let e2 = v3(tri.v[2]) - v0;
     let p = ray.dir.cross(e2);
     let det = e1.dot(p);
-    if det == 0.0 {
-        return None;
+    if grazing(det, (e1 * p).abs().element_sum()) {
+        let t = intersect_triangle_f64(tri, ray.origin.to_array(), ray.dir.to_array())?;
+        return ray.accepts(t).then_some(t);
     }
     let inv = 1.0 / det;
     let s = ray.origin - v0;
@@ -26,6 +30,40 @@ pub fn intersect_triangle(tri: &Triangle, ray: &Ray) -> Option<f32> {
     }
     let t = e2.dot(q) * inv;
     ray.accepts(t).then_some(t)
+}
+
+/// Is the `f32` determinant `det = e1 · (dir × e2)` too small beside the sum of
+/// the magnitudes of its terms, `scale`, to be trusted (the ray within about
+/// 2⁻⁸ radians of the triangle's plane, or in it, or the triangle degenerate)?
+#[inline(always)]
+pub(crate) fn grazing(det: f32, scale: f32) -> bool {
+    // `!(a > b)`, not `a <= b`: a NaN is tested in `f64` as well.
+    !(det.abs() > scale * (1.0 / 256.0))
+}
+
+/// The parameter of the ray's crossing of the triangle, edges included, computed
+/// in `f64` from the `f32` data (whose products are exact in `f64`), rounded to
+/// `f32`; `None` if it misses, lies in the triangle's plane, or the triangle is
+/// degenerate. The ray's interval is left to the caller.
+#[cold]
+#[inline(never)]
+pub(crate) fn intersect_triangle_f64(tri: &Triangle, origin: [f32; 3], dir: [f32; 3]) -> Option<f32> {
+    let v = tri.v.map(|p| v3(p).as_dvec3());
+    let (o, d) = (v3(origin).as_dvec3(), v3(dir).as_dvec3());
+    let (e1, e2) = (v[1] - v[0], v[2] - v[0]);
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let s = o - v[0];
+    let u = s.dot(p) / det;
+    let q = s.cross(e1);
+    let w = d.dot(q) / det;
+    if !((0.0..=1.0).contains(&u) && w >= 0.0 && u + w <= 1.0) {
+        return None;
+    }
+    Some((e2.dot(q) / det) as f32)
 }
 
 /// The triangle's bounding box.

@@ -337,3 +337,27 @@ fn grid_best_chooses_by_counted_cost_the_same_grid_every_run() {
         assert_eq!(&b.grid.refs[..], &runs[0].grid.refs[..]);
     }
 }
+
+/// A segment of `spd:tetra:3` that lies within rounding of the plane
+/// `x + y + z = −1` of triangle 0 (and of the faces beside it): `e1 · (dir × e2)` is
+/// 7.45e-8 against terms of 6.5e-3, and in `f32` Möller–Trumbore reported a hit at
+/// t = 0.8, at a point outside the triangle and its box (the true crossing, at
+/// t = 1.0, misses it). Brute force said "blocked"; the traversals, which never
+/// reach the triangle's leaves, "not blocked". Such a ray is tested in `f64`.
+#[test]
+fn segment_grazing_a_triangle_plane() {
+    let scene = ropebsp::scene::spd::generate("tetra", 3).unwrap();
+    let g = scene.geometry.view();
+    let r = Ray::segment(
+        Vec3::new(0.32752866, -0.9383285, -0.38920045),
+        Vec3::new(-0.8039383, 0.025978565, 0.77796006),
+        0.0003095647,
+        0.9996904,
+    );
+    assert_eq!(g.intersect(0, &r), None);
+    let mut bsp = sah::build(&g, &sah::SahOptions::default());
+    set_ropes(&mut bsp, RopeMode::Ropes);
+    let v = bsp.view(g);
+    assert_eq!(stack::occluded(&v, &r, &mut NoCounters), brute::occluded(&g, &r, &mut NoCounters));
+    agree(&scene, &[r]);
+}

@@ -139,7 +139,9 @@ impl<const N: usize> Best<N> {
 
 /// The lanes whose ray hits the triangle, and the parameter of each hit:
 /// Möller–Trumbore as [`crate::geom::intersect_triangle`] computes it, operation
-/// for operation (no fused multiply-add), so that each lane's `t` is that test's.
+/// for operation (no fused multiply-add), so that each lane's `t` is that test's;
+/// a lane whose ray grazes the triangle's plane is tested in `f64` afterwards, as
+/// that test does.
 #[inline(always)]
 pub(crate) fn triangle<const N: usize>(tri: &Triangle, l: &Lanes<N>) -> ([bool; N], [f32; N]) {
     let v0 = tri.v[0];
@@ -148,11 +150,14 @@ pub(crate) fn triangle<const N: usize>(tri: &Triangle, l: &Lanes<N>) -> ([bool; 
     let e2 = [v2[0] - v0[0], v2[1] - v0[1], v2[2] - v0[2]];
     let mut t = [0.0; N];
     let mut hit = [false; N];
+    let mut grazing = [false; N];
     for i in 0..N {
         let (dx, dy, dz) = (l.d[0][i], l.d[1][i], l.d[2][i]);
         // p = dir × e2
         let (px, py, pz) = (dy * e2[2] - e2[1] * dz, dz * e2[0] - e2[2] * dx, dx * e2[1] - e2[0] * dy);
         let det = (e1[0] * px) + (e1[1] * py) + (e1[2] * pz);
+        grazing[i] =
+            crate::geom::triangle::grazing(det, (e1[0] * px).abs() + (e1[1] * py).abs() + (e1[2] * pz).abs());
         let inv = 1.0 / det;
         let (sx, sy, sz) = (l.o[0][i] - v0[0], l.o[1][i] - v0[1], l.o[2][i] - v0[2]);
         let u = ((sx * px) + (sy * py) + (sz * pz)) * inv;
@@ -161,12 +166,20 @@ pub(crate) fn triangle<const N: usize>(tri: &Triangle, l: &Lanes<N>) -> ([bool; 
         let v = ((dx * qx) + (dy * qy) + (dz * qz)) * inv;
         t[i] = ((e2[0] * qx) + (e2[1] * qy) + (e2[2] * qz)) * inv;
         // `&`, not `&&`: every lane computes every test, in vector lanes.
-        hit[i] = (det != 0.0)
+        hit[i] = !grazing[i]
             & (0.0..=1.0).contains(&u)
             & (v >= 0.0)
             & (u + v <= 1.0)
             & (t[i] > l.t_min[i])
             & (t[i] < l.t_max[i]);
+    }
+    if grazing.contains(&true) {
+        for i in (0..N).filter(|&i| grazing[i]) {
+            let (o, d) = ([l.o[0][i], l.o[1][i], l.o[2][i]], [l.d[0][i], l.d[1][i], l.d[2][i]]);
+            let ti = crate::geom::triangle::intersect_triangle_f64(tri, o, d);
+            hit[i] = ti.is_some_and(|ti| ti > l.t_min[i] && ti < l.t_max[i]);
+            t[i] = ti.unwrap_or(t[i]);
+        }
     }
     (hit, t)
 }
