@@ -37,8 +37,8 @@ pub fn intersect_triangle(tri: &Triangle, ray: &Ray) -> Option<f32> {
 /// 2⁻⁸ radians of the triangle's plane, or in it, or the triangle degenerate)?
 #[inline(always)]
 pub(crate) fn grazing(det: f32, scale: f32) -> bool {
-    // `!(a > b)`, not `a <= b`: a NaN is tested in `f64` as well.
-    !(det.abs() > scale * (1.0 / 256.0))
+    // A NaN is tested in `f64` as well.
+    det.is_nan() || det.abs() <= scale * (1.0 / 256.0)
 }
 
 /// The parameter of the ray's crossing of the triangle, edges included, computed
