@@ -8,8 +8,9 @@
 //! baseline target (SSE2 on x86-64, the portable code elsewhere), the best one
 //! chosen at run time on the first call.
 
-use crate::geom::{Hit, Ray};
-use crate::layout::{LANES, TriangleBlock};
+use crate::geom::triangle::grazing;
+use crate::geom::{Hit, Ray, intersect_triangle};
+use crate::layout::{LANES, Triangle, TriangleBlock};
 use multiversion::multiversion;
 use std::ops::Range;
 
@@ -23,9 +24,12 @@ fn lane_mask(b: usize, range: &Range<usize>) -> u32 {
 }
 
 /// The lanes of `block` that `mask` selects whose triangle the ray hits in its
-/// interval, as a bit mask, and the ray parameter of each lane.
+/// interval, as a bit mask, and the ray parameter of each lane; the lanes whose
+/// triangle the ray grazes are left out, and their triangle tested alone, as
+/// [`intersect_triangle`](crate::geom::intersect_triangle) tests it (in `f64`),
+/// by [`grazing_hits`].
 #[inline(always)]
-pub(crate) fn block_hits(block: &TriangleBlock, ray: &Ray, mask: u32) -> (u32, [f32; LANES]) {
+pub(crate) fn block_hits(block: &TriangleBlock, ray: &Ray, mask: u32) -> (u32, u32, [f32; LANES]) {
     let [ox, oy, oz] = ray.origin.to_array();
     let [dx, dy, dz] = ray.dir.to_array();
     let [v0x, v0y, v0z] = &block.v0;
@@ -33,12 +37,14 @@ pub(crate) fn block_hits(block: &TriangleBlock, ray: &Ray, mask: u32) -> (u32, [
     let [e2x, e2y, e2z] = &block.e2;
     let mut t = [0.0f32; LANES];
     let mut ok = [0u32; LANES];
+    let mut graze = [0u32; LANES];
     for i in 0..LANES {
         // p = dir × e2, det = e1 · p.
         let px = dy * e2z[i] - e2y[i] * dz;
         let py = dz * e2x[i] - e2z[i] * dx;
         let pz = dx * e2y[i] - e2x[i] * dy;
         let det = e1x[i] * px + e1y[i] * py + e1z[i] * pz;
+        let grazes = grazing(det, (e1x[i] * px).abs() + (e1y[i] * py).abs() + (e1z[i] * pz).abs());
         let inv = 1.0 / det;
         // s = origin − v0, u = (s · p) / det.
         let (sx, sy, sz) = (ox - v0x[i], oy - v0y[i], oz - v0z[i]);
@@ -51,7 +57,7 @@ pub(crate) fn block_hits(block: &TriangleBlock, ray: &Ray, mask: u32) -> (u32, [
         t[i] = (e2x[i] * qx + e2y[i] * qy + e2z[i] * qz) * inv;
         // `&` on every lane, not `&&`: no branch, so the loop stays in vector lanes.
         #[allow(clippy::manual_range_contains)]
-        let hit = (det != 0.0)
+        let hit = !grazes
             & (u >= 0.0)
             & (u <= 1.0)
             & (v >= 0.0)
@@ -59,9 +65,33 @@ pub(crate) fn block_hits(block: &TriangleBlock, ray: &Ray, mask: u32) -> (u32, [
             & (t[i] > ray.t_min)
             & (t[i] < ray.t_max);
         ok[i] = hit as u32;
+        graze[i] = grazes as u32;
     }
-    let hits = ok.iter().enumerate().fold(0, |m, (i, &h)| m | (h << i));
-    (hits & mask, t)
+    let bits = |v: &[u32; LANES]| v.iter().enumerate().fold(0, |m, (i, &h)| m | (h << i));
+    (bits(&ok) & mask, bits(&graze) & mask, t)
+}
+
+/// The lanes of `graze` (of block `b`) whose triangle the ray hits, tested alone,
+/// and their parameters written into `t`.
+#[inline(always)]
+fn grazing_hits(
+    triangles: &[Triangle],
+    refs: &[u32],
+    b: usize,
+    ray: &Ray,
+    mut graze: u32,
+    t: &mut [f32; LANES],
+) -> u32 {
+    let mut hits = 0;
+    while graze != 0 {
+        let i = graze.trailing_zeros() as usize;
+        graze &= graze - 1;
+        if let Some(ti) = intersect_triangle(&triangles[refs[b * LANES + i] as usize], ray) {
+            t[i] = ti;
+            hits |= 1 << i;
+        }
+    }
+    hits
 }
 
 /// The closer of `best` and the closest hit on the triangles of references
@@ -69,13 +99,17 @@ pub(crate) fn block_hits(block: &TriangleBlock, ray: &Ray, mask: u32) -> (u32, [
 #[inline(always)]
 pub(crate) fn closest_lanes(
     blocks: &[TriangleBlock],
+    triangles: &[Triangle],
     refs: &[u32],
     range: Range<usize>,
     ray: &Ray,
     mut best: Option<Hit>,
 ) -> Option<Hit> {
     for b in range.start / LANES..=(range.end - 1) / LANES {
-        let (mut hits, t) = block_hits(&blocks[b], ray, lane_mask(b, &range));
+        let (mut hits, graze, mut t) = block_hits(&blocks[b], ray, lane_mask(b, &range));
+        if graze != 0 {
+            hits |= grazing_hits(triangles, refs, b, ray, graze, &mut t);
+        }
         while hits != 0 {
             let i = hits.trailing_zeros() as usize;
             hits &= hits - 1;
@@ -88,9 +122,18 @@ pub(crate) fn closest_lanes(
 /// The first of references `range` (non-empty, all triangles) whose triangle
 /// the ray hits in its interval.
 #[inline(always)]
-pub(crate) fn first_hit_lanes(blocks: &[TriangleBlock], ray: &Ray, range: Range<usize>) -> Option<usize> {
+pub(crate) fn first_hit_lanes(
+    blocks: &[TriangleBlock],
+    triangles: &[Triangle],
+    refs: &[u32],
+    ray: &Ray,
+    range: Range<usize>,
+) -> Option<usize> {
     (range.start / LANES..=(range.end - 1) / LANES).find_map(|b| {
-        let (hits, _) = block_hits(&blocks[b], ray, lane_mask(b, &range));
+        let (mut hits, graze, mut t) = block_hits(&blocks[b], ray, lane_mask(b, &range));
+        if graze != 0 {
+            hits |= grazing_hits(triangles, refs, b, ray, graze, &mut t);
+        }
         (hits != 0).then(|| b * LANES + hits.trailing_zeros() as usize)
     })
 }
@@ -99,18 +142,25 @@ pub(crate) fn first_hit_lanes(blocks: &[TriangleBlock], ray: &Ray, range: Range<
 #[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
 pub(crate) fn closest(
     blocks: &[TriangleBlock],
+    triangles: &[Triangle],
     refs: &[u32],
     range: Range<usize>,
     ray: &Ray,
     best: Option<Hit>,
 ) -> Option<Hit> {
-    closest_lanes(blocks, refs, range, ray, best)
+    closest_lanes(blocks, triangles, refs, range, ray, best)
 }
 
 /// [`first_hit_lanes`], compiled for the best instruction set this processor has.
 #[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
-pub(crate) fn first_hit(blocks: &[TriangleBlock], ray: &Ray, range: Range<usize>) -> Option<usize> {
-    first_hit_lanes(blocks, ray, range)
+pub(crate) fn first_hit(
+    blocks: &[TriangleBlock],
+    triangles: &[Triangle],
+    refs: &[u32],
+    ray: &Ray,
+    range: Range<usize>,
+) -> Option<usize> {
+    first_hit_lanes(blocks, triangles, refs, ray, range)
 }
 
 #[cfg(test)]
@@ -157,15 +207,18 @@ mod tests {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn avx2(b: &[TriangleBlock], refs: &[u32], r: Range<usize>, ray: &Ray) -> (Option<Hit>, Option<usize>) {
-        (closest_lanes(b, refs, r.clone(), ray, None), first_hit_lanes(b, ray, r))
+    fn avx2(b: &[TriangleBlock], t: &[Triangle], refs: &[u32], r: Range<usize>, ray: &Ray) -> Answers {
+        (closest_lanes(b, t, refs, r.clone(), ray, None), first_hit_lanes(b, t, refs, ray, r))
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "sse4.1")]
-    fn sse41(b: &[TriangleBlock], refs: &[u32], r: Range<usize>, ray: &Ray) -> (Option<Hit>, Option<usize>) {
-        (closest_lanes(b, refs, r.clone(), ray, None), first_hit_lanes(b, ray, r))
+    fn sse41(b: &[TriangleBlock], t: &[Triangle], refs: &[u32], r: Range<usize>, ray: &Ray) -> Answers {
+        (closest_lanes(b, t, refs, r.clone(), ray, None), first_hit_lanes(b, t, refs, ray, r))
     }
+
+    /// The closest hit and the first reference hit.
+    type Answers = (Option<Hit>, Option<usize>);
 
     /// Every instruction set's kernel, and the dispatched one, gives the scalar
     /// test's hit bit for bit, over leaves of every length and lane offset.
@@ -187,23 +240,23 @@ mod tests {
                 assert_eq!(bits(hit), bits(want), "{level}: ray {k}, references {range:?}");
                 assert_eq!(at, first, "{level}: ray {k}, references {range:?}");
             };
-            let baseline = (closest_lanes(&blocks, &refs, range.clone(), ray, None), {
-                first_hit_lanes(&blocks, ray, range.clone())
+            let baseline = (closest_lanes(&blocks, &tris, &refs, range.clone(), ray, None), {
+                first_hit_lanes(&blocks, &tris, &refs, ray, range.clone())
             });
             same(baseline, "baseline");
-            let dispatched = (closest(&blocks, &refs, range.clone(), ray, None), {
-                first_hit(&blocks, ray, range.clone())
+            let dispatched = (closest(&blocks, &tris, &refs, range.clone(), ray, None), {
+                first_hit(&blocks, &tris, &refs, ray, range.clone())
             });
             same(dispatched, "dispatched");
             #[cfg(target_arch = "x86_64")]
             {
                 if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
                     // SAFETY: the processor has the features the function is compiled for.
-                    same(unsafe { avx2(&blocks, &refs, range.clone(), ray) }, "AVX2");
+                    same(unsafe { avx2(&blocks, &tris, &refs, range.clone(), ray) }, "AVX2");
                 }
                 if is_x86_feature_detected!("sse4.1") {
                     // SAFETY: as above.
-                    same(unsafe { sse41(&blocks, &refs, range.clone(), ray) }, "SSE4.1");
+                    same(unsafe { sse41(&blocks, &tris, &refs, range.clone(), ray) }, "SSE4.1");
                 }
             }
         }
@@ -218,10 +271,10 @@ mod tests {
         let blocks = triangle_blocks(&refs, &tris);
         let ray = Ray::new(Vec3::new(0.25, 0.25, 0.0), Vec3::Z);
         let hit = |t, prim| Some(Hit { t, prim });
-        assert_eq!(closest(&blocks, &refs, 0..3, &ray, None), hit(1.0, 0));
-        assert_eq!(closest(&blocks, &refs, 1..3, &ray, hit(1.0, 0)), hit(1.0, 0));
-        assert_eq!(closest(&blocks, &refs, 1..3, &ray, hit(1.0, 7)), hit(1.0, 1));
-        assert_eq!(closest(&blocks, &refs, 2..3, &ray, hit(0.5, 7)), hit(0.5, 7));
-        assert_eq!(first_hit(&blocks, &ray, 1..3), Some(1));
+        assert_eq!(closest(&blocks, &tris, &refs, 0..3, &ray, None), hit(1.0, 0));
+        assert_eq!(closest(&blocks, &tris, &refs, 1..3, &ray, hit(1.0, 0)), hit(1.0, 0));
+        assert_eq!(closest(&blocks, &tris, &refs, 1..3, &ray, hit(1.0, 7)), hit(1.0, 1));
+        assert_eq!(closest(&blocks, &tris, &refs, 2..3, &ray, hit(0.5, 7)), hit(0.5, 7));
+        assert_eq!(first_hit(&blocks, &tris, &refs, &ray, 1..3), Some(1));
     }
 }

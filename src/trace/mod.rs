@@ -76,7 +76,8 @@ pub(crate) fn leaf_closest<C: Counters, M: Mailbox>(
     let n = triangle_refs(bsp, refs);
     if n > 0 {
         c.intersection_tests(n);
-        best = leaf::closest(bsp.triangle_blocks, bsp.refs, range.start..range.start + n, ray, best);
+        let (blocks, triangles) = (bsp.triangle_blocks, bsp.geometry.triangles);
+        best = leaf::closest(blocks, triangles, bsp.refs, range.start..range.start + n, ray, best);
     }
     prims_closest(&bsp.geometry, &refs[n..], ray, best, mb, c)
 }
@@ -98,7 +99,8 @@ pub(crate) fn leaf_any<C: Counters, M: Mailbox>(
     }
     let n = triangle_refs(bsp, refs);
     if n > 0 {
-        if let Some(at) = leaf::first_hit(bsp.triangle_blocks, ray, range.start..range.start + n) {
+        let (blocks, triangles) = (bsp.triangle_blocks, bsp.geometry.triangles);
+        if let Some(at) = leaf::first_hit(blocks, triangles, bsp.refs, ray, range.start..range.start + n) {
             c.intersection_tests(at + 1 - range.start);
             return true;
         }
