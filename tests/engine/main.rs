@@ -30,3 +30,4 @@ mod spd;
 mod stack;
 mod structures;
 mod textbook_dda;
+mod triangle_blocks;
