@@ -218,6 +218,7 @@ mod tests {
     }
 
     /// The closest hit and the first reference hit.
+    #[cfg(target_arch = "x86_64")]
     type Answers = (Option<Hit>, Option<usize>);
 
     /// Every instruction set's kernel, and the dispatched one, gives the scalar
