@@ -4,7 +4,7 @@ use glam::Vec3;
 
 /// The ray parameter of the hit on a triangle (Möller–Trumbore, two-sided, edges
 /// included), if it lies in the ray's interval. A ray that grazes the triangle's
-/// plane ([`grazing`]) is tested in `f64` instead ([`intersect_triangle_f64`]): in
+/// plane (`grazing`) is tested in `f64` instead (`intersect_triangle_f64`): in
 /// `f32` its crossing point is lost to rounding, and a hit could be reported far
 /// outside the triangle (and its box).
 #[inline(always)]

@@ -11,10 +11,10 @@
 //! once, as Reshetov, Soupikov and Hurley's entry-point search (2005) does, by
 //! descending from the root while the rays' entry points lie on one side of every
 //! plane. A leaf's triangle is tested against all its lanes in the lanes of one
-//! vector register ([`triangle`]), in the order of operations of the one-ray test,
+//! vector register (`triangle`), in the order of operations of the one-ray test,
 //! so that its `t` is the same to the bit.
 //!
-//! The vector width is picked at run time ([`multiversion`]): AVX2 where the
+//! The vector width is picked at run time (the `multiversion` crate): AVX2 where the
 //! processor has it, SSE2 (every x86-64) otherwise, and the architecture's own
 //! elsewhere.
 
