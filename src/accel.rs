@@ -7,6 +7,7 @@ use crate::build::stats::{CellStats, TreeStats};
 use crate::geom::{Aabb, GeometryView, Hit, Ray};
 use crate::trace::mailbox::{HASHED_ENTRIES, HashedMailbox, with_stamps};
 use crate::trace::packet::{self, MAX_LANES, stream};
+use crate::trace::tracer::one_by_one;
 use crate::trace::{
     Counters, Mailbox, MailboxKind, NoCounters, NoMailbox, Stats, TraceError, Traced, Tracer, grid, rope,
     stack,
@@ -143,12 +144,7 @@ impl<'a> Accel<'a> {
                 Ok(())
             }
             (Walk::Rope(t), None) => packet::rope_closest::<N>(t, rays, starts, out),
-            _ => {
-                for (i, (r, o)) in rays.iter().zip(out).enumerate() {
-                    *o = self.closest(r, starts.get(i).copied().flatten(), None)?;
-                }
-                Ok(())
-            }
+            _ => one_by_one(rays, starts, out, |r, s| self.closest(r, s, None)),
         }
     }
 
@@ -171,12 +167,7 @@ impl<'a> Accel<'a> {
                 Ok(())
             }
             (Walk::Rope(t), None) => packet::rope_occluded::<N>(t, rays, starts, out),
-            _ => {
-                for (i, (r, o)) in rays.iter().zip(out).enumerate() {
-                    *o = self.occluded(r, starts.get(i).copied().flatten(), None)?;
-                }
-                Ok(())
-            }
+            _ => one_by_one(rays, starts, out, |r, s| self.occluded(r, s, None)),
         }
     }
 
@@ -187,24 +178,35 @@ impl<'a> Accel<'a> {
     /// If `rays` and `out` differ in length.
     pub fn closest_stream(&self, rays: &[Ray], out: &mut [Traced]) -> Result<(), TraceError> {
         assert_eq!(rays.len(), out.len(), "one answer per ray");
-        self.stream(rays, |i, a| out[i] = a)
+        self.closest_streamed(rays, |i, a| out[i] = a)
     }
 
-    /// The stream query, each answer into `put(index, answer)`.
-    fn stream(&self, rays: &[Ray], mut put: impl FnMut(usize, Traced)) -> Result<(), TraceError> {
-        if !self.packets_pay() {
-            for (i, r) in rays.iter().enumerate() {
-                put(i, self.closest(r, None, None)?);
-            }
-            return Ok(());
-        }
-        stream::trace(
+    /// The stream query for closest hits, each answer into `put(index, answer)`.
+    fn closest_streamed(&self, rays: &[Ray], put: impl FnMut(usize, Traced)) -> Result<(), TraceError> {
+        self.stream(
             rays,
-            self.spread(),
             |p, a: &mut [Traced]| Accel::closest_packet::<MAX_LANES>(self, p, &[], a),
             |r| self.closest(r, None, None),
             put,
         )
+    }
+
+    /// The stream query: where packets pay, the rays grouped and traced by
+    /// `packet` where coherent ([`stream::trace`]); else all by `single`.
+    fn stream<T: Copy + Default>(
+        &self,
+        rays: &[Ray],
+        packet: impl FnMut(&[Ray], &mut [T]) -> Result<(), TraceError>,
+        mut single: impl FnMut(&Ray) -> Result<T, TraceError>,
+        mut put: impl FnMut(usize, T),
+    ) -> Result<(), TraceError> {
+        if !self.packets_pay() {
+            for (i, r) in rays.iter().enumerate() {
+                put(i, single(r)?);
+            }
+            return Ok(());
+        }
+        stream::trace(rays, self.spread(), packet, single, put)
     }
 
     /// Do packets trace faster than single rays here? For the stack traversal (on
@@ -353,7 +355,10 @@ impl Tracer for Accel<'_> {
     ) -> Result<(), TraceError> {
         match self.packets_pay() {
             true => Accel::closest_packet::<MAX_LANES>(self, rays, starts, out),
-            false => one_by_one(rays, starts, out, |r, s| self.closest(r, s, None)),
+            false => {
+                check_packet::<MAX_LANES>(rays.len(), starts.len(), out.len());
+                one_by_one(rays, starts, out, |r, s| self.closest(r, s, None))
+            }
         }
     }
 
@@ -366,7 +371,10 @@ impl Tracer for Accel<'_> {
     ) -> Result<(), TraceError> {
         match self.packets_pay() {
             true => Accel::occluded_packet::<MAX_LANES>(self, rays, starts, out),
-            false => one_by_one(rays, starts, out, |r, s| self.occluded(r, s, None)),
+            false => {
+                check_packet::<MAX_LANES>(rays.len(), starts.len(), out.len());
+                one_by_one(rays, starts, out, |r, s| self.occluded(r, s, None))
+            }
         }
     }
 
@@ -375,40 +383,19 @@ impl Tracer for Accel<'_> {
     /// others one by one; where packets do not pay, all one by one.
     fn closest_many(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), TraceError> {
         assert_eq!(rays.len(), out.len(), "one answer per ray");
-        self.stream(rays, |i, a| out[i] = a.hit)
+        self.closest_streamed(rays, |i, a| out[i] = a.hit)
     }
 
     /// [`closest_many`](Tracer::closest_many) for occlusion.
     fn occluded_many(&self, rays: &[Ray], out: &mut [bool]) -> Result<(), TraceError> {
         assert_eq!(rays.len(), out.len(), "one answer per ray");
-        if !self.packets_pay() {
-            for (r, o) in rays.iter().zip(out) {
-                *o = self.occluded(r, None, None)?;
-            }
-            return Ok(());
-        }
-        stream::trace(
+        self.stream(
             rays,
-            self.spread(),
             |p, a: &mut [bool]| Accel::occluded_packet::<MAX_LANES>(self, p, &[], a),
             |r| self.occluded(r, None, None),
             |i, a| out[i] = a,
         )
     }
-}
-
-/// `query` of each ray of a packet from its start leaf, into `out`.
-fn one_by_one<T>(
-    rays: &[Ray],
-    starts: &[Option<u32>],
-    out: &mut [T],
-    query: impl Fn(&Ray, Option<u32>) -> Result<T, TraceError>,
-) -> Result<(), TraceError> {
-    check_packet::<MAX_LANES>(rays.len(), starts.len(), out.len());
-    for (i, (r, o)) in rays.iter().zip(out).enumerate() {
-        *o = query(r, starts.get(i).copied().flatten())?;
-    }
-    Ok(())
 }
 
 /// Panics unless a packet of `N` fits its slices.

@@ -46,10 +46,7 @@ pub trait Tracer: Sync {
         out: &mut [Traced],
     ) -> Result<(), TraceError> {
         check_packet(rays.len(), starts.len(), out.len());
-        for (i, (r, o)) in rays.iter().zip(out).enumerate() {
-            *o = self.closest(r, starts.get(i).copied().flatten(), None)?;
-        }
-        Ok(())
+        one_by_one(rays, starts, out, |r, s| self.closest(r, s, None))
     }
     /// Whether each ray of a packet is blocked, into `out`; as
     /// [`closest_packet`](Self::closest_packet) for [`occluded`](Self::occluded).
@@ -63,10 +60,7 @@ pub trait Tracer: Sync {
         out: &mut [bool],
     ) -> Result<(), TraceError> {
         check_packet(rays.len(), starts.len(), out.len());
-        for (i, (r, o)) in rays.iter().zip(out).enumerate() {
-            *o = self.occluded(r, starts.get(i).copied().flatten(), None)?;
-        }
-        Ok(())
+        one_by_one(rays, starts, out, |r, s| self.occluded(r, s, None))
     }
     /// The closest hit of each of `rays`, in any order, into `out` (ray for ray, as
     /// [`closest`](Self::closest) answers it from no start leaf): the stream
@@ -78,10 +72,7 @@ pub trait Tracer: Sync {
     /// If `rays` and `out` differ in length.
     fn closest_many(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), TraceError> {
         assert_eq!(rays.len(), out.len(), "one answer per ray");
-        for (r, o) in rays.iter().zip(out) {
-            *o = self.closest(r, None, None)?.hit;
-        }
-        Ok(())
+        one_by_one(rays, &[], out, |r, _| Ok(self.closest(r, None, None)?.hit))
     }
     /// Whether each of `rays` is blocked, into `out`; as
     /// [`closest_many`](Self::closest_many) for [`occluded`](Self::occluded).
@@ -90,10 +81,7 @@ pub trait Tracer: Sync {
     /// If `rays` and `out` differ in length.
     fn occluded_many(&self, rays: &[Ray], out: &mut [bool]) -> Result<(), TraceError> {
         assert_eq!(rays.len(), out.len(), "one answer per ray");
-        for (r, o) in rays.iter().zip(out) {
-            *o = self.occluded(r, None, None)?;
-        }
-        Ok(())
+        one_by_one(rays, &[], out, |r, _| self.occluded(r, None, None))
     }
 }
 
@@ -141,6 +129,21 @@ impl<T: Tracer + Send + ?Sized> Tracer for std::sync::Arc<T> {
     fn occluded_many(&self, rays: &[Ray], out: &mut [bool]) -> Result<(), TraceError> {
         (**self).occluded_many(rays, out)
     }
+}
+
+/// `query` of each ray from its start leaf (`starts` empty, or one per ray), into
+/// `out`, ray for ray: how a structure without packets answers the packet and
+/// stream queries.
+pub(crate) fn one_by_one<T>(
+    rays: &[Ray],
+    starts: &[Option<u32>],
+    out: &mut [T],
+    mut query: impl FnMut(&Ray, Option<u32>) -> Result<T, TraceError>,
+) -> Result<(), TraceError> {
+    for (i, (r, o)) in rays.iter().zip(out).enumerate() {
+        *o = query(r, starts.get(i).copied().flatten())?;
+    }
+    Ok(())
 }
 
 /// Panics unless a packet's slices fit together.
