@@ -8,7 +8,6 @@
 use super::{Best, Lanes, Mask, mask, octant, prims_any, prims_closest};
 use crate::geom::Ray;
 use crate::layout::{MAX_DEPTH, Node};
-use crate::trace::near_enough;
 use crate::view::BspView;
 use std::mem::MaybeUninit;
 
@@ -132,7 +131,7 @@ fn walk<const N: usize>(
                 top -= 1;
                 // SAFETY: every entry below `top` was written when `top` passed it.
                 (node, m, t0, t1) = unsafe { stack[top].assume_init() };
-                m &= mask::<N>(|i| !near_enough(best[i], t0[i]));
+                m &= !done::<N>(&best, &t0);
                 if m != 0 {
                     break;
                 }
@@ -142,23 +141,7 @@ fn walk<const N: usize>(
         let a = n.axis();
         // The side the lanes meet first: below the plane where they go up.
         let (near, far) = if octant >> a & 1 == 1 { (node + 1, n.index()) } else { (n.index(), node + 1) };
-        // Inclusive and widened by the rounding of `t_split`, as in the one-ray
-        // traversal; a lane in the plane (NaN) enters both sides over its interval.
-        let (mut enter, mut leave) = ([0.0; N], [0.0; N]);
-        let (mut far_t0, mut near_t1) = (t0, t1);
-        for i in 0..N {
-            let t_split = (n.split - l.o[a][i]) * l.inv[a][i];
-            let slack = (t_split.abs() * (8.0 * f32::EPSILON)).min(f32::MAX);
-            (enter[i], leave[i]) = (t_split - slack, t_split + slack);
-            if enter[i] > t0[i] {
-                far_t0[i] = enter[i];
-            }
-            if leave[i] < t1[i] {
-                near_t1[i] = leave[i];
-            }
-        }
-        let near_m = m & !mask::<N>(|i| leave[i] < t0[i]);
-        let far_m = m & !mask::<N>(|i| enter[i] > t1[i]);
+        let Split { far_t0, near_t1, near_m, far_m } = split::<N>(n.split, &l.o[a], &l.inv[a], &t0, &t1, m);
         if near_m == 0 {
             (node, m, t0) = (far, far_m, far_t0);
         } else {
@@ -169,6 +152,115 @@ fn walk<const N: usize>(
             (node, m, t1) = (near, near_m, near_t1);
         }
     }
+}
+
+/// Where the lanes of a node's subtree go at its plane: the far side's entry and
+/// the near side's exit of each lane, and the lanes that enter each side.
+struct Split<const N: usize> {
+    far_t0: [f32; N],
+    near_t1: [f32; N],
+    near_m: Mask,
+    far_m: Mask,
+}
+
+/// The lanes of `m` at a plane at `split` across an axis where the rays start at
+/// `o` with inverse directions `inv`: each lane's `t_split`, inclusive and
+/// widened by its rounding, as in the one-ray traversal; a lane in the plane
+/// (NaN) enters both sides over its interval.
+#[cfg(not(target_arch = "x86_64"))]
+#[inline(always)]
+fn split<const N: usize>(
+    split: f32,
+    o: &[f32; N],
+    inv: &[f32; N],
+    t0: &[f32; N],
+    t1: &[f32; N],
+    m: Mask,
+) -> Split<N> {
+    let (mut enter, mut leave) = ([0.0; N], [0.0; N]);
+    let (mut far_t0, mut near_t1) = (*t0, *t1);
+    for i in 0..N {
+        let t_split = (split - o[i]) * inv[i];
+        let slack = (t_split.abs() * (8.0 * f32::EPSILON)).min(f32::MAX);
+        (enter[i], leave[i]) = (t_split - slack, t_split + slack);
+        if enter[i] > t0[i] {
+            far_t0[i] = enter[i];
+        }
+        if leave[i] < t1[i] {
+            near_t1[i] = leave[i];
+        }
+    }
+    let near_m = m & !mask::<N>(|i| leave[i] < t0[i]);
+    let far_m = m & !mask::<N>(|i| enter[i] > t1[i]);
+    Split { far_t0, near_t1, near_m, far_m }
+}
+
+/// [`split`] four lanes to an SSE register, the same operations in the same
+/// order (`max` and `min` keep `t0` and `t1` where the other is NaN, as the
+/// comparisons do).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn split<const N: usize>(
+    split: f32,
+    o: &[f32; N],
+    inv: &[f32; N],
+    t0: &[f32; N],
+    t1: &[f32; N],
+    m: Mask,
+) -> Split<N> {
+    use std::arch::x86_64::*;
+    const { assert!(N.is_multiple_of(4)) };
+    let mut s = Split { far_t0: [0.0; N], near_t1: [0.0; N], near_m: 0, far_m: 0 };
+    let (mut near_out, mut far_out) = (0, 0);
+    // SAFETY (the `unsafe` blocks): SSE and SSE2 are part of every x86-64.
+    for k in (0..N).step_by(4) {
+        let (t0k, t1k) = (quad(t0, k), quad(t1, k));
+        unsafe {
+            let t_split = _mm_mul_ps(_mm_sub_ps(_mm_set1_ps(split), quad(o, k)), quad(inv, k));
+            let abs = _mm_andnot_ps(_mm_set1_ps(-0.0), t_split);
+            let slack = _mm_min_ps(_mm_mul_ps(abs, _mm_set1_ps(8.0 * f32::EPSILON)), _mm_set1_ps(f32::MAX));
+            let (enter, leave) = (_mm_sub_ps(t_split, slack), _mm_add_ps(t_split, slack));
+            s.far_t0[k..k + 4].copy_from_slice(&bytemuck::cast::<__m128, [f32; 4]>(_mm_max_ps(enter, t0k)));
+            s.near_t1[k..k + 4].copy_from_slice(&bytemuck::cast::<__m128, [f32; 4]>(_mm_min_ps(leave, t1k)));
+            near_out |= (_mm_movemask_ps(_mm_cmplt_ps(leave, t0k)) as Mask) << k;
+            far_out |= (_mm_movemask_ps(_mm_cmpgt_ps(enter, t1k)) as Mask) << k;
+        }
+    }
+    (s.near_m, s.far_m) = (m & !near_out, m & !far_out);
+    s
+}
+
+/// Lanes `k..k + 4` of `x` in an SSE register.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn quad<const N: usize>(x: &[f32; N], k: usize) -> std::arch::x86_64::__m128 {
+    bytemuck::cast::<[f32; 4], _>(x[k..k + 4].try_into().expect("four lanes"))
+}
+
+/// The lanes whose best hit lets them stop before a subtree entered at `t0`
+/// ([`near_enough`](crate::trace::near_enough)).
+#[cfg(not(target_arch = "x86_64"))]
+#[inline(always)]
+fn done<const N: usize>(best: &[f32; N], t0: &[f32; N]) -> Mask {
+    mask::<N>(|i| crate::trace::near_enough(best[i], t0[i]))
+}
+
+/// [`done`] four lanes to an SSE register, as [`near_enough`](crate::trace::near_enough)
+/// computes it.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn done<const N: usize>(best: &[f32; N], t0: &[f32; N]) -> Mask {
+    use std::arch::x86_64::*;
+    let mut m = 0;
+    for k in (0..N).step_by(4) {
+        let t = quad(t0, k);
+        // SAFETY: SSE is part of every x86-64.
+        unsafe {
+            let bound = _mm_sub_ps(t, _mm_mul_ps(_mm_andnot_ps(_mm_set1_ps(-0.0), t), _mm_set1_ps(1e-5)));
+            m |= (_mm_movemask_ps(_mm_cmplt_ps(quad(best, k), bound)) as Mask) << k;
+        }
+    }
+    m
 }
 
 #[cfg(test)]
