@@ -10,7 +10,7 @@
 //! together and each then follows its own rope; the packet's entry point is found
 //! once, as Reshetov, Soupikov and Hurley's entry-point search (2005) does, by
 //! descending from the root while the rays' entry points lie on one side of every
-//! plane. A leaf's triangle is tested against all its lanes in the lanes of one
+//! plane. A leaf's triangle or sphere is tested against all its lanes in the lanes of one
 //! vector register (`triangle`), in the order of operations of the one-ray test,
 //! so that its `t` is the same to the bit.
 //!
@@ -24,7 +24,7 @@ pub(crate) mod stream;
 
 use super::{TraceError, Traced};
 use crate::geom::{GeometryView, Hit, PrimKind, Ray};
-use crate::layout::Triangle;
+use crate::layout::{Sphere, Triangle};
 use crate::view::BspView;
 use multiversion::multiversion;
 
@@ -184,6 +184,31 @@ pub(crate) fn triangle<const N: usize>(tri: &Triangle, l: &Lanes<N>) -> ([bool; 
     (hit, t)
 }
 
+/// The lanes whose ray hits the sphere in its interval, and the parameter of each
+/// hit: [`crate::geom::intersect_sphere`] operation for operation, so that each
+/// lane's `t` is that test's.
+#[inline(always)]
+pub(crate) fn sphere<const N: usize>(s: &Sphere, l: &Lanes<N>) -> ([bool; N], [f32; N]) {
+    let (c, rr) = (s.center, s.radius * s.radius);
+    let (mut hit, mut t) = ([false; N], [0.0; N]);
+    for i in 0..N {
+        let (dx, dy, dz) = (l.d[0][i], l.d[1][i], l.d[2][i]);
+        let (ox, oy, oz) = (l.o[0][i] - c[0], l.o[1][i] - c[1], l.o[2][i] - c[2]);
+        let a = (dx * dx) + (dy * dy) + (dz * dz);
+        let t_c = -((ox * dx) + (oy * dy) + (oz * dz)) / a;
+        let (lx, ly, lz) = (ox + dx * t_c, oy + dy * t_c, oz + dz * t_c);
+        let disc = rr - ((lx * lx) + (ly * ly) + (lz * lz));
+        let h = (disc / a).sqrt();
+        let (near, far) = (t_c - h, t_c + h);
+        let accepts = |t: f32| (t > l.t_min[i]) & (t < l.t_max[i]);
+        let near_in = accepts(near);
+        t[i] = if near_in { near } else { far };
+        // `disc >= 0` is false for NaN, as the one-ray test rejects it.
+        hit[i] = (disc >= 0.0) & (near_in | accepts(far));
+    }
+    (hit, t)
+}
+
 /// Tests `prims` against the lanes of `m` and keeps each lane's closest hit.
 #[inline(always)]
 pub(crate) fn prims_closest<const N: usize>(
@@ -206,24 +231,35 @@ pub(crate) fn prims_closest<const N: usize>(
     }
     let on = flags::<N>(m);
     for &prim in prims {
-        match g.locate(prim) {
-            (PrimKind::Triangle, k) => {
-                let (hit, t) = triangle(&g.triangles[k], l);
-                let any = mask::<N>(|i| on[i] & hit[i]);
-                for i in lanes(any) {
-                    // Before the best by (t, prim), as `Hit::before` orders them.
-                    if t[i] < best.t[i] || (t[i] == best.t[i] && prim < best.prim[i]) {
-                        (best.t[i], best.prim[i]) = (t[i], prim);
-                    }
-                }
+        let Some((hit, t)) = vector_test(g, prim, l) else {
+            for i in lanes(m) {
+                let hit = g.hit_before(prim, &rays[i], best.hit(i));
+                best.offer(i, hit);
             }
-            _ => {
-                for i in lanes(m) {
-                    let hit = g.hit_before(prim, &rays[i], best.hit(i));
-                    best.offer(i, hit);
-                }
+            continue;
+        };
+        let any = mask::<N>(|i| on[i] & hit[i]);
+        for i in lanes(any) {
+            // Before the best by (t, prim), as `Hit::before` orders them.
+            if t[i] < best.t[i] || (t[i] == best.t[i] && prim < best.prim[i]) {
+                (best.t[i], best.prim[i]) = (t[i], prim);
             }
         }
+    }
+}
+
+/// The test of primitive `prim` against every lane where a vector test gives the
+/// one-ray test's answers (triangles and spheres), else `None`.
+#[inline(always)]
+fn vector_test<const N: usize>(
+    g: &GeometryView<'_>,
+    prim: u32,
+    l: &Lanes<N>,
+) -> Option<([bool; N], [f32; N])> {
+    match g.locate(prim) {
+        (PrimKind::Triangle, k) => Some(triangle(&g.triangles[k], l)),
+        (PrimKind::Sphere, k) => Some(sphere(&g.spheres[k], l)),
+        _ => None,
     }
 }
 
@@ -242,12 +278,9 @@ pub(crate) fn prims_any<const N: usize>(
     }
     let mut blocked = 0;
     for &prim in prims {
-        let hits = match g.locate(prim) {
-            (PrimKind::Triangle, k) => {
-                let (hit, _) = triangle(&g.triangles[k], l);
-                mask::<N>(|i| hit[i]) & m
-            }
-            _ => mask::<N>(|i| m >> i & 1 == 1 && g.intersect(prim, &rays[i]).is_some()),
+        let hits = match vector_test(g, prim, l) {
+            Some((hit, _)) => mask::<N>(|i| hit[i]) & m,
+            None => mask::<N>(|i| m >> i & 1 == 1 && g.intersect(prim, &rays[i]).is_some()),
         };
         blocked |= hits;
         m &= !hits;
