@@ -80,6 +80,13 @@ pub(crate) fn mask<const N: usize>(f: impl Fn(usize) -> bool) -> Mask {
     bits.iter().fold(0, |m, b| m | b)
 }
 
+/// Lanes `k..k + 4` of `x` in an SSE register.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn quad<const N: usize>(x: &[f32; N], k: usize) -> std::arch::x86_64::__m128 {
+    bytemuck::cast::<[f32; 4], _>(x[k..k + 4].try_into().expect("four lanes"))
+}
+
 /// The lanes of a mask, one flag per lane.
 #[inline(always)]
 pub(crate) fn flags<const N: usize>(m: Mask) -> [bool; N] {

@@ -5,6 +5,8 @@
 //! descent from the root goes as far as every lane's entry point lies clearly on
 //! one side of each plane, and each lane locates its own leaf from there.
 
+#[cfg(target_arch = "x86_64")]
+use super::quad;
 use super::{Best, Lanes, Mask, lanes, mask, prims_any, prims_closest};
 use crate::geom::Ray;
 use crate::layout::MAX_DEPTH;
@@ -31,11 +33,13 @@ struct Walks<const N: usize> {
     leaf: [u32; N],
     first: [u32; N],
     /// Does lane `i` go up on axis `a` (`+0` included): its exit face there is
-    /// the cell's maximum.
-    up: [[bool; N]; 3],
+    /// the cell's maximum. All ones for yes, zero for no (a vector mask).
+    up: [[u32; N]; 3],
     /// The rounding of a point of the ray at `t`: `err_o + err_d · |t|`.
     err_o: [[f32; N]; 3],
     err_d: [[f32; N]; 3],
+    /// Where lane `i` entered its current leaf (its previous cell's exit).
+    t_in: [f32; N],
     end: [End; N],
     walking: Mask,
 }
@@ -50,15 +54,16 @@ impl<const N: usize> Walks<N> {
         let mut w = Walks {
             leaf: [0; N],
             first: [0; N],
-            up: [[false; N]; 3],
+            up: [[0; N]; 3],
             err_o: [[0.0; N]; 3],
             err_d: [[0.0; N]; 3],
+            t_in: [f32::NEG_INFINITY; N],
             end: [End::Walking; N],
             walking: 0,
         };
         for a in 0..3 {
             for i in 0..N {
-                w.up[a][i] = l.d[a][i].is_sign_positive();
+                w.up[a][i] = if l.d[a][i].is_sign_positive() { u32::MAX } else { 0 };
                 w.err_o[a][i] = l.o[a][i].abs() * (4.0 * f32::EPSILON) + f32::MIN_POSITIVE;
                 w.err_d[a][i] = l.d[a][i].abs() * (4.0 * f32::EPSILON);
             }
@@ -101,47 +106,22 @@ impl<const N: usize> Walks<N> {
             if steps > limit * N {
                 return Err(TraceError::StepLimit { limit });
             }
-            let leaf = self.leaf[self.walking.trailing_zeros() as usize];
+            let leaf = self.leaf[self.behind()];
             let here = self.walking & mask::<N>(|i| self.leaf[i] == leaf);
             let ropes = bsp.ropes[leaf as usize];
             let cell = &bsp.leaf_boxes[leaf as usize];
-            let (lo, hi) = (cell.min, cell.max);
-            // The exit: the first axis of the smallest parameter; NaN never wins.
-            let mut plane = [[0.0; N]; 3];
-            let (mut t_exit, mut axis) = ([f32::INFINITY; N], [3usize; N]);
-            for i in lanes(here) {
-                for a in 0..3 {
-                    plane[a][i] = if self.up[a][i] { hi[a] } else { lo[a] };
-                    let t = (plane[a][i] - l.o[a][i]) * l.inv[a][i];
-                    if t < t_exit[i] {
-                        (t_exit[i], axis[i]) = (t, a);
-                    }
-                }
-            }
-            let before = mask::<N>(|i| t_exit[i] + t_exit[i].abs() * (8.0 * f32::EPSILON) < l.t_min[i]);
+            let Exits { t_exit, axis, exit, tol, near, before } =
+                exits::<N>(&self.up, &self.err_o, &self.err_d, l, cell.min, cell.max);
             let tested = here & !before;
             let done = v.visit(bsp, leaf, rays, l, tested, &t_exit) & tested;
-            // The exit points, on the exit face's plane exactly; within rounding of
-            // an edge of the face, a lane touches the cells across that edge too.
-            let (mut exit, mut tol) = ([[0.0; N]; 3], [[0.0; N]; 3]);
-            let mut near = [false; N];
-            for i in lanes(here) {
-                for a in 0..3 {
-                    let on_face = axis[i] == a;
-                    exit[a][i] = if on_face { plane[a][i] } else { l.o[a][i] + l.d[a][i] * t_exit[i] };
-                    tol[a][i] = self.err_o[a][i] + self.err_d[a][i] * t_exit[i].abs();
-                    let edge = (exit[a][i] - lo[a] <= tol[a][i]) | (hi[a] - exit[a][i] <= tol[a][i]);
-                    near[i] |= edge & !on_face;
-                }
-            }
             for i in lanes(here) {
                 let a = axis[i];
                 let next = if done >> i & 1 == 1 || t_exit[i] >= l.t_max[i] || a == 3 {
                     Next::End
-                } else if near[i] {
+                } else if near >> i & 1 == 1 {
                     Next::InPlane
                 } else {
-                    match ropes[2 * a + self.up[a][i] as usize] {
+                    match ropes[2 * a + (self.up[a][i] & 1) as usize] {
                         Rope::NONE => Next::End,
                         rope if rope.0 & ROPE_INDIRECT == 0 => Next::Leaf(rope.0),
                         rope => {
@@ -155,7 +135,7 @@ impl<const N: usize> Walks<N> {
                     }
                 };
                 match next {
-                    Next::Leaf(l) => self.leaf[i] = l,
+                    Next::Leaf(l) => (self.leaf[i], self.t_in[i]) = (l, t_exit[i]),
                     Next::End => self.stop(i, End::Done { entry: self.first[i], last: leaf }),
                     Next::InPlane => self.stop(i, End::InPlane),
                 }
@@ -164,11 +144,134 @@ impl<const N: usize> Walks<N> {
         Ok(())
     }
 
+    /// The walking lane that entered its leaf first (the lowest of a tie): its
+    /// leaf is visited next, so that the lanes behind catch up with the lanes
+    /// ahead and meet them in the leaves their paths share.
+    #[inline(always)]
+    fn behind(&self) -> usize {
+        let mut first = self.walking.trailing_zeros() as usize;
+        for i in lanes(self.walking) {
+            if self.t_in[i] < self.t_in[first] {
+                first = i;
+            }
+        }
+        first
+    }
+
     #[inline(always)]
     fn stop(&mut self, i: usize, end: End) {
         self.end[i] = end;
         self.walking &= !(1 << i);
     }
+}
+
+/// Each lane's exit from a cell, as the one-ray walk's `Walker` finds it.
+struct Exits<const N: usize> {
+    /// The parameter of the exit.
+    t_exit: [f32; N],
+    /// The axis of the exit face; 3 where no face is met (NaN never wins).
+    axis: [usize; N],
+    /// The exit point, on the exit face's plane exactly.
+    exit: [[f32; N]; 3],
+    /// The rounding of the exit point.
+    tol: [[f32; N]; 3],
+    /// The lanes whose exit point lies within rounding of an edge of the face:
+    /// they touch the cells across that edge too.
+    near: Mask,
+    /// The lanes that leave the cell before their interval begins.
+    before: Mask,
+}
+
+/// The exits of every lane from the cell `lo..hi` (the lanes not in it are
+/// computed and ignored): the first axis of the smallest parameter.
+#[cfg(not(target_arch = "x86_64"))]
+#[inline(always)]
+fn exits<const N: usize>(
+    up: &[[u32; N]; 3],
+    err_o: &[[f32; N]; 3],
+    err_d: &[[f32; N]; 3],
+    l: &Lanes<N>,
+    lo: [f32; 3],
+    hi: [f32; 3],
+) -> Exits<N> {
+    let mut plane = [[0.0; N]; 3];
+    let (mut t_exit, mut axis) = ([f32::INFINITY; N], [3usize; N]);
+    let (mut exit, mut tol) = ([[0.0; N]; 3], [[0.0; N]; 3]);
+    let mut near = [false; N];
+    for i in 0..N {
+        for a in 0..3 {
+            plane[a][i] = if up[a][i] != 0 { hi[a] } else { lo[a] };
+            let t = (plane[a][i] - l.o[a][i]) * l.inv[a][i];
+            if t < t_exit[i] {
+                (t_exit[i], axis[i]) = (t, a);
+            }
+        }
+        for a in 0..3 {
+            let on_face = axis[i] == a;
+            exit[a][i] = if on_face { plane[a][i] } else { l.o[a][i] + l.d[a][i] * t_exit[i] };
+            tol[a][i] = err_o[a][i] + err_d[a][i] * t_exit[i].abs();
+            let edge = (exit[a][i] - lo[a] <= tol[a][i]) | (hi[a] - exit[a][i] <= tol[a][i]);
+            near[i] |= edge & !on_face;
+        }
+    }
+    let before = mask::<N>(|i| t_exit[i] + t_exit[i].abs() * (8.0 * f32::EPSILON) < l.t_min[i]);
+    Exits { t_exit, axis, exit, tol, near: mask::<N>(|i| near[i]), before }
+}
+
+/// [`exits`] four lanes to an SSE register, the same operations in the same
+/// order, each comparison's choice made by its mask.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn exits<const N: usize>(
+    up: &[[u32; N]; 3],
+    err_o: &[[f32; N]; 3],
+    err_d: &[[f32; N]; 3],
+    l: &Lanes<N>,
+    lo: [f32; 3],
+    hi: [f32; 3],
+) -> Exits<N> {
+    use std::arch::x86_64::*;
+    let mut x =
+        Exits { t_exit: [0.0; N], axis: [0; N], exit: [[0.0; N]; 3], tol: [[0.0; N]; 3], near: 0, before: 0 };
+    // SAFETY: SSE and SSE2 are part of every x86-64.
+    unsafe {
+        let pick = |m: __m128, yes: __m128, no: __m128| _mm_or_ps(_mm_and_ps(m, yes), _mm_andnot_ps(m, no));
+        for k in (0..N).step_by(4) {
+            let (mut t_exit, mut axis) = (_mm_set1_ps(f32::INFINITY), _mm_set1_ps(3.0));
+            let mut plane = [_mm_setzero_ps(); 3];
+            for a in 0..3 {
+                let up: __m128 = bytemuck::cast(<[u32; 4]>::try_from(&up[a][k..k + 4]).expect("four lanes"));
+                plane[a] = pick(up, _mm_set1_ps(hi[a]), _mm_set1_ps(lo[a]));
+                let t = _mm_mul_ps(_mm_sub_ps(plane[a], quad(&l.o[a], k)), quad(&l.inv[a], k));
+                let first = _mm_cmplt_ps(t, t_exit);
+                (t_exit, axis) = (pick(first, t, t_exit), pick(first, _mm_set1_ps(a as f32), axis));
+            }
+            let abs = _mm_andnot_ps(_mm_set1_ps(-0.0), t_exit);
+            let start = _mm_add_ps(t_exit, _mm_mul_ps(abs, _mm_set1_ps(8.0 * f32::EPSILON)));
+            x.before |= (_mm_movemask_ps(_mm_cmplt_ps(start, quad(&l.t_min, k))) as Mask) << k;
+            let mut near = _mm_setzero_ps();
+            for a in 0..3 {
+                let on_face = _mm_cmpeq_ps(axis, _mm_set1_ps(a as f32));
+                let along = _mm_add_ps(quad(&l.o[a], k), _mm_mul_ps(quad(&l.d[a], k), t_exit));
+                let exit = pick(on_face, plane[a], along);
+                let tol = _mm_add_ps(quad(&err_o[a], k), _mm_mul_ps(quad(&err_d[a], k), abs));
+                let edge = _mm_or_ps(
+                    _mm_cmple_ps(_mm_sub_ps(exit, _mm_set1_ps(lo[a])), tol),
+                    _mm_cmple_ps(_mm_sub_ps(_mm_set1_ps(hi[a]), exit), tol),
+                );
+                near = _mm_or_ps(near, _mm_andnot_ps(on_face, edge));
+                x.exit[a][k..k + 4].copy_from_slice(&bytemuck::cast::<__m128, [f32; 4]>(exit));
+                x.tol[a][k..k + 4].copy_from_slice(&bytemuck::cast::<__m128, [f32; 4]>(tol));
+            }
+            x.near |= (_mm_movemask_ps(near) as Mask) << k;
+            x.t_exit[k..k + 4].copy_from_slice(&bytemuck::cast::<__m128, [f32; 4]>(t_exit));
+            let axis: [f32; 4] = bytemuck::cast(axis);
+            for (to, a) in x.axis[k..k + 4].iter_mut().zip(axis) {
+                *to = a as usize;
+            }
+        }
+    }
+    x
 }
 
 /// The step after a cell.

@@ -5,6 +5,8 @@
 //! enter. A lane visits every leaf its own traversal visits, and stops where it
 //! would.
 
+#[cfg(target_arch = "x86_64")]
+use super::quad;
 use super::{Best, Lanes, Mask, mask, octant, prims_any, prims_closest};
 use crate::geom::Ray;
 use crate::layout::{MAX_DEPTH, Node};
@@ -228,13 +230,6 @@ fn split<const N: usize>(
     }
     (s.near_m, s.far_m) = (m & !near_out, m & !far_out);
     s
-}
-
-/// Lanes `k..k + 4` of `x` in an SSE register.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn quad<const N: usize>(x: &[f32; N], k: usize) -> std::arch::x86_64::__m128 {
-    bytemuck::cast::<[f32; 4], _>(x[k..k + 4].try_into().expect("four lanes"))
 }
 
 /// The lanes whose best hit lets them stop before a subtree entered at `t0`
