@@ -6,7 +6,7 @@ use glam::{Vec3, Vec3A};
 /// in units of the L1 length of the origin's offset from the base, for a ray at
 /// least 1/8 radian off the axis direction (the tests of this module measure the
 /// error below a hundredth of it).
-const AXIS_DISTANCE_ROUNDING: f32 = 512.0 * f32::EPSILON;
+pub(crate) const AXIS_DISTANCE_ROUNDING: f32 = 512.0 * f32::EPSILON;
 
 /// A ray in the frame of a cone's axis `a`, from its base.
 struct AxisFrame {

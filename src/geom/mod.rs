@@ -6,7 +6,7 @@
 //! index falls in tells its kind.
 
 mod aabb;
-mod cone;
+pub(crate) mod cone;
 mod geometry;
 pub mod overlap;
 mod polygon;

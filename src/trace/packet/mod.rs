@@ -10,7 +10,7 @@
 //! together and each then follows its own rope; the packet's entry point is found
 //! once, as Reshetov, Soupikov and Hurley's entry-point search (2005) does, by
 //! descending from the root while the rays' entry points lie on one side of every
-//! plane. A leaf's triangle or sphere is tested against all its lanes in the lanes of one
+//! plane. A leaf's triangle, sphere or cone is tested against all its lanes in the lanes of one
 //! vector register (`triangle`), in the order of operations of the one-ray test,
 //! so that its `t` is the same to the bit.
 //!
@@ -23,8 +23,9 @@ pub(crate) mod stack;
 pub(crate) mod stream;
 
 use super::{TraceError, Traced};
+use crate::geom::cone::AXIS_DISTANCE_ROUNDING;
 use crate::geom::{GeometryView, Hit, PrimKind, Ray};
-use crate::layout::{Sphere, Triangle};
+use crate::layout::{Cone, Sphere, Triangle};
 use crate::view::BspView;
 use multiversion::multiversion;
 
@@ -216,6 +217,66 @@ pub(crate) fn sphere<const N: usize>(s: &Sphere, l: &Lanes<N>) -> ([bool; N], [f
     (hit, t)
 }
 
+/// The lanes whose ray hits the open cone in its interval, and the parameter of
+/// each hit: [`crate::geom::intersect_cone`] operation for operation (in its
+/// axis frame, both roots' cases computed and the one-ray test's chosen), so that
+/// each lane's `t` is that test's.
+#[inline(always)]
+pub(crate) fn cone<const N: usize>(c: &Cone, l: &Lanes<N>) -> ([bool; N], [f32; N]) {
+    let dot = |a: [f32; 3], b: [f32; 3]| ((a[0] * b[0]) + (a[1] * b[1])) + (a[2] * b[2]);
+    let axpy = |a: [f32; 3], s: f32, b: [f32; 3]| [a[0] + b[0] * s, a[1] + b[1] * s, a[2] + b[2] * s];
+    let b0 = c.base;
+    let axis = [c.apex[0] - b0[0], c.apex[1] - b0[1], c.apex[2] - b0[2]];
+    let neg_axis = axis.map(|x| -x);
+    let inv_a2 = 1.0 / dot(axis, axis);
+    let dr = c.apex_radius - c.base_radius;
+    let wide_r = c.base_radius.abs().max(c.apex_radius.abs());
+    let (mut hit, mut t) = ([false; N], [0.0; N]);
+    for i in 0..N {
+        let o = [l.o[0][i] - b0[0], l.o[1][i] - b0[1], l.o[2][i] - b0[2]];
+        let d = [l.d[0][i], l.d[1][i], l.d[2][i]];
+        let (uo, ud) = (dot(o, axis) * inv_a2, dot(d, axis) * inv_a2);
+        let (po, dp) = ([o[0] - axis[0] * uo, o[1] - axis[1] * uo, o[2] - axis[2] * uo], {
+            [d[0] - axis[0] * ud, d[1] - axis[1] * ud, d[2] - axis[2] * ud]
+        });
+        let dp2 = dot(dp, dp);
+        let along = if dp2 > 0.0 { -dot(po, dp) / dp2 } else { 0.0 };
+        let d2 = dot(d, d);
+        let wide = wide_r + AXIS_DISTANCE_ROUNDING * ((o[0].abs() + o[1].abs()) + o[2].abs());
+        let closest = axpy(po, along, dp);
+        let passes_wide = (64.0 * dp2 >= d2) & (dot(closest, closest) > wide * wide);
+        let u = (uo + along * ud).clamp(0.0, 1.0);
+        let t_c = -dot(axpy(o, u, neg_axis), d) / d2;
+        let oc = axpy(o, t_c, d);
+        let uc = dot(oc, axis) * inv_a2;
+        let op = axpy(oc, uc, neg_axis);
+        let (ro, kd) = (c.base_radius + dr * uc, dr * ud);
+        let a = dp2 - kd * kd;
+        let b = dot(op, dp) - ro * kd;
+        let cc = dot(op, op) - ro * ro;
+        // One root where the ray is parallel to a generating line, else two.
+        let one = -cc / (2.0 * b);
+        let disc = b * b - a * cc;
+        let root = disc.sqrt();
+        let (s1, s2) = ((-b - root) / a, (-b + root) / a);
+        let (near, far, solved) = if a == 0.0 {
+            (one, one, b != 0.0)
+        } else if s1 <= s2 {
+            (s1, s2, disc >= 0.0)
+        } else {
+            (s2, s1, disc >= 0.0)
+        };
+        let on_surface = |s: f32| {
+            let (ts, us) = (t_c + s, uc + s * ud);
+            (ts > l.t_min[i]) & (ts < l.t_max[i]) & (0.0..=1.0).contains(&us)
+        };
+        let near_on = on_surface(near);
+        t[i] = t_c + if near_on { near } else { far };
+        hit[i] = !passes_wide & solved & (near_on | on_surface(far));
+    }
+    (hit, t)
+}
+
 /// Tests `prims` against the lanes of `m` and keeps each lane's closest hit.
 #[inline(always)]
 pub(crate) fn prims_closest<const N: usize>(
@@ -256,7 +317,7 @@ pub(crate) fn prims_closest<const N: usize>(
 }
 
 /// The test of primitive `prim` against every lane where a vector test gives the
-/// one-ray test's answers (triangles and spheres), else `None`.
+/// one-ray test's answers (triangles, spheres and cones), else `None`.
 #[inline(always)]
 fn vector_test<const N: usize>(
     g: &GeometryView<'_>,
@@ -266,6 +327,7 @@ fn vector_test<const N: usize>(
     match g.locate(prim) {
         (PrimKind::Triangle, k) => Some(triangle(&g.triangles[k], l)),
         (PrimKind::Sphere, k) => Some(sphere(&g.spheres[k], l)),
+        (PrimKind::Cone, k) => Some(cone(&g.cones[k], l)),
         _ => None,
     }
 }
