@@ -11,7 +11,7 @@ mod geometry;
 pub mod overlap;
 mod polygon;
 mod ray;
-mod sphere;
+pub(crate) mod sphere;
 pub(crate) mod triangle;
 
 pub use aabb::Aabb;

@@ -24,6 +24,7 @@ pub(crate) mod stream;
 
 use super::{TraceError, Traced};
 use crate::geom::cone::AXIS_DISTANCE_ROUNDING;
+use crate::geom::sphere::sphere_hit;
 use crate::geom::{GeometryView, Hit, PrimKind, Ray};
 use crate::layout::{Cone, Sphere, Triangle};
 use crate::view::BspView;
@@ -193,26 +194,13 @@ pub(crate) fn triangle<const N: usize>(tri: &Triangle, l: &Lanes<N>) -> ([bool; 
 }
 
 /// The lanes whose ray hits the sphere in its interval, and the parameter of each
-/// hit: [`crate::geom::intersect_sphere`] operation for operation, so that each
-/// lane's `t` is that test's.
+/// hit ([`crate::geom::intersect_sphere`]'s, to the bit).
 #[inline(always)]
 pub(crate) fn sphere<const N: usize>(s: &Sphere, l: &Lanes<N>) -> ([bool; N], [f32; N]) {
-    let (c, rr) = (s.center, s.radius * s.radius);
     let (mut hit, mut t) = ([false; N], [0.0; N]);
     for i in 0..N {
-        let (dx, dy, dz) = (l.d[0][i], l.d[1][i], l.d[2][i]);
-        let (ox, oy, oz) = (l.o[0][i] - c[0], l.o[1][i] - c[1], l.o[2][i] - c[2]);
-        let a = (dx * dx) + (dy * dy) + (dz * dz);
-        let t_c = -((ox * dx) + (oy * dy) + (oz * dz)) / a;
-        let (lx, ly, lz) = (ox + dx * t_c, oy + dy * t_c, oz + dz * t_c);
-        let disc = rr - ((lx * lx) + (ly * ly) + (lz * lz));
-        let h = (disc / a).sqrt();
-        let (near, far) = (t_c - h, t_c + h);
-        let accepts = |t: f32| (t > l.t_min[i]) & (t < l.t_max[i]);
-        let near_in = accepts(near);
-        t[i] = if near_in { near } else { far };
-        // `disc >= 0` is false for NaN, as the one-ray test rejects it.
-        hit[i] = (disc >= 0.0) & (near_in | accepts(far));
+        let (o, d) = ([l.o[0][i], l.o[1][i], l.o[2][i]], [l.d[0][i], l.d[1][i], l.d[2][i]]);
+        (hit[i], t[i]) = sphere_hit(o, d, s.center, s.radius, l.t_min[i], l.t_max[i]);
     }
     (hit, t)
 }
