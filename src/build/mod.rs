@@ -154,9 +154,13 @@ pub fn triangle_blocks(refs: &[u32], triangles: &[Triangle]) -> AlignedVec<Trian
 
 impl Bsp {
     /// Adds the [`triangle_blocks`] of the references over `triangles` (those
-    /// the tree was built on), or replaces them.
+    /// the tree was built on), or replaces them; none where there are no
+    /// triangles, whose blocks would all be empty lanes.
     pub fn add_triangle_blocks(&mut self, triangles: &[Triangle]) {
-        self.triangle_blocks = triangle_blocks(&self.refs, triangles);
+        self.triangle_blocks = match triangles.is_empty() {
+            true => AlignedVec::zeroed(0),
+            false => triangle_blocks(&self.refs, triangles),
+        };
     }
 
     /// The bytes of each array, by name ([`BspView::arrays`]).
