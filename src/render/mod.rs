@@ -26,7 +26,7 @@
 pub mod heatmap;
 pub mod shade;
 
-use crate::geom::{GeometryView, Ray};
+use crate::geom::{GeometryView, Hit, Ray};
 use crate::layout::Material;
 use crate::rays::Frame;
 use crate::scene::SceneView;
@@ -286,8 +286,9 @@ pub fn render(
     // Eye rays start in the viewpoint's leaf when it lies in the scene (section 4).
     let eye_leaf = tracer.leaf_at(frame.eye);
     let n = opts.size;
-    // Eye rays in tiles of 2 × 4 pixel corners, each tile one packet (one by one
-    // where every ray is counted); each row pair on a thread of its own.
+    // Eye rays in tiles of 2 × 4 pixel corners, each tile one packet, and their
+    // shadow rays a packet per light (one by one where every ray is counted); each
+    // row pair on a thread of its own.
     let pairs = (0..=n)
         .step_by(2)
         .collect::<Vec<_>>()
@@ -298,6 +299,7 @@ pub fn render(
             let mut colors = vec![Vec::with_capacity(n as usize + 1); rows.len()];
             let mut stats = vec![Vec::new(); rows.len()];
             let starts = [eye_leaf; MAX_LANES];
+            let mut blocked = Vec::new();
             for i0 in (0..=n).step_by(4) {
                 let (mut corners, mut rays, mut len) =
                     ([(0, 0); MAX_LANES], [Ray::new(Vec3::ZERO, Vec3::Z); MAX_LANES], 0);
@@ -315,7 +317,9 @@ pub fn render(
                         tally.keep(r, eye_leaf, CastKind::Eye);
                     }
                     tracer.closest_packet(rays, &starts[..len], traced)?;
+                    shader.tile_shadows(rays, traced, &mut tally, &mut blocked)?;
                 }
+                let lights = shader.lights.len();
                 for (k, (&(i, j), ray)) in corners.iter().zip(rays).enumerate() {
                     let before = tally.stats;
                     tally.counts.eye += 1;
@@ -323,7 +327,8 @@ pub fn render(
                         traced[k] = tally.closest(tracer, ray, eye_leaf, CastKind::Eye)?;
                     }
                     let row = (j - j0) as usize;
-                    colors[row].push(shader.shade(ray, &traced[k], 1, &mut tally)?);
+                    let shadows = (!opts.count).then(|| &blocked[k * lights..(k + 1) * lights]);
+                    colors[row].push(shader.shade(ray, &traced[k], 1, shadows, &mut tally)?);
                     if opts.count {
                         stats[row].push(difference(tally.stats, before));
                     }
@@ -516,15 +521,76 @@ impl<'a> Shader<'a> {
     ) -> Result<Vec3, TraceError> {
         let kind = if level == 1 { CastKind::Eye } else { CastKind::Secondary };
         let traced = tally.closest(self.tracer, ray, start, kind)?;
-        self.shade(ray, &traced, level, tally)
+        self.shade(ray, &traced, level, None, tally)
     }
 
-    /// The colour seen along `ray`, which `traced` answers.
+    /// The shadow rays of a tile's eye-ray hits, a packet per light: whether lane
+    /// `k`'s ray to light `l` is blocked, into `blocked[k * lights + l]` (false
+    /// where the light is behind the surface).
+    fn tile_shadows(
+        &self,
+        rays: &[Ray],
+        traced: &[Traced],
+        tally: &mut ThreadCasts,
+        blocked: &mut Vec<bool>,
+    ) -> Result<(), TraceError> {
+        let lights = self.lights.len();
+        blocked.clear();
+        blocked.resize(rays.len() * lights, false);
+        let mut points = [None; MAX_LANES];
+        for (k, (ray, t)) in rays.iter().zip(traced).enumerate() {
+            points[k] = t.hit.map(|hit| self.surface(ray, hit));
+        }
+        for (l, &(light, _)) in self.lights.iter().enumerate() {
+            let (mut packet, mut starts, mut lanes, mut len) =
+                ([Ray::new(Vec3::ZERO, Vec3::Z); MAX_LANES], [None; MAX_LANES], [0; MAX_LANES], 0);
+            for (k, point) in points.iter().enumerate().take(rays.len()) {
+                let Some(shadow) = point.and_then(|(p, _, n, _)| self.shadow_ray(p, n, light)) else {
+                    continue;
+                };
+                tally.keep(&shadow, traced[k].leaf, CastKind::Shadow);
+                (packet[len], starts[len], lanes[len]) = (shadow, traced[k].leaf, k);
+                len += 1;
+            }
+            let mut out = [false; MAX_LANES];
+            self.tracer.occluded_packet(&packet[..len], &starts[..len], &mut out[..len])?;
+            for (&k, &b) in lanes[..len].iter().zip(&out) {
+                blocked[k * lights + l] = b;
+            }
+        }
+        Ok(())
+    }
+
+    /// The point of `hit` on `ray`, the ray's unit direction, the unit normal
+    /// facing the ray, and whether the ray enters the surface there.
+    fn surface(&self, ray: &Ray, hit: Hit) -> (Vec3, Vec3, Vec3, bool) {
+        let p = ray.at(hit.t);
+        let d = ray.dir.normalize();
+        let outward = match self.geometry.normal(hit.prim, p) {
+            n if n == Vec3::ZERO => -d,
+            n => n,
+        };
+        let entering = outward.dot(d) < 0.0;
+        (p, d, if entering { outward } else { -outward }, entering)
+    }
+
+    /// The shadow ray from `p`, where the surface faces `n`, to a light at
+    /// `light`: none where the light is behind the surface or on it.
+    fn shadow_ray(&self, p: Vec3, n: Vec3, light: Vec3) -> Option<Ray> {
+        let to = light - p;
+        let len = to.length();
+        (n.dot(to) > 0.0 && len > self.eps).then(|| Ray::segment(p, to, self.eps / len, 1.0))
+    }
+
+    /// The colour seen along `ray`, which `traced` answers; `shadows`, where
+    /// given, say which of its hit's shadow rays are blocked, light by light
+    /// ([`tile_shadows`](Self::tile_shadows)), else they are traced here.
     fn shade(
         &self,
         ray: &Ray,
         traced: &Traced,
         level: u32,
+        shadows: Option<&[bool]>,
         tally: &mut ThreadCasts,
     ) -> Result<Vec3, TraceError> {
         let Some(hit) = traced.hit else { return Ok(self.background) };
@@ -534,29 +600,23 @@ impl<'a> Shader<'a> {
             tally.counts.secondary_hits += 1;
         }
         let leaf = traced.leaf;
-        let p = ray.at(hit.t);
-        let d = ray.dir.normalize();
-        let outward = match self.geometry.normal(hit.prim, p) {
-            n if n == Vec3::ZERO => -d,
-            n => n,
-        };
-        let entering = outward.dot(d) < 0.0;
-        let n = if entering { outward } else { -outward };
+        let (p, d, n, entering) = self.surface(ray, hit);
         let m = self.material(hit.prim);
         let base = Vec3::from_array(m.color);
         let mut color = base * (m.kd * self.ambient);
-        for &(light, light_color) in &self.lights {
-            let to = light - p;
-            let len = to.length();
-            if n.dot(to) <= 0.0 || len <= self.eps {
-                continue;
-            }
+        for (k, &(light, light_color)) in self.lights.iter().enumerate() {
+            let Some(shadow) = self.shadow_ray(p, n, light) else { continue };
             tally.counts.shadow += 1;
-            if tally.occluded(self.tracer, &Ray::segment(p, to, self.eps / len, 1.0), leaf)? {
+            let blocked = match shadows {
+                Some(b) => b[k],
+                None => tally.occluded(self.tracer, &shadow, leaf)?,
+            };
+            if blocked {
                 tally.counts.shadow_blocked += 1;
                 continue;
             }
-            let l = to / len;
+            let to = light - p;
+            let l = to / to.length();
             let spec = if m.ks > 0.0 { m.ks * highlight(d, n, l, m.shine) } else { 0.0 };
             color += light_color * (base * (m.kd * n.dot(l)) + Vec3::splat(spec));
         }
