@@ -29,6 +29,7 @@ use crate::geom::{GeometryView, Hit, PrimKind, Ray};
 use crate::layout::{Cone, Sphere, Triangle};
 use crate::view::BspView;
 use multiversion::multiversion;
+use multiversion::target::target_cfg_f;
 
 /// The widest packet.
 pub const MAX_LANES: usize = 8;
@@ -355,7 +356,7 @@ pub(crate) fn prims_any<const N: usize>(
 #[multiversion(targets("x86_64+avx2"))]
 pub(crate) fn stack_closest<const N: usize>(bsp: &BspView<'_>, rays: &[Ray], out: &mut [Traced]) {
     let mut best = Best::<N>::none();
-    stack::closest::<N>(bsp, rays, &mut best);
+    stack::closest::<N, { target_cfg_f!(target_feature = "avx2") }>(bsp, rays, &mut best);
     for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
         *o = Traced::without_leaves(best.hit(i));
     }
@@ -364,7 +365,7 @@ pub(crate) fn stack_closest<const N: usize>(bsp: &BspView<'_>, rays: &[Ray], out
 /// The stack traversal of a packet of at most `N` rays: occlusion.
 #[multiversion(targets("x86_64+avx2"))]
 pub(crate) fn stack_occluded<const N: usize>(bsp: &BspView<'_>, rays: &[Ray], out: &mut [bool]) {
-    let blocked = stack::occluded::<N>(bsp, rays);
+    let blocked = stack::occluded::<N, { target_cfg_f!(target_feature = "avx2") }>(bsp, rays);
     for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
         *o = blocked >> i & 1 == 1;
     }
@@ -422,7 +423,7 @@ mod tests {
             assert_eq!(a[..p.len()], one[..]);
             assert_eq!(b[..p.len()], one[..]);
             let mut best = Best::<MAX_LANES>::none();
-            stack::closest::<MAX_LANES>(&bsp, p, &mut best);
+            stack::closest::<MAX_LANES, false>(&bsp, p, &mut best);
             stack_closest::<MAX_LANES>(&bsp, p, &mut a[..p.len()]);
             for i in 0..p.len() {
                 assert_eq!((best.hit(i), a[i].hit), (hits[i], hits[i]));
@@ -432,7 +433,7 @@ mod tests {
             let mut o = [false; MAX_LANES];
             stack_occluded::<MAX_LANES>(&bsp, p, &mut o[..p.len()]);
             assert_eq!(o[..p.len()], blocked[..]);
-            let m = stack::occluded::<MAX_LANES>(&bsp, p);
+            let m = stack::occluded::<MAX_LANES, false>(&bsp, p);
             assert!((0..p.len()).all(|i| (m >> i & 1 == 1) == blocked[i]));
             rope::occluded::<MAX_LANES>(&bsp, p, &[], &mut o[..p.len()]).unwrap();
             assert_eq!(o[..p.len()], blocked[..]);

@@ -15,17 +15,17 @@ use std::mem::MaybeUninit;
 
 /// The closest hit of each ray (at most `N`).
 #[inline(always)]
-pub(crate) fn closest<const N: usize>(bsp: &BspView<'_>, rays: &[Ray], best: &mut Best<N>) {
+pub(crate) fn closest<const N: usize, const AVX: bool>(bsp: &BspView<'_>, rays: &[Ray], best: &mut Best<N>) {
     let l = Lanes::<N>::new(rays);
-    walk_octants(bsp, rays, &l, &mut Closest { best });
+    walk_octants::<N, AVX>(bsp, rays, &l, &mut Closest { best });
 }
 
 /// The lanes whose ray's interval is blocked.
 #[inline(always)]
-pub(crate) fn occluded<const N: usize>(bsp: &BspView<'_>, rays: &[Ray]) -> Mask {
+pub(crate) fn occluded<const N: usize, const AVX: bool>(bsp: &BspView<'_>, rays: &[Ray]) -> Mask {
     let l = Lanes::<N>::new(rays);
     let mut any = Any { blocked: 0 };
-    walk_octants(bsp, rays, &l, &mut any);
+    walk_octants::<N, AVX>(bsp, rays, &l, &mut any);
     any.blocked
 }
 
@@ -71,12 +71,17 @@ impl<const N: usize> Visit<N> for Any {
 
 /// Walks the rays that meet the scene box, one octant of directions at a time.
 #[inline(always)]
-fn walk_octants<const N: usize>(bsp: &BspView<'_>, rays: &[Ray], l: &Lanes<N>, v: &mut impl Visit<N>) {
+fn walk_octants<const N: usize, const AVX: bool>(
+    bsp: &BspView<'_>,
+    rays: &[Ray],
+    l: &Lanes<N>,
+    v: &mut impl Visit<N>,
+) {
     let (t0, t1, mut todo) = clip::<N>(bsp, rays);
     while todo != 0 {
         let (m, octant) = one_octant::<N>(rays, todo);
         todo &= !m;
-        walk::<N>(bsp, rays, l, m, t0, t1, octant, v);
+        walk::<N, AVX>(bsp, rays, l, m, t0, t1, octant, v);
     }
 }
 
@@ -109,7 +114,7 @@ type Entry<const N: usize> = (u32, Mask, [f32; N], [f32; N]);
 /// subtrees it enters clearly after its best hit.
 #[inline(always)]
 #[expect(clippy::too_many_arguments, reason = "the walk's state, passed once")]
-fn walk<const N: usize>(
+fn walk<const N: usize, const AVX: bool>(
     bsp: &BspView<'_>,
     rays: &[Ray],
     l: &Lanes<N>,
@@ -133,7 +138,7 @@ fn walk<const N: usize>(
                 top -= 1;
                 // SAFETY: every entry below `top` was written when `top` passed it.
                 (node, m, t0, t1) = unsafe { stack[top].assume_init() };
-                m &= !done::<N>(&best, &t0);
+                m &= !done::<N, AVX>(&best, &t0);
                 if m != 0 {
                     break;
                 }
@@ -143,7 +148,8 @@ fn walk<const N: usize>(
         let a = n.axis();
         // The side the lanes meet first: below the plane where they go up.
         let (near, far) = if octant >> a & 1 == 1 { (node + 1, n.index()) } else { (n.index(), node + 1) };
-        let Split { far_t0, near_t1, near_m, far_m } = split::<N>(n.split, &l.o[a], &l.inv[a], &t0, &t1, m);
+        let Split { far_t0, near_t1, near_m, far_m } =
+            split::<N, AVX>(n.split, &l.o[a], &l.inv[a], &t0, &t1, m);
         if near_m == 0 {
             (node, m, t0) = (far, far_m, far_t0);
         } else {
@@ -171,7 +177,7 @@ struct Split<const N: usize> {
 /// (NaN) enters both sides over its interval.
 #[cfg(not(target_arch = "x86_64"))]
 #[inline(always)]
-fn split<const N: usize>(
+fn split<const N: usize, const AVX: bool>(
     split: f32,
     o: &[f32; N],
     inv: &[f32; N],
@@ -197,12 +203,13 @@ fn split<const N: usize>(
     Split { far_t0, near_t1, near_m, far_m }
 }
 
-/// [`split`] four lanes to an SSE register, the same operations in the same
-/// order (`max` and `min` keep `t0` and `t1` where the other is NaN, as the
+/// [`split`] eight lanes to an AVX register where `AVX` says the code is the
+/// AVX2 clone's, else four lanes to an SSE register: the same operations in the
+/// same order (`max` and `min` keep `t0` and `t1` where the other is NaN, as the
 /// comparisons do).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn split<const N: usize>(
+fn split<const N: usize, const AVX: bool>(
     split: f32,
     o: &[f32; N],
     inv: &[f32; N],
@@ -214,6 +221,29 @@ fn split<const N: usize>(
     const { assert!(N.is_multiple_of(4)) };
     let mut s = Split { far_t0: [0.0; N], near_t1: [0.0; N], near_m: 0, far_m: 0 };
     let (mut near_out, mut far_out) = (0, 0);
+    if AVX && N == 8 {
+        // SAFETY: `AVX` is set in the AVX2 clones of the packet entry points
+        // alone; the loads and stores are of whole arrays of eight.
+        unsafe {
+            let t_split = _mm256_mul_ps(
+                _mm256_sub_ps(_mm256_set1_ps(split), _mm256_loadu_ps(o.as_ptr())),
+                _mm256_loadu_ps(inv.as_ptr()),
+            );
+            let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), t_split);
+            let slack = _mm256_min_ps(
+                _mm256_mul_ps(abs, _mm256_set1_ps(8.0 * f32::EPSILON)),
+                _mm256_set1_ps(f32::MAX),
+            );
+            let (enter, leave) = (_mm256_sub_ps(t_split, slack), _mm256_add_ps(t_split, slack));
+            let (t0v, t1v) = (_mm256_loadu_ps(t0.as_ptr()), _mm256_loadu_ps(t1.as_ptr()));
+            _mm256_storeu_ps(s.far_t0.as_mut_ptr(), _mm256_max_ps(enter, t0v));
+            _mm256_storeu_ps(s.near_t1.as_mut_ptr(), _mm256_min_ps(leave, t1v));
+            near_out = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(leave, t0v)) as Mask;
+            far_out = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(enter, t1v)) as Mask;
+        }
+        (s.near_m, s.far_m) = (m & !near_out, m & !far_out);
+        return s;
+    }
     // SAFETY (the `unsafe` blocks): SSE and SSE2 are part of every x86-64.
     for k in (0..N).step_by(4) {
         let (t0k, t1k) = (quad(t0, k), quad(t1, k));
@@ -236,16 +266,28 @@ fn split<const N: usize>(
 /// ([`near_enough`](crate::trace::near_enough)).
 #[cfg(not(target_arch = "x86_64"))]
 #[inline(always)]
-fn done<const N: usize>(best: &[f32; N], t0: &[f32; N]) -> Mask {
+fn done<const N: usize, const AVX: bool>(best: &[f32; N], t0: &[f32; N]) -> Mask {
     mask::<N>(|i| crate::trace::near_enough(best[i], t0[i]))
 }
 
-/// [`done`] four lanes to an SSE register, as [`near_enough`](crate::trace::near_enough)
-/// computes it.
+/// [`done`] by vector registers as [`split`], as
+/// [`near_enough`](crate::trace::near_enough) computes it.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn done<const N: usize>(best: &[f32; N], t0: &[f32; N]) -> Mask {
+fn done<const N: usize, const AVX: bool>(best: &[f32; N], t0: &[f32; N]) -> Mask {
     use std::arch::x86_64::*;
+    if AVX && N == 8 {
+        // SAFETY: as in `split`.
+        unsafe {
+            let t = _mm256_loadu_ps(t0.as_ptr());
+            let bound = _mm256_sub_ps(
+                t,
+                _mm256_mul_ps(_mm256_andnot_ps(_mm256_set1_ps(-0.0), t), _mm256_set1_ps(1e-5)),
+            );
+            let lt = _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_loadu_ps(best.as_ptr()), bound);
+            return _mm256_movemask_ps(lt) as Mask;
+        }
+    }
     let mut m = 0;
     for k in (0..N).step_by(4) {
         let t = quad(t0, k);
