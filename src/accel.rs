@@ -209,10 +209,11 @@ impl<'a> Accel<'a> {
         stream::trace(rays, self.spread(), packet, single, put)
     }
 
-    /// Do packets trace faster than single rays here? For the stack traversal (on
-    /// the eye rays of `bspc render`, 0.91–0.96× the time); not yet for the rope
-    /// walk, whose lanes each step through their cells alone (1.05–1.07×), nor
-    /// for a grid or with a mailbox, which trace packets one ray at a time.
+    /// Do packets trace faster than single rays here? For the stack traversal (eye
+    /// rays in tiles of `bspc bench`: 1.1–2.6× the rays per second); not for the
+    /// rope walk, whose lanes each follow their own ropes (0.71–1.43×, slower on
+    /// seven of eleven scenes), nor for a grid or with a mailbox, which trace
+    /// packets one ray at a time.
     /// [`Tracer::closest_packet`] and the stream query use packets only here;
     /// [`Accel::closest_packet`] always does.
     pub fn packets_pay(&self) -> bool {
