@@ -7,7 +7,7 @@ use crate::build::stats::{CellStats, TreeStats};
 use crate::geom::{Aabb, GeometryView, Hit, Ray};
 use crate::trace::mailbox::{HASHED_ENTRIES, HashedMailbox, with_stamps};
 use crate::trace::packet::{self, MAX_LANES, stream};
-use crate::trace::tracer::one_by_one;
+use crate::trace::tracer::{one_by_one, packet_one_by_one};
 use crate::trace::{
     Counters, Mailbox, MailboxKind, NoCounters, NoMailbox, Stats, TraceError, Traced, Tracer, grid, rope,
     stack,
@@ -356,10 +356,7 @@ impl Tracer for Accel<'_> {
     ) -> Result<(), TraceError> {
         match self.packets_pay() {
             true => Accel::closest_packet::<MAX_LANES>(self, rays, starts, out),
-            false => {
-                check_packet::<MAX_LANES>(rays.len(), starts.len(), out.len());
-                one_by_one(rays, starts, out, |r, s| self.closest(r, s, None))
-            }
+            false => packet_one_by_one(rays, starts, out, |r, s| self.closest(r, s, None)),
         }
     }
 
@@ -372,10 +369,7 @@ impl Tracer for Accel<'_> {
     ) -> Result<(), TraceError> {
         match self.packets_pay() {
             true => Accel::occluded_packet::<MAX_LANES>(self, rays, starts, out),
-            false => {
-                check_packet::<MAX_LANES>(rays.len(), starts.len(), out.len());
-                one_by_one(rays, starts, out, |r, s| self.occluded(r, s, None))
-            }
+            false => packet_one_by_one(rays, starts, out, |r, s| self.occluded(r, s, None)),
         }
     }
 

@@ -45,8 +45,7 @@ pub trait Tracer: Sync {
         starts: &[Option<u32>],
         out: &mut [Traced],
     ) -> Result<(), TraceError> {
-        check_packet(rays.len(), starts.len(), out.len());
-        one_by_one(rays, starts, out, |r, s| self.closest(r, s, None))
+        packet_one_by_one(rays, starts, out, |r, s| self.closest(r, s, None))
     }
     /// Whether each ray of a packet is blocked, into `out`; as
     /// [`closest_packet`](Self::closest_packet) for [`occluded`](Self::occluded).
@@ -59,8 +58,7 @@ pub trait Tracer: Sync {
         starts: &[Option<u32>],
         out: &mut [bool],
     ) -> Result<(), TraceError> {
-        check_packet(rays.len(), starts.len(), out.len());
-        one_by_one(rays, starts, out, |r, s| self.occluded(r, s, None))
+        packet_one_by_one(rays, starts, out, |r, s| self.occluded(r, s, None))
     }
     /// The closest hit of each of `rays`, in any order, into `out` (ray for ray, as
     /// [`closest`](Self::closest) answers it from no start leaf): the stream
@@ -144,6 +142,19 @@ pub(crate) fn one_by_one<T>(
         *o = query(r, starts.get(i).copied().flatten())?;
     }
     Ok(())
+}
+
+/// A packet's rays traced one by one ([`one_by_one`]), once its slices are
+/// checked to fit together ([`check_packet`]): the packet queries of a structure
+/// that has no packets of its own, or where they do not pay.
+pub(crate) fn packet_one_by_one<T>(
+    rays: &[Ray],
+    starts: &[Option<u32>],
+    out: &mut [T],
+    query: impl FnMut(&Ray, Option<u32>) -> Result<T, TraceError>,
+) -> Result<(), TraceError> {
+    check_packet(rays.len(), starts.len(), out.len());
+    one_by_one(rays, starts, out, query)
 }
 
 /// Panics unless a packet's slices fit together.
