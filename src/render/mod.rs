@@ -288,11 +288,13 @@ pub fn render(
     let n = opts.size;
     // Eye rays in tiles of 2 × 4 pixel corners, each tile one packet, and their
     // shadow rays a packet per light (one by one where every ray is counted); each
-    // row pair on a thread of its own.
+    // row pair a task of its own (rayon would otherwise run long runs of rows on
+    // one thread, and the rows that meet the model can fall in one run).
     let pairs = (0..=n)
         .step_by(2)
         .collect::<Vec<_>>()
         .into_par_iter()
+        .with_max_len(1)
         .map(|j0| {
             let rows = j0..(j0 + 2).min(n + 1);
             let mut tally = ThreadCasts::new(opts);
@@ -387,6 +389,7 @@ pub fn cast_all(tracer: &dyn Tracer, casts: &[Cast], starts: Option<&[u32]>) -> 
     };
     casts
         .par_chunks(4096)
+        .with_max_len(1)
         .enumerate()
         .map(|(k, chunk)| {
             let mut hits = 0;

@@ -150,6 +150,14 @@ impl PacketRays {
 /// Rays per task, as `trace` hands them out.
 const CHUNK: usize = 256;
 
+/// `items` in chunks of `len`, each chunk a task of its own: rayon's adaptive
+/// splitting would otherwise run long runs of chunks on one thread, and the
+/// costly part of an image (the rays that meet the model) can fall in one run
+/// while the other thread has nothing left to steal.
+fn tasks<T: Sync>(items: &[T], len: usize) -> rayon::iter::MaxLen<rayon::slice::Chunks<'_, T>> {
+    items.par_chunks(len).with_max_len(1)
+}
+
 /// The hits of our packets of `N` on rays of `kind`, traced with the current
 /// thread pool: eye rays a tile a packet (a tile of eight in two packets of four),
 /// started in the viewpoint's leaf where the camera is in the scene; shadow and
@@ -171,8 +179,7 @@ fn trace_our_packets<const N: usize>(a: &Accel<'_>, rays: &PacketRays, kind: usi
         0 => {
             let start = a.leaf_at(rays.viewpoint);
             let starts = [start; 8];
-            rays.tiles
-                .par_chunks(CHUNK / 8)
+            tasks(&rays.tiles, CHUNK / 8)
                 .map(|c| {
                     let from =
                         |t: &std::ops::Range<usize>| if start.is_some() { &starts[..t.len()] } else { &[] };
@@ -180,7 +187,8 @@ fn trace_our_packets<const N: usize>(a: &Accel<'_>, rays: &PacketRays, kind: usi
                 })
                 .sum()
         }
-        1 => (rays.shadow.par_chunks(CHUNK).zip(rays.shadow_starts.par_chunks(CHUNK)))
+        1 => tasks(&rays.shadow, CHUNK)
+            .zip(tasks(&rays.shadow_starts, CHUNK))
             .map(|(c, s)| {
                 let mut out = [false; N];
                 let mut hits = 0;
@@ -192,7 +200,8 @@ fn trace_our_packets<const N: usize>(a: &Accel<'_>, rays: &PacketRays, kind: usi
                 hits
             })
             .sum(),
-        2 => (rays.reflection.par_chunks(CHUNK).zip(rays.reflection_starts.par_chunks(CHUNK)))
+        2 => tasks(&rays.reflection, CHUNK)
+            .zip(tasks(&rays.reflection_starts, CHUNK))
             .map(|(c, s)| closest(c, s))
             .sum(),
         _ => trace_stream(a, rays, kind),
@@ -207,18 +216,16 @@ fn trace_stream(q: &dyn Tracer, rays: &PacketRays, kind: usize) -> usize {
         q.closest_many(c, &mut out[..c.len()]).map_or(0, |_| out[..c.len()].iter().flatten().count())
     };
     match kind {
-        0 => rays.eye_rows.par_chunks(CHUNK).map(closest).sum(),
-        1 => rays
-            .shadow
-            .par_chunks(CHUNK)
+        0 => tasks(&rays.eye_rows, CHUNK).map(closest).sum(),
+        1 => tasks(&rays.shadow, CHUNK)
             .map(|c| {
                 let mut out = [false; CHUNK];
                 q.occluded_many(c, &mut out[..c.len()])
                     .map_or(0, |_| out[..c.len()].iter().filter(|&&b| b).count())
             })
             .sum(),
-        2 => rays.reflection.par_chunks(CHUNK).map(closest).sum(),
-        _ => rays.random.par_chunks(CHUNK).map(closest).sum(),
+        2 => tasks(&rays.reflection, CHUNK).map(closest).sum(),
+        _ => tasks(&rays.random, CHUNK).map(closest).sum(),
     }
 }
 
@@ -254,21 +261,15 @@ fn trace(q: &dyn Tracer, rays: &RaySet, kind: usize, counted: bool) -> (usize, S
                 };
                 chunk(c, query, counted)
             };
-            rays.eye.par_chunks(256).map(row).reduce(none, sum)
+            tasks(&rays.eye, 256).map(row).reduce(none, sum)
         }
-        1 => rays
-            .shadow
-            .par_chunks(256)
+        1 => tasks(&rays.shadow, 256)
             .map(|c| chunk(c, |(r, l), s| q.occluded(r, *l, s).unwrap_or(false), counted))
             .reduce(none, sum),
-        2 => rays
-            .reflection
-            .par_chunks(256)
+        2 => tasks(&rays.reflection, 256)
             .map(|c| chunk(c, |(r, l), s| hit(q.closest(r, *l, s)), counted))
             .reduce(none, sum),
-        _ => rays
-            .random
-            .par_chunks(256)
+        _ => tasks(&rays.random, 256)
             .map(|c| chunk(c, |r, s| hit(q.closest(r, None, s)), counted))
             .reduce(none, sum),
     }
@@ -289,22 +290,18 @@ fn trace_packets(e: &ropebsp::lab::baseline::embree::Embree<'_>, rays: &PacketRa
         out[..c.len()].iter().filter(|h| h.is_some()).count()
     };
     match kind {
-        0 => rays
-            .tiles
-            .par_chunks(CHUNK / 8)
+        0 => tasks(&rays.tiles, CHUNK / 8)
             .map(|c| c.iter().map(|t| closest(&rays.eye[t.clone()])).sum::<usize>())
             .sum(),
-        1 => rays
-            .shadow
-            .par_chunks(CHUNK)
+        1 => tasks(&rays.shadow, CHUNK)
             .map(|c| {
                 let mut out = [false; CHUNK];
                 e.occluded8(c, &mut out[..c.len()]);
                 out[..c.len()].iter().filter(|&&b| b).count()
             })
             .sum(),
-        2 => rays.reflection.par_chunks(CHUNK).map(closest).sum(),
-        _ => rays.random.par_chunks(CHUNK).map(closest).sum(),
+        2 => tasks(&rays.reflection, CHUNK).map(closest).sum(),
+        _ => tasks(&rays.random, CHUNK).map(closest).sum(),
     }
 }
 
