@@ -9,7 +9,7 @@ mod aabb;
 pub(crate) mod cone;
 mod geometry;
 pub mod overlap;
-mod polygon;
+pub(crate) mod polygon;
 mod ray;
 pub(crate) mod sphere;
 pub(crate) mod triangle;

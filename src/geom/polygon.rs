@@ -19,8 +19,14 @@ pub fn intersect_polygon(poly: &Polygon, vertices: &[[f32; 3]], ray: &Ray) -> Op
     // An array, not a `Vec3`: indexing a `Vec3` by a run-time axis is a jump table.
     let p = ray.at(t).to_array();
     let (i, j) = [(1, 2), (2, 0), (0, 1)][n.abs().max_position()];
-    let (pi, pj) = (p[i], p[j]);
     let verts = &vertices[poly.first as usize..][..poly.count as usize];
+    inside(verts, (i, j), (p[i], p[j])).then_some(t)
+}
+
+/// The even-odd crossing test of the point `(pi, pj)` against the polygon
+/// `verts` projected onto the axes `(i, j)`.
+#[inline(always)]
+pub(crate) fn inside(verts: &[[f32; 3]], (i, j): (usize, usize), (pi, pj): (f32, f32)) -> bool {
     let mut inside = false;
     let mut a = verts[verts.len() - 1];
     // Which side of `pj` each vertex lies on, carried from one edge to the next.
@@ -32,7 +38,7 @@ pub fn intersect_polygon(poly: &Polygon, vertices: &[[f32; 3]], ray: &Ray) -> Op
         }
         (a, a_above) = (b, b_above);
     }
-    inside.then_some(t)
+    inside
 }
 
 /// The polygon's bounding box: that of its vertices, and of the points of its

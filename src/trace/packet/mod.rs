@@ -10,9 +10,10 @@
 //! together and each then follows its own rope; the packet's entry point is found
 //! once, as Reshetov, Soupikov and Hurley's entry-point search (2005) does, by
 //! descending from the root while the rays' entry points lie on one side of every
-//! plane. A leaf's triangle, sphere or cone is tested against all its lanes in the lanes of one
-//! vector register (`triangle`), in the order of operations of the one-ray test,
-//! so that its `t` is the same to the bit.
+//! plane. A leaf's primitive, of every kind, is tested against all its lanes in
+//! the lanes of one vector register (`triangle`, `polygon`, `sphere`, `cone`), in
+//! the order of operations of the one-ray test, so that its `t` is the same to
+//! the bit.
 //!
 //! The vector width is picked at run time (the `multiversion` crate): AVX2 where the
 //! processor has it, SSE2 (every x86-64) otherwise, and the architecture's own
@@ -26,7 +27,7 @@ use super::{TraceError, Traced};
 use crate::geom::cone::AXIS_DISTANCE_ROUNDING;
 use crate::geom::sphere::sphere_hit;
 use crate::geom::{GeometryView, Hit, PrimKind, Ray};
-use crate::layout::{Cone, Sphere, Triangle};
+use crate::layout::{Cone, Polygon, Sphere, Triangle};
 use crate::view::BspView;
 use multiversion::multiversion;
 use multiversion::target::target_cfg_f;
@@ -266,6 +267,58 @@ pub(crate) fn cone<const N: usize>(c: &Cone, l: &Lanes<N>) -> ([bool; N], [f32; 
     (hit, t)
 }
 
+/// The lanes whose ray hits the planar polygon in its interval no farther than
+/// `cut` (a tie at `cut` kept), and the parameter of each hit:
+/// [`crate::geom::intersect_polygon`]'s plane hit and even-odd crossing test, edge
+/// by edge for all lanes at once, so that each lane's `t` and answer are that
+/// test's. The edges are not walked when no lane meets the plane in time.
+#[inline(always)]
+pub(crate) fn polygon<const N: usize>(
+    p: &Polygon,
+    vertices: &[[f32; 3]],
+    l: &Lanes<N>,
+    cut: &[f32; N],
+) -> ([bool; N], [f32; N]) {
+    let n = p.normal;
+    let (mut live, mut t) = ([false; N], [0.0; N]);
+    for k in 0..N {
+        let denom = ((n[0] * l.d[0][k]) + (n[1] * l.d[1][k])) + (n[2] * l.d[2][k]);
+        let at = ((n[0] * l.o[0][k]) + (n[1] * l.o[1][k])) + (n[2] * l.o[2][k]);
+        t[k] = (p.offset - at) / denom;
+        live[k] = (denom != 0.0) & (t[k] > l.t_min[k]) & (t[k] < l.t_max[k]) & (t[k] <= cut[k]);
+    }
+    if !live.contains(&true) {
+        return (live, t);
+    }
+    let (i, j) = [(1, 2), (2, 0), (0, 1)][crate::geom::v3(n).abs().max_position()];
+    let (mut pi, mut pj) = ([0.0; N], [0.0; N]);
+    for k in 0..N {
+        pi[k] = l.o[i][k] + l.d[i][k] * t[k];
+        pj[k] = l.o[j][k] + l.d[j][k] * t[k];
+    }
+    let verts = &vertices[p.first as usize..][..p.count as usize];
+    let mut inside = [false; N];
+    if live.iter().filter(|&&x| x).count() <= 2 {
+        // A lane or two: the one-ray walk of the edges, lane by lane.
+        for k in (0..N).filter(|&k| live[k]) {
+            inside[k] = crate::geom::polygon::inside(verts, (i, j), (pi[k], pj[k]));
+        }
+        return (inside, t);
+    }
+    let mut a = verts[verts.len() - 1];
+    let mut a_above = pj.map(|y| a[j] > y);
+    for &b in verts {
+        for k in 0..N {
+            let b_above = b[j] > pj[k];
+            let x = (b[i] - a[i]) * (pj[k] - a[j]) / (b[j] - a[j]) + a[i];
+            inside[k] ^= (a_above[k] != b_above) & (pi[k] < x);
+            a_above[k] = b_above;
+        }
+        a = b;
+    }
+    (std::array::from_fn(|k| live[k] & inside[k]), t)
+}
+
 /// Tests `prims` against the lanes of `m` and keeps each lane's closest hit.
 #[inline(always)]
 pub(crate) fn prims_closest<const N: usize>(
@@ -287,37 +340,34 @@ pub(crate) fn prims_closest<const N: usize>(
         return;
     }
     let on = flags::<N>(m);
+    // Each lane's best so far, and nothing for the lanes off.
+    let mut cut: [f32; N] = std::array::from_fn(|i| if on[i] { best.t[i] } else { f32::NEG_INFINITY });
     for &prim in prims {
-        let Some((hit, t)) = vector_test(g, prim, l) else {
-            for i in lanes(m) {
-                let hit = g.hit_before(prim, &rays[i], best.hit(i));
-                best.offer(i, hit);
-            }
-            continue;
-        };
+        let (hit, t) = vector_test(g, prim, l, &cut);
         let any = mask::<N>(|i| on[i] & hit[i]);
         for i in lanes(any) {
             // Before the best by (t, prim), as `Hit::before` orders them.
             if t[i] < best.t[i] || (t[i] == best.t[i] && prim < best.prim[i]) {
-                (best.t[i], best.prim[i]) = (t[i], prim);
+                (best.t[i], best.prim[i], cut[i]) = (t[i], prim, t[i]);
             }
         }
     }
 }
 
-/// The test of primitive `prim` against every lane where a vector test gives the
-/// one-ray test's answers (triangles, spheres and cones), else `None`.
+/// The test of primitive `prim` against every lane, each lane's answer the one-ray
+/// test's; a lane's polygon hit beyond its `cut` is not reported.
 #[inline(always)]
 fn vector_test<const N: usize>(
     g: &GeometryView<'_>,
     prim: u32,
     l: &Lanes<N>,
-) -> Option<([bool; N], [f32; N])> {
+    cut: &[f32; N],
+) -> ([bool; N], [f32; N]) {
     match g.locate(prim) {
-        (PrimKind::Triangle, k) => Some(triangle(&g.triangles[k], l)),
-        (PrimKind::Sphere, k) => Some(sphere(&g.spheres[k], l)),
-        (PrimKind::Cone, k) => Some(cone(&g.cones[k], l)),
-        _ => None,
+        (PrimKind::Triangle, k) => triangle(&g.triangles[k], l),
+        (PrimKind::Polygon, k) => polygon(&g.polygons[k], g.polygon_vertices, l, cut),
+        (PrimKind::Sphere, k) => sphere(&g.spheres[k], l),
+        (PrimKind::Cone, k) => cone(&g.cones[k], l),
     }
 }
 
@@ -335,13 +385,17 @@ pub(crate) fn prims_any<const N: usize>(
         return if prims.iter().any(|&p| g.intersect(p, &rays[i]).is_some()) { m } else { 0 };
     }
     let mut blocked = 0;
+    // Each lane's interval, and nothing for the lanes off or blocked.
+    let mut cut: [f32; N] =
+        std::array::from_fn(|i| if m >> i & 1 == 1 { l.t_max[i] } else { f32::NEG_INFINITY });
     for &prim in prims {
-        let hits = match vector_test(g, prim, l) {
-            Some((hit, _)) => mask::<N>(|i| hit[i]) & m,
-            None => mask::<N>(|i| m >> i & 1 == 1 && g.intersect(prim, &rays[i]).is_some()),
-        };
+        let (hit, _) = vector_test(g, prim, l, &cut);
+        let hits = mask::<N>(|i| hit[i]) & m;
         blocked |= hits;
         m &= !hits;
+        for i in lanes(hits) {
+            cut[i] = f32::NEG_INFINITY;
+        }
         if m == 0 {
             break;
         }
@@ -438,5 +492,36 @@ mod tests {
             rope::occluded::<MAX_LANES>(&bsp, p, &[], &mut o[..p.len()]).unwrap();
             assert_eq!(o[..p.len()], blocked[..]);
         }
+    }
+
+    /// A polygon's lanes answer as [`crate::geom::intersect_polygon`], to the bit,
+    /// on the gears' concave 144-gons and quadrilaterals, for rays from all around
+    /// aimed at points of the polygon's box; lanes beyond their cut report nothing.
+    #[test]
+    fn polygon_lanes_answer_as_the_one_ray_test() {
+        let scene = crate::scene::load("spd:gears:2").unwrap();
+        let g = scene.geometry.view();
+        let mut rng = crate::rays::Rng::new(9);
+        let mut hits = 0;
+        for (k, p) in g.polygons.iter().enumerate() {
+            let b = crate::geom::polygon_bounds(p, g.polygon_vertices);
+            let rays: Vec<Ray> = (0..MAX_LANES)
+                .map(|_| {
+                    let at = b.min + (b.max - b.min) * glam::Vec3::new(rng.f32(), rng.f32(), rng.f32());
+                    let o = at
+                        + glam::Vec3::new(rng.range(-5.0, 5.0), rng.range(-5.0, 5.0), rng.range(-5.0, 5.0));
+                    Ray::new(o, at - o)
+                })
+                .collect();
+            let l = Lanes::<MAX_LANES>::new(&rays);
+            let cut = std::array::from_fn(|i| if i % 4 == 3 { 0.5 } else { f32::INFINITY });
+            let (hit, t) = polygon(p, g.polygon_vertices, &l, &cut);
+            for (i, r) in rays.iter().enumerate() {
+                let want = crate::geom::intersect_polygon(p, g.polygon_vertices, r).filter(|&t| t <= cut[i]);
+                assert_eq!(hit[i].then_some(t[i].to_bits()), want.map(f32::to_bits), "polygon {k} lane {i}");
+                hits += want.is_some() as usize;
+            }
+        }
+        assert!(hits > g.polygons.len(), "only {hits} hits");
     }
 }
