@@ -417,7 +417,7 @@ fn difference(a: Stats, b: Stats) -> Stats {
     }
 }
 
-/// The rays one thread has cast so far: their counts, their traversal counts, and
+/// The rays one task has cast so far: their counts, their traversal counts, and
 /// the rays themselves when recorded.
 struct ThreadCasts {
     count: bool,

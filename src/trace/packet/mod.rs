@@ -13,7 +13,7 @@
 //! plane. A leaf's primitive, of every kind, is tested against all its lanes in
 //! the lanes of one vector register (`triangle`, `polygon`, `sphere`, `cone`), in
 //! the order of operations of the one-ray test, so that its `t` is the same to
-//! the bit.
+//! the bit; a leaf with one lane in it is tested by the one-ray test.
 //!
 //! The vector width is picked at run time (the `multiversion` crate): AVX2 where the
 //! processor has it, SSE2 (every x86-64) otherwise, and the architecture's own
@@ -25,6 +25,7 @@ pub(crate) mod stream;
 
 use super::{TraceError, Traced};
 use crate::geom::cone::AXIS_DISTANCE_ROUNDING;
+use crate::geom::polygon::crossing;
 use crate::geom::sphere::sphere_hit;
 use crate::geom::{GeometryView, Hit, PrimKind, Ray};
 use crate::layout::{Cone, Polygon, Sphere, Triangle};
@@ -267,11 +268,17 @@ pub(crate) fn cone<const N: usize>(c: &Cone, l: &Lanes<N>) -> ([bool; N], [f32; 
     (hit, t)
 }
 
+/// The most lanes whose polygon edges are walked one lane at a time: the one-ray
+/// walk computes an edge's crossing only where the edge straddles the lane's
+/// point, the vector walk every crossing of every lane.
+const FEW_LANES: usize = 2;
+
 /// The lanes whose ray hits the planar polygon in its interval no farther than
 /// `cut` (a tie at `cut` kept), and the parameter of each hit:
 /// [`crate::geom::intersect_polygon`]'s plane hit and even-odd crossing test, edge
 /// by edge for all lanes at once, so that each lane's `t` and answer are that
-/// test's. The edges are not walked when no lane meets the plane in time.
+/// test's. The edges are not walked when no lane meets the plane in time, and
+/// are walked lane by lane, by the one-ray code, for at most [`FEW_LANES`].
 #[inline(always)]
 pub(crate) fn polygon<const N: usize>(
     p: &Polygon,
@@ -288,7 +295,7 @@ pub(crate) fn polygon<const N: usize>(
         live[k] = (denom != 0.0) & (t[k] > l.t_min[k]) & (t[k] < l.t_max[k]) & (t[k] <= cut[k]);
     }
     if !live.contains(&true) {
-        return (live, t);
+        return ([false; N], t);
     }
     let (i, j) = [(1, 2), (2, 0), (0, 1)][crate::geom::v3(n).abs().max_position()];
     let (mut pi, mut pj) = ([0.0; N], [0.0; N]);
@@ -298,8 +305,7 @@ pub(crate) fn polygon<const N: usize>(
     }
     let verts = &vertices[p.first as usize..][..p.count as usize];
     let mut inside = [false; N];
-    if live.iter().filter(|&&x| x).count() <= 2 {
-        // A lane or two: the one-ray walk of the edges, lane by lane.
+    if live.iter().filter(|&&x| x).count() <= FEW_LANES {
         for k in (0..N).filter(|&k| live[k]) {
             inside[k] = crate::geom::polygon::inside(verts, (i, j), (pi[k], pj[k]));
         }
@@ -310,8 +316,7 @@ pub(crate) fn polygon<const N: usize>(
     for &b in verts {
         for k in 0..N {
             let b_above = b[j] > pj[k];
-            let x = (b[i] - a[i]) * (pj[k] - a[j]) / (b[j] - a[j]) + a[i];
-            inside[k] ^= (a_above[k] != b_above) & (pi[k] < x);
+            inside[k] ^= (a_above[k] != b_above) & (pi[k] < crossing(a, b, (i, j), pj[k]));
             a_above[k] = b_above;
         }
         a = b;
@@ -496,13 +501,17 @@ mod tests {
 
     /// A polygon's lanes answer as [`crate::geom::intersect_polygon`], to the bit,
     /// on the gears' concave 144-gons and quadrilaterals, for rays from all around
-    /// aimed at points of the polygon's box; lanes beyond their cut report nothing.
+    /// aimed at points of the polygon's box; each lane cut at no bound, at its own
+    /// hit (a tie, kept), just before it, at 0.5 or off, in a pattern that shifts
+    /// from polygon to polygon, so that none, one, two and more lanes meet it and
+    /// both the vector walk of the edges and the one-lane walk answer.
     #[test]
     fn polygon_lanes_answer_as_the_one_ray_test() {
         let scene = crate::scene::load("spd:gears:2").unwrap();
         let g = scene.geometry.view();
         let mut rng = crate::rays::Rng::new(9);
-        let mut hits = 0;
+        let (mut hits, mut ties) = (0, 0);
+        let mut live_counts = [0usize; MAX_LANES + 1];
         for (k, p) in g.polygons.iter().enumerate() {
             let b = crate::geom::polygon_bounds(p, g.polygon_vertices);
             let rays: Vec<Ray> = (0..MAX_LANES)
@@ -513,15 +522,29 @@ mod tests {
                     Ray::new(o, at - o)
                 })
                 .collect();
+            let one: Vec<Option<f32>> =
+                rays.iter().map(|r| crate::geom::intersect_polygon(p, g.polygon_vertices, r)).collect();
+            // Every third polygon with at most three lanes on.
+            let cut: [f32; MAX_LANES] = std::array::from_fn(|i| match ((k + i) % 5, one[i]) {
+                _ if k % 3 == 0 && i >= k / 3 % 4 => f32::NEG_INFINITY,
+                (1, Some(t)) => t,
+                (2, Some(t)) => -crate::geom::next_up(-t),
+                (3, _) => 0.5,
+                _ => f32::INFINITY,
+            });
             let l = Lanes::<MAX_LANES>::new(&rays);
-            let cut = std::array::from_fn(|i| if i % 4 == 3 { 0.5 } else { f32::INFINITY });
             let (hit, t) = polygon(p, g.polygon_vertices, &l, &cut);
-            for (i, r) in rays.iter().enumerate() {
-                let want = crate::geom::intersect_polygon(p, g.polygon_vertices, r).filter(|&t| t <= cut[i]);
+            let mut live = 0;
+            for i in 0..MAX_LANES {
+                let want = one[i].filter(|&t| t <= cut[i]);
                 assert_eq!(hit[i].then_some(t[i].to_bits()), want.map(f32::to_bits), "polygon {k} lane {i}");
                 hits += want.is_some() as usize;
+                ties += (want.is_some() && want == Some(cut[i])) as usize;
+                live += want.is_some() as usize;
             }
+            live_counts[live] += 1;
         }
-        assert!(hits > g.polygons.len(), "only {hits} hits");
+        assert!(hits > g.polygons.len() && ties > 10, "only {hits} hits, {ties} ties");
+        assert!(live_counts[..4].iter().all(|&c| c > 0), "lanes hit per polygon: {live_counts:?}");
     }
 }

@@ -261,15 +261,15 @@ fn trace(q: &dyn Tracer, rays: &RaySet, kind: usize, counted: bool) -> (usize, S
                 };
                 chunk(c, query, counted)
             };
-            tasks(&rays.eye, 256).map(row).reduce(none, sum)
+            tasks(&rays.eye, CHUNK).map(row).reduce(none, sum)
         }
-        1 => tasks(&rays.shadow, 256)
+        1 => tasks(&rays.shadow, CHUNK)
             .map(|c| chunk(c, |(r, l), s| q.occluded(r, *l, s).unwrap_or(false), counted))
             .reduce(none, sum),
-        2 => tasks(&rays.reflection, 256)
+        2 => tasks(&rays.reflection, CHUNK)
             .map(|c| chunk(c, |(r, l), s| hit(q.closest(r, *l, s)), counted))
             .reduce(none, sum),
-        _ => tasks(&rays.random, 256)
+        _ => tasks(&rays.random, CHUNK)
             .map(|c| chunk(c, |r, s| hit(q.closest(r, None, s)), counted))
             .reduce(none, sum),
     }
