@@ -111,7 +111,7 @@ impl<const N: usize> Walks<N> {
             let ropes = bsp.ropes[leaf as usize];
             let cell = &bsp.leaf_boxes[leaf as usize];
             let Exits { t_exit, axis, exit, tol, near, before } =
-                exits::<N>(&self.up, &self.err_o, &self.err_d, l, cell.min, cell.max);
+                exits::<N>(&self.up, &self.err_o, &self.err_d, l, cell.min, cell.max, here);
             let tested = here & !before;
             let done = v.visit(bsp, leaf, rays, l, tested, &t_exit) & tested;
             for i in lanes(here) {
@@ -182,8 +182,8 @@ struct Exits<const N: usize> {
     before: Mask,
 }
 
-/// The exits of every lane from the cell `lo..hi` (the lanes not in it are
-/// computed and ignored): the first axis of the smallest parameter.
+/// The exits of the lanes of `here` from the cell `lo..hi`: the first axis of the
+/// smallest parameter (the other lanes' are left unset).
 #[cfg(not(target_arch = "x86_64"))]
 #[inline(always)]
 fn exits<const N: usize>(
@@ -193,12 +193,13 @@ fn exits<const N: usize>(
     l: &Lanes<N>,
     lo: [f32; 3],
     hi: [f32; 3],
+    here: Mask,
 ) -> Exits<N> {
     let mut plane = [[0.0; N]; 3];
     let (mut t_exit, mut axis) = ([f32::INFINITY; N], [3usize; N]);
     let (mut exit, mut tol) = ([[0.0; N]; 3], [[0.0; N]; 3]);
     let mut near = [false; N];
-    for i in 0..N {
+    for i in lanes(here) {
         for a in 0..3 {
             plane[a][i] = if up[a][i] != 0 { hi[a] } else { lo[a] };
             let t = (plane[a][i] - l.o[a][i]) * l.inv[a][i];
@@ -219,7 +220,8 @@ fn exits<const N: usize>(
 }
 
 /// [`exits`] four lanes to an SSE register, the same operations in the same
-/// order, each comparison's choice made by its mask.
+/// order, each comparison's choice made by its mask; a register none of whose
+/// lanes is `here` is skipped.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn exits<const N: usize>(
@@ -229,6 +231,7 @@ fn exits<const N: usize>(
     l: &Lanes<N>,
     lo: [f32; 3],
     hi: [f32; 3],
+    here: Mask,
 ) -> Exits<N> {
     use std::arch::x86_64::*;
     let mut x =
@@ -236,7 +239,7 @@ fn exits<const N: usize>(
     // SAFETY: SSE and SSE2 are part of every x86-64.
     unsafe {
         let pick = |m: __m128, yes: __m128, no: __m128| _mm_or_ps(_mm_and_ps(m, yes), _mm_andnot_ps(m, no));
-        for k in (0..N).step_by(4) {
+        for k in (0..N).step_by(4).filter(|&k| here >> k & 0xF != 0) {
             let (mut t_exit, mut axis) = (_mm_set1_ps(f32::INFINITY), _mm_set1_ps(3.0));
             let mut plane = [_mm_setzero_ps(); 3];
             for a in 0..3 {
