@@ -25,7 +25,6 @@ pub(crate) mod stream;
 
 use super::{TraceError, Traced};
 use crate::geom::cone::AXIS_DISTANCE_ROUNDING;
-use crate::geom::polygon::crossing;
 use crate::geom::sphere::sphere_hit;
 use crate::geom::{GeometryView, Hit, PrimKind, Ray};
 use crate::layout::{Cone, Polygon, Sphere, Triangle};
@@ -316,7 +315,10 @@ pub(crate) fn polygon<const N: usize>(
     for &b in verts {
         for k in 0..N {
             let b_above = b[j] > pj[k];
-            inside[k] ^= (a_above[k] != b_above) & (pi[k] < crossing(a, b, (i, j), pj[k]));
+            // `geom::polygon::crossing`, written out: through the call this loop
+            // ran slower (gears' eye packets 1.38 → 0.88 `rtcIntersect8`).
+            let x = (b[i] - a[i]) * (pj[k] - a[j]) / (b[j] - a[j]) + a[i];
+            inside[k] ^= (a_above[k] != b_above) & (pi[k] < x);
             a_above[k] = b_above;
         }
         a = b;
