@@ -23,13 +23,6 @@ pub fn intersect_polygon(poly: &Polygon, vertices: &[[f32; 3]], ray: &Ray) -> Op
     inside(verts, (i, j), (p[i], p[j])).then_some(t)
 }
 
-/// Where the edge `a`–`b` crosses the line at `pj` on axis `j`: its coordinate on
-/// axis `i` (for an edge whose ends lie on both sides of the line).
-#[inline(always)]
-pub(crate) fn crossing(a: [f32; 3], b: [f32; 3], (i, j): (usize, usize), pj: f32) -> f32 {
-    (b[i] - a[i]) * (pj - a[j]) / (b[j] - a[j]) + a[i]
-}
-
 /// The even-odd crossing test of the point `(pi, pj)` against the polygon
 /// `verts` projected onto the axes `(i, j)`.
 #[inline(always)]
@@ -40,7 +33,7 @@ pub(crate) fn inside(verts: &[[f32; 3]], (i, j): (usize, usize), (pi, pj): (f32,
     let mut a_above = a[j] > pj;
     for &b in verts {
         let b_above = b[j] > pj;
-        if a_above != b_above && pi < crossing(a, b, (i, j), pj) {
+        if a_above != b_above && pi < (b[i] - a[i]) * (pj - a[j]) / (b[j] - a[j]) + a[i] {
             inside = !inside;
         }
         (a, a_above) = (b, b_above);

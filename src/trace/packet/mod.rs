@@ -272,8 +272,8 @@ pub(crate) fn cone<const N: usize>(c: &Cone, l: &Lanes<N>) -> ([bool; N], [f32; 
 /// point, the vector walk every crossing of every lane.
 const FEW_LANES: usize = 2;
 
-/// The lanes whose ray hits the planar polygon in its interval no farther than
-/// `cut` (a tie at `cut` kept), and the parameter of each hit:
+/// The lanes of `m` whose ray hits the planar polygon in its interval no farther
+/// than `bound` (a tie at `bound` kept), and the parameter of each hit:
 /// [`crate::geom::intersect_polygon`]'s plane hit and even-odd crossing test, edge
 /// by edge for all lanes at once, so that each lane's `t` and answer are that
 /// test's. The edges are not walked when no lane meets the plane in time, and
@@ -283,7 +283,8 @@ pub(crate) fn polygon<const N: usize>(
     p: &Polygon,
     vertices: &[[f32; 3]],
     l: &Lanes<N>,
-    cut: &[f32; N],
+    m: Mask,
+    bound: &[f32; N],
 ) -> ([bool; N], [f32; N]) {
     let n = p.normal;
     let (mut live, mut t) = ([false; N], [0.0; N]);
@@ -291,7 +292,11 @@ pub(crate) fn polygon<const N: usize>(
         let denom = ((n[0] * l.d[0][k]) + (n[1] * l.d[1][k])) + (n[2] * l.d[2][k]);
         let at = ((n[0] * l.o[0][k]) + (n[1] * l.o[1][k])) + (n[2] * l.o[2][k]);
         t[k] = (p.offset - at) / denom;
-        live[k] = (denom != 0.0) & (t[k] > l.t_min[k]) & (t[k] < l.t_max[k]) & (t[k] <= cut[k]);
+        live[k] = (m >> k & 1 == 1)
+            & (denom != 0.0)
+            & (t[k] > l.t_min[k])
+            & (t[k] < l.t_max[k])
+            & (t[k] <= bound[k]);
     }
     if !live.contains(&true) {
         return ([false; N], t);
@@ -315,8 +320,9 @@ pub(crate) fn polygon<const N: usize>(
     for &b in verts {
         for k in 0..N {
             let b_above = b[j] > pj[k];
-            // `geom::polygon::crossing`, written out: through the call this loop
-            // ran slower (gears' eye packets 1.38 → 0.88 `rtcIntersect8`).
+            // The crossing of `geom::polygon::inside`, written out: through a
+            // shared function this loop ran slower (gears' eye packets 1.38 →
+            // 0.88 `rtcIntersect8`).
             let x = (b[i] - a[i]) * (pj[k] - a[j]) / (b[j] - a[j]) + a[i];
             inside[k] ^= (a_above[k] != b_above) & (pi[k] < x);
             a_above[k] = b_above;
@@ -347,32 +353,31 @@ pub(crate) fn prims_closest<const N: usize>(
         return;
     }
     let on = flags::<N>(m);
-    // Each lane's best so far, and nothing for the lanes off.
-    let mut cut: [f32; N] = std::array::from_fn(|i| if on[i] { best.t[i] } else { f32::NEG_INFINITY });
     for &prim in prims {
-        let (hit, t) = vector_test(g, prim, l, &cut);
+        let (hit, t) = vector_test(g, prim, l, m, &best.t);
         let any = mask::<N>(|i| on[i] & hit[i]);
         for i in lanes(any) {
             // Before the best by (t, prim), as `Hit::before` orders them.
             if t[i] < best.t[i] || (t[i] == best.t[i] && prim < best.prim[i]) {
-                (best.t[i], best.prim[i], cut[i]) = (t[i], prim, t[i]);
+                (best.t[i], best.prim[i]) = (t[i], prim);
             }
         }
     }
 }
 
 /// The test of primitive `prim` against every lane, each lane's answer the one-ray
-/// test's; a lane's polygon hit beyond its `cut` is not reported.
+/// test's; a polygon is tested for the lanes of `m` alone, up to their `bound`.
 #[inline(always)]
 fn vector_test<const N: usize>(
     g: &GeometryView<'_>,
     prim: u32,
     l: &Lanes<N>,
-    cut: &[f32; N],
+    m: Mask,
+    bound: &[f32; N],
 ) -> ([bool; N], [f32; N]) {
     match g.locate(prim) {
         (PrimKind::Triangle, k) => triangle(&g.triangles[k], l),
-        (PrimKind::Polygon, k) => polygon(&g.polygons[k], g.polygon_vertices, l, cut),
+        (PrimKind::Polygon, k) => polygon(&g.polygons[k], g.polygon_vertices, l, m, bound),
         (PrimKind::Sphere, k) => sphere(&g.spheres[k], l),
         (PrimKind::Cone, k) => cone(&g.cones[k], l),
     }
@@ -392,17 +397,11 @@ pub(crate) fn prims_any<const N: usize>(
         return if prims.iter().any(|&p| g.intersect(p, &rays[i]).is_some()) { m } else { 0 };
     }
     let mut blocked = 0;
-    // Each lane's interval, and nothing for the lanes off or blocked.
-    let mut cut: [f32; N] =
-        std::array::from_fn(|i| if m >> i & 1 == 1 { l.t_max[i] } else { f32::NEG_INFINITY });
     for &prim in prims {
-        let (hit, _) = vector_test(g, prim, l, &cut);
+        let (hit, _) = vector_test(g, prim, l, m, &l.t_max);
         let hits = mask::<N>(|i| hit[i]) & m;
         blocked |= hits;
         m &= !hits;
-        for i in lanes(hits) {
-            cut[i] = f32::NEG_INFINITY;
-        }
         if m == 0 {
             break;
         }
@@ -535,7 +534,8 @@ mod tests {
                 _ => f32::INFINITY,
             });
             let l = Lanes::<MAX_LANES>::new(&rays);
-            let (hit, t) = polygon(p, g.polygon_vertices, &l, &cut);
+            let on = mask::<MAX_LANES>(|i| cut[i] != f32::NEG_INFINITY);
+            let (hit, t) = polygon(p, g.polygon_vertices, &l, on, &cut);
             let mut live = 0;
             for i in 0..MAX_LANES {
                 let want = one[i].filter(|&t| t <= cut[i]);
