@@ -13,10 +13,18 @@ use std::ptr::{null, null_mut};
 /// A `.bsp` file of `spec` built by `method`, removed when dropped.
 struct TempBsp(PathBuf);
 
+/// A path of its own in the temporary folder for each file a test writes: the
+/// tests run in parallel threads of one process, and two that wrote the same
+/// scene by the same name would remove each other's file.
+fn temp_path(name: &str) -> PathBuf {
+    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    std::env::temp_dir().join(format!("ropebsp-capi-{}-{k}-{name}.bsp", std::process::id()))
+}
+
 impl TempBsp {
     fn new(spec: &str, method: &str) -> TempBsp {
-        let name = format!("ropebsp-capi-{}-{}-{method}.bsp", std::process::id(), spec.replace(':', "-"));
-        let path = std::env::temp_dir().join(name);
+        let path = temp_path(&format!("{}-{method}", spec.replace(':', "-")));
         let scene = engine::scene::load(spec).unwrap();
         let settings = Settings::default();
         let built = method::find(method).unwrap().build(&scene.view(), &settings).unwrap();
@@ -27,7 +35,7 @@ impl TempBsp {
     }
 
     fn with_bytes(name: &str, bytes: &[u8]) -> TempBsp {
-        let path = std::env::temp_dir().join(format!("ropebsp-capi-{}-{name}.bsp", std::process::id()));
+        let path = temp_path(name);
         std::fs::write(&path, bytes).unwrap();
         TempBsp(path)
     }
