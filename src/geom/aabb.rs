@@ -114,7 +114,7 @@ impl From<Aabb> for PackedAabb {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// The interval, with the far end rounded to three decimals (it is widened by
@@ -154,29 +154,38 @@ mod tests {
         (t0 <= t1).then_some((t0, t1))
     }
 
+    /// `n` rays about `b`: origins inside, outside and on its face planes;
+    /// directions general, with zero components (either sign), and along an axis;
+    /// some intervals short.
+    pub(crate) fn rays_about(b: &Aabb, n: usize) -> Vec<Ray> {
+        let mut rng = crate::rays::Rng::new(7);
+        let (lo, hi) = (b.min - b.extent(), b.max + b.extent());
+        (0..n)
+            .map(|i| {
+                let mut o = Vec3::new(rng.range(lo.x, hi.x), rng.range(lo.y, hi.y), rng.range(lo.z, hi.z));
+                let mut d = rng.unit_vector();
+                let a = i % 3;
+                match i % 5 {
+                    1 => o[a] = if rng.f32() < 0.5 { b.min[a] } else { b.max[a] },
+                    2 => d[a] = if rng.f32() < 0.5 { 0.0 } else { -0.0 },
+                    3 => {
+                        o[a] = b.min[a];
+                        d[a] = 0.0;
+                    }
+                    4 => d = Vec3::ZERO.with_x(1.0 - 2.0 * (i % 2) as f32),
+                    _ => {}
+                }
+                let t_max = if i % 7 == 0 { rng.range(0.0, 4.0) } else { f32::INFINITY };
+                Ray::segment(o, d, rng.range(0.0, 0.5), t_max)
+            })
+            .collect()
+    }
+
     #[test]
     fn clip_in_lanes_matches_the_slab_test_by_axis() {
         let b = Aabb::new(Vec3::new(-1.0, -2.0, 0.0), Vec3::new(1.0, 0.5, 3.0));
-        let mut rng = crate::rays::Rng::new(7);
         let mut entered = 0;
-        for i in 0..20_000 {
-            // Origins inside, outside and on the box's face planes; directions
-            // general, with zero components (either sign), and along an axis.
-            let mut o = Vec3::new(rng.range(-3.0, 3.0), rng.range(-4.0, 2.0), rng.range(-2.0, 5.0));
-            let mut d = rng.unit_vector();
-            let a = i % 3;
-            match i % 5 {
-                1 => o[a] = if rng.f32() < 0.5 { b.min[a] } else { b.max[a] },
-                2 => d[a] = if rng.f32() < 0.5 { 0.0 } else { -0.0 },
-                3 => {
-                    o[a] = b.min[a];
-                    d[a] = 0.0;
-                }
-                4 => d = Vec3::ZERO.with_x(1.0 - 2.0 * (i % 2) as f32),
-                _ => {}
-            }
-            let t_max = if i % 7 == 0 { rng.range(0.0, 4.0) } else { f32::INFINITY };
-            let r = Ray::segment(o, d, rng.range(0.0, 0.5), t_max);
+        for r in rays_about(&b, 20_000) {
             let (ours, by_axis) = (b.clip(&r), clip_by_axis(&b, &r));
             assert_eq!(ours, by_axis, "ray {r:?}");
             entered += usize::from(ours.is_some());

@@ -5,7 +5,7 @@
 //! index space: triangles first, then polygons, spheres and cones, so the range an
 //! index falls in tells its kind.
 
-mod aabb;
+pub(crate) mod aabb;
 pub(crate) mod cone;
 mod geometry;
 pub mod overlap;

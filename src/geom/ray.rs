@@ -1,7 +1,10 @@
 use glam::Vec3;
 
 /// A ray `origin + t · dir` for `t` in the open interval `(t_min, t_max)`.
+/// Eleven `f32` in the order of the fields (packets read it so, four rays at a
+/// time).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub struct Ray {
     /// Origin.
     pub origin: Vec3,

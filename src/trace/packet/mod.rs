@@ -60,15 +60,55 @@ impl<const N: usize> Lanes<N> {
             t_min: [0.0; N],
             t_max: [0.0; N],
         };
-        for i in 0..N {
-            let r = &rays[if i < rays.len() { i } else { 0 }];
-            let (o, d, inv) = (r.origin.to_array(), r.dir.to_array(), r.inv_dir.to_array());
+        let fill = |l: &mut Lanes<N>, i: usize, r: &Ray| {
             for a in 0..3 {
-                (l.o[a][i], l.d[a][i], l.inv[a][i]) = (o[a], d[a], inv[a]);
+                (l.o[a][i], l.d[a][i], l.inv[a][i]) = (r.origin[a], r.dir[a], r.inv_dir[a]);
             }
             (l.t_min[i], l.t_max[i]) = (r.t_min, r.t_max);
+        };
+        let mut i = 0;
+        #[cfg(target_arch = "x86_64")]
+        while i + 4 <= rays.len().min(N) {
+            l.transpose4(i, &rays[i..i + 4]);
+            i += 4;
+        }
+        for (i, r) in rays.iter().enumerate().take(N).skip(i) {
+            fill(&mut l, i, r);
+        }
+        for i in rays.len()..N {
+            fill(&mut l, i, &rays[0]);
         }
         l
+    }
+
+    /// Lanes `k..k + 4` from four rays: each ray's eleven numbers read as three
+    /// quadruples (numbers 0–3, 4–7 and 7–10) and transposed in SSE registers.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn transpose4(&mut self, k: usize, rays: &[Ray]) {
+        use std::arch::x86_64::*;
+        assert!(rays.len() >= 4);
+        for first in [0, 4, 7] {
+            // SAFETY: a `Ray` is eleven `f32` (`repr(C)`), so numbers `first..first
+            // + 4` lie in it; the four rays are in the slice; SSE is part of every
+            // x86-64.
+            let cols = unsafe {
+                let row = |r: usize| _mm_loadu_ps((&rays[r] as *const Ray as *const f32).add(first));
+                let (a, b) = (_mm_unpacklo_ps(row(0), row(1)), _mm_unpacklo_ps(row(2), row(3)));
+                let (c, d) = (_mm_unpackhi_ps(row(0), row(1)), _mm_unpackhi_ps(row(2), row(3)));
+                [_mm_movelh_ps(a, b), _mm_movehl_ps(b, a), _mm_movelh_ps(c, d), _mm_movehl_ps(d, c)]
+            };
+            for (j, col) in cols.into_iter().enumerate() {
+                let to = match first + j {
+                    n @ 0..3 => &mut self.o[n],
+                    n @ 3..6 => &mut self.d[n - 3],
+                    n @ 6..9 => &mut self.inv[n - 6],
+                    9 => &mut self.t_min,
+                    _ => &mut self.t_max,
+                };
+                to[k..k + 4].copy_from_slice(&bytemuck::cast::<__m128, [f32; 4]>(col));
+            }
+        }
     }
 }
 

@@ -7,8 +7,8 @@
 
 #[cfg(target_arch = "x86_64")]
 use super::quad;
-use super::{Best, Lanes, Mask, mask, octant, prims_any, prims_closest};
-use crate::geom::Ray;
+use super::{Best, Lanes, Mask, mask, prims_any, prims_closest};
+use crate::geom::{Aabb, Ray};
 use crate::layout::{MAX_DEPTH, Node};
 use crate::view::BspView;
 use std::mem::MaybeUninit;
@@ -77,34 +77,52 @@ fn walk_octants<const N: usize, const AVX: bool>(
     l: &Lanes<N>,
     v: &mut impl Visit<N>,
 ) {
-    let (t0, t1, mut todo) = clip::<N>(bsp, rays);
+    let (t0, t1, mut todo) = clip::<N>(&bsp.bounds, l, rays.len());
+    // The lanes going down each axis (negative sign, `-0` included).
+    let down: [Mask; 3] = std::array::from_fn(|a| mask::<N>(|i| l.d[a][i].is_sign_negative()));
     while todo != 0 {
-        let (m, octant) = one_octant::<N>(rays, todo);
+        // The octant of the first lane left ([`octant`](super::octant)), and its lanes.
+        let first = todo.trailing_zeros();
+        let (mut m, mut octant) = (todo, 0);
+        for (a, &down) in down.iter().enumerate() {
+            if down >> first & 1 == 1 {
+                m &= down;
+            } else {
+                (m, octant) = (m & !down, octant | 1 << a);
+            }
+        }
         todo &= !m;
         walk::<N, AVX>(bsp, rays, l, m, t0, t1, octant, v);
     }
 }
 
-/// Each ray's interval in the scene box, and the lanes of the rays that meet it.
+/// Each of the first `len` lanes' interval in the scene box, and the lanes that
+/// meet it: [`Aabb::clip`] lane by lane, the same
+/// operations (the maximum and minimum of the three slabs are exact, so their
+/// order is free).
 #[inline(always)]
-fn clip<const N: usize>(bsp: &BspView<'_>, rays: &[Ray]) -> ([f32; N], [f32; N], Mask) {
-    let (mut t0, mut t1) = ([0.0; N], [0.0; N]);
-    let mut todo: Mask = 0;
-    for (i, ray) in rays.iter().enumerate() {
-        if let Some((a, b)) = bsp.bounds.clip(ray) {
-            (t0[i], t1[i]) = (a, b);
-            todo |= 1 << i;
+fn clip<const N: usize>(bounds: &Aabb, l: &Lanes<N>, len: usize) -> ([f32; N], [f32; N], Mask) {
+    let (lo, hi) = (bounds.min.to_array(), bounds.max.to_array());
+    let (mut t0, mut t1) = (l.t_min, l.t_max);
+    for a in 0..3 {
+        for i in 0..N {
+            let near = (lo[a] - l.o[a][i]) * l.inv[a][i];
+            let far = (hi[a] - l.o[a][i]) * l.inv[a][i];
+            // A NaN slab (`0 · ∞`) leaves the interval unbounded.
+            let bounded = !(near.is_nan() | far.is_nan());
+            let (enter, leave) = if near < far { (near, far) } else { (far, near) };
+            if bounded & (enter > t0[i]) {
+                t0[i] = enter;
+            }
+            if bounded & (leave < t1[i]) {
+                t1[i] = leave;
+            }
         }
     }
-    (t0, t1, todo)
-}
-
-/// The lanes of `todo` whose directions lie in the octant of its first, and that
-/// octant.
-#[inline(always)]
-fn one_octant<const N: usize>(rays: &[Ray], todo: Mask) -> (Mask, u32) {
-    let o = octant(&rays[todo.trailing_zeros() as usize]);
-    (todo & mask::<N>(|i| i < rays.len() && octant(&rays[i]) == o), o)
+    for t in &mut t1 {
+        *t += t.abs() * (3.0 * f32::EPSILON);
+    }
+    (t0, t1, mask::<N>(|i| i < len && t0[i] <= t1[i]))
 }
 
 /// A subtree still to visit, with the lanes that enter it and their intervals.
@@ -302,7 +320,27 @@ fn done<const N: usize, const AVX: bool>(best: &[f32; N], t0: &[f32; N]) -> Mask
 
 #[cfg(test)]
 mod tests {
-    use super::super::lanes;
+    use super::super::{MAX_LANES, lanes};
+    use super::*;
+
+    /// The lanes' clip gives each ray's [`Aabb::clip`], in full packets and short
+    /// ones, on rays in and along the box's faces.
+    #[test]
+    fn lanes_clip_as_one_ray_does() {
+        let b = Aabb::new(glam::Vec3::new(-1.0, -2.0, 0.0), glam::Vec3::new(1.0, 0.5, 3.0));
+        let rays = crate::geom::aabb::tests::rays_about(&b, 20_000);
+        let mut entered = 0;
+        for p in rays.chunks(MAX_LANES).chain(rays.chunks(5)) {
+            let (t0, t1, m) = clip::<MAX_LANES>(&b, &Lanes::new(p), p.len());
+            assert_eq!(m >> p.len(), 0, "lanes past the rays");
+            for (i, r) in p.iter().enumerate() {
+                let lanes = (m >> i & 1 == 1).then_some((t0[i], t1[i]));
+                assert_eq!(lanes, b.clip(r), "ray {r:?}");
+                entered += usize::from(lanes.is_some());
+            }
+        }
+        assert!(entered > 4_000, "only {entered} rays entered the box");
+    }
 
     #[test]
     fn lanes_of_a_mask_come_lowest_first() {
