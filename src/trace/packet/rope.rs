@@ -149,13 +149,14 @@ impl<const N: usize> Walks<N> {
     /// ahead and meet them in the leaves their paths share.
     #[inline(always)]
     fn behind(&self) -> usize {
-        let mut first = self.walking.trailing_zeros() as usize;
-        for i in lanes(self.walking) {
-            if self.t_in[i] < self.t_in[first] {
-                first = i;
+        let mut t = [f32::INFINITY; N];
+        for (i, t) in t.iter_mut().enumerate() {
+            if self.walking >> i & 1 == 1 {
+                *t = self.t_in[i];
             }
         }
-        first
+        let least = t.iter().fold(f32::INFINITY, |a, &b| if b < a { b } else { a });
+        (self.walking & mask::<N>(|i| t[i] == least)).trailing_zeros() as usize
     }
 
     #[inline(always)]
@@ -268,7 +269,7 @@ fn exits<const N: usize>(
             }
             x.near |= (_mm_movemask_ps(near) as Mask) << k;
             x.t_exit[k..k + 4].copy_from_slice(&bytemuck::cast::<__m128, [f32; 4]>(t_exit));
-            let axis: [f32; 4] = bytemuck::cast(axis);
+            let axis: [i32; 4] = bytemuck::cast(_mm_cvttps_epi32(axis));
             for (to, a) in x.axis[k..k + 4].iter_mut().zip(axis) {
                 *to = a as usize;
             }
