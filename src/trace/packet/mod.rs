@@ -72,11 +72,9 @@ impl<const N: usize> Lanes<N> {
             l.transpose4(i, &rays[i..i + 4]);
             i += 4;
         }
-        for (i, r) in rays.iter().enumerate().take(N).skip(i) {
-            fill(&mut l, i, r);
-        }
-        for i in rays.len()..N {
-            fill(&mut l, i, &rays[0]);
+        while i < N {
+            fill(&mut l, i, &rays[if i < rays.len() { i } else { 0 }]);
+            i += 1;
         }
         l
     }
