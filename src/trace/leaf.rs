@@ -105,7 +105,7 @@ pub(crate) fn closest_lanes(
     ray: &Ray,
     mut best: Option<Hit>,
 ) -> Option<Hit> {
-    for b in range.start / LANES..=(range.end - 1) / LANES {
+    for b in range.start / LANES..range.end.div_ceil(LANES) {
         let (mut hits, graze, mut t) = block_hits(&blocks[b], ray, lane_mask(b, &range));
         if graze != 0 {
             hits |= grazing_hits(triangles, refs, b, ray, graze, &mut t);
@@ -129,7 +129,7 @@ pub(crate) fn first_hit_lanes(
     ray: &Ray,
     range: Range<usize>,
 ) -> Option<usize> {
-    (range.start / LANES..=(range.end - 1) / LANES).find_map(|b| {
+    (range.start / LANES..range.end.div_ceil(LANES)).find_map(|b| {
         let (mut hits, graze, mut t) = block_hits(&blocks[b], ray, lane_mask(b, &range));
         if graze != 0 {
             hits |= grazing_hits(triangles, refs, b, ray, graze, &mut t);

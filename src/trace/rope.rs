@@ -356,7 +356,7 @@ pub fn locate<C: Counters>(
     tol: [f32; 3],
     c: &mut C,
 ) -> Option<u32> {
-    for _ in 0..=MAX_DEPTH {
+    for _ in 0..MAX_DEPTH + 1 {
         let n = nodes[node as usize];
         if n.is_leaf() {
             return Some(n.index());
