@@ -477,7 +477,7 @@ pub(crate) fn rope_closest<const N: usize>(
     starts: &[Option<u32>],
     out: &mut [Traced],
 ) -> Result<(), TraceError> {
-    rope::closest::<N>(bsp, rays, starts, out)
+    rope::closest::<N, { target_cfg_f!(target_feature = "avx2") }>(bsp, rays, starts, out)
 }
 
 /// The rope walk of a packet of at most `N` rays: occlusion.
@@ -488,7 +488,7 @@ pub(crate) fn rope_occluded<const N: usize>(
     starts: &[Option<u32>],
     out: &mut [bool],
 ) -> Result<(), TraceError> {
-    rope::occluded::<N>(bsp, rays, starts, out)
+    rope::occluded::<N, { target_cfg_f!(target_feature = "avx2") }>(bsp, rays, starts, out)
 }
 
 #[cfg(test)]
@@ -517,7 +517,7 @@ mod tests {
             let hits: Vec<_> = p.iter().map(|r| one_stack::closest(&bsp, r, &mut NoCounters)).collect();
             let (mut a, mut b) = ([Traced::default(); MAX_LANES], [Traced::default(); MAX_LANES]);
             rope_closest::<MAX_LANES>(&bsp, p, &[], &mut a[..p.len()]).unwrap();
-            rope::closest::<MAX_LANES>(&bsp, p, &[], &mut b[..p.len()]).unwrap();
+            rope::closest::<MAX_LANES, false>(&bsp, p, &[], &mut b[..p.len()]).unwrap();
             assert_eq!(a[..p.len()], one[..]);
             assert_eq!(b[..p.len()], one[..]);
             let mut best = Best::<MAX_LANES>::none();
@@ -533,7 +533,7 @@ mod tests {
             assert_eq!(o[..p.len()], blocked[..]);
             let m = stack::occluded::<MAX_LANES, false>(&bsp, p);
             assert!((0..p.len()).all(|i| (m >> i & 1 == 1) == blocked[i]));
-            rope::occluded::<MAX_LANES>(&bsp, p, &[], &mut o[..p.len()]).unwrap();
+            rope::occluded::<MAX_LANES, false>(&bsp, p, &[], &mut o[..p.len()]).unwrap();
             assert_eq!(o[..p.len()], blocked[..]);
         }
     }

@@ -89,7 +89,7 @@ impl<const N: usize> Walks<N> {
     /// the operations of the one-ray walk's `Walker`, so that each takes the
     /// same steps.
     #[inline(always)]
-    fn run(
+    fn run<const AVX: bool>(
         &mut self,
         bsp: &BspView<'_>,
         rays: &[Ray],
@@ -111,7 +111,7 @@ impl<const N: usize> Walks<N> {
             let ropes = bsp.ropes[leaf as usize];
             let cell = &bsp.leaf_boxes[leaf as usize];
             let Exits { t_exit, axis, exit, tol, near, before } =
-                exits::<N>(&self.up, &self.err_o, &self.err_d, l, cell.min, cell.max, here);
+                exits::<N, AVX>(&self.up, &self.err_o, &self.err_d, l, cell.min, cell.max, here);
             let tested = here & !before;
             let done = v.visit(bsp, leaf, rays, l, tested, &t_exit) & tested;
             for i in lanes(here) {
@@ -187,7 +187,7 @@ struct Exits<const N: usize> {
 /// smallest parameter (the other lanes' are left unset).
 #[cfg(not(target_arch = "x86_64"))]
 #[inline(always)]
-fn exits<const N: usize>(
+fn exits<const N: usize, const AVX: bool>(
     up: &[[u32; N]; 3],
     err_o: &[[f32; N]; 3],
     err_d: &[[f32; N]; 3],
@@ -222,10 +222,11 @@ fn exits<const N: usize>(
 
 /// [`exits`] four lanes to an SSE register, the same operations in the same
 /// order, each comparison's choice made by its mask; a register none of whose
-/// lanes is `here` is skipped.
+/// lanes is `here` is skipped. Where `AVX` says the code is the AVX2 clone's and
+/// both halves of a packet of eight are `here`, eight lanes to an AVX register.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn exits<const N: usize>(
+fn exits<const N: usize, const AVX: bool>(
     up: &[[u32; N]; 3],
     err_o: &[[f32; N]; 3],
     err_d: &[[f32; N]; 3],
@@ -237,6 +238,48 @@ fn exits<const N: usize>(
     use std::arch::x86_64::*;
     let mut x =
         Exits { t_exit: [0.0; N], axis: [0; N], exit: [[0.0; N]; 3], tol: [[0.0; N]; 3], near: 0, before: 0 };
+    if AVX && N == 8 && here & 0xF != 0 && here & 0xF0 != 0 {
+        // SAFETY: `AVX` is set in the AVX2 clones of the packet entry points
+        // alone; the loads and stores are of whole arrays of eight.
+        unsafe {
+            let load = |v: &[f32; N]| _mm256_loadu_ps(v.as_ptr());
+            let store = |to: &mut [f32; N], v: __m256| _mm256_storeu_ps(to.as_mut_ptr(), v);
+            let (mut t_exit, mut axis) = (_mm256_set1_ps(f32::INFINITY), _mm256_set1_ps(3.0));
+            let mut plane = [_mm256_setzero_ps(); 3];
+            for a in 0..3 {
+                let up = _mm256_castsi256_ps(_mm256_loadu_si256(up[a].as_ptr().cast()));
+                plane[a] = _mm256_blendv_ps(_mm256_set1_ps(lo[a]), _mm256_set1_ps(hi[a]), up);
+                let t = _mm256_mul_ps(_mm256_sub_ps(plane[a], load(&l.o[a])), load(&l.inv[a]));
+                let first = _mm256_cmp_ps::<_CMP_LT_OQ>(t, t_exit);
+                t_exit = _mm256_blendv_ps(t_exit, t, first);
+                axis = _mm256_blendv_ps(axis, _mm256_set1_ps(a as f32), first);
+            }
+            let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), t_exit);
+            let start = _mm256_add_ps(t_exit, _mm256_mul_ps(abs, _mm256_set1_ps(8.0 * f32::EPSILON)));
+            x.before = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(start, load(&l.t_min))) as Mask;
+            let mut near = _mm256_setzero_ps();
+            for a in 0..3 {
+                let on_face = _mm256_cmp_ps::<_CMP_EQ_OQ>(axis, _mm256_set1_ps(a as f32));
+                let along = _mm256_add_ps(load(&l.o[a]), _mm256_mul_ps(load(&l.d[a]), t_exit));
+                let exit = _mm256_blendv_ps(along, plane[a], on_face);
+                let tol = _mm256_add_ps(load(&err_o[a]), _mm256_mul_ps(load(&err_d[a]), abs));
+                let edge = _mm256_or_ps(
+                    _mm256_cmp_ps::<_CMP_LE_OQ>(_mm256_sub_ps(exit, _mm256_set1_ps(lo[a])), tol),
+                    _mm256_cmp_ps::<_CMP_LE_OQ>(_mm256_sub_ps(_mm256_set1_ps(hi[a]), exit), tol),
+                );
+                near = _mm256_or_ps(near, _mm256_andnot_ps(on_face, edge));
+                store(&mut x.exit[a], exit);
+                store(&mut x.tol[a], tol);
+            }
+            x.near = _mm256_movemask_ps(near) as Mask;
+            store(&mut x.t_exit, t_exit);
+            let axis: [i32; 8] = bytemuck::cast(_mm256_cvttps_epi32(axis));
+            for (to, a) in x.axis.iter_mut().zip(axis) {
+                *to = a as usize;
+            }
+        }
+        return x;
+    }
     // SAFETY: SSE and SSE2 are part of every x86-64.
     unsafe {
         let pick = |m: __m128, yes: __m128, no: __m128| _mm_or_ps(_mm_and_ps(m, yes), _mm_andnot_ps(m, no));
@@ -381,7 +424,7 @@ fn common_node(bsp: &BspView<'_>, rays: &[Ray]) -> u32 {
 /// The closest hit of each ray (at most `N`), with its leaves as the one-ray walk
 /// gives them, into `out`.
 #[inline(always)]
-pub(crate) fn closest<const N: usize>(
+pub(crate) fn closest<const N: usize, const AVX: bool>(
     bsp: &BspView<'_>,
     rays: &[Ray],
     starts: &[Option<u32>],
@@ -390,7 +433,7 @@ pub(crate) fn closest<const N: usize>(
     let l = Lanes::<N>::new(rays);
     let mut search = Closest { best: Best::<N>::none() };
     let mut w = Walks::<N>::new(bsp, rays, &l, starts);
-    w.run(bsp, rays, &l, &mut search)?;
+    w.run::<AVX>(bsp, rays, &l, &mut search)?;
     for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
         let hit = search.best.hit(i);
         *o = match w.end[i] {
@@ -404,7 +447,7 @@ pub(crate) fn closest<const N: usize>(
 
 /// Whether each ray's interval is blocked (at most `N` rays), into `out`.
 #[inline(always)]
-pub(crate) fn occluded<const N: usize>(
+pub(crate) fn occluded<const N: usize, const AVX: bool>(
     bsp: &BspView<'_>,
     rays: &[Ray],
     starts: &[Option<u32>],
@@ -413,7 +456,7 @@ pub(crate) fn occluded<const N: usize>(
     let l = Lanes::<N>::new(rays);
     let mut any = Any { blocked: 0 };
     let mut w = Walks::<N>::new(bsp, rays, &l, starts);
-    w.run(bsp, rays, &l, &mut any)?;
+    w.run::<AVX>(bsp, rays, &l, &mut any)?;
     for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
         *o = match w.end[i] {
             End::InPlane => stack::occluded(bsp, &rays[i], &mut NoCounters),
