@@ -5,7 +5,7 @@
 //! index space: triangles first, then polygons, spheres and cones, so the range an
 //! index falls in tells its kind.
 
-pub(crate) mod aabb;
+mod aabb;
 pub(crate) mod cone;
 mod geometry;
 pub mod overlap;
@@ -15,6 +15,8 @@ pub(crate) mod sphere;
 pub(crate) mod triangle;
 
 pub use aabb::Aabb;
+#[cfg(test)]
+pub(crate) use aabb::tests as aabb_tests;
 pub use cone::{cone_bounds, intersect_cone};
 pub use geometry::{Geometry, GeometryView, PrimKind};
 pub use polygon::{intersect_polygon, polygon_bounds};

@@ -51,23 +51,17 @@ impl<const N: usize> Walks<N> {
     fn new(bsp: &BspView<'_>, rays: &[Ray], l: &Lanes<N>, starts: &[Option<u32>]) -> Walks<N> {
         let start = |i: usize| starts.get(i).copied().flatten();
         let from = common_node(bsp, rays);
+        let (up, err_o, err_d) = faces_and_rounding(l);
         let mut w = Walks {
             leaf: [0; N],
             first: [0; N],
-            up: [[0; N]; 3],
-            err_o: [[0.0; N]; 3],
-            err_d: [[0.0; N]; 3],
+            up,
+            err_o,
+            err_d,
             t_in: [f32::NEG_INFINITY; N],
             end: [End::Walking; N],
             walking: 0,
         };
-        for a in 0..3 {
-            for i in 0..N {
-                w.up[a][i] = if l.d[a][i].is_sign_positive() { u32::MAX } else { 0 };
-                w.err_o[a][i] = l.o[a][i].abs() * (4.0 * f32::EPSILON) + f32::MIN_POSITIVE;
-                w.err_d[a][i] = l.d[a][i].abs() * (4.0 * f32::EPSILON);
-            }
-        }
         // A lane without a start leaf tries the one the lane before it entered.
         let mut beside = None;
         for (i, ray) in rays.iter().enumerate() {
@@ -146,7 +140,9 @@ impl<const N: usize> Walks<N> {
 
     /// The walking lane that entered its leaf first (the lowest of a tie): its
     /// leaf is visited next, so that the lanes behind catch up with the lanes
-    /// ahead and meet them in the leaves their paths share.
+    /// ahead and meet them in the leaves their paths share. A walking lane's
+    /// `t_in` is −∞ or an exit it took, never NaN nor +∞ (a lane with no exit
+    /// face ends), so one lane holds the least.
     #[inline(always)]
     fn behind(&self) -> usize {
         let mut t = [f32::INFINITY; N];
@@ -164,6 +160,24 @@ impl<const N: usize> Walks<N> {
         self.end[i] = end;
         self.walking &= !(1 << i);
     }
+}
+
+/// A value for each axis and lane.
+type ByAxis<T, const N: usize> = [[T; N]; 3];
+
+/// Each lane's exit faces ([`Walks::up`]) and the rounding of its points
+/// ([`Walks::err_o`], [`Walks::err_d`]).
+#[inline(always)]
+fn faces_and_rounding<const N: usize>(l: &Lanes<N>) -> (ByAxis<u32, N>, ByAxis<f32, N>, ByAxis<f32, N>) {
+    let (mut up, mut err_o, mut err_d) = ([[0; N]; 3], [[0.0; N]; 3], [[0.0; N]; 3]);
+    for a in 0..3 {
+        for i in 0..N {
+            up[a][i] = if l.d[a][i].is_sign_positive() { u32::MAX } else { 0 };
+            err_o[a][i] = l.o[a][i].abs() * (4.0 * f32::EPSILON) + f32::MIN_POSITIVE;
+            err_d[a][i] = l.d[a][i].abs() * (4.0 * f32::EPSILON);
+        }
+    }
+    (up, err_o, err_d)
 }
 
 /// Each lane's exit from a cell, as the one-ray walk's `Walker` finds it.
@@ -223,7 +237,8 @@ fn exits<const N: usize, const AVX: bool>(
 /// [`exits`] four lanes to an SSE register, the same operations in the same
 /// order, each comparison's choice made by its mask; a register none of whose
 /// lanes is `here` is skipped. Where `AVX` says the code is the AVX2 clone's and
-/// both halves of a packet of eight are `here`, eight lanes to an AVX register.
+/// both halves of a packet of eight are `here`, eight lanes to an AVX register,
+/// with the same results bit for bit (the sign of a NaN aside).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn exits<const N: usize, const AVX: bool>(
@@ -464,4 +479,79 @@ pub(crate) fn occluded<const N: usize, const AVX: bool>(
         };
     }
     Ok(())
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::rays::Rng;
+
+    /// The AVX register's exits are the SSE registers', lane for lane, on cells
+    /// and rays of every kind: rays from inside and outside the cell, with zero
+    /// components of either sign, and through its edges.
+    #[test]
+    fn exits_eight_to_a_register_are_those_four_to_a_register() {
+        if !is_x86_feature_detected!("avx2") {
+            println!("skipped: the processor has no AVX2");
+            return;
+        }
+        #[target_feature(enable = "avx2")]
+        fn avx(l: &Lanes<8>, lo: [f32; 3], hi: [f32; 3], here: Mask) -> Exits<8> {
+            let (up, err_o, err_d) = faces_and_rounding(l);
+            exits::<8, true>(&up, &err_o, &err_d, l, lo, hi, here)
+        }
+        let mut rng = Rng::new(11);
+        let (mut near, mut before) = (0, 0);
+        for k in 0..20_000 {
+            let lo = [rng.range(-2.0, 0.0), rng.range(-2.0, 0.0), rng.range(-2.0, 0.0)];
+            let hi = lo.map(|x| x + rng.range(0.01, 3.0));
+            let rays: Vec<Ray> = (0..8)
+                .map(|i| {
+                    let mut o =
+                        glam::Vec3::new(rng.range(-3.0, 2.0), rng.range(-3.0, 2.0), rng.range(-3.0, 2.0));
+                    let mut d = rng.unit_vector();
+                    match (k + i) % 6 {
+                        1 => d[i % 3] = if k % 2 == 0 { 0.0 } else { -0.0 },
+                        2 => o[i % 3] = if k % 2 == 0 { lo[i % 3] } else { hi[i % 3] },
+                        // Aimed at an edge of the cell.
+                        3 => d = glam::Vec3::new(hi[0], hi[1], (lo[2] + hi[2]) / 2.0) - o,
+                        _ => {}
+                    }
+                    Ray::segment(o, d, rng.range(-1.0, 2.0), f32::INFINITY)
+                })
+                .collect();
+            let here = (rng.next_u64() as Mask & 0xFF) | 0x11;
+            let mut l = Lanes::<8>::new(&rays);
+            if k % 2 == 1 {
+                // Intervals that begin within a few ulps of the exit, either side.
+                let (up, err_o, err_d) = faces_and_rounding(&l);
+                let first = exits::<8, false>(&up, &err_o, &err_d, &l, lo, hi, here);
+                for i in 0..8 {
+                    let ulps = [-9.0, -6.0, -3.0, 0.0, 3.0, 6.0, 9.0, 12.0][(k / 2 + i) % 8];
+                    l.t_min[i] = first.t_exit[i] + first.t_exit[i].abs() * (ulps * f32::EPSILON);
+                }
+            }
+            let (up, err_o, err_d) = faces_and_rounding(&l);
+            let sse = exits::<8, false>(&up, &err_o, &err_d, &l, lo, hi, here);
+            // SAFETY: the processor has AVX2.
+            let avx = unsafe { avx(&l, lo, hi, here) };
+            let bits = |x: f32| if x.is_nan() { f32::NAN.to_bits() } else { x.to_bits() };
+            for i in lanes(here) {
+                assert_eq!(avx.t_exit[i].to_bits(), sse.t_exit[i].to_bits(), "case {k} lane {i}");
+                assert_eq!(avx.axis[i], sse.axis[i], "case {k} lane {i}");
+                for a in 0..3 {
+                    assert_eq!(bits(avx.exit[a][i]), bits(sse.exit[a][i]), "case {k} lane {i}");
+                    assert_eq!(bits(avx.tol[a][i]), bits(sse.tol[a][i]), "case {k} lane {i}");
+                }
+            }
+            assert_eq!(
+                (avx.near & here, avx.before & here),
+                (sse.near & here, sse.before & here),
+                "case {k}"
+            );
+            (near, before) =
+                (near + (sse.near & here).count_ones(), before + (sse.before & here).count_ones());
+        }
+        assert!(near > 1000 && before > 1000, "{near} lanes near an edge, {before} before their interval");
+    }
 }

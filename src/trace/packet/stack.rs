@@ -81,7 +81,7 @@ fn walk_octants<const N: usize, const AVX: bool>(
     // The lanes going down each axis (negative sign, `-0` included).
     let down: [Mask; 3] = std::array::from_fn(|a| mask::<N>(|i| l.d[a][i].is_sign_negative()));
     while todo != 0 {
-        // The octant of the first lane left ([`octant`](super::octant)), and its lanes.
+        // The octant of the first lane left (as `octant` gives it), and its lanes.
         let first = todo.trailing_zeros();
         let (mut m, mut octant) = (todo, 0);
         for (a, &down) in down.iter().enumerate() {
@@ -97,30 +97,33 @@ fn walk_octants<const N: usize, const AVX: bool>(
 }
 
 /// Each of the first `len` lanes' interval in the scene box, and the lanes that
-/// meet it: [`Aabb::clip`] lane by lane, the same
-/// operations (the maximum and minimum of the three slabs are exact, so their
-/// order is free).
+/// meet it: [`Aabb::clip`] lane by lane, the same operations (the maximum and
+/// minimum over the three slabs are exact, so their order is free; the ray's own
+/// interval is applied last, as there, so that a NaN end drops out).
 #[inline(always)]
 fn clip<const N: usize>(bounds: &Aabb, l: &Lanes<N>, len: usize) -> ([f32; N], [f32; N], Mask) {
     let (lo, hi) = (bounds.min.to_array(), bounds.max.to_array());
-    let (mut t0, mut t1) = (l.t_min, l.t_max);
+    let (mut near, mut far) = ([f32::NEG_INFINITY; N], [f32::INFINITY; N]);
     for a in 0..3 {
         for i in 0..N {
-            let near = (lo[a] - l.o[a][i]) * l.inv[a][i];
-            let far = (hi[a] - l.o[a][i]) * l.inv[a][i];
+            let t_lo = (lo[a] - l.o[a][i]) * l.inv[a][i];
+            let t_hi = (hi[a] - l.o[a][i]) * l.inv[a][i];
             // A NaN slab (`0 · ∞`) leaves the interval unbounded.
-            let bounded = !(near.is_nan() | far.is_nan());
-            let (enter, leave) = if near < far { (near, far) } else { (far, near) };
-            if bounded & (enter > t0[i]) {
-                t0[i] = enter;
+            let bounded = !(t_lo.is_nan() | t_hi.is_nan());
+            let (enter, leave) = if t_lo < t_hi { (t_lo, t_hi) } else { (t_hi, t_lo) };
+            if bounded & (enter > near[i]) {
+                near[i] = enter;
             }
-            if bounded & (leave < t1[i]) {
-                t1[i] = leave;
+            if bounded & (leave < far[i]) {
+                far[i] = leave;
             }
         }
     }
-    for t in &mut t1 {
-        *t += t.abs() * (3.0 * f32::EPSILON);
+    let (mut t0, mut t1) = ([0.0; N], [0.0; N]);
+    for i in 0..N {
+        t0[i] = l.t_min[i].max(near[i]);
+        let t = l.t_max[i].min(far[i]);
+        t1[i] = t + t.abs() * (3.0 * f32::EPSILON);
     }
     (t0, t1, mask::<N>(|i| i < len && t0[i] <= t1[i]))
 }
@@ -324,11 +327,18 @@ mod tests {
     use super::*;
 
     /// The lanes' clip gives each ray's [`Aabb::clip`], in full packets and short
-    /// ones, on rays in and along the box's faces.
+    /// ones, on rays in and along the box's faces, some with a NaN end.
     #[test]
     fn lanes_clip_as_one_ray_does() {
         let b = Aabb::new(glam::Vec3::new(-1.0, -2.0, 0.0), glam::Vec3::new(1.0, 0.5, 3.0));
-        let rays = crate::geom::aabb::tests::rays_about(&b, 20_000);
+        let mut rays = crate::geom::aabb_tests::rays_about(&b, 20_000);
+        for (i, r) in rays.iter_mut().enumerate() {
+            match i % 13 {
+                11 => r.t_min = f32::NAN,
+                12 => r.t_max = f32::NAN,
+                _ => {}
+            }
+        }
         let mut entered = 0;
         for p in rays.chunks(MAX_LANES).chain(rays.chunks(5)) {
             let (t0, t1, m) = clip::<MAX_LANES>(&b, &Lanes::new(p), p.len());
