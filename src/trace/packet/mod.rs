@@ -60,12 +60,6 @@ impl<const N: usize> Lanes<N> {
             t_min: [0.0; N],
             t_max: [0.0; N],
         };
-        let fill = |l: &mut Lanes<N>, i: usize, r: &Ray| {
-            for a in 0..3 {
-                (l.o[a][i], l.d[a][i], l.inv[a][i]) = (r.origin[a], r.dir[a], r.inv_dir[a]);
-            }
-            (l.t_min[i], l.t_max[i]) = (r.t_min, r.t_max);
-        };
         let mut i = 0;
         #[cfg(target_arch = "x86_64")]
         while i + 4 <= rays.len().min(N) {
@@ -73,7 +67,11 @@ impl<const N: usize> Lanes<N> {
             i += 4;
         }
         while i < N {
-            fill(&mut l, i, &rays[if i < rays.len() { i } else { 0 }]);
+            let r = &rays[if i < rays.len() { i } else { 0 }];
+            for a in 0..3 {
+                (l.o[a][i], l.d[a][i], l.inv[a][i]) = (r.origin[a], r.dir[a], r.inv_dir[a]);
+            }
+            (l.t_min[i], l.t_max[i]) = (r.t_min, r.t_max);
             i += 1;
         }
         l
